@@ -1,0 +1,32 @@
+# ballast — the two Quick start commands are `make demo` and `make test`.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+PIP    := $(BIN)/python -m pip install --quiet --disable-pip-version-check
+
+.PHONY: demo test figures bench clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+
+$(VENV)/.installed: pyproject.toml | $(BIN)/python
+	$(PIP) -e '.[sim,test]'
+	touch $@
+
+demo: $(VENV)/.installed
+	$(BIN)/ballast scenarios
+	$(BIN)/ballast plan paper --out runs/paper
+	$(BIN)/ballast plan emergency-stop --out runs/emergency-stop
+
+test: $(VENV)/.installed
+	$(BIN)/python -m pytest
+
+# Regenerate the figures embedded in the README (committed under docs/).
+figures: demo
+	mkdir -p docs/figures
+	cp runs/paper/figures/*.png docs/figures/
+	cp runs/emergency-stop/figures/zmp_path.png docs/figures/emergency_stop_zmp_path.png
+	cp runs/emergency-stop/figures/zmp_time.png docs/figures/emergency_stop_zmp_time.png
+
+clean:
+	rm -rf $(VENV) runs

@@ -1,0 +1,31 @@
+"""ballast: plan a mobile manipulator's arm motion as a moving ballast.
+
+While the vehicle drives, ballast plans the arm's motion so that the ZMP stays
+inside the valid stable region of the wheels' support polygon (Huang & Sugano,
+1995). Plotting (:mod:`ballast.plots`) and simulation (:mod:`ballast.sim`) are
+not imported here.
+"""
+
+from .constants import G
+from .exceptions import BallastError, MissingExtraError, NumericalError, OutputError, ScenarioError
+from .planner import plan
+from .result import Plan, Span
+from .scenario import Scenario, builtin_scenarios, load_scenario, scenario_from_dict
+
+__all__ = [
+    "G",
+    "BallastError",
+    "MissingExtraError",
+    "NumericalError",
+    "OutputError",
+    "Plan",
+    "Scenario",
+    "ScenarioError",
+    "Span",
+    "builtin_scenarios",
+    "load_scenario",
+    "plan",
+    "scenario_from_dict",
+]
+
+__version__ = "0.1.0"

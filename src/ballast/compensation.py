@@ -1,0 +1,202 @@
+"""Compensatory motion of the arm (paper eqs. 5–13, SPEC §5 step 3).
+
+Holding the height ``z_a`` of the arm's moving mass constant decouples and
+linearises the ZMP equation into, for x̄ (and likewise ȳ),
+
+.. math::
+
+    z_a \\ddot{\\bar x}_a - g \\bar x_a = \\psi_x(t), \\qquad
+    \\psi_x = \\frac{g \\sum_{fixed} m_i \\bar x_i - \\ddot x_q \\sum_{all} m_i z_i
+                     - M g \\bar x^*_{zmp}}{m_a}            \\qquad (9, 10)
+
+Treating the padded horizon as one period, each Fourier coefficient solves
+independently (eqs. 11–13, with the paper's misprint of ``a_0, b_0`` for
+``a_k, b_k`` fixed):
+
+.. math::
+
+    X_k = -\\frac{\\Psi_k}{g + z_a \\omega_k^2}, \\qquad \\omega_k = 2\\pi k / T
+
+The nonlinear loop (Takanishi's iterative method, the paper's ref. [9]) maps
+the mass position to joint angles, recomputes the true ZMP of every particle
+with eqs. 1–3, adds the error to the reference and solves again until the
+error is within tolerance. The solution is non-causal: the arm moves before the
+vehicle accelerates, which is why the horizon is padded with rest.
+
+The moving mass is every particle the arm carries (links and payload), so the
+method applies unchanged to any serial arm; particles that the joints cannot
+move (the paper's link 1) only add a constant to its centre of mass.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.fft
+
+from .constants import G
+from .inverse_kinematics import ComIKResult, solve_arm_com
+from .motion import VehicleMotion
+from .robot import Robot
+from .zmp import zmp_vehicle_frame
+
+__all__ = ["Compensation", "compensate", "linear_forcing", "padded_length", "periodic_solution"]
+
+_DIVERGENCE_FACTOR = 10.0  # stop when the error grows past this multiple of its first value
+_GROWTH_PATIENCE = 3  # or when it grows this many iterations in a row
+_IK_STEPS = 8  # Newton steps per iteration at most; the loop corrects what they leave
+_IK_TOLERANCE = 0.1  # IK error allowed, as a fraction of the ZMP tolerance
+
+
+def periodic_solution(psi: np.ndarray, height: float, dt: float) -> np.ndarray:
+    """Periodic solution of ``z ẍ − g x = ψ(t)`` over the sampled horizon (eqs. 11–13).
+
+    Parameters
+    ----------
+    psi : (N,) or (N, k) array
+        Forcing ψ [m], one period sampled at step ``dt``; axis 0 is time.
+    height : float
+        z_a [m], the constant height of the moving mass.
+    dt : float
+        [s]
+
+    Returns
+    -------
+    array, same shape as ``psi``
+        x [m].
+    """
+    n = psi.shape[0]
+    omega = 2.0 * np.pi * scipy.fft.rfftfreq(n, dt)  # (n//2 + 1,) [rad/s]
+    gain = -1.0 / (G + height * omega**2)
+    if psi.ndim > 1:
+        gain = gain.reshape((-1,) + (1,) * (psi.ndim - 1))
+    return scipy.fft.irfft(scipy.fft.rfft(psi, axis=0) * gain, n=n, axis=0)
+
+
+def padded_length(n: int) -> int:
+    """The smallest FFT-friendly period >= ``n`` samples (extra samples are rest)."""
+    return scipy.fft.next_fast_len(n, real=True)
+
+
+def linear_forcing(robot: Robot, motion: VehicleMotion, reference: np.ndarray) -> np.ndarray:
+    """ψ(t) of eqs. 9–10 for a ZMP reference, in O'.
+
+    Parameters
+    ----------
+    robot : Robot
+    motion : VehicleMotion
+    reference : (N, 2) array
+        ZMP reference x̄*, ȳ* in O' [m].
+
+    Returns
+    -------
+    (N, 2) array
+        ψ_x, ψ_y [m].
+    """
+    p0 = robot.forward(robot.q0[None, :]).particles[0]  # (P, 3) at the initial posture
+    sum_mz = robot.masses @ p0[:, 2]  # [kg m], z held constant
+    fixed = robot.vehicle_mass * robot.vehicle_com[:2]  # [kg m]
+    acc = motion.acceleration_vehicle  # (N, 2), rotation ignored in the linear step
+    m_total = robot.total_mass
+    return (G * fixed - acc * sum_mz - m_total * G * reference) / robot.arm_mass
+
+
+@dataclass(frozen=True)
+class Compensation:
+    """Result of the nonlinear loop.
+
+    Attributes
+    ----------
+    q : (N, n) array
+        Joint angles [rad] of the best iteration.
+    zmp : (N, 2) array
+        Its ZMP in O' by the full nonlinear model [m].
+    mass_target : (N, 2) array
+        The arm centre of mass that the last linear step asked for, in O' [m].
+    ik : ComIKResult
+        The inverse kinematics of the best iteration.
+    history : (K,) array
+        max |zmp − target| [m] after each iteration.
+    converged : bool
+    stop_reason : str
+        ``"tolerance"``, ``"max_iterations"`` or ``"diverging"``.
+    """
+
+    q: np.ndarray
+    zmp: np.ndarray
+    mass_target: np.ndarray
+    ik: ComIKResult
+    history: np.ndarray
+    converged: bool
+    stop_reason: str
+
+    @property
+    def iterations(self) -> int:
+        return len(self.history)
+
+    @property
+    def residual(self) -> float:
+        """max |zmp − target| of the returned motion [m]."""
+        return float(self.history.min())
+
+
+def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
+               tolerance: float, max_iterations: int) -> Compensation:
+    """Arm motion whose nonlinear ZMP follows ``target`` (Takanishi's iterative FFT method).
+
+    Parameters
+    ----------
+    robot : Robot
+    motion : VehicleMotion
+    target : (N, 2) array
+        Corrected ZMP in O' [m].
+    tolerance : float
+        [m] on max |zmp − target|.
+    max_iterations : int
+
+    Returns
+    -------
+    Compensation
+    """
+    dt = motion.dt
+    n = len(motion.t)
+    arm0 = robot.arm_com(robot.forward(robot.q0[None, :]))[0]
+    height = float(arm0[2])  # z_a [m]
+    reference = np.array(target, dtype=float)
+    period = padded_length(n)
+    q = np.broadcast_to(robot.q0, (n, robot.n_joints)).copy()
+    kin = robot.forward(q)
+    history: list[float] = []
+    best = None
+    growth = 0
+    stop = "max_iterations"
+    for _ in range(max_iterations):
+        psi = linear_forcing(robot, motion, reference)
+        # The period is the horizon plus a little more rest (an FFT-friendly length):
+        # ψ is at its rest value at both ends, so padding with the end value is exact.
+        psi = np.pad(psi, ((0, period - n), (0, 0)), mode="edge")
+        mass_target = periodic_solution(psi, height, dt)[:n]
+        ik = solve_arm_com(robot, mass_target, q, tol=_IK_TOLERANCE * tolerance,
+                           max_iterations=_IK_STEPS, kinematics=kin)
+        q, kin = ik.q, ik.kinematics
+        zmp = zmp_vehicle_frame(robot.masses, kin.particles,
+                                motion.position, motion.yaw, dt)
+        error = target - zmp
+        residual = float(np.linalg.norm(error, axis=1).max())
+        history.append(residual)
+        if best is None or residual < best[0]:
+            best = (residual, q, zmp, mass_target, ik)
+        if residual <= tolerance:
+            stop = "tolerance"
+            break
+        growth = growth + 1 if len(history) > 1 and residual > history[-2] else 0
+        if growth >= _GROWTH_PATIENCE or residual > _DIVERGENCE_FACTOR * history[0]:
+            stop = "diverging"
+            break
+        reference = reference + error
+    assert best is not None
+    _, q_best, zmp_best, mass_best, ik_best = best
+    return Compensation(q=q_best, zmp=zmp_best, mass_target=mass_best, ik=ik_best,
+                        history=np.array(history), converged=stop == "tolerance",
+                        stop_reason=stop)

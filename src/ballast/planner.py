@@ -1,0 +1,127 @@
+"""The planner: the one place that knows the order of the paper's steps (Fig. 2).
+
+1. un-corrected ZMP with the arm frozen (eqs. 1–3, :mod:`ballast.zmp`);
+2. corrected ZMP by the potential field (eq. 4, :mod:`ballast.potential`);
+3. compensatory arm motion by the iterative FFT method (eqs. 5–13,
+   :mod:`ballast.compensation`);
+4. feasibility: every span where the plan falls short, with its reason.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .compensation import Compensation, compensate
+from .motion import VehicleMotion, s_curve, vehicle_motion
+from .potential import Correction, correct_zmp
+from .regions import StabilityRegions
+from .result import Plan, Span, spans_of
+from .robot import Robot
+from .scenario import Scenario
+from .zmp import zmp_vehicle_frame
+
+__all__ = ["build_motion", "build_regions", "plan"]
+
+_IK_TOLERANCE = 1e-6  # [m] a moving-mass target missed by more is unreachable
+
+
+def build_motion(scenario: Scenario) -> VehicleMotion:
+    """The vehicle's sampled motion, with the rest padding."""
+    m = scenario.motion
+    distance = math.dist(m.start, m.goal)
+    profile = s_curve(distance, m.max_speed, m.max_accel, m.decel, m.max_jerk)
+    yaw = None if m.yaw is None else math.radians(m.yaw)
+    return vehicle_motion(m.start, m.goal, profile, scenario.solver.dt, scenario.solver.rest, yaw)
+
+
+def build_regions(scenario: Scenario, robot: Robot) -> StabilityRegions:
+    """Stable, valid and prohibitive regions and the goal state (SPEC §4)."""
+    s = scenario.stability
+    room = robot.safety_room(s.safety_room, s.disturbance_accel)
+    return StabilityRegions.build(scenario.vehicle.support, room, s.prohibitive_margin, s.goal)
+
+
+def _feasibility(t: np.ndarray, regions: StabilityRegions, correction: Correction,
+                 comp: Compensation, zmp: np.ndarray, tolerance: float) -> tuple[Span, ...]:
+    spans: list[Span] = []
+
+    def add(reason: str, mask: np.ndarray, detail: str) -> None:
+        spans.extend(Span(reason, a, b, detail) for a, b in spans_of(mask, t))
+
+    add("prohibitive", correction.prohibitive,
+        "un-corrected ZMP at or beyond the prohibitive boundary: cannot be recovered")
+    add("correction", ~correction.converged,
+        "the potential field did not bring the ZMP into the valid region")
+    limit = comp.ik.at_limit & (comp.ik.error > _IK_TOLERANCE)
+    add("joint_limit", limit, "the arm needs a posture beyond its joint limits")
+    add("unreachable", (comp.ik.error > _IK_TOLERANCE) & ~limit,
+        "the arm cannot put its mass where the compensation needs it")
+    err = np.linalg.norm(zmp - correction.target, axis=1)
+    if not comp.converged:
+        add("not_converged", err > tolerance,
+            f"nonlinear loop stopped ({comp.stop_reason}) with |ZMP error| above "
+            f"{tolerance:g} m")
+    add("outside_valid", ~regions.valid.contains(zmp, tol=tolerance),
+        "achieved ZMP outside the valid stable region")
+    return tuple(spans)
+
+
+def plan(scenario: Scenario) -> Plan:
+    """Plan the arm motion that keeps the robot stable while the vehicle drives.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        From :func:`ballast.load_scenario`.
+
+    Returns
+    -------
+    Plan
+        Always a plan; where it falls short, ``plan.spans`` says when and why.
+    """
+    started = time.perf_counter()
+    robot = Robot.from_scenario(scenario)
+    regions = build_regions(scenario, robot)
+    motion = build_motion(scenario)
+    n = len(motion.t)
+
+    frozen = robot.forward(robot.q0[None, :])
+    particles_frozen = np.broadcast_to(frozen.particles, (n, *frozen.particles.shape[1:]))
+    zmp_free = zmp_vehicle_frame(robot.masses, particles_frozen, motion.position, motion.yaw,
+                                 motion.dt)
+    correction = correct_zmp(zmp_free, regions, scenario.stability.step)
+    comp = compensate(robot, motion, correction.target, tolerance=scenario.solver.tolerance,
+                      max_iterations=scenario.solver.max_iterations)
+    endpoint = comp.ik.kinematics.endpoint
+    spans = _feasibility(motion.t, regions, correction, comp, comp.zmp,
+                         scenario.solver.tolerance)
+    return Plan(
+        scenario_name=scenario.name,
+        t=motion.t,
+        position=motion.position,
+        yaw=motion.yaw,
+        speed=motion.speed,
+        path_accel=motion.path_accel,
+        joint_names=robot.joint_names,
+        q=comp.q,
+        endpoint=endpoint,
+        endpoint_free=frozen.endpoint[0],
+        zmp_free=zmp_free,
+        zmp_target=correction.target,
+        zmp=comp.zmp,
+        degree_free=regions.degree(zmp_free),
+        degree=regions.degree(comp.zmp),
+        regions=regions,
+        moved_path=correction.path,
+        moved_path_time=float(motion.t[correction.path_index]) if correction.path_index >= 0
+        else float("nan"),
+        history=comp.history,
+        converged=comp.converged,
+        stop_reason=comp.stop_reason,
+        tolerance=scenario.solver.tolerance,
+        spans=spans,
+        seconds=time.perf_counter() - started,
+    )

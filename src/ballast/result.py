@@ -1,0 +1,190 @@
+"""The result of planning: :class:`Plan`, a frozen record of arrays (compute → result → plot)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .regions import StabilityRegions
+
+__all__ = ["Plan", "Span", "spans_of"]
+
+
+@dataclass(frozen=True)
+class Span:
+    """A time span over which the plan fails a requirement.
+
+    Attributes
+    ----------
+    reason : str
+        ``"prohibitive"``, ``"unreachable"``, ``"joint_limit"``, ``"not_converged"``,
+        ``"outside_valid"`` or ``"correction"``.
+    t_start, t_end : float
+        [s]
+    detail : str
+        A sentence for a human.
+    """
+
+    reason: str
+    t_start: float
+    t_end: float
+    detail: str
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"reason": self.reason, "t_start": self.t_start, "t_end": self.t_end,
+                "detail": self.detail}
+
+
+def spans_of(mask: np.ndarray, t: np.ndarray) -> list[tuple[float, float]]:
+    """Contiguous runs of True in ``mask`` (N,) as ``(t_start, t_end)`` pairs [s]."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(np.diff(m.astype(np.int8)))
+    return [(float(t[a]), float(t[b - 1])) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A planned motion: every quantity of SPEC §7, the regions and the convergence history.
+
+    All arrays have time as their first axis, N samples at step ``dt``.
+
+    Attributes
+    ----------
+    scenario_name : str
+    t : (N,) array
+        [s]
+    position : (N, 2) array
+        Vehicle origin in the world [m].
+    yaw : (N,) array
+        Vehicle heading [rad].
+    speed, path_accel : (N,) arrays
+        Along-path speed [m/s] and acceleration [m/s²] of the vehicle.
+    joint_names : tuple of str
+    q : (N, n) array
+        Joint angles [rad].
+    endpoint : (N, 3) array
+        Arm endpoint in O' [m].
+    endpoint_free : (3,) array
+        The frozen arm's endpoint in O' [m].
+    zmp_free, zmp_target, zmp : (N, 2) arrays
+        Un-corrected (arm frozen), corrected (potential method) and achieved
+        (nonlinear model of the compensated motion) ZMP in O' [m].
+    degree_free, degree : (N,) arrays
+        Stability degrees of ``zmp_free`` and ``zmp``.
+    regions : StabilityRegions
+    moved_path : (K, 2) array
+        One sample's ZMP moved path S → G by eq. 4 [m].
+    moved_path_time : float
+        The time of that sample [s].
+    history : (K,) array
+        max |zmp − zmp_target| per iteration of the nonlinear loop [m].
+    converged : bool
+    stop_reason : str
+    tolerance : float
+        [m]
+    spans : tuple of Span
+        Where the plan fails; empty when feasible.
+    seconds : float
+        Planning wall time [s].
+    """
+
+    scenario_name: str
+    t: np.ndarray
+    position: np.ndarray
+    yaw: np.ndarray
+    speed: np.ndarray
+    path_accel: np.ndarray
+    joint_names: tuple[str, ...]
+    q: np.ndarray
+    endpoint: np.ndarray
+    endpoint_free: np.ndarray
+    zmp_free: np.ndarray
+    zmp_target: np.ndarray
+    zmp: np.ndarray
+    degree_free: np.ndarray
+    degree: np.ndarray
+    regions: StabilityRegions
+    moved_path: np.ndarray
+    moved_path_time: float
+    history: np.ndarray
+    converged: bool
+    stop_reason: str
+    tolerance: float
+    spans: tuple[Span, ...] = field(default_factory=tuple)
+    seconds: float = 0.0
+
+    # -- derived -------------------------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        return float(self.t[1] - self.t[0])
+
+    @property
+    def samples(self) -> int:
+        return len(self.t)
+
+    @property
+    def residual(self) -> float:
+        """max |zmp − zmp_target| [m]."""
+        return float(np.linalg.norm(self.zmp - self.zmp_target, axis=1).max())
+
+    @property
+    def feasible(self) -> bool:
+        return not self.spans
+
+    @property
+    def iterations(self) -> int:
+        return len(self.history)
+
+    def summary(self) -> dict[str, Any]:
+        """The summary.json record (SPEC §7), JSON-ready."""
+        free_peak = int(np.argmax(np.abs(self.zmp_free[:, 0])))
+        return {
+            "scenario": self.scenario_name,
+            "samples": self.samples,
+            "dt": self.dt,
+            "converged": bool(self.converged),
+            "iterations": self.iterations,
+            "residual": self.residual,
+            "feasible": self.feasible,
+            "min_degree_free": float(self.degree_free.min()),
+            "min_degree": float(self.degree.min()),
+            "seconds": float(self.seconds),
+            "tolerance": self.tolerance,
+            "stop_reason": self.stop_reason,
+            "zmp_free_peak_x": float(self.zmp_free[free_peak, 0]),
+            "zmp_free_peak_time": float(self.t[free_peak]),
+            "zmp_free_max_abs_y": float(np.abs(self.zmp_free[:, 1]).max()),
+            "zmp_max_abs_x": float(np.abs(self.zmp[:, 0]).max()),
+            "zmp_max_abs_y": float(np.abs(self.zmp[:, 1]).max()),
+            "safety_room": self.regions.safety_room,
+            "prohibitive_margin": self.regions.prohibitive_margin,
+            "duration": float(self.t[-1]),
+            "history": [float(h) for h in self.history],
+            "spans": [s.as_dict() for s in self.spans],
+        }
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """plan.csv's columns in SPEC §7 order: name → (N,) array, SI units."""
+        cols = {"t": self.t, "x": self.position[:, 0], "y": self.position[:, 1], "yaw": self.yaw}
+        for i, name in enumerate(self.joint_names):
+            cols[f"q_{name}"] = self.q[:, i]
+        cols |= {
+            "ee_x": self.endpoint[:, 0], "ee_y": self.endpoint[:, 1], "ee_z": self.endpoint[:, 2],
+            "zmp_free_x": self.zmp_free[:, 0], "zmp_free_y": self.zmp_free[:, 1],
+            "zmp_target_x": self.zmp_target[:, 0], "zmp_target_y": self.zmp_target[:, 1],
+            "zmp_x": self.zmp[:, 0], "zmp_y": self.zmp[:, 1],
+            "degree_free": self.degree_free, "degree": self.degree,
+        }
+        return cols
+
+    def write(self, directory: str | Path, *, figures: bool = True) -> Path:
+        """Write plan.csv, summary.json and figures/ (SPEC §7) atomically.
+
+        Returns the directory.
+        """
+        from .io import write_plan
+
+        return write_plan(self, Path(directory), figures=figures)

@@ -1,0 +1,310 @@
+"""Scenario files (SPEC §6): a TOML file becomes a validated, immutable :class:`Scenario`.
+
+This is the boundary of the library: everything past it trusts its input.
+Every error is a :class:`~ballast.exceptions.ScenarioError` whose message is a
+single line naming the source, the field and what is allowed. Unknown keys are
+errors, so a misspelt key is never ignored.
+
+Units are those of the file: SI everywhere except angles, which a scenario gives
+in degrees (``limits``, ``initial``, ``motion.yaw``). The numerical core works in
+radians; :mod:`ballast.robot` converts.
+
+Sections ``[vehicle]``, ``[arm]`` and ``[motion]`` are required. ``[payload]``
+(default: no payload), ``[stability]`` (default: the paper's values) and
+``[solver]`` (default: the SPEC §6 values) may be left out.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError, model_validator
+
+from .exceptions import ScenarioError
+
+__all__ = [
+    "Scenario",
+    "builtin_scenarios",
+    "load_scenario",
+    "scenario_from_dict",
+]
+
+# A finite real number; ints are accepted (TOML writes ``0`` for ``0.0``), strings are not.
+Real = Annotated[float, Strict(), Field(allow_inf_nan=False)]
+Positive = Annotated[float, Strict(), Field(gt=0.0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Strict(), Field(ge=0.0, allow_inf_nan=False)]
+Vec2 = tuple[Real, Real]
+Vec3 = tuple[Real, Real, Real]
+
+_LENGTH_EPS = 1e-9  # [m] shorter vectors count as degenerate
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class VehicleSpec(_Section):
+    """``[vehicle]``: the vehicle particle and its wheel contacts."""
+
+    mass: Positive  # [kg]
+    com: Vec3  # [m] in O'
+    support: tuple[Vec2, ...]  # [m] wheel contacts in O'
+
+    @model_validator(mode="after")
+    def _support_is_a_polygon(self) -> VehicleSpec:
+        pts = np.asarray(self.support, dtype=float)
+        if len(pts) < 3:
+            raise ValueError(f"support: needs at least 3 wheel contacts [x, y], got {len(pts)}")
+        centred = pts - pts.mean(axis=0)
+        # Twice the largest triangle area is a scale-aware collinearity test.
+        if np.linalg.matrix_rank(centred, tol=1e-9) < 2:
+            raise ValueError("support: the wheel contacts are collinear; they must span an area")
+        if self.com[2] < 0.0:
+            raise ValueError(f"com: height must be >= 0 m (on or above the ground), got {self.com[2]}")
+        return self
+
+
+class JointSpec(_Section):
+    """``[[arm.joints]]``: one revolute joint and the link it carries."""
+
+    name: Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")]
+    axis: Vec3  # in the parent frame at zero angles
+    link: Vec3  # [m] this joint to the next one
+    mass: Positive  # [kg]
+    com: Vec3  # [m] link particle, in the link frame
+    limits: Vec2  # [deg]
+    initial: Real = 0.0  # [deg]
+
+    @model_validator(mode="after")
+    def _geometry_and_limits(self) -> JointSpec:
+        if math.hypot(*self.axis) < _LENGTH_EPS:
+            raise ValueError("axis: must be a non-zero vector")
+        if math.hypot(*self.link) < _LENGTH_EPS:
+            raise ValueError("link: must be a non-zero vector (joint to next joint or endpoint) [m]")
+        lo, hi = self.limits
+        if not lo < hi:
+            raise ValueError(f"limits: need lower < upper [deg], got [{lo}, {hi}]")
+        if not lo <= self.initial <= hi:
+            raise ValueError(f"initial: {self.initial} deg is outside limits [{lo}, {hi}] deg")
+        return self
+
+
+class ArmSpec(_Section):
+    """``[arm]``: a serial chain of revolute joints mounted at ``base``."""
+
+    base: Vec3  # [m] in O'
+    joints: Annotated[tuple[JointSpec, ...], Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _unique_names(self) -> ArmSpec:
+        names = [j.name for j in self.joints]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ValueError(f"joints: names must be unique, repeated: {', '.join(dup)}")
+        return self
+
+
+class PayloadSpec(_Section):
+    """``[payload]``: a particle at the arm's endpoint (mass 0 means none)."""
+
+    mass: NonNegative = 0.0  # [kg]
+
+
+class MotionSpec(_Section):
+    """``[motion]``: the vehicle's given motion."""
+
+    kind: Literal["s-curve"]
+    start: Vec2  # [m] world
+    goal: Vec2  # [m] world
+    max_speed: Positive  # [m/s]
+    max_accel: Positive  # [m/s²]
+    max_jerk: Positive  # [m/s³]
+    max_decel: Positive | None = None  # [m/s²], default max_accel
+    yaw: Real | None = None  # [deg] fixed heading; default along start → goal
+
+    @model_validator(mode="after")
+    def _goal_differs(self) -> MotionSpec:
+        if math.dist(self.start, self.goal) < 1e-6:
+            raise ValueError("goal: must differ from start (a point-to-point motion needs a distance)")
+        return self
+
+    @property
+    def decel(self) -> float:
+        """Braking limit [m/s²]."""
+        return self.max_accel if self.max_decel is None else self.max_decel
+
+
+class StabilitySpec(_Section):
+    """``[stability]``: valid region, prohibitive boundary and the potential step."""
+
+    safety_room: Positive | None = None  # [m]
+    disturbance_accel: Positive | None = None  # [m/s²]
+    prohibitive_margin: Positive = 0.1  # [m]
+    step: Positive = 0.005  # ΔS [m]
+    goal: Vec2 | None = None  # [m] in O'; default: centroid of the stable region
+
+    @model_validator(mode="after")
+    def _one_safety_source(self) -> StabilitySpec:
+        if self.safety_room is not None and self.disturbance_accel is not None:
+            raise ValueError("give either safety_room [m] or disturbance_accel [m/s²], not both")
+        return self
+
+
+class SolverSpec(_Section):
+    """``[solver]``: sampling and the nonlinear loop."""
+
+    dt: Positive = 0.001  # [s]
+    rest: NonNegative = 1.0  # [s] padded before and after the motion
+    tolerance: Positive = 1e-4  # [m] on |ZMP − corrected ZMP|
+    max_iterations: Annotated[int, Strict(), Field(ge=1, le=10_000)] = 50
+
+
+class Scenario(_Section):
+    """A validated, immutable scenario (SPEC §6)."""
+
+    name: Annotated[str, Field(min_length=1)]
+    vehicle: VehicleSpec
+    arm: ArmSpec
+    payload: PayloadSpec = PayloadSpec()
+    motion: MotionSpec
+    stability: StabilitySpec = StabilitySpec()
+    solver: SolverSpec = SolverSpec()
+
+    @model_validator(mode="after")
+    def _physically_possible(self) -> Scenario:
+        # Imported here: robot and regions are the numerical core, built on a valid scenario.
+        from .regions import ConvexRegion
+        from .robot import Robot
+
+        robot = Robot.from_scenario(self)
+        stable = ConvexRegion.from_points(self.vehicle.support)
+        com = robot.com(robot.q0[None, :])[0]
+        if stable.signed_distance(com[None, :2])[0] <= 0.0:
+            raise ValueError(
+                f"vehicle: the robot's centre of mass at rest ({com[0]:.3f}, {com[1]:.3f}) m "
+                "is not inside the support polygon"
+            )
+        room = robot.safety_room(self.stability.safety_room, self.stability.disturbance_accel)
+        if room >= stable.inradius:
+            raise ValueError(
+                f"stability: safety room {room:.4f} m leaves no valid region "
+                f"(must be < {stable.inradius:.4f} m, the support polygon's inradius)"
+            )
+        valid = stable.offset(-room)
+        if valid.signed_distance(com[None, :2])[0] < 0.0:
+            raise ValueError(
+                f"arm: the ZMP at rest ({com[0]:.3f}, {com[1]:.3f}) m is outside the valid "
+                "stable region; choose an initial posture closer to the support's centre"
+            )
+        if self.stability.goal is not None:
+            if valid.signed_distance(np.asarray([self.stability.goal]))[0] < 0.0:
+                raise ValueError("stability.goal: must lie inside the valid stable region")
+        return self
+
+
+def _format_loc(loc: tuple[Any, ...]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif not out:
+            out = str(part)
+        elif str(part).startswith(("function-", "tagged-union")):
+            continue
+        else:
+            out += f".{part}"
+    return out or "(top level)"
+
+
+def _format_error(source: str, err: ValidationError) -> str:
+    errors = err.errors(include_url=False)
+    first = errors[0]
+    loc = _format_loc(tuple(first["loc"]))
+    msg = first["msg"].removeprefix("Value error, ")
+    if first["type"] == "extra_forbidden":
+        msg = "unknown key (check the spelling against SPEC §6)"
+    elif first["type"] == "missing":
+        msg = "required field is missing"
+    elif "input" in first and first["type"] not in {"value_error", "assertion_error"}:
+        shown = repr(first["input"])
+        msg = f"{msg} (got {shown if len(shown) < 60 else shown[:57] + '...'})"
+    more = f" (+{len(errors) - 1} more)" if len(errors) > 1 else ""
+    return f"{source}: {loc}: {msg}{more}"
+
+
+def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
+    """Validate a scenario given as a nested mapping (the parsed TOML).
+
+    Parameters
+    ----------
+    data : dict
+        The scenario's keys, exactly as in the TOML file.
+    source : str
+        Where it came from, used in error messages.
+
+    Raises
+    ------
+    ScenarioError
+        One line naming ``source``, the field and what is allowed.
+    """
+    if "name" not in data:
+        data = {**data, "name": Path(source).stem or "scenario"}
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as err:
+        raise ScenarioError(_format_error(source, err)) from None
+
+
+def builtin_scenarios() -> dict[str, str]:
+    """The built-in scenarios: ``{name: one-line description}``."""
+    out = {}
+    for entry in sorted(resources.files("ballast.scenarios").iterdir(), key=lambda p: p.name):
+        if entry.name.endswith(".toml"):
+            first = entry.read_text(encoding="utf-8").splitlines()[0]
+            out[entry.name.removesuffix(".toml")] = first.lstrip("# ").strip()
+    return out
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a built-in scenario by name, or a scenario file by path.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A built-in name (see :func:`builtin_scenarios`) or a path to a TOML file.
+
+    Returns
+    -------
+    Scenario
+        Validated and immutable.
+
+    Raises
+    ------
+    ScenarioError
+        If the file does not exist, is not valid TOML, or fails validation.
+    """
+    text: str
+    key = str(name_or_path)
+    builtin = resources.files("ballast.scenarios").joinpath(f"{key}.toml")
+    path = Path(name_or_path)
+    if not key.endswith(".toml") and "/" not in key and builtin.is_file():
+        source, text = f"{key} (built-in)", builtin.read_text(encoding="utf-8")
+    elif path.is_file():
+        source = str(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ScenarioError(f"{source}: cannot read the file ({exc})") from None
+    else:
+        names = ", ".join(builtin_scenarios())
+        raise ScenarioError(f"{key}: no such scenario file, and not a built-in ({names})")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: invalid TOML: {exc}") from None
+    return scenario_from_dict(data, source)
