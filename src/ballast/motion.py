@@ -182,7 +182,10 @@ def vehicle_motion(start, goal, profile: JerkProfile, dt: float, rest: float,
     n = int(math.ceil(total / dt - 1e-9)) + 1
     t = np.arange(n) * dt
     s, sd, sdd, sddd = profile.evaluate(t - rest)
-    s = s * (length / s[-1]) if s[-1] > 0 else s  # remove round-off: end exactly at goal
+    # Exactly at rest before and after, exactly at the goal (no round-off drift).
+    moving = (t > rest) & (t < rest + profile.duration)
+    s = np.where(t >= rest + profile.duration, length, np.where(moving, s, 0.0 * s))
+    sd, sdd, sddd = (np.where(moving, v, 0.0) for v in (sd, sdd, sddd))
     heading = math.atan2(u[1], u[0]) if yaw is None else float(yaw)
     zeros = np.zeros(n)
     return VehicleMotion(
@@ -195,7 +198,7 @@ def vehicle_motion(start, goal, profile: JerkProfile, dt: float, rest: float,
         yaw_accel=zeros.copy(),
         speed=sd,
         path_accel=sdd,
-        jerk=np.where((t >= rest) & (t <= rest + profile.duration), sddd, 0.0),
+        jerk=sddd,
         motion_start=rest,
         motion_end=rest + profile.duration,
     )

@@ -33,6 +33,7 @@ from .regions import StabilityRegions
 __all__ = ["Correction", "correct_zmp", "potential_gradient"]
 
 K_ATTRACT = 1.0  # k_a [1]
+_ON_BOUNDARY = 1e-12  # [m] a sample this close to the valid region counts as inside
 _MAX_STEP_FACTOR = 4.0  # steps allowed, in units of (prohibitive diameter / ΔS)
 
 
@@ -88,6 +89,27 @@ class Correction:
     path: np.ndarray
 
 
+def _stop_at_boundary(p: np.ndarray, p_next: np.ndarray,
+                      regions: StabilityRegions) -> tuple[np.ndarray, np.ndarray]:
+    """Shorten the steps that enter the valid region so that they end on its boundary.
+
+    Without this, the corrected ZMP of neighbouring samples would differ by up to ΔS
+    (a saw-tooth), which the arm could only follow with needless jerks. With it the
+    corrected trajectory is continuous.
+
+    Returns the new points (N, 2) and which of them are now inside (N,) bool.
+    """
+    d0 = regions.valid.edge_distances(p)  # (N, E), negative where violated
+    d1 = regions.valid.edge_distances(p_next)
+    entered = d1.min(axis=1) >= -_ON_BOUNDARY
+    # fraction of the step at which each violated half-plane becomes satisfied
+    with np.errstate(divide="ignore", invalid="ignore"):
+        frac = np.where(d0 < 0.0, d0 / (d0 - d1), 0.0)
+    lam = np.clip(frac.max(axis=1), 0.0, 1.0)[:, None]
+    out = np.where(entered[:, None], p + lam * (p_next - p), p_next)
+    return out, entered
+
+
 def correct_zmp(zmp: np.ndarray, regions: StabilityRegions, step: float) -> Correction:
     """Apply eq. 4 to every sample outside the valid region, all samples at once.
 
@@ -100,7 +122,7 @@ def correct_zmp(zmp: np.ndarray, regions: StabilityRegions, step: float) -> Corr
         ΔS [m].
     """
     p = np.array(zmp, dtype=float)
-    moved = ~regions.valid.contains(p)
+    moved = ~regions.valid.contains(p, tol=_ON_BOUNDARY)
     prohibitive = regions.prohibitive.edge_distances(p).min(axis=1) <= 0.0
     degree = regions.degree(p)
     path_index = int(np.argmin(np.where(moved, degree, np.inf))) if moved.any() else -1
@@ -123,12 +145,13 @@ def correct_zmp(zmp: np.ndarray, regions: StabilityRegions, step: float) -> Corr
         outside_prohibitive = regions.prohibitive.edge_distances(q).min(axis=1) <= 0.0
         g = potential_gradient(q, regions)
         g = np.where(outside_prohibitive[:, None], outward[idx], g)
-        q = q - step * g / np.linalg.norm(g, axis=1, keepdims=True)
-        p[idx] = q
+        q_next = q - step * g / np.linalg.norm(g, axis=1, keepdims=True)
+        q_next, entered = _stop_at_boundary(q, q_next, regions)
+        p[idx] = q_next
         steps[idx] += 1
         if path_index >= 0 and active[path_index]:
             path.append(p[path_index].copy())
-        active[idx] = ~regions.valid.contains(q)
+        active[idx] = ~entered
     return Correction(
         target=p,
         moved=moved,

@@ -162,6 +162,10 @@ class Plan:
             "safety_room": self.regions.safety_room,
             "prohibitive_margin": self.regions.prohibitive_margin,
             "duration": float(self.t[-1]),
+            # The solution is non-causal and periodic: with finite rest the arm is not
+            # exactly at its initial posture at the first and last sample.
+            "start_offset": float(np.linalg.norm(self.endpoint[0] - self.endpoint_free)),
+            "end_offset": float(np.linalg.norm(self.endpoint[-1] - self.endpoint_free)),
             "history": [float(h) for h in self.history],
             "spans": [s.as_dict() for s in self.spans],
         }

@@ -1,0 +1,131 @@
+"""The ``ballast`` command line: a thin layer over the library.
+
+Exit status: 0 success; 2 bad input (scenario, options, output path); 3 the plan
+was written but is infeasible (its spans are listed); 1 an unexpected error.
+Errors are one line on stderr; ``--debug`` shows the traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from .exceptions import BallastError, MissingExtraError, OutputError, ScenarioError
+
+__all__ = ["app", "main", "run"]
+
+EXIT_BAD_INPUT = 2
+EXIT_INFEASIBLE = 3
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Plan a mobile manipulator's arm motion so that it does not tip over.")
+console = Console()
+err_console = Console(stderr=True)
+
+ScenarioArg = Annotated[str, typer.Argument(
+    help="Built-in scenario name (see `ballast scenarios`) or path to a TOML file.")]
+OutOpt = Annotated[Path | None, typer.Option("--out", "-o",
+                   help="Output directory [default: runs/<scenario name>].")]
+DebugOpt = Annotated[bool, typer.Option("--debug", help="Show tracebacks.")]
+
+
+def _fail(exc: BaseException, debug: bool) -> None:
+    if debug:
+        raise exc
+    code = EXIT_BAD_INPUT if isinstance(exc, ScenarioError | OutputError | MissingExtraError) \
+        else 1
+    err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+    raise typer.Exit(code)
+
+
+def _summary_table(summary: dict, out: Path) -> Table:
+    table = Table(title=f"ballast plan: {summary['scenario']}", show_header=False)
+    table.add_column(style="bold")
+    table.add_column()
+    ok = "[green]yes[/]" if summary["feasible"] else "[red]NO[/]"
+    rows = [
+        ("samples", f"{summary['samples']} at dt = {summary['dt'] * 1e3:g} ms"),
+        ("un-corrected ZMP peak x̄", f"{summary['zmp_free_peak_x']:+.4f} m "
+                                     f"at t = {summary['zmp_free_peak_time']:.3f} s"),
+        ("min stability degree", f"{summary['min_degree_free']:+.3f} frozen → "
+                                 f"{summary['min_degree']:+.3f} compensated"),
+        ("achieved |x̄|, |ȳ| max", f"{summary['zmp_max_abs_x']:.4f} m, "
+                                   f"{summary['zmp_max_abs_y']:.4f} m"),
+        ("nonlinear loop", f"{summary['iterations']} iterations, residual "
+                           f"{summary['residual']:.2e} m (tolerance {summary['tolerance']:g} m)"),
+        ("feasible", ok),
+        ("planning time", f"{summary['seconds'] * 1e3:.1f} ms"),
+        ("written to", str(out)),
+    ]
+    for k, v in rows:
+        table.add_row(k, v)
+    return table
+
+
+def _spans_table(spans: list[dict]) -> Table:
+    table = Table(title="where the plan falls short")
+    for col in ("reason", "from [s]", "to [s]", "detail"):
+        table.add_column(col)
+    for s in spans:
+        table.add_row(s["reason"], f"{s['t_start']:.3f}", f"{s['t_end']:.3f}", s["detail"])
+    return table
+
+
+@app.command("plan")
+def plan_command(scenario: ScenarioArg = "paper", out: OutOpt = None,
+                 figures: Annotated[bool, typer.Option(help="Write the figures.")] = True,
+                 debug: DebugOpt = False) -> None:
+    """Plan a scenario and write plan.csv, summary.json and figures/."""
+    from . import load_scenario, plan
+
+    try:
+        sc = load_scenario(scenario)
+        out_dir = out if out is not None else Path("runs") / sc.name
+        if out_dir.exists() and not out_dir.is_dir():
+            raise OutputError(f"--out {out_dir}: is a file; give a directory path")
+        result = plan(sc)
+        result.write(out_dir, figures=figures)
+    except (BallastError, OSError) as exc:
+        _fail(exc, debug)
+    summary = result.summary()
+    console.print(_summary_table(summary, out_dir))
+    if not result.feasible:
+        console.print(_spans_table(summary["spans"]))
+        raise typer.Exit(EXIT_INFEASIBLE)
+
+
+@app.command("scenarios")
+def scenarios_command() -> None:
+    """List the built-in scenarios, one line each."""
+    from .scenario import builtin_scenarios
+
+    for name, description in builtin_scenarios().items():
+        console.print(f"[bold]{name:<16}[/] {description}", highlight=False, soft_wrap=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI with ``argv`` (default: the process arguments); returns the exit status."""
+    try:
+        app(args=argv, prog_name="ballast", standalone_mode=False)
+    except typer.Exit as exc:
+        return int(exc.exit_code)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    except Exception as exc:  # click usage errors arrive here in non-standalone mode
+        import click
+
+        if isinstance(exc, click.ClickException):
+            exc.show()
+            return EXIT_BAD_INPUT
+        raise
+    return 0
+
+
+def run() -> None:
+    """Console-script entry point."""
+    sys.exit(main())

@@ -1,0 +1,98 @@
+"""Plan output files (SPEC §7), written atomically.
+
+``DIR/plan.csv``, ``DIR/summary.json`` and ``DIR/figures/`` are first written to a
+temporary sibling directory that is renamed into place only when complete, so
+an interrupted or failed run never leaves a half-written plan that looks whole,
+and a re-run replaces the old plan cleanly.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .exceptions import NumericalError, OutputError
+
+if TYPE_CHECKING:
+    from .result import Plan
+
+__all__ = ["read_plan_csv", "write_plan"]
+
+_CSV_FORMAT = "%.15g"  # enough digits that finite differences of the columns stay exact
+
+
+def _json_ready(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_ready(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_json_ready(v) for v in value]
+    return value
+
+
+def write_plan(plan: Plan, directory: Path, *, figures: bool = True,
+               extra_summary: dict | None = None) -> Path:
+    """Write ``plan.csv``, ``summary.json`` and (optionally) ``figures/`` into ``directory``.
+
+    Raises
+    ------
+    OutputError
+        If ``directory`` is an existing file or cannot be created.
+    NumericalError
+        If a column holds NaN or inf (nothing is written then).
+    """
+    directory = Path(directory)
+    if directory.exists() and not directory.is_dir():
+        raise OutputError(f"--out {directory}: is a file; give a directory path")
+    columns = plan.columns()
+    table = np.column_stack(list(columns.values()))
+    if not np.all(np.isfinite(table)):
+        bad = [k for k, v in columns.items() if not np.all(np.isfinite(v))]
+        raise NumericalError(f"plan has non-finite values in columns {', '.join(bad)}; not written")
+    try:
+        directory.parent.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", dir=directory.parent))
+    except OSError as exc:
+        raise OutputError(f"--out {directory}: cannot create ({exc.strerror})") from None
+    try:
+        np.savetxt(staging / "plan.csv", table, delimiter=",", fmt=_CSV_FORMAT,
+                   header=",".join(columns), comments="")
+        summary = plan.summary() | (extra_summary or {})
+        (staging / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2) + "\n")
+        if figures:
+            from .plots import save_figures
+
+            save_figures(plan, staging / "figures")
+        _replace_directory(staging, directory)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return directory
+
+
+def _replace_directory(staging: Path, directory: Path) -> None:
+    """Rename ``staging`` to ``directory``, replacing an old one."""
+    if directory.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{directory.name}.old.", dir=directory.parent))
+        old.rmdir()
+        directory.rename(old)
+        staging.rename(directory)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        staging.rename(directory)
+
+
+def read_plan_csv(path: str | Path) -> dict[str, np.ndarray]:
+    """Read a plan.csv back: column name → (N,) array."""
+    path = Path(path)
+    with path.open() as fh:
+        names = fh.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {name: data[:, i] for i, name in enumerate(names)}

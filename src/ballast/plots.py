@@ -1,0 +1,138 @@
+"""Figures of a :class:`~ballast.result.Plan`, as in the paper (Figs. 4–7).
+
+Plots never recompute physics: they draw what the plan carries. They use
+:class:`matplotlib.figure.Figure` directly, so they work headless and do not
+touch the global pyplot state. Not imported by ``import ballast``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Polygon
+
+from .regions import ConvexRegion
+from .result import Plan
+
+__all__ = ["endpoint", "save_figures", "vehicle_motion", "zmp_path", "zmp_time"]
+
+_C_FREE = "#d62728"  # un-corrected
+_C_TARGET = "#1f77b4"  # corrected
+_C_ZMP = "#2ca02c"  # achieved
+_FIGSIZE = (7.0, 4.6)
+
+
+def _region_patch(region: ConvexRegion, **kw) -> Polygon:
+    return Polygon(region.vertices, closed=True, fill=False, **kw)
+
+
+def vehicle_motion(plan: Plan) -> Figure:
+    """Fig. 4: the vehicle's position along its path, speed and acceleration against time."""
+    fig = Figure(figsize=_FIGSIZE, layout="constrained")
+    axs = fig.subplots(3, 1, sharex=True)
+    step = np.linalg.norm(np.diff(plan.position, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(step)])
+    for ax, y, label in zip(axs, (s, plan.speed, plan.path_accel),
+                            ("position [m]", "speed [m/s]", "acceleration [m/s²]"), strict=True):
+        ax.plot(plan.t, y, color="k", lw=1.5)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axs[-1].set_xlabel("time [s]")
+    fig.suptitle(f"Vehicle motion ({plan.scenario_name})")
+    return fig
+
+
+def zmp_path(plan: Plan) -> Figure:
+    """Fig. 5: the ZMP in the X'–Y' plane with the regions and one S→G moved path."""
+    fig = Figure(figsize=(7.0, 5.6), layout="constrained")
+    ax = fig.subplots()
+    reg = plan.regions
+    ax.add_patch(_region_patch(reg.prohibitive, ls=":", lw=1.5, ec="0.3",
+                               label="prohibitive boundary"))
+    ax.add_patch(_region_patch(reg.stable, ls="-", lw=2.0, ec="k", label="stable region"))
+    ax.add_patch(_region_patch(reg.valid, ls="--", lw=1.5, ec="0.2", label="valid stable region"))
+    ax.plot(*plan.zmp_free.T, color=_C_FREE, lw=1.8, label="un-corrected ZMP")
+    ax.plot(*plan.zmp_target.T, color=_C_TARGET, lw=1.8, ls="--", label="corrected ZMP")
+    ax.plot(*plan.zmp.T, color=_C_ZMP, lw=1.0, alpha=0.8, label="achieved ZMP")
+    if len(plan.moved_path) > 1:
+        path = plan.moved_path
+        ax.plot(*path.T, "o-", color="#9467bd", ms=3, lw=1,
+                label=f"moved path S→G ({len(path) - 1} steps, t = {plan.moved_path_time:.3f} s)")
+        ax.annotate("S", path[0], xytext=(6, 6), textcoords="offset points", weight="bold")
+        ax.annotate("G", path[-1], xytext=(-12, -14), textcoords="offset points", weight="bold")
+    ax.plot(*reg.goal, "k+", ms=10, mew=1.5, label="goal state")
+    lo, hi = reg.prohibitive.vertices.min(axis=0), reg.prohibitive.vertices.max(axis=0)
+    pad = 0.05 * (hi - lo).max()
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x̄ [m] (X', forward)")
+    ax.set_ylabel("ȳ [m] (Y', left)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    ax.set_title(f"ZMP moved path by the potential method ({plan.scenario_name})")
+    return fig
+
+
+def zmp_time(plan: Plan) -> Figure:
+    """Fig. 6: ZMP x̄ and ȳ against time, un-corrected, corrected and achieved, with the valid band."""
+    fig = Figure(figsize=_FIGSIZE, layout="constrained")
+    axs = fig.subplots(2, 1, sharex=True)
+    reg = plan.regions
+    for k, (ax, name) in enumerate(zip(axs, ("x̄", "ȳ"), strict=True)):
+        vlo, vhi = reg.valid.vertices[:, k].min(), reg.valid.vertices[:, k].max()
+        slo, shi = reg.stable.vertices[:, k].min(), reg.stable.vertices[:, k].max()
+        ax.axhspan(vlo, vhi, color="0.9", label="valid stable region")
+        for v in (slo, shi):
+            ax.axhline(v, color="k", lw=1.0)
+        ax.plot(plan.t, plan.zmp_free[:, k], color=_C_FREE, lw=1.5, label="un-corrected")
+        ax.plot(plan.t, plan.zmp_target[:, k], color=_C_TARGET, lw=1.5, ls="--",
+                label="corrected")
+        ax.plot(plan.t, plan.zmp[:, k], color=_C_ZMP, lw=1.0, label="achieved")
+        ax.set_ylabel(f"{name} ZMP [m]")
+        ax.set_ylim(slo - 0.25 * (shi - slo), shi + 0.25 * (shi - slo))
+        ax.grid(alpha=0.3)
+    axs[0].plot([], [], color="k", lw=1.0, label="stable region edge")
+    axs[0].legend(fontsize=8, ncols=3, loc="lower left")
+    axs[-1].set_xlabel("time [s]")
+    fig.suptitle(f"ZMP trajectory in O' ({plan.scenario_name})")
+    return fig
+
+
+def endpoint(plan: Plan) -> Figure:
+    """Fig. 7: the arm endpoint's x̄, ȳ, z̄ in O' against time (frozen posture dashed)."""
+    fig = Figure(figsize=_FIGSIZE, layout="constrained")
+    ax = fig.subplots()
+    for k, (name, colour) in enumerate(zip("xyz", ("#1f77b4", "#ff7f0e", "#2ca02c"),
+                                           strict=True)):
+        ax.plot(plan.t, plan.endpoint[:, k], color=colour, lw=1.8, label=f"{name}̄ (compensated)")
+        ax.axhline(plan.endpoint_free[k], color=colour, lw=1.0, ls="--", alpha=0.7,
+                   label=f"{name}̄ (frozen)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("endpoint position in O' [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncols=3)
+    ax.set_title(f"Position of the manipulator's endpoint ({plan.scenario_name})")
+    return fig
+
+
+FIGURES = {
+    "vehicle_motion.png": vehicle_motion,
+    "zmp_path.png": zmp_path,
+    "zmp_time.png": zmp_time,
+    "endpoint.png": endpoint,
+}
+
+
+def save_figures(plan: Plan, directory: str | Path, dpi: int = 120) -> list[Path]:
+    """Write SPEC §7's four figures into ``directory``; returns their paths."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    out = []
+    for name, make in FIGURES.items():
+        path = directory / name
+        make(plan).savefig(path, dpi=dpi)
+        out.append(path)
+    return out

@@ -1,0 +1,30 @@
+"""Shared fixtures: the built-in plans are computed once per session."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+import ballast  # noqa: E402
+
+PAPER_TOML = ballast.scenario.resources.files("ballast.scenarios").joinpath(
+    "paper.toml").read_text(encoding="utf-8")
+
+
+@pytest.fixture(scope="session")
+def paper_plan():
+    return ballast.plan(ballast.load_scenario("paper"))
+
+
+@pytest.fixture(scope="session")
+def emergency_plan():
+    return ballast.plan(ballast.load_scenario("emergency-stop"))
+
+
+@pytest.fixture()
+def paper_toml() -> str:
+    """The text of the paper scenario, to edit into variants."""
+    return PAPER_TOML

@@ -1,0 +1,56 @@
+"""An independent re-computation of a plan's physics, for tests.
+
+It shares no code with ballast: kinematics from scipy's Rotation, accelerations
+from ``np.gradient`` twice, and eqs. 1–3 written out again. It reads only the
+scenario's TOML text and plan.csv's columns.
+"""
+
+from __future__ import annotations
+
+import tomllib
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+G = 9.80665  # [m/s²]
+
+
+def particles_vehicle(scenario: dict, q: np.ndarray):
+    """Masses (P,) and particle positions (N, P, 3) in O' for joint angles (N, n) [rad]."""
+    n = q.shape[0]
+    origin = np.tile(np.asarray(scenario["arm"]["base"], float), (n, 1))
+    rot = Rotation.identity(n)
+    masses = [scenario["vehicle"]["mass"]]
+    pts = [np.tile(np.asarray(scenario["vehicle"]["com"], float), (n, 1))]
+    for j, joint in enumerate(scenario["arm"]["joints"]):
+        axis = np.asarray(joint["axis"], float)
+        axis /= np.linalg.norm(axis)
+        rot = rot * Rotation.from_rotvec(q[:, j : j + 1] * axis)
+        pts.append(origin + rot.apply(np.asarray(joint["com"], float)))
+        masses.append(joint["mass"])
+        origin = origin + rot.apply(np.asarray(joint["link"], float))
+    pts.append(origin)
+    masses.append(scenario.get("payload", {}).get("mass", 0.0))
+    return np.asarray(masses, float), np.stack(pts, axis=1)
+
+
+def zmp_from_columns(scenario_toml: str, cols: dict[str, np.ndarray]):
+    """Endpoint (N, 3) and ZMP (N, 2) in O', recomputed from plan.csv columns."""
+    sc = tomllib.loads(scenario_toml)
+    names = [j["name"] for j in sc["arm"]["joints"]]
+    q = np.column_stack([cols[f"q_{n}"] for n in names])
+    masses, p_bar = particles_vehicle(sc, q)
+    yaw = cols["yaw"]
+    world_rot = Rotation.from_euler("z", yaw[:, None])
+    n, n_p = p_bar.shape[:2]
+    p = np.stack([world_rot.apply(p_bar[:, i]) for i in range(n_p)], axis=1)
+    p[..., 0] += cols["x"][:, None]
+    p[..., 1] += cols["y"][:, None]
+    t = cols["t"]
+    acc = np.gradient(np.gradient(p, t, axis=0), t, axis=0)
+    fz = masses * (acc[..., 2] + G)
+    zx = (fz * p[..., 0] - masses * acc[..., 0] * p[..., 2]).sum(1) / fz.sum(1)
+    zy = (fz * p[..., 1] - masses * acc[..., 1] * p[..., 2]).sum(1) / fz.sum(1)
+    d = np.column_stack([zx - cols["x"], zy - cols["y"], np.zeros(n)])
+    zmp_bar = world_rot.inv().apply(d)[:, :2]
+    return p_bar[:, -1], zmp_bar

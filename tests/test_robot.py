@@ -1,0 +1,63 @@
+"""Kinematics of the particle model against the paper and against finite differences."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import ballast
+from ballast.robot import Robot
+
+
+def test_paper_initial_endpoint_is_0_28_0_0_68():
+    robot = Robot.from_scenario(ballast.load_scenario("paper"))
+    end = robot.forward(robot.q0[None]).endpoint[0]
+    np.testing.assert_allclose(end, [0.4 * np.sin(np.pi / 4), 0.0, 0.4 + 0.4 * np.cos(np.pi / 4)],
+                               atol=1e-12)
+    assert end[0] == pytest.approx(0.28, abs=5e-3) and end[2] == pytest.approx(0.68, abs=5e-3)
+
+
+def test_negative_pitch_leans_backward_and_yaw_turns_left():
+    robot = Robot.from_scenario(ballast.load_scenario("paper"))
+    end = robot.forward(np.array([[0.0, -np.pi / 4], [np.pi / 2, np.pi / 4]])).endpoint
+    assert end[0, 0] < 0 and abs(end[0, 1]) < 1e-12
+    assert end[1, 1] > 0 and abs(end[1, 0]) < 1e-12
+
+
+@st.composite
+def random_robot(draw):
+    n = draw(st.integers(2, 4))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    axes = rng.normal(size=(n, 3))
+    return Robot(
+        vehicle_mass=50.0, vehicle_com=np.array([0.0, 0.0, 0.2]), base=rng.normal(size=3) * 0.1,
+        axes=axes / np.linalg.norm(axes, axis=1, keepdims=True),
+        links=rng.normal(size=(n, 3)) * 0.3, link_coms=rng.normal(size=(n, 3)) * 0.2,
+        link_masses=rng.uniform(1, 20, n), limits=np.tile([-3.0, 3.0], (n, 1)),
+        q0=np.zeros(n), payload_mass=float(rng.uniform(0, 10)),
+        joint_names=tuple(f"j{i}" for i in range(n)),
+    ), rng.uniform(-2, 2, size=(7, n))
+
+
+@settings(max_examples=30, deadline=None)
+@given(random_robot())
+def test_arm_com_jacobian_matches_central_finite_differences(case):
+    robot, q = case
+    jac = robot.arm_com_jacobian(robot.forward(q))
+    h = 1e-6
+    for j in range(robot.n_joints):
+        dq = np.zeros_like(q)
+        dq[:, j] = h
+        fd = (robot.arm_com(robot.forward(q + dq)) - robot.arm_com(robot.forward(q - dq))) / (2 * h)
+        np.testing.assert_allclose(jac[:, :, j], fd, atol=1e-8)
+
+
+@settings(max_examples=30, deadline=None)
+@given(random_robot())
+def test_rotations_preserve_link_lengths(case):
+    robot, q = case
+    kin = robot.forward(q)
+    o = np.concatenate([kin.joint_origins, kin.endpoint[:, None]], axis=1)
+    np.testing.assert_allclose(np.linalg.norm(np.diff(o, axis=1), axis=2),
+                               np.tile(np.linalg.norm(robot.links, axis=1), (len(q), 1)),
+                               atol=1e-12)
