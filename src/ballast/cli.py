@@ -111,18 +111,9 @@ def scenarios_command() -> None:
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI with ``argv`` (default: the process arguments); returns the exit status."""
     try:
-        app(args=argv, prog_name="ballast", standalone_mode=False)
-    except typer.Exit as exc:
-        return int(exc.exit_code)
+        app(args=argv, prog_name="ballast")  # standalone: usage errors exit 2, one message
     except SystemExit as exc:
-        return int(exc.code or 0)
-    except Exception as exc:  # click usage errors arrive here in non-standalone mode
-        import click
-
-        if isinstance(exc, click.ClickException):
-            exc.show()
-            return EXIT_BAD_INPUT
-        raise
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     return 0
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -59,6 +60,9 @@ def write_plan(plan: Plan, directory: Path, *, figures: bool = True,
     try:
         directory.parent.mkdir(parents=True, exist_ok=True)
         staging = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", dir=directory.parent))
+        umask = os.umask(0)
+        os.umask(umask)
+        staging.chmod(0o777 & ~umask)  # mkdtemp makes it private; the plan is not
     except OSError as exc:
         raise OutputError(f"--out {directory}: cannot create ({exc.strerror})") from None
     try:

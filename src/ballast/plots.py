@@ -46,7 +46,7 @@ def vehicle_motion(plan: Plan) -> Figure:
 
 def zmp_path(plan: Plan) -> Figure:
     """Fig. 5: the ZMP in the X'–Y' plane with the regions and one S→G moved path."""
-    fig = Figure(figsize=(7.0, 5.6), layout="constrained")
+    fig = Figure(figsize=(9.0, 4.8), layout="constrained")
     ax = fig.subplots()
     reg = plan.regions
     ax.add_patch(_region_patch(reg.prohibitive, ls=":", lw=1.5, ec="0.3",
@@ -65,14 +65,13 @@ def zmp_path(plan: Plan) -> Figure:
     ax.plot(*reg.goal, "k+", ms=10, mew=1.5, label="goal state")
     lo, hi = reg.prohibitive.vertices.min(axis=0), reg.prohibitive.vertices.max(axis=0)
     pad = 0.05 * (hi - lo).max()
-    ax.set_xlim(lo[0] - pad, hi[0] + pad)
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x̄ [m] (X', forward)")
-    ax.set_ylabel("ȳ [m] (Y', left)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x̄ [m]  (X', forward)")
+    ax.set_ylabel("ȳ [m]")
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    ax.set_title(f"ZMP moved path by the potential method ({plan.scenario_name})")
+    fig.legend(loc="outside right center", fontsize=8)
+    fig.suptitle(f"ZMP moved path by the potential method ({plan.scenario_name})")
     return fig
 
 
@@ -95,7 +94,8 @@ def zmp_time(plan: Plan) -> Figure:
         ax.set_ylim(slo - 0.25 * (shi - slo), shi + 0.25 * (shi - slo))
         ax.grid(alpha=0.3)
     axs[0].plot([], [], color="k", lw=1.0, label="stable region edge")
-    axs[0].legend(fontsize=8, ncols=3, loc="lower left")
+    handles, labels = axs[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=5, fontsize=8)
     axs[-1].set_xlabel("time [s]")
     fig.suptitle(f"ZMP trajectory in O' ({plan.scenario_name})")
     return fig
@@ -113,8 +113,8 @@ def endpoint(plan: Plan) -> Figure:
     ax.set_xlabel("time [s]")
     ax.set_ylabel("endpoint position in O' [m]")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncols=3)
-    ax.set_title(f"Position of the manipulator's endpoint ({plan.scenario_name})")
+    fig.legend(loc="outside right center", fontsize=8)
+    fig.suptitle(f"Position of the manipulator's endpoint in O' ({plan.scenario_name})")
     return fig
 
 

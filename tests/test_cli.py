@@ -1,0 +1,53 @@
+"""The command line: files written, exit statuses, one-line errors."""
+
+import json
+
+from ballast.cli import main
+from ballast.io import read_plan_csv
+
+
+def test_plan_writes_the_spec_files(tmp_path, capsys):
+    out = tmp_path / "paper"
+    assert main(["plan", "paper", "--out", str(out)]) == 0
+    for name in ("plan.csv", "summary.json", "figures/vehicle_motion.png",
+                 "figures/zmp_path.png", "figures/zmp_time.png", "figures/endpoint.png"):
+        assert (out / name).is_file(), name
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("scenario", "samples", "dt", "converged", "iterations", "residual", "feasible",
+                "min_degree_free", "min_degree", "seconds"):
+        assert key in summary
+    assert summary["samples"] == len(read_plan_csv(out / "plan.csv")["t"])
+    assert summary["residual"] <= 1e-4
+    assert "ballast plan: paper" in capsys.readouterr().out
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging left
+
+
+def test_rerun_overwrites_cleanly(tmp_path):
+    out = tmp_path / "p"
+    assert main(["plan", "paper", "--out", str(out), "--no-figures"]) == 0
+    (out / "stale.txt").write_text("old")
+    assert main(["plan", "paper", "--out", str(out), "--no-figures"]) == 0
+    assert not (out / "stale.txt").exists()
+
+
+def test_bad_scenario_exits_2_with_one_line_and_no_output(tmp_path, capsys, paper_toml):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(paper_toml.replace("mass = 80.0", "mass = -1.0"))
+    out = tmp_path / "out"
+    assert main(["plan", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "vehicle.mass" in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_out_path_that_is_a_file_is_refused(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert main(["plan", "paper", "--out", str(f)]) == 2
+    assert "is a file" in capsys.readouterr().err
+
+
+def test_scenarios_lists_the_builtins(capsys):
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    assert "paper" in out and "emergency-stop" in out
