@@ -99,7 +99,7 @@ def plan(scenario: Scenario) -> Plan:
     spans = _feasibility(motion.t, regions, correction, comp, comp.zmp,
                          scenario.solver.tolerance)
     return Plan(
-        scenario_name=scenario.name,
+        scenario=scenario,
         t=motion.t,
         position=motion.position,
         yaw=motion.yaw,

@@ -16,7 +16,7 @@ from matplotlib.patches import Polygon
 from .regions import ConvexRegion
 from .result import Plan
 
-__all__ = ["endpoint", "save_figures", "vehicle_motion", "zmp_path", "zmp_time"]
+__all__ = ["endpoint", "save_figures", "vehicle_motion", "verification", "zmp_path", "zmp_time"]
 
 _C_FREE = "#d62728"  # un-corrected
 _C_TARGET = "#1f77b4"  # corrected
@@ -136,3 +136,58 @@ def save_figures(plan: Plan, directory: str | Path, dpi: int = 120) -> list[Path
         make(plan).savefig(path, dpi=dpi)
         out.append(path)
     return out
+
+
+def verification(ver) -> Figure:
+    """Predicted ZMP against the CoP measured in MuJoCo, both motions, and the wheel loads.
+
+    Parameters
+    ----------
+    ver : ballast.sim.Verification
+    """
+    fig = Figure(figsize=(8.0, 7.0), layout="constrained")
+    axs = fig.subplots(3, 1, sharex=True, height_ratios=[2, 1.2, 1.6])
+    reg = ver.regions
+    t = ver.t
+    for k, ax in enumerate(axs[:2]):
+        vlo, vhi = reg.valid.vertices[:, k].min(), reg.valid.vertices[:, k].max()
+        slo, shi = reg.stable.vertices[:, k].min(), reg.stable.vertices[:, k].max()
+        ax.axhspan(vlo, vhi, color="0.9", label="valid stable region")
+        for v in (slo, shi):
+            ax.axhline(v, color="k", lw=1.0)
+        ax.plot(t, ver.zmp_free[:, k], color=_C_FREE, lw=1.2, ls="--",
+                label="frozen arm: predicted ZMP")
+        ax.plot(t, ver.frozen.cop[:, k], color=_C_FREE, lw=1.8, alpha=0.6,
+                label="frozen arm: MuJoCo CoP")
+        ax.plot(t, ver.zmp[:, k], color=_C_ZMP, lw=1.2, ls="--",
+                label="compensated: predicted ZMP")
+        ax.plot(t, ver.compensated.cop[:, k], color=_C_ZMP, lw=1.8, alpha=0.6,
+                label="compensated: MuJoCo CoP")
+        ax.set_ylabel(f"{'x̄ȳ'[2 * k:2 * k + 2]} [m]")
+        ax.set_ylim(slo - 0.3 * (shi - slo), shi + 0.3 * (shi - slo))
+        ax.grid(alpha=0.3)
+    if ver.push is not None:
+        for ax in axs:
+            ax.axvspan(ver.push.t_start, ver.push.t_start + ver.push.duration, color="#ffbb78",
+                       alpha=0.4, label="push" if ax is axs[0] else None)
+    n_wheels = ver.frozen.wheel_load.shape[1]
+    colours = [f"C{i}" for i in range(n_wheels)]
+    for i in range(n_wheels):
+        axs[2].plot(t, ver.frozen.wheel_load[:, i], color=colours[i], lw=1.0, ls="--")
+        axs[2].plot(t, ver.compensated.wheel_load[:, i], color=colours[i], lw=1.6,
+                    label=f"wheel {i}")
+    axs[2].plot([], [], color="k", ls="--", lw=1.0, label="frozen arm")
+    axs[2].plot([], [], color="k", lw=1.6, label="compensated")
+    axs[2].axhline(0.0, color="k", lw=0.8)
+    axs[2].set_ylabel("wheel normal load [N]")
+    axs[2].set_xlabel("time [s]")
+    axs[2].grid(alpha=0.3)
+    axs[2].legend(fontsize=7, ncols=3, loc="upper left")
+    handles, labels = axs[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=8)
+    s = ver.summary()
+    fig.suptitle(f"MuJoCo replay ({ver.scenario_name}): compensated CoP rms "
+                 f"{s['compensated']['cop_rms'] * 1e3:.2f} mm, lift-off frozen "
+                 f"{'yes' if s['frozen']['lift_off'] else 'no'} / compensated "
+                 f"{'yes' if s['compensated']['lift_off'] else 'no'}", fontsize=10)
+    return fig

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from .regions import StabilityRegions
+from .scenario import Scenario
 
 __all__ = ["Plan", "Span", "spans_of"]
 
@@ -53,7 +54,8 @@ class Plan:
 
     Attributes
     ----------
-    scenario_name : str
+    scenario : Scenario
+        What was planned.
     t : (N,) array
         [s]
     position : (N, 2) array
@@ -91,7 +93,7 @@ class Plan:
         Planning wall time [s].
     """
 
-    scenario_name: str
+    scenario: Scenario
     t: np.ndarray
     position: np.ndarray
     yaw: np.ndarray
@@ -120,6 +122,10 @@ class Plan:
     @property
     def dt(self) -> float:
         return float(self.t[1] - self.t[0])
+
+    @property
+    def scenario_name(self) -> str:
+        return self.scenario.name
 
     @property
     def samples(self) -> int:
@@ -168,6 +174,7 @@ class Plan:
             "end_offset": float(np.linalg.norm(self.endpoint[-1] - self.endpoint_free)),
             "history": [float(h) for h in self.history],
             "spans": [s.as_dict() for s in self.spans],
+            "scenario_spec": self.scenario.model_dump(mode="json"),
         }
 
     def columns(self) -> dict[str, np.ndarray]:

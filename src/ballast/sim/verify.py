@@ -1,0 +1,209 @@
+"""Verify a plan in MuJoCo: the frozen-arm and the compensated motion, side by side.
+
+Each replay is compared with the plan's own prediction of that motion: the
+frozen arm with ``zmp_free``, the compensated arm with ``zmp``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..constants import G
+from ..exceptions import OutputError, ScenarioError
+from ..io import read_plan_csv
+from ..planner import build_regions
+from ..regions import StabilityRegions
+from ..result import Plan
+from ..robot import Robot
+from ..scenario import Scenario, scenario_from_dict
+from .replay import Push, Replay, replay
+
+__all__ = ["MotionRecord", "Verification", "default_push", "verify"]
+
+PUSH_DURATION = 0.3  # [s]
+
+
+@dataclass(frozen=True)
+class MotionRecord:
+    """What a replay needs from a plan (from a :class:`Plan` or from its files).
+
+    Attributes
+    ----------
+    scenario : Scenario
+    t : (N,) array
+    pose : (N, 3) array
+        Vehicle x, y [m], yaw [rad].
+    q : (N, n) array
+        Compensated joint angles [rad].
+    zmp_free, zmp : (N, 2) arrays
+        Predicted ZMP of the frozen and of the compensated motion, in O' [m].
+    """
+
+    scenario: Scenario
+    t: np.ndarray
+    pose: np.ndarray
+    q: np.ndarray
+    zmp_free: np.ndarray
+    zmp: np.ndarray
+
+    @classmethod
+    def from_plan(cls, plan: Plan) -> MotionRecord:
+        return cls(plan.scenario, plan.t, np.column_stack([plan.position, plan.yaw]), plan.q,
+                   plan.zmp_free, plan.zmp)
+
+    @classmethod
+    def from_directory(cls, directory: str | Path) -> MotionRecord:
+        """Read ``plan.csv`` and the scenario embedded in ``summary.json``."""
+        directory = Path(directory)
+        try:
+            summary = json.loads((directory / "summary.json").read_text())
+            cols = read_plan_csv(directory / "plan.csv")
+        except (OSError, ValueError) as exc:
+            raise ScenarioError(f"{directory}: not a readable plan directory ({exc})") from None
+        if "scenario_spec" not in summary:
+            raise ScenarioError(f"{directory}/summary.json: scenario_spec is missing")
+        sc = scenario_from_dict(summary["scenario_spec"], f"{directory}/summary.json")
+        q = np.column_stack([cols[f"q_{j.name}"] for j in sc.arm.joints])
+        return cls(sc, cols["t"], np.column_stack([cols["x"], cols["y"], cols["yaw"]]), q,
+                   np.column_stack([cols["zmp_free_x"], cols["zmp_free_y"]]),
+                   np.column_stack([cols["zmp_x"], cols["zmp_y"]]))
+
+
+@dataclass(frozen=True)
+class Verification:
+    """Frozen-arm and compensated replays of a plan and how they compare with its prediction.
+
+    Attributes
+    ----------
+    scenario_name : str
+    t : (N,) array
+    zmp_free, zmp : (N, 2) arrays
+        Predicted ZMP of the two motions [m].
+    frozen, compensated : Replay
+    regions : StabilityRegions
+    push : Push or None
+    """
+
+    scenario_name: str
+    t: np.ndarray
+    zmp_free: np.ndarray
+    zmp: np.ndarray
+    frozen: Replay
+    compensated: Replay
+    regions: StabilityRegions
+    push: Push | None
+
+    @staticmethod
+    def _metrics(rep: Replay, predicted: np.ndarray) -> dict[str, Any]:
+        e = np.linalg.norm(rep.cop - predicted, axis=1)
+        ok = np.isfinite(e)
+        return {
+            "cop_rms": float(np.sqrt(np.mean(e[ok] ** 2))) if ok.any() else None,
+            "cop_max": float(e[ok].max()) if ok.any() else None,
+            "airborne_samples": int((~ok).sum()),
+            "min_wheel_load": rep.min_wheel_load,
+            "lift_off": rep.lift_off,
+            "lift_off_time": rep.lift_off_time,
+            "tipped": rep.tipped,
+            "max_tilt": float(np.abs(rep.tilt).max()),
+            "joint_tracking_rms": float(np.sqrt(np.mean(rep.q_error**2))),
+        }
+
+    def summary(self) -> dict[str, Any]:
+        """The verify.json record."""
+        push = None if self.push is None else {
+            "t_start": self.push.t_start, "duration": self.push.duration,
+            "accel": self.push.accel, "direction_vehicle": list(map(float,
+                                                                  self.push.direction_vehicle))}
+        return {
+            "scenario": self.scenario_name,
+            "push": push,
+            "frozen": self._metrics(self.frozen, self.zmp_free),
+            "compensated": self._metrics(self.compensated, self.zmp),
+        }
+
+    @property
+    def proven(self) -> bool:
+        """The compensated motion kept every wheel on the ground and did not tip."""
+        return not (self.compensated.lift_off or self.compensated.tipped)
+
+    def write(self, directory: str | Path, *, figures: bool = True) -> Path:
+        """Write ``verify.json`` and ``figures/verify.png`` into ``directory``."""
+        directory = Path(directory)
+        if directory.exists() and not directory.is_dir():
+            raise OutputError(f"--out {directory}: is a file; give a directory path")
+        directory.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".verify.", suffix=".json", dir=directory)
+        with os.fdopen(fd, "w") as fh:
+            json.dump(self.summary(), fh, indent=2)
+            fh.write("\n")
+        os.replace(tmp, directory / "verify.json")
+        if figures:
+            from ..plots import verification
+
+            (directory / "figures").mkdir(exist_ok=True)
+            fig_tmp = directory / "figures" / ".verify.png.tmp.png"
+            verification(self).savefig(fig_tmp, dpi=120)
+            os.replace(fig_tmp, directory / "figures" / "verify.png")
+        return directory
+
+
+def default_push(record: MotionRecord, regions: StabilityRegions, robot: Robot) -> Push:
+    """The scenario's tolerated disturbance, applied where the compensated plan is least stable.
+
+    Its size is ``disturbance_accel``, or the one the safety room stands for,
+    ``a = r M g / Σ m z``. It pushes toward the nearest edge of the valid region at
+    that moment, for ``PUSH_DURATION`` seconds centred on it.
+    """
+    st = record.scenario.stability
+    if st.disturbance_accel is not None:
+        accel = st.disturbance_accel
+    else:
+        z = robot.forward(robot.q0[None]).particles[0, :, 2]
+        accel = regions.safety_room * robot.total_mass * G / float(robot.masses @ z)
+    k = int(np.argmin(regions.stable.signed_distance(record.zmp)))
+    edge = int(np.argmin(regions.valid.edge_distances(record.zmp[k:k + 1])[0]))
+    start = float(np.clip(record.t[k] - PUSH_DURATION / 2, record.t[0],
+                          record.t[-1] - PUSH_DURATION))
+    return Push(t_start=start, duration=PUSH_DURATION, accel=float(accel),
+                direction_vehicle=regions.valid.normals[edge].copy())
+
+
+def verify(plan: Plan | MotionRecord | str | Path, *, push: bool | Push = False) -> Verification:
+    """Replay a plan in MuJoCo with the arm frozen and with its compensatory motion.
+
+    Parameters
+    ----------
+    plan : Plan, MotionRecord, or a plan directory
+    push : bool or Push
+        Apply a horizontal disturbance pulse to both replays: ``True`` for
+        :func:`default_push`, or a :class:`Push`.
+
+    Returns
+    -------
+    Verification
+    """
+    if isinstance(plan, Plan):
+        record = MotionRecord.from_plan(plan)
+    elif isinstance(plan, MotionRecord):
+        record = plan
+    else:
+        record = MotionRecord.from_directory(plan)
+    sc = record.scenario
+    robot = Robot.from_scenario(sc)
+    regions = build_regions(sc, robot)
+    support = np.asarray(sc.vehicle.support, dtype=float)
+    the_push = default_push(record, regions, robot) if push is True else (push or None)
+    frozen_q = np.broadcast_to(robot.q0, record.q.shape)
+    frozen = replay(robot, support, record.t, record.pose, frozen_q, push=the_push)
+    compensated = replay(robot, support, record.t, record.pose, record.q, push=the_push)
+    return Verification(scenario_name=sc.name, t=record.t, zmp_free=record.zmp_free,
+                        zmp=record.zmp, frozen=frozen, compensated=compensated,
+                        regions=regions, push=the_push)
