@@ -17,6 +17,7 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast scenarios
 	$(BIN)/ballast plan paper --out runs/paper
 	$(BIN)/ballast plan emergency-stop --out runs/emergency-stop
+	$(BIN)/ballast verify emergency-stop --out runs/emergency-stop
 
 test: $(VENV)/.installed
 	$(BIN)/python -m pytest
@@ -27,6 +28,7 @@ figures: demo
 	cp runs/paper/figures/*.png docs/figures/
 	cp runs/emergency-stop/figures/zmp_path.png docs/figures/emergency_stop_zmp_path.png
 	cp runs/emergency-stop/figures/zmp_time.png docs/figures/emergency_stop_zmp_time.png
+	cp runs/emergency-stop/figures/verify.png docs/figures/emergency_stop_verify.png
 
 clean:
 	rm -rf $(VENV) runs

@@ -99,6 +99,88 @@ def plan_command(scenario: ScenarioArg = "paper", out: OutOpt = None,
         raise typer.Exit(EXIT_INFEASIBLE)
 
 
+@app.command("verify")
+def verify_command(
+    scenario: ScenarioArg = "paper",
+    out: OutOpt = None,
+    push: Annotated[bool, typer.Option(
+        "--push", help="Apply the scenario's tolerated disturbance as a half-sine force pulse "
+                       "where the compensated plan is least stable.")] = False,
+    push_accel: Annotated[float | None, typer.Option(
+        "--push-accel", min=0.0, help="Peak of the push [m/s²] (implies --push); default: "
+                                      "the tolerated disturbance.")] = None,
+    debug: DebugOpt = False,
+) -> None:
+    """Replay a plan in MuJoCo, frozen arm and compensated, and measure the CoP.
+
+    SCENARIO is a scenario (it is planned first, and the plan written too) or a plan
+    directory written by `ballast plan`.
+    """
+    from dataclasses import replace
+
+    from . import load_scenario, plan
+
+    try:
+        from .sim import verify
+        from .sim.verify import MotionRecord, default_push
+
+        source = Path(scenario)
+        if source.is_dir():
+            record = MotionRecord.from_directory(source)
+            out_dir = out if out is not None else source
+        else:
+            sc = load_scenario(scenario)
+            out_dir = out if out is not None else Path("runs") / sc.name
+            if out_dir.exists() and not out_dir.is_dir():
+                raise OutputError(f"--out {out_dir}: is a file; give a directory path")
+            result = plan(sc)
+            result.write(out_dir)
+            record = MotionRecord.from_plan(result)
+        the_push: bool | object = push or push_accel is not None
+        if the_push and push_accel is not None:
+            from .planner import build_regions
+            from .robot import Robot
+
+            robot = Robot.from_scenario(record.scenario)
+            base = default_push(record, build_regions(record.scenario, robot), robot)
+            the_push = replace(base, accel=push_accel)
+        ver = verify(record, push=the_push)
+        ver.write(out_dir)
+    except (BallastError, OSError) as exc:
+        _fail(exc, debug)
+    console.print(_verify_table(ver.summary(), out_dir))
+    if not ver.proven:
+        raise typer.Exit(EXIT_INFEASIBLE)
+
+
+def _verify_table(summary: dict, out: Path) -> Table:
+    table = Table(title=f"ballast verify: {summary['scenario']} (MuJoCo)")
+    table.add_column("")
+    table.add_column("frozen arm")
+    table.add_column("compensated")
+
+    def row(label: str, key: str, fmt) -> None:
+        table.add_row(label, *(fmt(summary[m][key]) for m in ("frozen", "compensated")))
+
+    def mm(v):
+        return "—" if v is None else f"{v * 1e3:.3f} mm"
+
+    row("CoP − predicted ZMP, rms", "cop_rms", mm)
+    row("CoP − predicted ZMP, max", "cop_max", mm)
+    row("min wheel load", "min_wheel_load", lambda v: f"{v:.1f} N")
+    row("lift-off", "lift_off", lambda v: "[red]yes[/]" if v else "[green]no[/]")
+    row("lift-off time", "lift_off_time", lambda v: "—" if v is None else f"{v:.3f} s")
+    row("tipped", "tipped", lambda v: "[red]yes[/]" if v else "[green]no[/]")
+    row("max pitch/roll", "max_tilt", lambda v: f"{v * 180 / 3.141592653589793:.3f}°")
+    if summary["push"] is not None:
+        p = summary["push"]
+        table.caption = (f"push: {p['accel']:.2f} m/s² peak, {p['t_start']:.3f} s + "
+                         f"{p['duration']:.2f} s; written to {out}")
+    else:
+        table.caption = f"written to {out}"
+    return table
+
+
 @app.command("scenarios")
 def scenarios_command() -> None:
     """List the built-in scenarios, one line each."""

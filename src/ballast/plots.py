@@ -171,11 +171,12 @@ def verification(ver) -> Figure:
             ax.axvspan(ver.push.t_start, ver.push.t_start + ver.push.duration, color="#ffbb78",
                        alpha=0.4, label="push" if ax is axs[0] else None)
     n_wheels = ver.frozen.wheel_load.shape[1]
-    colours = [f"C{i}" for i in range(n_wheels)]
+    colours = [f"C{i}" for i in range(n_wheels)]  # symmetric wheels overlap
     for i in range(n_wheels):
         axs[2].plot(t, ver.frozen.wheel_load[:, i], color=colours[i], lw=1.0, ls="--")
+        x, y = ver.support[i]
         axs[2].plot(t, ver.compensated.wheel_load[:, i], color=colours[i], lw=1.6,
-                    label=f"wheel {i}")
+                    label=f"wheel ({x:+.2f}, {y:+.2f}) m")
     axs[2].plot([], [], color="k", ls="--", lw=1.0, label="frozen arm")
     axs[2].plot([], [], color="k", lw=1.6, label="compensated")
     axs[2].axhline(0.0, color="k", lw=0.8)

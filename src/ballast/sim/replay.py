@@ -28,7 +28,8 @@ from .model import DRIVE_JOINTS, FREE_JOINTS, mjcf
 __all__ = ["Push", "Replay", "replay"]
 
 MAX_SIM_STEP = 0.001  # [s]
-TRACKING_BANDWIDTH = 2 * np.pi * 15.0  # [rad/s] of the PD on top of the feed-forward
+TRACKING_BANDWIDTH = 2 * np.pi * 4.0  # [rad/s] of the PD on top of the feed-forward; with
+# the tipping joints free, faster gains can destabilise explicit integration (seen at 15 Hz)
 SETTLE_TIME = 1.0  # [s] standing still before t = 0, to load the soft contacts
 LIFT_OFF_LOAD = 1.0  # [N] a wheel carrying less is unloaded
 LIFT_OFF_DURATION = 0.020  # [s] unloaded for this long is a lift-off
@@ -76,6 +77,9 @@ class Replay:
         Normal force on each wheel [N].
     tilt : (N, 2) array
         Vehicle pitch and roll [rad].
+    com : (N, 3) array
+        The whole robot's centre of mass as simulated (tilt included), horizontal
+        part in O', height above the ground [m].
     q_error : (N, n) array
         Arm joint tracking error [rad].
     pose_error : (N, 3) array
@@ -90,6 +94,7 @@ class Replay:
     cop: np.ndarray
     wheel_load: np.ndarray
     tilt: np.ndarray
+    com: np.ndarray
     q_error: np.ndarray
     pose_error: np.ndarray
     lift_off: bool
@@ -165,6 +170,8 @@ def replay(robot: Robot, support: np.ndarray, t: np.ndarray, pose: np.ndarray, q
     cop = np.full((n, 2), np.nan)
     loads = np.zeros((n, len(support)))
     tilt = np.zeros((n, 2))
+    com = np.zeros((n, 3))
+    vehicle_body = model.body("vehicle").id
     err = np.zeros((n, len(names)))
 
     # references at every simulation step, evaluated once
@@ -222,7 +229,8 @@ def replay(robot: Robot, support: np.ndarray, t: np.ndarray, pose: np.ndarray, q
                 data.xfrc_applied[:] = 0.0
             state = data.qpos.copy()
             step()
-            if s == 0:  # the forces now in data belong to ``state`` at t[k]
+            if s == 0:  # the forces and positions now in data belong to ``state`` at t[k]
+                com_world = data.subtree_com[vehicle_body]
                 ncon = data.ncon
                 geoms = data.contact.geom[:ncon]
                 fn = data.efc_force[data.contact.efc_address[:ncon]]
@@ -235,6 +243,9 @@ def replay(robot: Robot, support: np.ndarray, t: np.ndarray, pose: np.ndarray, q
                     cop[k] = world_to_vehicle(cop_world[None], state[qadr[:2]][None],
                                               state[qadr[2:3]])[0]
                 tilt[k] = state[free_q[1:]]
+                com[k, :2] = world_to_vehicle(com_world[None, :2], state[qadr[:2]][None],
+                                              state[qadr[2:3]])[0]
+                com[k, 2] = com_world[2]
                 err[k] = state[qadr] - r_all[i]
 
     unloaded = loads < LIFT_OFF_LOAD
@@ -245,7 +256,7 @@ def replay(robot: Robot, support: np.ndarray, t: np.ndarray, pose: np.ndarray, q
     pinned = unloaded.any(axis=1) & (edge < PINNED_DISTANCE)
     tipped = bool(np.nanmax(np.abs(tilt)) > TIP_ANGLE) or \
         _runs(pinned, max(1, int(round(PINNED_DURATION / dt)))).size > 0
-    return Replay(t=np.asarray(t), cop=cop, wheel_load=loads, tilt=tilt,
+    return Replay(t=np.asarray(t), cop=cop, wheel_load=loads, tilt=tilt, com=com,
                   q_error=err[:, 3:], pose_error=err[:, :3], lift_off=lift_off,
                   lift_off_time=lift_time, tipped=tipped)
 

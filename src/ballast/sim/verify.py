@@ -89,6 +89,8 @@ class Verification:
     frozen, compensated : Replay
     regions : StabilityRegions
     push : Push or None
+    support : (K, 2) array
+        Wheel contacts in O' [m], in the order of the replays' wheel loads.
     """
 
     scenario_name: str
@@ -99,6 +101,7 @@ class Verification:
     compensated: Replay
     regions: StabilityRegions
     push: Push | None
+    support: np.ndarray
 
     @staticmethod
     def _metrics(rep: Replay, predicted: np.ndarray) -> dict[str, Any]:
@@ -206,4 +209,4 @@ def verify(plan: Plan | MotionRecord | str | Path, *, push: bool | Push = False)
     compensated = replay(robot, support, record.t, record.pose, record.q, push=the_push)
     return Verification(scenario_name=sc.name, t=record.t, zmp_free=record.zmp_free,
                         zmp=record.zmp, frozen=frozen, compensated=compensated,
-                        regions=regions, push=the_push)
+                        regions=regions, push=the_push, support=support)

@@ -1,0 +1,131 @@
+"""MuJoCo replays: the measured centre of pressure against statics, the model and the plans."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ballast
+from ballast import G
+from ballast.robot import Robot
+
+pytest.importorskip("mujoco")
+
+from ballast.sim import verify  # noqa: E402
+from ballast.sim.replay import replay  # noqa: E402
+
+HERE = Path(__file__).parent
+
+
+@pytest.fixture(scope="module")
+def paper():
+    sc = ballast.load_scenario("paper")
+    return sc, Robot.from_scenario(sc), np.asarray(sc.vehicle.support)
+
+
+def _smooth_accel_motion(accel: float, dt=0.001, ramp=0.3, hold=0.6, rest=0.3):
+    """x(t) whose acceleration rises smoothly to ``accel``, holds, and falls back [m]."""
+    t = np.arange(0.0, 2 * rest + 2 * ramp + hold, dt)
+    a = np.zeros_like(t)
+    up = (t >= rest) & (t < rest + ramp)
+    a[up] = accel * 0.5 * (1 - np.cos(np.pi * (t[up] - rest) / ramp))
+    on = (t >= rest + ramp) & (t < rest + ramp + hold)
+    a[on] = accel
+    down = (t >= rest + ramp + hold) & (t < rest + 2 * ramp + hold)
+    a[down] = accel * 0.5 * (1 + np.cos(np.pi * (t[down] - rest - ramp - hold) / ramp))
+    v = np.concatenate([[0.0], np.cumsum((a[1:] + a[:-1]) / 2) * dt])
+    x = np.concatenate([[0.0], np.cumsum((v[1:] + v[:-1]) / 2) * dt])
+    return t, x, on
+
+
+def _com_and_height(robot, q):
+    p = robot.forward(q[None]).particles[0]
+    m = robot.masses
+    return (m @ p) / m.sum(), (m @ p[:, 2]) / m.sum()
+
+
+def test_static_robot_cop_is_its_com_projection(paper):
+    _, robot, support = paper
+    q = np.radians([30.0, -20.0])
+    t = np.arange(0.0, 0.5, 0.001)
+    pose = np.tile([1.0, -0.5, 0.4], (len(t), 1))
+    rep = replay(robot, support, t, pose, np.tile(q, (len(t), 1)))
+    # statics: the ground pushes up under the centre of mass, as simulated (the soft
+    # contacts let the vehicle tilt by ~1e-5 rad, which moves it by a few µm) ...
+    np.testing.assert_allclose(rep.cop, rep.com[:, :2], atol=1e-6)
+    # ... and that is the particle model's CoM within the tilt's effect
+    com, h = _com_and_height(robot, q)
+    tilt_shift = h * np.abs(rep.tilt).max() * 2
+    np.testing.assert_allclose(rep.cop, np.tile(com[:2], (len(t), 1)), atol=tilt_shift + 1e-9)
+    assert not rep.lift_off and not rep.tipped
+
+
+def test_rigid_robot_under_constant_acceleration_cop_equals_model_zmp(paper):
+    _, robot, support = paper
+    accel = 1.5  # [m/s²] forward
+    t, x, on = _smooth_accel_motion(accel)
+    pose = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
+    rep = replay(robot, support, t, pose, np.tile(robot.q0, (len(t), 1)))
+    com, h = _com_and_height(robot, robot.q0)
+    zmp_x = com[0] - accel * h / G  # quasi-static: x̄ − z̈ ẍ / g of the whole rigid body
+    window = on & (t > t[on][0] + 0.05)
+    np.testing.assert_allclose(rep.cop[window, 0], zmp_x, atol=1e-4)
+    np.testing.assert_allclose(rep.cop[window, 1], 0.0, atol=1e-4)
+
+
+@pytest.mark.parametrize(("fraction", "lifts"), [(0.98, False), (1.02, True)])
+def test_tip_over_threshold_brackets_the_static_critical_acceleration(paper, fraction, lifts):
+    _, robot, support = paper
+    com, h = _com_and_height(robot, robot.q0)
+    d = support[:, 0].max() - com[0]  # [m] CoM to the front wheel line
+    a_crit = G * d / h  # braking that puts the ZMP on the front wheels
+    t, x, _ = _smooth_accel_motion(-fraction * a_crit)
+    pose = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
+    rep = replay(robot, support, t, pose, np.tile(robot.q0, (len(t), 1)))
+    assert rep.lift_off is lifts
+    if not lifts:
+        assert rep.min_wheel_load > 1.0
+
+
+@pytest.fixture(scope="module")
+def paper_verification(paper_plan):
+    return verify(paper_plan)
+
+
+def test_paper_compensated_cop_tracks_the_planned_zmp(paper_verification):
+    s = paper_verification.summary()["compensated"]
+    assert s["cop_rms"] <= 2e-3
+    assert not s["lift_off"] and not s["tipped"]
+    assert s["joint_tracking_rms"] < 1e-4  # [rad] the replay follows the plan
+
+
+def test_paper_frozen_replay_matches_the_frozen_prediction(paper_verification):
+    s = paper_verification.summary()["frozen"]
+    assert s["cop_rms"] <= 2e-3
+    assert not s["lift_off"]  # 0.23 m is inside the stable region
+
+
+def test_emergency_stop_frozen_arm_lifts_off_and_compensated_keeps_all_wheels(emergency_plan):
+    ver = verify(emergency_plan)
+    assert ver.frozen.lift_off
+    front = np.asarray(emergency_plan.scenario.vehicle.support)[:, 0] > 0
+    lifted = ver.frozen.wheel_load[:, ~front].min(axis=0)
+    assert np.all(lifted < 1.0)  # it is the rear wheels that leave the ground
+    assert not ver.compensated.lift_off
+    assert ver.compensated.min_wheel_load > 50.0
+
+
+@pytest.mark.parametrize("path", sorted((HERE / "scenarios").glob("*.toml")), ids=lambda p: p.stem)
+def test_other_robots_replay_within_2_mm(path):
+    plan = ballast.plan(ballast.load_scenario(path))
+    s = verify(plan).summary()["compensated"]
+    assert s["cop_rms"] <= 2e-3
+    assert not s["lift_off"] and not s["tipped"]
+
+
+def test_verify_reads_a_plan_directory(tmp_path, paper_plan):
+    out = paper_plan.write(tmp_path / "p", figures=False)
+    ver = verify(out)
+    assert ver.summary()["compensated"]["cop_rms"] <= 2e-3
+    written = ver.write(out, figures=True)
+    assert (written / "verify.json").is_file() and (written / "figures" / "verify.png").is_file()
