@@ -10,7 +10,7 @@ import ballast
 from ballast.io import read_plan_csv
 
 HERE = Path(__file__).parent
-BUILTIN = ["paper", "emergency-stop"]
+BUILTIN = ["paper", "emergency-stop", "bend"]
 OTHERS = sorted((HERE / "scenarios").glob("*.toml"))
 
 
@@ -86,8 +86,10 @@ def test_csv_columns_follow_the_spec_order(planned):
 
 def test_vehicle_pose_in_the_plan_follows_the_given_motion(planned):
     sc, plan, cols, _ = planned
-    np.testing.assert_allclose([cols["x"][0], cols["y"][0]], sc.motion.start, atol=1e-12)
-    np.testing.assert_allclose([cols["x"][-1], cols["y"][-1]], sc.motion.goal, atol=1e-9)
+    start, goal = ((sc.motion.start, sc.motion.goal) if sc.motion.kind == "s-curve"
+                   else (sc.motion.waypoints[0], sc.motion.waypoints[-1]))
+    np.testing.assert_allclose([cols["x"][0], cols["y"][0]], start, atol=1e-12)
+    np.testing.assert_allclose([cols["x"][-1], cols["y"][-1]], goal, atol=1e-6)
     speed = np.hypot(np.gradient(cols["x"], cols["t"]), np.gradient(cols["y"], cols["t"]))
     assert speed.max() <= sc.motion.max_speed * (1 + 1e-6)
 

@@ -39,17 +39,50 @@ from .constants import G
 from .inverse_kinematics import ComIKResult, solve_arm_com
 from .motion import VehicleMotion
 from .robot import Robot
-from .zmp import zmp_vehicle_frame
+from .zmp import rotate_to_vehicle, second_derivative, zmp_vehicle_frame
 
 __all__ = ["Compensation", "compensate", "linear_forcing", "padded_length", "periodic_solution"]
 
 _DIVERGENCE_FACTOR = 10.0  # stop when the error grows past this multiple of its first value
 _GROWTH_PATIENCE = 3  # or when it grows this many iterations in a row
 _IK_STEPS = 8  # Newton steps per iteration at most; the loop corrects what they leave
-_IK_TOLERANCE = 0.1  # IK error allowed, as a fraction of the ZMP tolerance
+_IK_TOLERANCE = 0.1  # IK error allowed, as a fraction of its worst-case effect on the ZMP
+_ANDERSON_MEMORY = 4  # past iterates that the reference update extrapolates from
 
 
-def periodic_solution(psi: np.ndarray, height: float, dt: float) -> np.ndarray:
+class _Anderson:
+    """Anderson acceleration of the fixed point ``r ← r + e(r)`` (Takanishi's update).
+
+    The plain update converges geometrically, at a rate set by what the linear
+    model leaves out (slowly on bends, where rotation couples x̄ and ȳ). Anderson
+    mixing picks the combination of the last few updates whose error is smallest
+    in the least-squares sense; with no history it is the plain update.
+    """
+
+    def __init__(self, memory: int):
+        self.memory = memory
+        self.refs: list[np.ndarray] = []
+        self.errs: list[np.ndarray] = []
+
+    def reset(self) -> None:
+        self.refs.clear()
+        self.errs.clear()
+
+    def update(self, reference: np.ndarray, error: np.ndarray) -> np.ndarray:
+        self.refs.append(reference.ravel().copy())
+        self.errs.append(error.ravel().copy())
+        del self.refs[:-(self.memory + 1)], self.errs[:-(self.memory + 1)]
+        step = reference.ravel() + error.ravel()
+        if len(self.errs) > 1:
+            d_err = np.diff(np.array(self.errs), axis=0).T  # (2N, m)
+            d_ref = np.diff(np.array(self.refs), axis=0).T
+            gamma = np.linalg.lstsq(d_err, error.ravel(), rcond=None)[0]
+            step = step - (d_ref + d_err) @ gamma
+        return step.reshape(reference.shape)
+
+
+def periodic_solution(psi: np.ndarray, height: float, dt: float, *,
+                      discrete: bool = False) -> np.ndarray:
     """Periodic solution of ``z ẍ − g x = ψ(t)`` over the sampled horizon (eqs. 11–13).
 
     Parameters
@@ -60,6 +93,13 @@ def periodic_solution(psi: np.ndarray, height: float, dt: float) -> np.ndarray:
         z_a [m], the constant height of the moving mass.
     dt : float
         [s]
+    discrete : bool
+        False: the paper's eq. 13, ``X_k = −Ψ_k / (g + z ω_k²)``, the sampled solution
+        of the continuous equation. True: ``ω_k²`` becomes ``(2 sin(ω_k dt / 2) / dt)²``,
+        the Fourier symbol of the central second difference, so that the solution
+        satisfies ``z (x[i+1] − 2 x[i] + x[i−1]) / dt² − g x[i] = ψ[i]`` exactly: the
+        same equation the nonlinear loop evaluates, also across steps in ψ, where the
+        continuous symbol rings. For smooth ψ the two differ by ``(ω dt)² / 12``.
 
     Returns
     -------
@@ -68,6 +108,8 @@ def periodic_solution(psi: np.ndarray, height: float, dt: float) -> np.ndarray:
     """
     n = psi.shape[0]
     omega = 2.0 * np.pi * scipy.fft.rfftfreq(n, dt)  # (n//2 + 1,) [rad/s]
+    if discrete:
+        omega = 2.0 * np.sin(omega * dt / 2.0) / dt
     gain = -1.0 / (G + height * omega**2)
     if psi.ndim > 1:
         gain = gain.reshape((-1,) + (1,) * (psi.ndim - 1))
@@ -97,7 +139,10 @@ def linear_forcing(robot: Robot, motion: VehicleMotion, reference: np.ndarray) -
     p0 = robot.forward(robot.q0[None, :]).particles[0]  # (P, 3) at the initial posture
     sum_mz = robot.masses @ p0[:, 2]  # [kg m], z held constant
     fixed = robot.vehicle_mass * robot.vehicle_com[:2]  # [kg m]
-    acc = motion.acceleration_vehicle  # (N, 2), rotation ignored in the linear step
+    # The vehicle's acceleration by the same finite differences as the nonlinear ZMP, so
+    # that a target the frozen arm already meets asks for no motion at all; expressed in
+    # O' (the rotation of O' itself is left to the nonlinear loop).
+    acc = rotate_to_vehicle(second_derivative(motion.position, motion.dt), motion.yaw)
     m_total = robot.total_mass
     return (G * fixed - acc * sum_mz - m_total * G * reference) / robot.arm_mass
 
@@ -165,19 +210,24 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     height = float(arm0[2])  # z_a [m]
     reference = np.array(target, dtype=float)
     period = padded_length(n)
+    # A mass error δx at one sample changes its acceleration by 4 δx / dt², and the ZMP by
+    # (m_a / M)(z_a / g) times that: the IK must be this much finer than the ZMP tolerance.
+    ik_tolerance = _IK_TOLERANCE * tolerance * robot.total_mass * G * dt**2 / (
+        4.0 * robot.arm_mass * max(height, 1e-3))
     q = np.broadcast_to(robot.q0, (n, robot.n_joints)).copy()
     kin = robot.forward(q)
     history: list[float] = []
     best = None
     growth = 0
     stop = "max_iterations"
+    accelerator = _Anderson(_ANDERSON_MEMORY)
     for _ in range(max_iterations):
         psi = linear_forcing(robot, motion, reference)
         # The period is the horizon plus a little more rest (an FFT-friendly length):
         # ψ is at its rest value at both ends, so padding with the end value is exact.
         psi = np.pad(psi, ((0, period - n), (0, 0)), mode="edge")
-        mass_target = periodic_solution(psi, height, dt)[:n]
-        ik = solve_arm_com(robot, mass_target, q, tol=_IK_TOLERANCE * tolerance,
+        mass_target = periodic_solution(psi, height, dt, discrete=True)[:n]
+        ik = solve_arm_com(robot, mass_target, q, tol=ik_tolerance,
                            max_iterations=_IK_STEPS, kinematics=kin)
         q, kin = ik.q, ik.kinematics
         zmp = zmp_vehicle_frame(robot.masses, kin.particles,
@@ -194,7 +244,9 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
         if growth >= _GROWTH_PATIENCE or residual > _DIVERGENCE_FACTOR * history[0]:
             stop = "diverging"
             break
-        reference = reference + error
+        if len(history) > 1 and residual >= history[-2]:
+            accelerator.reset()  # the extrapolation stalled: restart from the plain update
+        reference = accelerator.update(reference, error)
     assert best is not None
     _, q_best, zmp_best, mass_best, ik_best = best
     return Compensation(q=q_best, zmp=zmp_best, mass_target=mass_best, ik=ik_best,

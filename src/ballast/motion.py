@@ -1,10 +1,13 @@
-"""The vehicle's given motion (paper Fig. 4): a jerk-limited S-curve, padded with rest.
+"""The vehicle's given motion (paper Fig. 4), padded with rest.
 
-The S-curve moves the vehicle from ``start`` to ``goal`` along a straight line
-with piecewise-constant jerk (trapezoidal acceleration): it starts and ends at
-rest with zero acceleration, and respects ``max_speed``, ``max_accel``,
-``max_decel`` and ``max_jerk``. Its position is piecewise cubic, evaluated
-exactly at every sample.
+Along a path (a straight line for ``s-curve``, waypoints with blended corners for
+``path``), the arc length follows a jerk-limited profile: piecewise-constant jerk
+(trapezoidal acceleration), from rest to rest with zero acceleration, within
+``max_speed``, ``max_accel``, ``max_decel`` and ``max_jerk``, and slowing before
+each corner so that the lateral acceleration v²κ stays within
+``max_lateral_accel``. The arc length is piecewise cubic in time, evaluated
+exactly at every sample. A ``trajectory`` is instead resampled from a file
+(:mod:`ballast.trajectory`).
 """
 
 from __future__ import annotations
@@ -13,9 +16,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
-__all__ = ["JerkProfile", "VehicleMotion", "s_curve", "vehicle_motion"]
+from .path import PlanarPath, waypoint_path
+
+__all__ = ["JerkProfile", "VehicleMotion", "motion_along_path", "motion_from_samples",
+           "path_profile", "s_curve", "vehicle_motion"]
 
 
 @dataclass(frozen=True)
@@ -70,7 +77,7 @@ class JerkProfile:
 
 
 def _ramp(v: float, a_max: float, j_max: float) -> tuple[list[float], list[float]]:
-    """Durations and jerk signs that take the speed from 0 to ``v`` at the limits."""
+    """Durations and jerk signs that change the speed by ``v`` >= 0 at the limits."""
     if v * j_max >= a_max**2:
         tj = a_max / j_max
         return [tj, v / a_max - tj, tj], [1.0, 0.0, -1.0]
@@ -78,9 +85,83 @@ def _ramp(v: float, a_max: float, j_max: float) -> tuple[list[float], list[float
     return [tj, tj], [1.0, -1.0]
 
 
-def _ramp_distance(v: float, a_max: float, j_max: float) -> float:
-    """Distance [m] covered while the speed goes from 0 to ``v`` (symmetric ramp)."""
-    return v * sum(_ramp(v, a_max, j_max)[0]) / 2.0
+def _ramp_distance(v: float, a_max: float, j_max: float, v_from: float = 0.0) -> float:
+    """Distance [m] covered while the speed goes from ``v_from`` to ``v`` (either way)."""
+    return (v + v_from) * sum(_ramp(abs(v - v_from), a_max, j_max)[0]) / 2.0
+
+
+def _reachable(v_from: float, distance: float, a_max: float, j_max: float) -> float:
+    """The speed [m/s] a ramp from ``v_from`` reaches (speeding up) within ``distance`` [m]."""
+    if distance <= 0.0:
+        return v_from
+    hi = v_from + 1.0
+    while _ramp_distance(hi, a_max, j_max, v_from) < distance:
+        hi = v_from + 2.0 * (hi - v_from)
+    return brentq(lambda v: _ramp_distance(v, a_max, j_max, v_from) - distance, v_from, hi,
+                  xtol=1e-13, rtol=1e-13)
+
+
+def path_profile(length: float, zones, v_max: float, a_acc: float, a_dec: float,
+                 j_max: float) -> JerkProfile:
+    """Jerk-limited arc-length profile from rest to rest with speed caps on zones.
+
+    Parameters
+    ----------
+    length : float
+        Path length [m].
+    zones : sequence of (s_start, s_end, cap)
+        Non-overlapping arc-length spans [m], in order, crossed at a constant speed of
+        at most ``cap`` [m/s] (a corner, at the speed its lateral acceleration allows).
+    v_max, a_acc, a_dec, j_max : float
+        Limits [m/s], [m/s²], [m/s²], [m/s³].
+
+    Returns
+    -------
+    JerkProfile
+        Constant speed through each zone; between zones, the fastest ramp up, cruise and
+        ramp down that fits (zone speeds are lowered where a ramp cannot fit).
+    """
+    zones = [(float(a), float(b), min(float(c), v_max)) for a, b, c in zones]
+    bounds = [0.0] + [z for a, b, _ in zones for z in (a, b)] + [length]
+    gaps = [bounds[2 * i + 1] - bounds[2 * i] for i in range(len(zones) + 1)]
+    speed = [0.0] + [c for *_, c in zones] + [0.0]  # entry/exit speed of each gap
+    for i in range(len(gaps)):  # forward: cannot speed up more than the gap allows
+        speed[i + 1] = min(speed[i + 1], _reachable(speed[i], gaps[i], a_acc, j_max))
+    for i in reversed(range(len(gaps))):  # backward: nor brake more than it allows
+        speed[i] = min(speed[i], _reachable(speed[i + 1], gaps[i], a_dec, j_max))
+    durations: list[float] = []
+    jerks: list[float] = []
+    for i, gap in enumerate(gaps):
+        v_a, v_b = speed[i], speed[i + 1]
+
+        def need(v: float, v_a=v_a, v_b=v_b) -> float:
+            return _ramp_distance(v, a_acc, j_max, v_a) + _ramp_distance(v, a_dec, j_max, v_b)
+
+        lo = max(v_a, v_b)
+        if need(v_max) <= gap:
+            peak = v_max
+        elif need(lo) >= gap:
+            peak = lo
+        else:
+            peak = brentq(lambda v: need(v) - gap, lo, v_max, xtol=1e-13, rtol=1e-13)
+        up_t, up_j = _ramp(peak - v_a, a_acc, j_max)
+        down_t, down_j = _ramp(peak - v_b, a_dec, j_max)
+        cruise = max(gap - need(peak), 0.0) / peak if peak > 0 else 0.0
+        if peak - v_a > 1e-12:
+            durations += up_t
+            jerks += [j * j_max for j in up_j]
+        durations.append(cruise)
+        jerks.append(0.0)
+        if peak - v_b > 1e-12:
+            durations += down_t
+            jerks += [-j * j_max for j in down_j]
+        if i < len(zones):  # through the zone at constant speed
+            a, b, _ = zones[i]
+            durations.append((b - a) / v_b)
+            jerks.append(0.0)
+    d = np.array(durations)
+    keep = d > 0.0
+    return JerkProfile(durations=d[keep], jerks=np.array(jerks)[keep])
 
 
 def s_curve(distance: float, v_max: float, a_acc: float, a_dec: float, j_max: float) -> JerkProfile:
@@ -122,12 +203,11 @@ class VehicleMotion:
         Time [s], from 0, at step ``dt``.
     position, velocity, acceleration : (N, 2) arrays
         Origin of O' in the world: [m], [m/s], [m/s²].
-    yaw, yaw_rate, yaw_accel : (N,) arrays
-        Heading [rad], [rad/s], [rad/s²].
-    jerk : (N,) array
-        Along-path jerk [m/s³].
-    speed, path_accel : (N,) arrays
-        Along-path speed [m/s] and acceleration [m/s²].
+    yaw, yaw_rate : (N,) arrays
+        Heading [rad], [rad/s].
+    speed, path_accel, lateral_accel : (N,) arrays
+        Speed [m/s], and the acceleration along [m/s²] and across (positive to the
+        left of) the direction of travel [m/s²].
     motion_start, motion_end : float
         When the vehicle starts and stops moving [s].
     """
@@ -138,10 +218,9 @@ class VehicleMotion:
     acceleration: np.ndarray
     yaw: np.ndarray
     yaw_rate: np.ndarray
-    yaw_accel: np.ndarray
     speed: np.ndarray
     path_accel: np.ndarray
-    jerk: np.ndarray
+    lateral_accel: np.ndarray
     motion_start: float
     motion_end: float
 
@@ -152,53 +231,100 @@ class VehicleMotion:
     @property
     def acceleration_vehicle(self) -> np.ndarray:
         """(N, 2) array: the vehicle's world acceleration expressed in O' [m/s²]."""
-        c, s = np.cos(self.yaw), np.sin(self.yaw)
-        ax, ay = self.acceleration.T
-        return np.stack([c * ax + s * ay, -s * ax + c * ay], axis=1)
+        from .zmp import rotate_to_vehicle
+
+        return rotate_to_vehicle(self.acceleration, self.yaw)
+
+
+def _time_grid(duration: float, dt: float, rest: float) -> np.ndarray:
+    n = int(math.ceil((2.0 * rest + duration) / dt - 1e-9)) + 1
+    return np.arange(n) * dt
+
+
+def motion_along_path(path: PlanarPath, profile: JerkProfile, dt: float, rest: float,
+                      yaw: float | None = None) -> VehicleMotion:
+    """Sample a path driven with an arc-length profile, ``rest`` seconds still before and after.
+
+    Parameters
+    ----------
+    path : PlanarPath
+    profile : JerkProfile
+        Arc length against time; its total must be the path's length.
+    dt, rest : float
+        Sample step and padded standstill [s].
+    yaw : float, optional
+        Fixed heading [rad] (a holonomic base); default: along the path's tangent.
+    """
+    t = _time_grid(profile.duration, dt, rest)
+    s, sd, sdd, _ = profile.evaluate(t - rest)
+    # Exactly at rest before and after, exactly at the end (no round-off drift).
+    moving = (t > rest) & (t < rest + profile.duration)
+    s = np.where(t >= rest + profile.duration, path.length, np.where(moving, s, 0.0))
+    sd, sdd = np.where(moving, sd, 0.0), np.where(moving, sdd, 0.0)
+    xy, heading, kappa = path.evaluate(s)
+    tangent = np.column_stack([np.cos(heading), np.sin(heading)])
+    normal = np.column_stack([-tangent[:, 1], tangent[:, 0]])
+    lateral = sd**2 * kappa
+    return VehicleMotion(
+        t=t,
+        position=xy,
+        velocity=sd[:, None] * tangent,
+        acceleration=sdd[:, None] * tangent + lateral[:, None] * normal,
+        yaw=heading if yaw is None else np.full(len(t), float(yaw)),
+        yaw_rate=kappa * sd if yaw is None else np.zeros(len(t)),
+        speed=sd,
+        path_accel=sdd,
+        lateral_accel=lateral,
+        motion_start=rest,
+        motion_end=rest + profile.duration,
+    )
 
 
 def vehicle_motion(start, goal, profile: JerkProfile, dt: float, rest: float,
                    yaw: float | None = None) -> VehicleMotion:
-    """Sample a straight-line motion with ``rest`` seconds of standstill before and after.
+    """A straight line from ``start`` to ``goal`` (2,) [m] driven with ``profile``."""
+    return motion_along_path(waypoint_path([start, goal], 1.0), profile, dt, rest, yaw)
+
+
+def motion_from_samples(t_in: np.ndarray, pose: np.ndarray, dt: float,
+                        rest: float) -> VehicleMotion:
+    """Resample a recorded motion (at rest at both ends) to step ``dt``, with rest padded.
+
+    A C² cubic spline through the samples with zero end velocity ("clamped") keeps
+    the accelerations continuous and free of ringing; the first and last poses are
+    held for ``rest`` seconds before and after.
 
     Parameters
     ----------
-    start, goal : (2,) array_like
-        World positions [m].
-    profile : JerkProfile
-        Arc length against time.
-    dt : float
-        Sample step [s].
-    rest : float
-        Standstill padded before and after [s].
-    yaw : float, optional
-        Fixed heading [rad]; default along ``start → goal``.
+    t_in : (M,) array
+        Sample times [s], strictly increasing.
+    pose : (M, 3) array
+        x, y [m] and yaw [rad] in the world.
+    dt, rest : float
+        [s]
     """
-    start = np.asarray(start, dtype=float)
-    delta = np.asarray(goal, dtype=float) - start
-    length = float(np.linalg.norm(delta))
-    u = delta / length
-    total = 2.0 * rest + profile.duration
-    n = int(math.ceil(total / dt - 1e-9)) + 1
-    t = np.arange(n) * dt
-    s, sd, sdd, sddd = profile.evaluate(t - rest)
-    # Exactly at rest before and after, exactly at the goal (no round-off drift).
-    moving = (t > rest) & (t < rest + profile.duration)
-    s = np.where(t >= rest + profile.duration, length, np.where(moving, s, 0.0 * s))
-    sd, sdd, sddd = (np.where(moving, v, 0.0) for v in (sd, sdd, sddd))
-    heading = math.atan2(u[1], u[0]) if yaw is None else float(yaw)
-    zeros = np.zeros(n)
+    t_in = np.asarray(t_in, dtype=float) - t_in[0]
+    pose = np.column_stack([pose[:, 0], pose[:, 1], np.unwrap(pose[:, 2])])
+    spline = CubicSpline(t_in, pose, axis=0, bc_type="clamped")
+    duration = float(t_in[-1])
+    t = _time_grid(duration, dt, rest)
+    local = np.clip(t - rest, 0.0, duration)
+    moving = (t > rest) & (t < rest + duration)
+    p = spline(local)
+    v = np.where(moving[:, None], spline(local, 1), 0.0)
+    a = np.where(moving[:, None], spline(local, 2), 0.0)
+    speed = np.hypot(v[:, 0], v[:, 1])
+    safe = np.where(speed > 1e-9, speed, 1.0)
     return VehicleMotion(
         t=t,
-        position=start + s[:, None] * u,
-        velocity=sd[:, None] * u,
-        acceleration=sdd[:, None] * u,
-        yaw=np.full(n, heading),
-        yaw_rate=zeros,
-        yaw_accel=zeros.copy(),
-        speed=sd,
-        path_accel=sdd,
-        jerk=sddd,
+        position=p[:, :2],
+        velocity=v[:, :2],
+        acceleration=a[:, :2],
+        yaw=p[:, 2],
+        yaw_rate=v[:, 2],
+        speed=speed,
+        path_accel=np.where(speed > 1e-9, (v[:, 0] * a[:, 0] + v[:, 1] * a[:, 1]) / safe, 0.0),
+        lateral_accel=np.where(speed > 1e-9, (v[:, 0] * a[:, 1] - v[:, 1] * a[:, 0]) / safe, 0.0),
         motion_start=rest,
-        motion_end=rest + profile.duration,
+        motion_end=rest + duration,
     )

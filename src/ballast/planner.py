@@ -15,12 +15,21 @@ import time
 import numpy as np
 
 from .compensation import Compensation, compensate
-from .motion import VehicleMotion, s_curve, vehicle_motion
+from .motion import (
+    VehicleMotion,
+    motion_along_path,
+    motion_from_samples,
+    path_profile,
+    s_curve,
+    vehicle_motion,
+)
+from .path import waypoint_path
 from .potential import Correction, correct_zmp
 from .regions import StabilityRegions
 from .result import Plan, Span, spans_of
 from .robot import Robot
-from .scenario import Scenario
+from .scenario import Scenario, SCurveMotion, TrajectoryMotion
+from .trajectory import read_trajectory
 from .zmp import zmp_vehicle_frame
 
 __all__ = ["build_motion", "build_regions", "plan"]
@@ -31,10 +40,19 @@ _IK_TOLERANCE = 1e-6  # [m] a moving-mass target missed by more is unreachable
 def build_motion(scenario: Scenario) -> VehicleMotion:
     """The vehicle's sampled motion, with the rest padding."""
     m = scenario.motion
-    distance = math.dist(m.start, m.goal)
-    profile = s_curve(distance, m.max_speed, m.max_accel, m.decel, m.max_jerk)
+    dt, rest = scenario.solver.dt, scenario.solver.rest
+    if isinstance(m, TrajectoryMotion):
+        t, pose = read_trajectory(m.file)
+        return motion_from_samples(t, pose, dt, rest)
     yaw = None if m.yaw is None else math.radians(m.yaw)
-    return vehicle_motion(m.start, m.goal, profile, scenario.solver.dt, scenario.solver.rest, yaw)
+    if isinstance(m, SCurveMotion):
+        profile = s_curve(math.dist(m.start, m.goal), m.max_speed, m.max_accel, m.decel,
+                          m.max_jerk)
+        return vehicle_motion(m.start, m.goal, profile, dt, rest, yaw)
+    path = waypoint_path(m.waypoints, m.corner_radius)
+    zones = [(c.s_start, c.s_end, math.sqrt(m.lateral_limit * c.radius)) for c in path.corners]
+    profile = path_profile(path.length, zones, m.max_speed, m.max_accel, m.decel, m.max_jerk)
+    return motion_along_path(path, profile, dt, rest, yaw)
 
 
 def build_regions(scenario: Scenario, robot: Robot) -> StabilityRegions:
@@ -105,6 +123,7 @@ def plan(scenario: Scenario) -> Plan:
         yaw=motion.yaw,
         speed=motion.speed,
         path_accel=motion.path_accel,
+        lateral_accel=motion.lateral_accel,
         joint_names=robot.joint_names,
         q=comp.q,
         endpoint=endpoint,

@@ -15,8 +15,17 @@ from matplotlib.patches import Polygon
 
 from .regions import ConvexRegion
 from .result import Plan
+from .zmp import vehicle_to_world
 
-__all__ = ["endpoint", "save_figures", "vehicle_motion", "verification", "zmp_path", "zmp_time"]
+__all__ = [
+    "endpoint",
+    "save_figures",
+    "vehicle_motion",
+    "verification",
+    "world_path",
+    "zmp_path",
+    "zmp_time",
+]
 
 _C_FREE = "#d62728"  # un-corrected
 _C_TARGET = "#1f77b4"  # corrected
@@ -29,13 +38,21 @@ def _region_patch(region: ConvexRegion, **kw) -> Polygon:
 
 
 def vehicle_motion(plan: Plan) -> Figure:
-    """Fig. 4: the vehicle's position along its path, speed and acceleration against time."""
-    fig = Figure(figsize=_FIGSIZE, layout="constrained")
-    axs = fig.subplots(3, 1, sharex=True)
+    """Fig. 4: the vehicle's distance along its path, speed and accelerations against time.
+
+    The lateral acceleration (positive to the left) is drawn when the path bends.
+    """
+    curved = bool(np.abs(plan.lateral_accel).max() > 1e-9)
+    fig = Figure(figsize=(_FIGSIZE[0], _FIGSIZE[1] * (1.25 if curved else 1.0)),
+                 layout="constrained")
+    axs = fig.subplots(4 if curved else 3, 1, sharex=True)
     step = np.linalg.norm(np.diff(plan.position, axis=0), axis=1)
     s = np.concatenate([[0.0], np.cumsum(step)])
-    for ax, y, label in zip(axs, (s, plan.speed, plan.path_accel),
-                            ("position [m]", "speed [m/s]", "acceleration [m/s²]"), strict=True):
+    series = [(s, "distance [m]"), (plan.speed, "speed [m/s]"),
+              (plan.path_accel, "acceleration\nalong [m/s²]")]
+    if curved:
+        series.append((plan.lateral_accel, "lateral\nacceleration [m/s²]"))
+    for ax, (y, label) in zip(axs, series, strict=True):
         ax.plot(plan.t, y, color="k", lw=1.5)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
@@ -118,8 +135,37 @@ def endpoint(plan: Plan) -> Figure:
     return fig
 
 
+def world_path(plan: Plan, footprints: int = 12) -> Figure:
+    """The path in the world plane, the vehicle's footprint at intervals and the ZMP in the world."""
+    fig = Figure(figsize=(7.5, 6.0), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(*plan.position.T, color="k", lw=1.2, label="vehicle origin O'")
+    stable = plan.regions.stable.vertices
+    moving = np.flatnonzero(plan.speed > 1e-6)
+    pick = moving[np.linspace(0, len(moving) - 1, footprints).astype(int)] if moving.size \
+        else np.array([0])
+    for n, k in enumerate(np.unique(np.concatenate([[0], pick, [plan.samples - 1]]))):
+        c, s = np.cos(plan.yaw[k]), np.sin(plan.yaw[k])
+        corners = plan.position[k] + stable @ np.array([[c, s], [-s, c]])
+        ax.add_patch(Polygon(corners, closed=True, fill=False, ec="0.45", lw=0.9,
+                             label="support polygon" if n == 0 else None))
+        ax.plot(*(plan.position[k] + 0.6 * np.abs(stable).max() * np.array([c, s])),
+                marker=(3, 0, np.degrees(plan.yaw[k]) - 90), color="0.45", ms=5)
+    free_world = vehicle_to_world(plan.zmp_free, plan.position, plan.yaw)
+    ax.plot(*free_world.T, color=_C_FREE, lw=1.2, label="un-corrected ZMP")
+    ax.plot(*plan.zmp_world.T, color=_C_ZMP, lw=1.2, label="achieved ZMP")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("X [m]")
+    ax.set_ylabel("Y [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    fig.suptitle(f"Path in the world plane ({plan.scenario_name})")
+    return fig
+
+
 FIGURES = {
     "vehicle_motion.png": vehicle_motion,
+    "world_path.png": world_path,
     "zmp_path.png": zmp_path,
     "zmp_time.png": zmp_time,
     "endpoint.png": endpoint,

@@ -62,8 +62,9 @@ class Plan:
         Vehicle origin in the world [m].
     yaw : (N,) array
         Vehicle heading [rad].
-    speed, path_accel : (N,) arrays
-        Along-path speed [m/s] and acceleration [m/s²] of the vehicle.
+    speed, path_accel, lateral_accel : (N,) arrays
+        The vehicle's speed [m/s] and its acceleration along and across (positive to
+        the left of) its direction of travel [m/s²].
     joint_names : tuple of str
     q : (N, n) array
         Joint angles [rad].
@@ -99,6 +100,7 @@ class Plan:
     yaw: np.ndarray
     speed: np.ndarray
     path_accel: np.ndarray
+    lateral_accel: np.ndarray
     joint_names: tuple[str, ...]
     q: np.ndarray
     endpoint: np.ndarray
@@ -126,6 +128,13 @@ class Plan:
     @property
     def scenario_name(self) -> str:
         return self.scenario.name
+
+    @property
+    def zmp_world(self) -> np.ndarray:
+        """(N, 2) array: the achieved ZMP in the world frame [m] (eq. 3)."""
+        from .zmp import vehicle_to_world
+
+        return vehicle_to_world(self.zmp, self.position, self.yaw)
 
     @property
     def samples(self) -> int:

@@ -23,7 +23,16 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    Strict,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 from .exceptions import ScenarioError
 
@@ -115,28 +124,74 @@ class PayloadSpec(_Section):
     mass: NonNegative = 0.0  # [kg]
 
 
-class MotionSpec(_Section):
-    """``[motion]``: the vehicle's given motion."""
-
-    kind: Literal["s-curve"]
-    start: Vec2  # [m] world
-    goal: Vec2  # [m] world
+class _Limits(_Section):
     max_speed: Positive  # [m/s]
     max_accel: Positive  # [m/s²]
     max_jerk: Positive  # [m/s³]
     max_decel: Positive | None = None  # [m/s²], default max_accel
-    yaw: Real | None = None  # [deg] fixed heading; default along start → goal
-
-    @model_validator(mode="after")
-    def _goal_differs(self) -> MotionSpec:
-        if math.dist(self.start, self.goal) < 1e-6:
-            raise ValueError("goal: must differ from start (a point-to-point motion needs a distance)")
-        return self
+    yaw: Real | None = None  # [deg] fixed heading (holonomic base); default along the path
 
     @property
     def decel(self) -> float:
         """Braking limit [m/s²]."""
         return self.max_accel if self.max_decel is None else self.max_decel
+
+
+class SCurveMotion(_Limits):
+    """``[motion] kind = "s-curve"``: point to point along a straight line."""
+
+    kind: Literal["s-curve"]
+    start: Vec2  # [m] world
+    goal: Vec2  # [m] world
+
+    @model_validator(mode="after")
+    def _goal_differs(self) -> SCurveMotion:
+        if math.dist(self.start, self.goal) < 1e-6:
+            raise ValueError("goal: must differ from start (a point-to-point motion needs a distance)")
+        return self
+
+
+class PathMotion(_Limits):
+    """``[motion] kind = "path"``: waypoints joined by straight lines and smooth corners."""
+
+    kind: Literal["path"]
+    waypoints: Annotated[tuple[Vec2, ...], Field(min_length=2)]  # [m] world
+    corner_radius: Positive = 0.5  # [m] minimum radius of the blended corners
+    max_lateral_accel: Positive | None = None  # [m/s²] v²κ limit, default max_accel
+
+    @model_validator(mode="after")
+    def _geometry(self) -> PathMotion:
+        from .path import waypoint_path
+
+        waypoint_path(self.waypoints, self.corner_radius)  # raises with the reason
+        return self
+
+    @property
+    def lateral_limit(self) -> float:
+        """[m/s²]"""
+        return self.max_accel if self.max_lateral_accel is None else self.max_lateral_accel
+
+
+class TrajectoryMotion(_Section):
+    """``[motion] kind = "trajectory"``: a recorded ``t, x, y, yaw`` CSV file."""
+
+    kind: Literal["trajectory"]
+    file: Annotated[str, Field(min_length=1)]  # relative to the scenario file
+
+    @field_validator("file")
+    @classmethod
+    def _readable(cls, value: str, info: ValidationInfo) -> str:
+        from .trajectory import read_trajectory
+
+        base = (info.context or {}).get("base_dir")
+        path = Path(value)
+        if not path.is_absolute() and base is not None:
+            path = Path(base) / path
+        read_trajectory(path)  # raises with the reason
+        return str(path.resolve())
+
+
+MotionSpec = Annotated[SCurveMotion | PathMotion | TrajectoryMotion, Field(discriminator="kind")]
 
 
 class StabilitySpec(_Section):
@@ -207,9 +262,14 @@ class Scenario(_Section):
         return self
 
 
+_MOTION_KINDS = {"s-curve", "path", "trajectory"}
+
+
 def _format_loc(loc: tuple[Any, ...]) -> str:
     out = ""
     for part in loc:
+        if out == "motion" and part in _MOTION_KINDS:  # the discriminated union's tag
+            continue
         if isinstance(part, int):
             out += f"[{part}]"
         elif not out:
@@ -226,7 +286,13 @@ def _format_error(source: str, err: ValidationError) -> str:
     first = errors[0]
     loc = _format_loc(tuple(first["loc"]))
     msg = first["msg"].removeprefix("Value error, ")
-    if first["type"] == "extra_forbidden":
+    if first["type"] in {"union_tag_invalid", "union_tag_not_found"}:
+        ctx = first.get("ctx", {})
+        loc = f"{loc}.{str(ctx.get('discriminator', 'kind')).strip(chr(39))}"
+        allowed = str(ctx.get("expected_tags", ", ".join(sorted(_MOTION_KINDS)))).replace("'", "")
+        got = f"{ctx['tag']!r} is not allowed" if "tag" in ctx else "required field is missing"
+        msg = f"{got}; allowed: {allowed}"
+    elif first["type"] == "extra_forbidden":
         msg = "unknown key (check the spelling against SPEC §6)"
     elif first["type"] == "missing":
         msg = "required field is missing"
@@ -237,7 +303,8 @@ def _format_error(source: str, err: ValidationError) -> str:
     return f"{source}: {loc}: {msg}{more}"
 
 
-def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
+def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>",
+                       base_dir: str | Path | None = None) -> Scenario:
     """Validate a scenario given as a nested mapping (the parsed TOML).
 
     Parameters
@@ -246,6 +313,8 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scen
         The scenario's keys, exactly as in the TOML file.
     source : str
         Where it came from, used in error messages.
+    base_dir : path, optional
+        What relative file names (a trajectory's ``file``) are relative to.
 
     Raises
     ------
@@ -255,7 +324,7 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scen
     if "name" not in data:
         data = {**data, "name": Path(source).stem or "scenario"}
     try:
-        return Scenario.model_validate(data)
+        return Scenario.model_validate(data, context={"base_dir": base_dir})
     except ValidationError as err:
         raise ScenarioError(_format_error(source, err)) from None
 
@@ -307,4 +376,4 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{source}: invalid TOML: {exc}") from None
-    return scenario_from_dict(data, source)
+    return scenario_from_dict(data, source, base_dir=path.parent if path.is_file() else None)

@@ -20,6 +20,7 @@ from .constants import G
 from .exceptions import NumericalError
 
 __all__ = [
+    "rotate_to_vehicle",
     "second_derivative",
     "vehicle_to_world",
     "world_to_vehicle",
@@ -100,12 +101,16 @@ def vehicle_to_world(points: np.ndarray, position: np.ndarray, yaw: np.ndarray) 
                      position[:, None, 1] + s * x + c * y, z], axis=-1)
 
 
+def rotate_to_vehicle(vectors: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """World vectors (N, 2) expressed in O': ``R(yaw)ᵀ v``."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([c * vectors[:, 0] + s * vectors[:, 1],
+                     -s * vectors[:, 0] + c * vectors[:, 1]], axis=1)
+
+
 def world_to_vehicle(points: np.ndarray, position: np.ndarray, yaw: np.ndarray) -> np.ndarray:
     """Eq. 3 inverted: ``p̄ = R(yaw)ᵀ (p − q)`` for points (N, 2) [m]."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    dx = points[:, 0] - position[:, 0]
-    dy = points[:, 1] - position[:, 1]
-    return np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
+    return rotate_to_vehicle(points - position, yaw)
 
 
 def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position: np.ndarray,
