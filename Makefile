@@ -18,6 +18,7 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast plan paper --out runs/paper
 	$(BIN)/ballast plan emergency-stop --out runs/emergency-stop
 	$(BIN)/ballast verify emergency-stop --out runs/emergency-stop
+	$(BIN)/ballast plan bend --out runs/bend
 
 test: $(VENV)/.installed
 	$(BIN)/python -m pytest
@@ -29,6 +30,8 @@ figures: demo
 	cp runs/emergency-stop/figures/zmp_path.png docs/figures/emergency_stop_zmp_path.png
 	cp runs/emergency-stop/figures/zmp_time.png docs/figures/emergency_stop_zmp_time.png
 	cp runs/emergency-stop/figures/verify.png docs/figures/emergency_stop_verify.png
+	cp runs/bend/figures/world_path.png docs/figures/bend_world_path.png
+	cp runs/bend/figures/zmp_path.png docs/figures/bend_zmp_path.png
 
 clean:
 	rm -rf $(VENV) runs
