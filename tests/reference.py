@@ -34,8 +34,13 @@ def particles_vehicle(scenario: dict, q: np.ndarray):
     return np.asarray(masses, float), np.stack(pts, axis=1)
 
 
-def zmp_from_columns(scenario_toml: str, cols: dict[str, np.ndarray]):
-    """Endpoint (N, 3) and ZMP (N, 2) in O', recomputed from plan.csv columns."""
+def zmp_from_columns(scenario_toml: str, cols: dict[str, np.ndarray], stencil: str = "gradient"):
+    """Endpoint (N, 3) and ZMP (N, 2) in O', recomputed from plan.csv columns.
+
+    ``stencil``: "gradient" takes ``np.gradient`` twice (a 5-point-wide stencil, one-sided
+    at the ends); "central" the 3-point ``(p[i+1] - 2 p[i] + p[i-1]) / dt**2`` (ends copied).
+    On a motion with jerk steps the two differ by about ``dt**2 * d4p / 4``.
+    """
     sc = tomllib.loads(scenario_toml)
     names = [j["name"] for j in sc["arm"]["joints"]]
     q = np.column_stack([cols[f"q_{n}"] for n in names])
@@ -47,7 +52,12 @@ def zmp_from_columns(scenario_toml: str, cols: dict[str, np.ndarray]):
     p[..., 0] += cols["x"][:, None]
     p[..., 1] += cols["y"][:, None]
     t = cols["t"]
-    acc = np.gradient(np.gradient(p, t, axis=0), t, axis=0)
+    if stencil == "gradient":
+        acc = np.gradient(np.gradient(p, t, axis=0), t, axis=0)
+    else:
+        acc = np.empty_like(p)
+        acc[1:-1] = (p[2:] - 2 * p[1:-1] + p[:-2]) / np.diff(t)[:-1, None, None] ** 2
+        acc[0], acc[-1] = acc[1], acc[-2]
     fz = masses * (acc[..., 2] + G)
     zx = (fz * p[..., 0] - masses * acc[..., 0] * p[..., 2]).sum(1) / fz.sum(1)
     zy = (fz * p[..., 1] - masses * acc[..., 1] * p[..., 2]).sum(1) / fz.sum(1)

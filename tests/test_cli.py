@@ -51,3 +51,61 @@ def test_scenarios_lists_the_builtins(capsys):
     assert main(["scenarios"]) == 0
     out = capsys.readouterr().out
     assert "paper" in out and "emergency-stop" in out
+
+
+def test_a_failure_while_writing_leaves_no_plan_behind(tmp_path, monkeypatch):
+    import ballast.plots
+
+    def broken(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(ballast.plots, "save_figures", broken)
+    out = tmp_path / "p"
+    assert main(["plan", "paper", "--out", str(out)]) == 2
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []  # no staging directory either
+
+
+def test_a_failed_rerun_keeps_the_previous_plan(tmp_path, monkeypatch):
+    import ballast.plots
+
+    out = tmp_path / "p"
+    assert main(["plan", "paper", "--out", str(out), "--no-figures"]) == 0
+    before = (out / "summary.json").read_text()
+    monkeypatch.setattr(ballast.plots, "save_figures",
+                        lambda *a, **k: (_ for _ in ()).throw(OSError("disk full")))
+    assert main(["plan", "paper", "--out", str(out)]) == 2
+    assert (out / "summary.json").read_text() == before
+
+
+def test_infeasible_plan_exits_3_and_lists_its_spans(tmp_path, capsys, paper_toml):
+    sc = tmp_path / "hard-stop.toml"
+    sc.write_text(paper_toml.replace("max_jerk = 8.0", "max_jerk = 20.0\nmax_decel = 6.0"))
+    out = tmp_path / "out"
+    assert main(["plan", str(sc), "--out", str(out), "--no-figures"]) == 3
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["feasible"] is False
+    spans = summary["spans"]
+    assert spans and spans[0]["reason"] == "prohibitive"
+    assert 2.9 < spans[0]["t_start"] < spans[0]["t_end"] < 3.2  # while braking hardest
+    assert "prohibitive" in capsys.readouterr().out
+
+
+def test_joint_limits_that_forbid_the_compensation_are_reported(tmp_path, paper_toml):
+    sc = tmp_path / "stiff.toml"
+    sc.write_text(paper_toml.replace("limits = [-135.0, 135.0]", "limits = [40.0, 50.0]"))
+    out = tmp_path / "out"
+    assert main(["plan", str(sc), "--out", str(out), "--no-figures"]) == 3
+    reasons = {s["reason"] for s in json.loads((out / "summary.json").read_text())["spans"]}
+    assert "joint_limit" in reasons
+
+
+def test_debug_shows_the_traceback(tmp_path, paper_toml):
+    import pytest
+
+    from ballast import ScenarioError
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text(paper_toml.replace("mass = 80.0", "mass = 0.0"))
+    with pytest.raises(ScenarioError):
+        main(["plan", str(bad), "--debug"])

@@ -61,6 +61,9 @@ def test_zmp_recomputed_from_csv_by_finite_differences_matches_the_columns(plann
     # the jerk steps of the S-curve (by about j dt Σmz / (4 M g) ~ 6e-5 m)
     inner = slice(3, -3)
     assert np.abs(zmp[inner] - plan.zmp[inner]).max() < 3e-4
+    # with the 3-point stencil the plan itself uses, the independent kinematics agree exactly
+    _, zmp3 = zmp_from_columns(text, cols, stencil="central")
+    assert np.abs(zmp3[inner] - plan.zmp[inner]).max() < 1e-7
 
 
 def test_frozen_arm_zmp_recomputed_from_csv_matches_zmp_free(planned):

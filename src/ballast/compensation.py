@@ -36,6 +36,7 @@ import numpy as np
 import scipy.fft
 
 from .constants import G
+from .exceptions import NumericalError
 from .inverse_kinematics import ComIKResult, solve_arm_com
 from .motion import VehicleMotion
 from .robot import Robot
@@ -47,6 +48,7 @@ _DIVERGENCE_FACTOR = 10.0  # stop when the error grows past this multiple of its
 _GROWTH_PATIENCE = 3  # or when it grows this many iterations in a row
 _IK_STEPS = 8  # Newton steps per iteration at most; the loop corrects what they leave
 _IK_TOLERANCE = 0.1  # IK error allowed, as a fraction of its worst-case effect on the ZMP
+_IK_MISS = 1e-6  # [m] a moving-mass target missed by more is out of reach
 _ANDERSON_MEMORY = 4  # past iterates that the reference update extrapolates from
 
 
@@ -161,6 +163,9 @@ class Compensation:
         The arm centre of mass that the last linear step asked for, in O' [m].
     ik : ComIKResult
         The inverse kinematics of the best iteration.
+    at_limit, unreachable : (N,) bool arrays
+        Samples where, in any iteration, the arm could not put its mass where the
+        linear step asked, because a joint sat on its limit or for lack of reach.
     history : (K,) array
         max |zmp − target| [m] after each iteration.
     converged : bool
@@ -172,6 +177,8 @@ class Compensation:
     zmp: np.ndarray
     mass_target: np.ndarray
     ik: ComIKResult
+    at_limit: np.ndarray
+    unreachable: np.ndarray
     history: np.ndarray
     converged: bool
     stop_reason: str
@@ -221,6 +228,8 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     growth = 0
     stop = "max_iterations"
     accelerator = _Anderson(_ANDERSON_MEMORY)
+    at_limit = np.zeros(n, dtype=bool)
+    unreachable = np.zeros(n, dtype=bool)
     for _ in range(max_iterations):
         psi = linear_forcing(robot, motion, reference)
         # The period is the horizon plus a little more rest (an FFT-friendly length):
@@ -230,10 +239,20 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
         ik = solve_arm_com(robot, mass_target, q, tol=ik_tolerance,
                            max_iterations=_IK_STEPS, kinematics=kin)
         q, kin = ik.q, ik.kinematics
-        zmp = zmp_vehicle_frame(robot.masses, kin.particles,
-                                motion.position, motion.yaw, dt)
+        missed = ik.error > _IK_MISS
+        at_limit |= missed & ik.at_limit
+        unreachable |= missed & ~ik.at_limit
+        try:
+            zmp = zmp_vehicle_frame(robot.masses, kin.particles, motion.position, motion.yaw,
+                                    dt)
+        except NumericalError:  # the arm's motion lifts the robot off the ground: no ZMP
+            stop = "diverging"
+            break
         error = target - zmp
         residual = float(np.linalg.norm(error, axis=1).max())
+        if not np.isfinite(residual):  # the arm's solution blew up: keep the best so far
+            stop = "diverging"
+            break
         history.append(residual)
         if best is None or residual < best[0]:
             best = (residual, q, zmp, mass_target, ik)
@@ -247,8 +266,15 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
         if len(history) > 1 and residual >= history[-2]:
             accelerator.reset()  # the extrapolation stalled: restart from the plain update
         reference = accelerator.update(reference, error)
-    assert best is not None
+    if best is None:  # not one finite iteration: report the frozen arm
+        zmp0 = zmp_vehicle_frame(robot.masses, robot.forward(np.broadcast_to(
+            robot.q0, (n, robot.n_joints))).particles, motion.position, motion.yaw, dt)
+        ik0 = solve_arm_com(robot, robot.arm_com(robot.forward(robot.q0[None]))[:, :2].repeat(
+            n, axis=0), np.broadcast_to(robot.q0, (n, robot.n_joints)), max_iterations=0)
+        best = (np.inf, ik0.q, zmp0, np.zeros((n, 2)), ik0)
+        history.append(float(np.linalg.norm(target - zmp0, axis=1).max()))
     _, q_best, zmp_best, mass_best, ik_best = best
     return Compensation(q=q_best, zmp=zmp_best, mass_target=mass_best, ik=ik_best,
+                        at_limit=at_limit, unreachable=unreachable & ~at_limit,
                         history=np.array(history), converged=stop == "tolerance",
                         stop_reason=stop)

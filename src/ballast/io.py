@@ -75,6 +75,10 @@ def write_plan(plan: Plan, directory: Path, *, figures: bool = True,
 
             save_figures(plan, staging / "figures")
         _replace_directory(staging, directory)
+    except OSError as exc:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise OutputError(f"--out {directory}: cannot write the plan ({exc}); "
+                          "nothing was changed") from None
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise

@@ -34,8 +34,6 @@ from .zmp import zmp_vehicle_frame
 
 __all__ = ["build_motion", "build_regions", "plan"]
 
-_IK_TOLERANCE = 1e-6  # [m] a moving-mass target missed by more is unreachable
-
 
 def build_motion(scenario: Scenario) -> VehicleMotion:
     """The vehicle's sampled motion, with the rest padding."""
@@ -73,9 +71,8 @@ def _feasibility(t: np.ndarray, regions: StabilityRegions, correction: Correctio
         "un-corrected ZMP at or beyond the prohibitive boundary: cannot be recovered")
     add("correction", ~correction.converged,
         "the potential field did not bring the ZMP into the valid region")
-    limit = comp.ik.at_limit & (comp.ik.error > _IK_TOLERANCE)
-    add("joint_limit", limit, "the arm needs a posture beyond its joint limits")
-    add("unreachable", (comp.ik.error > _IK_TOLERANCE) & ~limit,
+    add("joint_limit", comp.at_limit, "the arm needs a posture beyond its joint limits")
+    add("unreachable", comp.unreachable,
         "the arm cannot put its mass where the compensation needs it")
     err = np.linalg.norm(zmp - correction.target, axis=1)
     if not comp.converged:

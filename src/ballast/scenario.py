@@ -17,6 +17,7 @@ Sections ``[vehicle]``, ``[arm]`` and ``[motion]`` are required. ``[payload]``
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -51,6 +52,7 @@ Vec2 = tuple[Real, Real]
 Vec3 = tuple[Real, Real, Real]
 
 _LENGTH_EPS = 1e-9  # [m] shorter vectors count as degenerate
+_SAMPLES_PER_RAMP = 5  # a jerk ramp sampled more coarsely than this is not resolved
 
 
 class _Section(BaseModel):
@@ -231,6 +233,18 @@ class Scenario(_Section):
     solver: SolverSpec = SolverSpec()
 
     @model_validator(mode="after")
+    def _sampling_resolves_the_motion(self) -> Scenario:
+        m, dt = self.motion, self.solver.dt
+        if isinstance(m, _Limits):
+            ramp = min(m.max_accel, m.decel) / m.max_jerk  # [s] shortest jerk ramp
+            if ramp < _SAMPLES_PER_RAMP * dt:
+                raise ValueError(
+                    f"solver.dt: {dt} s is too coarse for the motion: its shortest jerk ramp "
+                    f"(max_accel / max_jerk) lasts {ramp:.4g} s; dt must be <= "
+                    f"{ramp / _SAMPLES_PER_RAMP:.4g} s ({_SAMPLES_PER_RAMP} samples per ramp)")
+        return self
+
+    @model_validator(mode="after")
     def _physically_possible(self) -> Scenario:
         # Imported here: robot and regions are the numerical core, built on a valid scenario.
         from .regions import ConvexRegion
@@ -299,6 +313,10 @@ def _format_error(source: str, err: ValidationError) -> str:
     elif "input" in first and first["type"] not in {"value_error", "assertion_error"}:
         shown = repr(first["input"])
         msg = f"{msg} (got {shown if len(shown) < 60 else shown[:57] + '...'})"
+    named = re.match(r"^([A-Za-z_][A-Za-z0-9_.]*): (.*)$", msg)
+    if named and first["type"] == "value_error":  # a validator that names its field
+        loc = named.group(1) if loc == "(top level)" else f"{loc}.{named.group(1)}"
+        msg = named.group(2)
     more = f" (+{len(errors) - 1} more)" if len(errors) > 1 else ""
     return f"{source}: {loc}: {msg}{more}"
 
