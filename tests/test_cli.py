@@ -109,3 +109,27 @@ def test_debug_shows_the_traceback(tmp_path, paper_toml):
     bad.write_text(paper_toml.replace("mass = 80.0", "mass = 0.0"))
     with pytest.raises(ScenarioError):
         main(["plan", str(bad), "--debug"])
+
+
+import pytest  # noqa: E402
+
+
+@pytest.mark.parametrize(("old", "new", "field"), [
+    ("[vehicle]", "[vehicle", "line 4"),  # TOML syntax: line and column
+    ("mass = 80.0", "mass = inf", "vehicle.mass"),
+    ("mass = 80.0", "mas = 80.0", "vehicle"),
+    ('kind = "s-curve"', 'kind = "path"', "motion.waypoints"),
+    ("dt = 0.001", "dt = 0.2", "solver.dt"),
+    ("safety_room = 0.1", "safety_room = 0.3", "stability"),
+    ("[solver]", "[solverr]", "solverr"),
+])
+def test_malformed_scenarios_exit_2_with_one_line_naming_the_field(
+        tmp_path, capsys, paper_toml, old, new, field):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(paper_toml.replace(old, new, 1))
+    out = tmp_path / "out"
+    assert main(["plan", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert field in err and str(bad) in err
+    assert not out.exists()

@@ -13,6 +13,7 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from .exceptions import BallastError, MissingExtraError, OutputError, ScenarioError
@@ -39,7 +40,7 @@ def _fail(exc: BaseException, debug: bool) -> None:
         raise exc
     code = EXIT_BAD_INPUT if isinstance(exc, ScenarioError | OutputError | MissingExtraError) \
         else 1
-    err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+    err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
     raise typer.Exit(code)
 
 

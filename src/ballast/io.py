@@ -91,7 +91,11 @@ def _replace_directory(staging: Path, directory: Path) -> None:
         old = Path(tempfile.mkdtemp(prefix=f".{directory.name}.old.", dir=directory.parent))
         old.rmdir()
         directory.rename(old)
-        staging.rename(directory)
+        try:
+            staging.rename(directory)
+        except OSError:
+            old.rename(directory)  # put the previous plan back
+            raise
         shutil.rmtree(old, ignore_errors=True)
     else:
         staging.rename(directory)
