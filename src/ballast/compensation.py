@@ -30,6 +30,7 @@ move (the paper's link 1) only add a constant to its centre of mass.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,13 +43,20 @@ from .motion import VehicleMotion
 from .robot import Robot
 from .zmp import rotate_to_vehicle, second_derivative, zmp_vehicle_frame
 
-__all__ = ["Compensation", "compensate", "linear_forcing", "padded_length", "periodic_solution"]
+__all__ = [
+    "Compensation",
+    "LinearStep",
+    "compensate",
+    "fft_step",
+    "linear_forcing",
+    "padded_length",
+    "periodic_solution",
+]
 
 _DIVERGENCE_FACTOR = 10.0  # stop when the error grows past this multiple of its first value
 _GROWTH_PATIENCE = 3  # or when it grows this many iterations in a row
 _IK_STEPS = 8  # Newton steps per iteration at most; the loop corrects what they leave
 _IK_TOLERANCE = 0.1  # IK error allowed, as a fraction of its worst-case effect on the ZMP
-_IK_MISS = 1e-6  # [m] a moving-mass target missed by more is out of reach
 _ANDERSON_MEMORY = 4  # past iterates that the reference update extrapolates from
 
 
@@ -193,8 +201,21 @@ class Compensation:
         return float(self.history.min())
 
 
+LinearStep = Callable[[np.ndarray, float, float], np.ndarray]
+
+
+def fft_step(psi: np.ndarray, height: float, dt: float) -> np.ndarray:
+    """ballast's linear step: the periodic solution with the discrete symbol, over a period
+    padded with rest to an FFT-friendly length. ψ (N, k) [m] → x (N, k) [m]."""
+    n = psi.shape[0]
+    # ψ is at its rest value at both ends, so padding with the end value is exact
+    padded = np.pad(psi, ((0, padded_length(n) - n),) + ((0, 0),) * (psi.ndim - 1), mode="edge")
+    return periodic_solution(padded, height, dt, discrete=True)[:n]
+
+
 def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
-               tolerance: float, max_iterations: int) -> Compensation:
+               tolerance: float, max_iterations: int,
+               linear_step: LinearStep = fft_step) -> Compensation:
     """Arm motion whose nonlinear ZMP follows ``target`` (Takanishi's iterative FFT method).
 
     Parameters
@@ -206,6 +227,9 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     tolerance : float
         [m] on max |zmp − target|.
     max_iterations : int
+    linear_step : callable, optional
+        ``(ψ (N, 2), z_a, dt) -> x (N, 2)``: the solver of the linearised eqs. 9–10.
+        Default :func:`fft_step`; the benchmarks plug in their peers here.
 
     Returns
     -------
@@ -216,11 +240,12 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     arm0 = robot.arm_com(robot.forward(robot.q0[None, :]))[0]
     height = float(arm0[2])  # z_a [m]
     reference = np.array(target, dtype=float)
-    period = padded_length(n)
-    # A mass error δx at one sample changes its acceleration by 4 δx / dt², and the ZMP by
-    # (m_a / M)(z_a / g) times that: the IK must be this much finer than the ZMP tolerance.
-    ik_tolerance = _IK_TOLERANCE * tolerance * robot.total_mass * G * dt**2 / (
-        4.0 * robot.arm_mass * max(height, 1e-3))
+    # A smooth error δx of the moving mass moves the ZMP by (m_a / M) δx. (A rough one
+    # would be amplified by z_a / (g dt²) through its acceleration; the Newton steps below
+    # start from the previous, smooth, solution, and always take one step, so that what
+    # they leave is smooth.)
+    ik_tolerance = _IK_TOLERANCE * tolerance * robot.total_mass / robot.arm_mass
+    ik_miss = ik_tolerance / _IK_TOLERANCE  # a miss this large alone breaks the tolerance
     q = np.broadcast_to(robot.q0, (n, robot.n_joints)).copy()
     kin = robot.forward(q)
     history: list[float] = []
@@ -231,15 +256,11 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     at_limit = np.zeros(n, dtype=bool)
     unreachable = np.zeros(n, dtype=bool)
     for _ in range(max_iterations):
-        psi = linear_forcing(robot, motion, reference)
-        # The period is the horizon plus a little more rest (an FFT-friendly length):
-        # ψ is at its rest value at both ends, so padding with the end value is exact.
-        psi = np.pad(psi, ((0, period - n), (0, 0)), mode="edge")
-        mass_target = periodic_solution(psi, height, dt, discrete=True)[:n]
+        mass_target = linear_step(linear_forcing(robot, motion, reference), height, dt)
         ik = solve_arm_com(robot, mass_target, q, tol=ik_tolerance,
-                           max_iterations=_IK_STEPS, kinematics=kin)
+                           max_iterations=_IK_STEPS, min_iterations=1, kinematics=kin)
         q, kin = ik.q, ik.kinematics
-        missed = ik.error > _IK_MISS
+        missed = ik.error > ik_miss
         at_limit |= missed & ik.at_limit
         unreachable |= missed & ~ik.at_limit
         try:

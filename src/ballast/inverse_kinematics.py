@@ -61,7 +61,7 @@ def _damped_pinv_apply(jac: np.ndarray, e: np.ndarray) -> np.ndarray:
 
 
 def solve_arm_com(robot: Robot, target: np.ndarray, q_start: np.ndarray, *,
-                  tol: float = 1e-10, max_iterations: int = 30,
+                  tol: float = 1e-10, max_iterations: int = 30, min_iterations: int = 0,
                   kinematics: Kinematics | None = None) -> ComIKResult:
     """Joint angles that put the arm's centre of mass over ``target``.
 
@@ -79,6 +79,9 @@ def solve_arm_com(robot: Robot, target: np.ndarray, q_start: np.ndarray, *,
     max_iterations : int
         Newton steps at most. Inside the nonlinear loop a few steps suffice: what
         they leave is measured in the true ZMP and fed back like any other error.
+    min_iterations : int
+        Newton steps at least, even if ``tol`` is met: inside the loop one step from the
+        previous solution applies every change of the target, however small.
 
     Returns
     -------
@@ -92,7 +95,7 @@ def solve_arm_com(robot: Robot, target: np.ndarray, q_start: np.ndarray, *,
     while True:  # Newton steps, vectorised over samples
         e = target - robot.arm_com(kin)[:, :2]  # (N, 2)
         err = np.sqrt(e[:, 0] ** 2 + e[:, 1] ** 2)
-        if steps == max_iterations or err.max() <= tol:
+        if steps == max_iterations or (steps >= min_iterations and err.max() <= tol):
             break
         steps += 1
         jac = robot.arm_com_jacobian(kin)[:, :2, :]  # (N, 2, n)

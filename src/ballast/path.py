@@ -72,6 +72,9 @@ class PlanarPath:
     def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position (N, 2) [m], heading (N,) [rad] and curvature (N,) [1/m] at arc lengths (N,)."""
         s = np.clip(s, 0.0, self.length)
+        if not self.corners:  # one straight segment: exact, and no spline to build
+            u = np.array([np.cos(self.heading[0]), np.sin(self.heading[0])])
+            return self.xy[0] + s[:, None] * u, np.full(len(s), self.heading[0]), 0.0 * s
         out = self._spline(s)
         return out[:, :2], out[:, 2], np.interp(s, self.s, self.curvature)
 

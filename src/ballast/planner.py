@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from functools import lru_cache
 
 import numpy as np
 
@@ -57,7 +58,13 @@ def build_regions(scenario: Scenario, robot: Robot) -> StabilityRegions:
     """Stable, valid and prohibitive regions and the goal state (SPEC §4)."""
     s = scenario.stability
     room = robot.safety_room(s.safety_room, s.disturbance_accel)
-    return StabilityRegions.build(scenario.vehicle.support, room, s.prohibitive_margin, s.goal)
+    return _regions(scenario.vehicle.support, room, s.prohibitive_margin, s.goal)
+
+
+@lru_cache(maxsize=64)
+def _regions(support, room, margin, goal) -> StabilityRegions:
+    # cached: batches of plans of one robot solve the inscribed-circle LP once
+    return StabilityRegions.build(support, room, margin, goal)
 
 
 def _feasibility(t: np.ndarray, regions: StabilityRegions, correction: Correction,

@@ -23,6 +23,8 @@ if TYPE_CHECKING:
 
 __all__ = ["Kinematics", "Robot", "cross", "rotation_about_axis"]
 
+_BLOCK = 8192  # samples per block of the forward kinematics
+
 
 def _cross_matrix(axis: np.ndarray) -> np.ndarray:
     """(3, 3) array K with ``K v = axis × v``."""
@@ -180,6 +182,17 @@ class Robot:
         particles = np.empty((n_samples, n + 2, 3))
         origins = np.empty((n_samples, n, 3))
         axes = np.empty((n_samples, n, 3))
+        # Blocks of samples keep the (B, 3, 3) temporaries in cache: on long trajectories
+        # this is several times faster than one pass (a loop over blocks, not samples).
+        for a in range(0, n_samples, _BLOCK):
+            b = min(a + _BLOCK, n_samples)
+            self._forward_block(q[a:b], particles[a:b], origins[a:b], axes[a:b])
+        return Kinematics(particles=particles, endpoint=particles[:, -1],
+                          joint_origins=origins, joint_axes=axes)
+
+    def _forward_block(self, q: np.ndarray, particles: np.ndarray, origins: np.ndarray,
+                       axes: np.ndarray) -> None:
+        n_samples, n = q.shape[0], self.n_joints
         particles[:, 0] = self.vehicle_com
         origin = np.broadcast_to(self.base, (n_samples, 3))
         rot = None  # identity before the first joint
@@ -199,8 +212,6 @@ class Robot:
             particles[:, i + 1] = origin + _rotate(rot, self.link_coms[i])
             origin = origin + _rotate(rot, self.links[i])
         particles[:, -1] = origin
-        return Kinematics(particles=particles, endpoint=particles[:, -1],
-                          joint_origins=origins, joint_axes=axes)
 
     def com(self, q: np.ndarray) -> np.ndarray:
         """(N, 3) array: the whole robot's centre of mass in O' [m] for joint angles (N, n)."""
