@@ -30,6 +30,7 @@ move (the paper's link 1) only add a constant to its centre of mass.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -179,6 +180,9 @@ class Compensation:
     converged : bool
     stop_reason : str
         ``"tolerance"``, ``"max_iterations"`` or ``"diverging"``.
+    stage_seconds : dict
+        Wall time [s] spent in the linear step, the inverse kinematics and the
+        nonlinear ZMP, summed over the iterations.
     """
 
     q: np.ndarray
@@ -190,6 +194,7 @@ class Compensation:
     history: np.ndarray
     converged: bool
     stop_reason: str
+    stage_seconds: dict
 
     @property
     def iterations(self) -> int:
@@ -202,6 +207,12 @@ class Compensation:
 
 
 LinearStep = Callable[[np.ndarray, float, float], np.ndarray]
+
+
+def _tick(stages: dict, name: str, since: float) -> float:
+    now = time.perf_counter()
+    stages[name] += now - since
+    return now
 
 
 def fft_step(psi: np.ndarray, height: float, dt: float) -> np.ndarray:
@@ -255,10 +266,14 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     accelerator = _Anderson(_ANDERSON_MEMORY)
     at_limit = np.zeros(n, dtype=bool)
     unreachable = np.zeros(n, dtype=bool)
+    stages = {"linear_step": 0.0, "inverse_kinematics": 0.0, "nonlinear_zmp": 0.0}
     for _ in range(max_iterations):
+        clock = time.perf_counter()
         mass_target = linear_step(linear_forcing(robot, motion, reference), height, dt)
+        clock = _tick(stages, "linear_step", clock)
         ik = solve_arm_com(robot, mass_target, q, tol=ik_tolerance,
                            max_iterations=_IK_STEPS, min_iterations=1, kinematics=kin)
+        clock = _tick(stages, "inverse_kinematics", clock)
         q, kin = ik.q, ik.kinematics
         missed = ik.error > ik_miss
         at_limit |= missed & ik.at_limit
@@ -269,6 +284,7 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
         except NumericalError:  # the arm's motion lifts the robot off the ground: no ZMP
             stop = "diverging"
             break
+        _tick(stages, "nonlinear_zmp", clock)
         error = target - zmp
         residual = float(np.linalg.norm(error, axis=1).max())
         if not np.isfinite(residual):  # the arm's solution blew up: keep the best so far
@@ -298,4 +314,4 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     return Compensation(q=q_best, zmp=zmp_best, mass_target=mass_best, ik=ik_best,
                         at_limit=at_limit, unreachable=unreachable & ~at_limit,
                         history=np.array(history), converged=stop == "tolerance",
-                        stop_reason=stop)
+                        stop_reason=stop, stage_seconds=stages)

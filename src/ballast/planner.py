@@ -104,22 +104,37 @@ def plan(scenario: Scenario) -> Plan:
     Plan
         Always a plan; where it falls short, ``plan.spans`` says when and why.
     """
-    started = time.perf_counter()
+    started = clock = time.perf_counter()
+    stages: dict[str, float] = {}
+
+    def tick(name: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        stages[name] = now - clock
+        clock = now
+
     robot = Robot.from_scenario(scenario)
     regions = build_regions(scenario, robot)
+    tick("robot_and_regions")
     motion = build_motion(scenario)
     n = len(motion.t)
-
+    tick("vehicle_motion")
     frozen = robot.forward(robot.q0[None, :])
     particles_frozen = np.broadcast_to(frozen.particles, (n, *frozen.particles.shape[1:]))
     zmp_free = zmp_vehicle_frame(robot.masses, particles_frozen, motion.position, motion.yaw,
                                  motion.dt)
+    tick("uncorrected_zmp")
     correction = correct_zmp(zmp_free, regions, scenario.stability.step)
+    tick("potential_correction")
     comp = compensate(robot, motion, correction.target, tolerance=scenario.solver.tolerance,
                       max_iterations=scenario.solver.max_iterations)
+    tick("compensation")
+    stages |= {f"compensation.{k}": v for k, v in comp.stage_seconds.items()}
     endpoint = comp.ik.kinematics.endpoint
     spans = _feasibility(motion.t, regions, correction, comp, comp.zmp,
                          scenario.solver.tolerance)
+    degree_free, degree = regions.degree(zmp_free), regions.degree(comp.zmp)
+    tick("feasibility")
     return Plan(
         scenario=scenario,
         t=motion.t,
@@ -135,8 +150,8 @@ def plan(scenario: Scenario) -> Plan:
         zmp_free=zmp_free,
         zmp_target=correction.target,
         zmp=comp.zmp,
-        degree_free=regions.degree(zmp_free),
-        degree=regions.degree(comp.zmp),
+        degree_free=degree_free,
+        degree=degree,
         regions=regions,
         moved_path=correction.path,
         moved_path_time=float(motion.t[correction.path_index]) if correction.path_index >= 0
@@ -147,4 +162,5 @@ def plan(scenario: Scenario) -> Plan:
         tolerance=scenario.solver.tolerance,
         spans=spans,
         seconds=time.perf_counter() - started,
+        stage_seconds=stages,
     )

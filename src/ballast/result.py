@@ -92,6 +92,8 @@ class Plan:
         Where the plan fails; empty when feasible.
     seconds : float
         Planning wall time [s].
+    stage_seconds : dict
+        Wall time [s] of each stage of the planner.
     """
 
     scenario: Scenario
@@ -119,6 +121,7 @@ class Plan:
     tolerance: float
     spans: tuple[Span, ...] = field(default_factory=tuple)
     seconds: float = 0.0
+    stage_seconds: dict = field(default_factory=dict)
 
     # -- derived -------------------------------------------------------------------------
     @property
@@ -167,6 +170,7 @@ class Plan:
             "min_degree_free": float(self.degree_free.min()),
             "min_degree": float(self.degree.min()),
             "seconds": float(self.seconds),
+            "stage_seconds": {k: float(v) for k, v in self.stage_seconds.items()},
             "tolerance": self.tolerance,
             "stop_reason": self.stop_reason,
             "zmp_free_peak_x": float(self.zmp_free[free_peak, 0]),
