@@ -23,6 +23,11 @@ demo: $(VENV)/.installed
 test: $(VENV)/.installed
 	$(BIN)/python -m pytest
 
+# Benchmarks (not part of make test): writes benchmarks/results.{json,md} and time_vs_n.png.
+bench: $(VENV)/.installed
+	$(PIP) -e '.[sim,test,bench]'
+	$(BIN)/python benchmarks/run.py
+
 # Regenerate the figures embedded in the README (committed under docs/).
 figures: demo
 	mkdir -p docs/figures

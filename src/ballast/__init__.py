@@ -6,6 +6,7 @@ inside the valid stable region of the wheels' support polygon (Huang & Sugano,
 not imported here.
 """
 
+from .batch import plan_many
 from .constants import G
 from .exceptions import BallastError, MissingExtraError, NumericalError, OutputError, ScenarioError
 from .planner import plan
@@ -25,6 +26,7 @@ __all__ = [
     "builtin_scenarios",
     "load_scenario",
     "plan",
+    "plan_many",
     "scenario_from_dict",
 ]
 

@@ -33,6 +33,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import scipy.fft
@@ -118,13 +119,21 @@ def periodic_solution(psi: np.ndarray, height: float, dt: float, *,
         x [m].
     """
     n = psi.shape[0]
-    omega = 2.0 * np.pi * scipy.fft.rfftfreq(n, dt)  # (n//2 + 1,) [rad/s]
-    if discrete:
-        omega = 2.0 * np.sin(omega * dt / 2.0) / dt
-    gain = -1.0 / (G + height * omega**2)
+    gain = _gain(n, float(height), float(dt), discrete)
     if psi.ndim > 1:
         gain = gain.reshape((-1,) + (1,) * (psi.ndim - 1))
     return scipy.fft.irfft(scipy.fft.rfft(psi, axis=0) * gain, n=n, axis=0)
+
+
+@lru_cache(maxsize=32)
+def _gain(n: int, height: float, dt: float, discrete: bool) -> np.ndarray:
+    """(n//2 + 1,) array: −1 / (g + z ω_k²) of eq. 13 (cached: the loop reuses it)."""
+    omega = 2.0 * np.pi * scipy.fft.rfftfreq(n, dt)  # [rad/s]
+    if discrete:
+        omega = 2.0 * np.sin(omega * dt / 2.0) / dt
+    gain = -1.0 / (G + height * omega**2)
+    gain.flags.writeable = False
+    return gain
 
 
 def padded_length(n: int) -> int:
@@ -219,9 +228,10 @@ def fft_step(psi: np.ndarray, height: float, dt: float) -> np.ndarray:
     """ballast's linear step: the periodic solution with the discrete symbol, over a period
     padded with rest to an FFT-friendly length. ψ (N, k) [m] → x (N, k) [m]."""
     n = psi.shape[0]
-    # ψ is at its rest value at both ends, so padding with the end value is exact
-    padded = np.pad(psi, ((0, padded_length(n) - n),) + ((0, 0),) * (psi.ndim - 1), mode="edge")
-    return periodic_solution(padded, height, dt, discrete=True)[:n]
+    period = padded_length(n)
+    if period > n:  # ψ is at its rest value at both ends: padding with it is exact
+        psi = np.pad(psi, ((0, period - n),) + ((0, 0),) * (psi.ndim - 1), mode="edge")
+    return periodic_solution(psi, height, dt, discrete=True)[:n]
 
 
 def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,

@@ -1,0 +1,378 @@
+"""ballast's benchmark suite: ``make bench`` (or ``python benchmarks/run.py``).
+
+Every peer solves the same problem, the trajectory of the arm's moving mass that
+realises a ZMP reference for the paper's robot, and every result is scored by one
+evaluator: joint angles by inverse kinematics, then the nonlinear particle ZMP of
+SPEC §3 by finite differences (``ballast.zmp.zmp_vehicle_frame``). Times are medians
+of repeated runs after a warm-up, all peers in this one process on the same inputs.
+
+Writes ``benchmarks/results.json``, ``benchmarks/results.md`` and
+``benchmarks/time_vs_n.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import json
+import os
+import platform
+import pstats
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).parent
+sys.path.insert(0, str(HERE))
+
+import ballast  # noqa: E402
+from ballast.compensation import compensate, fft_step, linear_forcing  # noqa: E402
+from ballast.inverse_kinematics import solve_arm_com  # noqa: E402
+from ballast.zmp import zmp_vehicle_frame  # noqa: E402
+from peers import banded_exact, osqp_mpc, preview_control  # noqa: E402
+from problems import make_problem  # noqa: E402
+
+TOLERANCE = 1e-4  # [m]
+LINEAR_PEERS = {"ballast FFT": fft_step, "exact banded": banded_exact,
+                "preview control": preview_control}
+
+
+def median_time(fn, runs: int, warmup: int = 1) -> tuple[float, object]:
+    """Median wall time [s] of ``fn()`` over ``runs`` calls after ``warmup`` calls."""
+    out = None
+    for _ in range(warmup):
+        out = fn()
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times)), out
+
+
+def arm_height(robot) -> float:
+    return float(robot.arm_com(robot.forward(robot.q0[None]))[0, 2])
+
+
+def evaluate_mass(problem, mass: np.ndarray) -> dict:
+    """The common evaluator for a moving-mass trajectory (N, 2): IK, then the nonlinear ZMP."""
+    r = problem.robot
+    n = problem.samples
+    ik = solve_arm_com(r, mass, np.broadcast_to(r.q0, (n, r.n_joints)), tol=1e-12,
+                       max_iterations=60)
+    return evaluate_q(problem, ik.kinematics.particles)
+
+
+def evaluate_q(problem, particles: np.ndarray) -> dict:
+    m = problem.motion
+    zmp = zmp_vehicle_frame(problem.robot.masses, particles, m.position, m.yaw, m.dt)
+    e = np.linalg.norm(zmp - problem.target, axis=1)
+    return {"max_error": float(e.max()), "rms_error": float(np.sqrt(np.mean(e**2)))}
+
+
+def one_shot(step):
+    def run(problem):
+        psi = linear_forcing(problem.robot, problem.motion, problem.target)
+        mass = step(psi, arm_height(problem.robot), problem.motion.dt)
+        r = problem.robot
+        n = problem.samples
+        ik = solve_arm_com(r, mass, np.broadcast_to(r.q0, (n, r.n_joints)), tol=1e-12,
+                           max_iterations=60)
+        return ik.kinematics.particles, 1
+    return run
+
+
+def in_loop(step):
+    def run(problem):
+        c = compensate(problem.robot, problem.motion, problem.target, tolerance=TOLERANCE,
+                       max_iterations=50, linear_step=step)
+        return c.ik.kinematics.particles, c.iterations
+    return run
+
+
+def mpc_step(problem):
+    """OSQP MPC with the robot's ZMP kept in the valid region's band, each axis.
+
+    The QP's output is the moving mass's own cart-table ZMP, p = x − (z/g) ẍ = −ψ/g; the
+    robot's ZMP is affine in it, r = (m_a g p + g Σ_fixed m x̄ − ā_q Σ m z) / (M g), so the
+    robot-ZMP bounds become time-varying bounds on p.
+    """
+    r = problem.robot
+    reg = ballast.planner.build_regions(ballast.load_scenario("paper"), r)
+    lo, hi = reg.valid.vertices.min(0), reg.valid.vertices.max(0)
+    p0 = r.forward(r.q0[None]).particles[0]
+    sum_mz = r.masses @ p0[:, 2]
+    fixed = r.vehicle_mass * r.vehicle_com[:2]
+    acc = problem.motion.acceleration_vehicle
+    g = ballast.G
+
+    def to_cart(bound, k):
+        return (r.total_mass * g * bound - g * fixed[k] + acc[:, k] * sum_mz) / (r.arm_mass * g)
+
+    bounds = [(to_cart(lo[k], k), to_cart(hi[k], k)) for k in range(2)]
+    return lambda psi, z, dt: osqp_mpc(psi, z, dt, bounds=bounds)
+
+
+def bench_linear_steps(sizes, runs, log) -> list[dict]:
+    rows = []
+    for n in sizes:
+        p = make_problem("random", n)
+        psi = linear_forcing(p.robot, p.motion, p.target)
+        z, dt = arm_height(p.robot), p.motion.dt
+        for name, step in LINEAR_PEERS.items():
+            t, _ = median_time(lambda step=step: step(psi, z, dt), runs)
+            rows.append({"peer": name, "samples": n, "seconds": t})
+            log(f"linear step  {name:16s} N={n:>8d}  {t * 1e3:9.3f} ms")
+    return rows
+
+
+def bench_solvers(cases, runs, log, with_mpc_up_to: int) -> list[dict]:
+    rows = []
+    for ref, n in cases:
+        p = make_problem(ref, n)
+        solvers = {
+            "ballast (FFT, nonlinear loop)": in_loop(fft_step),
+            "preview control, one-shot": one_shot(preview_control),
+            "preview control, nonlinear loop": in_loop(preview_control),
+            "exact banded, one-shot": one_shot(banded_exact),
+            "exact banded, nonlinear loop": in_loop(banded_exact),
+            "ballast FFT, one-shot": one_shot(fft_step),
+        }
+        if p.samples <= with_mpc_up_to:
+            solvers["QP MPC (OSQP), one-shot"] = one_shot(mpc_step(p))
+        else:  # too slow to repeat at this size (seconds per solve): left out, and said so
+            for slow in ("preview control, nonlinear loop", "exact banded, nonlinear loop"):
+                solvers.pop(slow)
+        for name, solve in solvers.items():
+            k = runs if "MPC" not in name else max(3, runs // 7)
+            t, (particles, iterations) = median_time(lambda solve=solve: solve(p), k)
+            score = evaluate_q(p, particles)
+            rows.append({"reference": ref, "samples": p.samples, "peer": name, "seconds": t,
+                         "runs": k, "iterations": iterations, **score})
+            log(f"solve {ref:6s} N={p.samples:>7d}  {name:34s} {t * 1e3:9.2f} ms  "
+                f"{iterations:2d} it  max {score['max_error']:.2e} m  "
+                f"rms {score['rms_error']:.2e} m")
+    return rows
+
+
+def bench_plan(runs, log) -> dict:
+    sc = ballast.load_scenario("paper")
+    ballast.plan(sc)
+    plans, times = [], []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        plans.append(ballast.plan(sc))
+        times.append(time.perf_counter() - t0)
+    stages = {k: float(np.median([p.stage_seconds[k] for p in plans]))
+              for k in plans[0].stage_seconds}
+    out = {"median_seconds": float(np.median(times)), "runs": runs, "stages": stages,
+           "iterations": plans[0].iterations, "residual": plans[0].residual}
+    log(f"plan(paper): median {out['median_seconds'] * 1e3:.2f} ms over {runs} runs")
+    for k, v in stages.items():
+        log(f"   {k:36s} {v * 1e3:8.2f} ms")
+    return out
+
+
+def python_calls(dt: float) -> int:
+    """Python-level function calls of one plan(paper) at step dt: a per-sample loop would
+    make this grow with the number of samples."""
+    import tomllib
+    from importlib import resources
+
+    d = tomllib.loads(resources.files("ballast.scenarios").joinpath("paper.toml").read_text())
+    d["solver"]["dt"] = dt
+    sc = ballast.scenario_from_dict(d)
+    ballast.plan(sc)
+    prof = cProfile.Profile()
+    prof.enable()
+    ballast.plan(sc)
+    prof.disable()
+    return int(pstats.Stats(prof).total_calls)
+
+
+def bench_batch(count, log) -> dict:
+    sc = ballast.load_scenario("paper")
+    items = [sc] * count
+    ballast.plan_many(items[:8], workers=1)
+    t0 = time.perf_counter()
+    ballast.plan_many(items, progress=False)
+    t = time.perf_counter() - t0
+    out = {"plans": count, "seconds": t, "plans_per_second": count / t,
+           "workers": os.cpu_count()}
+    log(f"plan_many: {count} paper plans in {t:.2f} s = {count / t:.1f} plans/s")
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="few sizes and runs (smoke test)")
+    args = ap.parse_args(argv)
+    runs = 5 if args.quick else 21
+    log = print
+    started = time.perf_counter()
+    sizes = [1_000, 10_000] if args.quick else [1_000, 10_000, 100_000, 1_000_000]
+    results = {
+        "machine": {"python": platform.python_version(), "numpy": np.__version__,
+                    "cpus": os.cpu_count(), "processor": platform.processor() or platform.machine()},
+        "runs": runs,
+        "tolerance": TOLERANCE,
+    }
+    results["plan_paper"] = bench_plan(runs, log)
+    results["linear_step"] = bench_linear_steps(sizes, runs, log)
+    cases = [("paper", 4751), ("paper", 1_000), ("step", 10_000), ("random", 10_000)]
+    if not args.quick:
+        cases += [("paper", 10_000), ("step", 1_000), ("random", 1_000), ("random", 100_000)]
+    results["solvers"] = bench_solvers(cases, runs, log, with_mpc_up_to=10_000)
+    big = 1_000_000 if not args.quick else 20_000
+    p = make_problem("random", big)
+    k = 3 if not args.quick else 2
+    t_big, (particles, it) = median_time(lambda: in_loop(fft_step)(p), k, warmup=0)
+    t_small, (particles_s, it_s) = median_time(lambda: in_loop(fft_step)(make_problem(
+        "random", 10_000)), runs)
+    results["solver_scaling"] = {"samples": [10_000, big], "seconds": [t_small, t_big],
+                                 "runs": [runs, k], "iterations": [it_s, it],
+                                 **{f"big_{k2}": v for k2, v in evaluate_q(p, particles).items()}}
+    log(f"ballast full solve, random: N=1e4 {t_small * 1e3:.1f} ms, N={big} {t_big:.2f} s")
+    calls = {"dt=1ms (4751 samples)": python_calls(0.001),
+             "dt=0.1ms (47501 samples)": python_calls(0.0001)}
+    results["python_calls_per_plan"] = calls
+    log(f"Python calls per plan: {calls}")
+    results["batch"] = bench_batch(80 if args.quick else 400, log)
+    results["targets"] = targets(results)
+    results["seconds"] = time.perf_counter() - started
+    (HERE / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+    (HERE / "results.md").write_text(markdown(results))
+    plot(results, HERE / "time_vs_n.png")
+    if not args.quick:
+        embed_in_readme(HERE.parent / "README.md", markdown(results))
+    log((HERE / "results.md").read_text())
+    log(f"benchmarks took {results['seconds']:.0f} s")
+    return 0
+
+
+def _lin(results, peer, n):
+    return next(r["seconds"] for r in results["linear_step"]
+                if r["peer"] == peer and r["samples"] == n)
+
+
+def _solve(results, ref, n, peer):
+    return next(r for r in results["solvers"]
+                if r["reference"] == ref and r["samples"] == n and r["peer"] == peer)
+
+
+def targets(results) -> list[dict]:
+    out = []
+    t_plan = results["plan_paper"]["median_seconds"]
+    out.append({"target": "plan(paper) at dt = 1 ms: median <= 10 ms",
+                "measured": f"{t_plan * 1e3:.1f} ms", "pass": t_plan <= 0.010})
+    sizes = sorted({r["samples"] for r in results["linear_step"]})
+    speed = {n: _lin(results, "preview control", n) / _lin(results, "ballast FFT", n)
+             for n in sizes}
+    out.append({"target": "linear step >= 10x faster than preview control at the same N",
+                "measured": ", ".join(f"N={n:g}: {s:.1f}x" for n, s in speed.items()),
+                "pass": all(s >= 10 for s in speed.values())})
+    ratios = {}
+    for r in results["solvers"]:
+        if r["peer"] == "preview control, one-shot":
+            mine = _solve(results, r["reference"], r["samples"], "ballast (FFT, nonlinear loop)")
+            ratios[(r["reference"], r["samples"])] = r["max_error"] / mine["max_error"]
+    out.append({"target": "max nonlinear ZMP error >= 10x smaller than preview control's",
+                "measured": ", ".join(f"{a} N={b}: {v:.0f}x" for (a, b), v in ratios.items()),
+                "pass": all(v >= 10 for v in ratios.values())})
+    loop = {}
+    for r in results["solvers"]:
+        if r["peer"] == "preview control, nonlinear loop":
+            mine = _solve(results, r["reference"], r["samples"], "ballast (FFT, nonlinear loop)")
+            loop[(r["reference"], r["samples"])] = r["seconds"] / mine["seconds"]
+    out.append({"target": "(context) full solve to tolerance vs preview control in the same "
+                          "nonlinear loop", "measured": ", ".join(
+                              f"{a} N={b}: {v:.2f}x" for (a, b), v in loop.items()),
+                "pass": None})
+    if 1_000_000 in sizes and 10_000 in sizes:
+        ratio = _lin(results, "ballast FFT", 1_000_000) / _lin(results, "ballast FFT", 10_000)
+        out.append({"target": "linear step time(N=1e6) / time(N=1e4) <= 150",
+                    "measured": f"{ratio:.0f}", "pass": ratio <= 150})
+    sc = results["solver_scaling"]
+    full = sc["seconds"][1] / sc["seconds"][0]
+    out.append({"target": f"full solver time(N={sc['samples'][1]:g}) / time(N=1e4) <= 150",
+                "measured": f"{full:.0f}", "pass": full <= 150 * sc["samples"][1] / 1e6})
+    calls = list(results["python_calls_per_plan"].values())
+    # a loop over samples would multiply the calls by 10; the blocked kinematics (one block
+    # per 8192 samples) and the iteration count add a few hundred
+    out.append({"target": "no per-sample Python loop: 10x the samples, < 2x the Python calls",
+                "measured": " vs ".join(str(c) for c in calls) + " calls per plan(paper)",
+                "pass": calls[1] < 2 * calls[0]})
+    b = results["batch"]["plans_per_second"]
+    out.append({"target": ">= 200 paper-sized plans per second (plan_many, 2 cores)",
+                "measured": f"{b:.0f} plans/s", "pass": b >= 200})
+    return out
+
+
+def markdown(results) -> str:
+    lines = ["| target | measured | result |", "|---|---|---|"]
+    for t in results["targets"]:
+        verdict = "—" if t["pass"] is None else ("PASS" if t["pass"] else "FAIL")
+        lines.append(f"| {t['target']} | {t['measured']} | {verdict} |")
+    lines += ["", "| reference | N | peer | time [ms] | iterations | max error [m] | "
+              "rms error [m] |", "|---|---|---|---|---|---|---|"]
+    for r in results["solvers"]:
+        lines.append(f"| {r['reference']} | {r['samples']} | {r['peer']} | "
+                     f"{r['seconds'] * 1e3:.2f} | {r['iterations']} | {r['max_error']:.2e} | "
+                     f"{r['rms_error']:.2e} |")
+    lines += ["", "| linear step | " + " | ".join(
+        f"N={n:g}" for n in sorted({r['samples'] for r in results['linear_step']})) + " |",
+        "|---|" + "---|" * len({r['samples'] for r in results['linear_step']})]
+    for peer in LINEAR_PEERS:
+        cells = [f"{r['seconds'] * 1e3:.3f} ms" for r in results["linear_step"]
+                 if r["peer"] == peer]
+        lines.append(f"| {peer} | " + " | ".join(cells) + " |")
+    st = results["plan_paper"]
+    lines += ["", f"`plan(paper)`: median {st['median_seconds'] * 1e3:.1f} ms over "
+              f"{st['runs']} runs; by stage (medians):", "",
+              "| stage | ms |", "|---|---|"]
+    lines += [f"| {k} | {v * 1e3:.2f} |" for k, v in st["stages"].items()]
+    m = results["machine"]
+    lines += ["", f"Machine: {m['cpus']} CPUs, Python {m['python']}, numpy {m['numpy']}; "
+              f"medians of {results['runs']} runs after a warm-up; the suite took "
+              f"{results.get('seconds', 0):.0f} s."]
+    return "\n".join(lines) + "\n"
+
+
+def embed_in_readme(readme: Path, table: str) -> None:
+    """Replace the text between the README's bench markers with the new results."""
+    start, end = "<!-- bench:start -->", "<!-- bench:end -->"
+    text = readme.read_text()
+    if start in text and end in text:
+        head, rest = text.split(start, 1)
+        readme.write_text(head + start + "\n" + table + end + rest.split(end, 1)[1])
+
+
+def plot(results, path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7.0, 4.5), layout="constrained")
+    ax = fig.subplots()
+    for peer in LINEAR_PEERS:
+        rows = [r for r in results["linear_step"] if r["peer"] == peer]
+        ax.loglog([r["samples"] for r in rows], [r["seconds"] for r in rows], "o-",
+                  label=f"{peer} (linear step)")
+    rows = [r for r in results["solvers"] if r["peer"] == "ballast (FFT, nonlinear loop)"
+            and r["reference"] == "random"]
+    sc = results["solver_scaling"]
+    pts = sorted({(r["samples"], r["seconds"]) for r in rows} | {(sc["samples"][1],
+                                                                   sc["seconds"][1])})
+    ax.loglog(*zip(*pts, strict=True), "s--", color="k", label="ballast full solve (random)")
+    n = np.array([1e3, 1e6])
+    ax.loglog(n, 1e-8 * n * np.log2(n), ":", color="0.5", label="∝ N log N")
+    ax.set_xlabel("samples N")
+    ax.set_ylabel("median wall time [s]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.suptitle("Time against horizon length")
+    fig.savefig(path, dpi=120)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
