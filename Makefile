@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 PIP    := $(BIN)/python -m pip install --quiet --disable-pip-version-check
 
-.PHONY: demo test figures bench clean
+.PHONY: demo test lint figures bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -22,6 +22,10 @@ demo: $(VENV)/.installed
 
 test: $(VENV)/.installed
 	$(BIN)/python -m pytest
+
+lint: $(VENV)/.installed
+	$(PIP) ruff
+	$(BIN)/ruff check src tests benchmarks
 
 # Benchmarks (not part of make test): writes benchmarks/results.{json,md} and time_vs_n.png.
 bench: $(VENV)/.installed

@@ -27,12 +27,13 @@ import numpy as np
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
 
+from peers import banded_exact, osqp_mpc, preview_control  # noqa: E402
+from problems import make_problem  # noqa: E402
+
 import ballast  # noqa: E402
 from ballast.compensation import compensate, fft_step, linear_forcing  # noqa: E402
 from ballast.inverse_kinematics import solve_arm_com  # noqa: E402
 from ballast.zmp import zmp_vehicle_frame  # noqa: E402
-from peers import banded_exact, osqp_mpc, preview_control  # noqa: E402
-from problems import make_problem  # noqa: E402
 
 TOLERANCE = 1e-4  # [m]
 LINEAR_PEERS = {"ballast FFT": fft_step, "exact banded": banded_exact,
@@ -122,7 +123,7 @@ def bench_linear_steps(sizes, runs, log) -> list[dict]:
         psi = linear_forcing(p.robot, p.motion, p.target)
         z, dt = arm_height(p.robot), p.motion.dt
         for name, step in LINEAR_PEERS.items():
-            t, _ = median_time(lambda step=step: step(psi, z, dt), runs)
+            t, _ = median_time(lambda step=step, psi=psi, z=z, dt=dt: step(psi, z, dt), runs)
             rows.append({"peer": name, "samples": n, "seconds": t})
             log(f"linear step  {name:16s} N={n:>8d}  {t * 1e3:9.3f} ms")
     return rows
@@ -147,7 +148,7 @@ def bench_solvers(cases, runs, log, with_mpc_up_to: int) -> list[dict]:
                 solvers.pop(slow)
         for name, solve in solvers.items():
             k = runs if "MPC" not in name else max(3, runs // 7)
-            t, (particles, iterations) = median_time(lambda solve=solve: solve(p), k)
+            t, (particles, iterations) = median_time(lambda solve=solve, p=p: solve(p), k)
             score = evaluate_q(p, particles)
             rows.append({"reference": ref, "samples": p.samples, "peer": name, "seconds": t,
                          "runs": k, "iterations": iterations, **score})

@@ -143,7 +143,7 @@ def path_profile(length: float, zones, v_max: float, a_acc: float, a_dec: float,
         elif need(lo) >= gap:
             peak = lo
         else:
-            peak = brentq(lambda v: need(v) - gap, lo, v_max, xtol=1e-13, rtol=1e-13)
+            peak = brentq(lambda v, gap=gap: need(v) - gap, lo, v_max, xtol=1e-13, rtol=1e-13)
         up_t, up_j = _ramp(peak - v_a, a_acc, j_max)
         down_t, down_j = _ramp(peak - v_b, a_dec, j_max)
         cruise = max(gap - need(peak), 0.0) / peak if peak > 0 else 0.0
