@@ -77,20 +77,26 @@ def _spans_table(spans: list[dict]) -> Table:
     return table
 
 
+def _plan_and_write(scenario: str, out: Path | None, figures: bool):
+    """Load, plan and write a scenario; returns the plan and its directory."""
+    from . import load_scenario, plan
+
+    sc = load_scenario(scenario)
+    out_dir = out if out is not None else Path("runs") / sc.name
+    if out_dir.exists() and not out_dir.is_dir():
+        raise OutputError(f"--out {out_dir}: is a file; give a directory path")
+    result = plan(sc)
+    result.write(out_dir, figures=figures)
+    return result, out_dir
+
+
 @app.command("plan")
 def plan_command(scenario: ScenarioArg = "paper", out: OutOpt = None,
                  figures: Annotated[bool, typer.Option(help="Write the figures.")] = True,
                  debug: DebugOpt = False) -> None:
     """Plan a scenario and write plan.csv, summary.json and figures/."""
-    from . import load_scenario, plan
-
     try:
-        sc = load_scenario(scenario)
-        out_dir = out if out is not None else Path("runs") / sc.name
-        if out_dir.exists() and not out_dir.is_dir():
-            raise OutputError(f"--out {out_dir}: is a file; give a directory path")
-        result = plan(sc)
-        result.write(out_dir, figures=figures)
+        result, out_dir = _plan_and_write(scenario, out, figures)
     except (BallastError, OSError) as exc:
         _fail(exc, debug)
     summary = result.summary()
@@ -119,8 +125,6 @@ def verify_command(
     """
     from dataclasses import replace
 
-    from . import load_scenario, plan
-
     try:
         from .sim import verify
         from .sim.verify import MotionRecord, default_push
@@ -130,12 +134,7 @@ def verify_command(
             record = MotionRecord.from_directory(source)
             out_dir = out if out is not None else source
         else:
-            sc = load_scenario(scenario)
-            out_dir = out if out is not None else Path("runs") / sc.name
-            if out_dir.exists() and not out_dir.is_dir():
-                raise OutputError(f"--out {out_dir}: is a file; give a directory path")
-            result = plan(sc)
-            result.write(out_dir)
+            result, out_dir = _plan_and_write(scenario, out, figures=True)
             record = MotionRecord.from_plan(result)
         the_push: bool | object = push or push_accel is not None
         if the_push and push_accel is not None:
