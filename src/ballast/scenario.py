@@ -265,6 +265,10 @@ class Scenario(_Section):
                 f"(must be < {stable.inradius:.4f} m, the support polygon's inradius)"
             )
         valid = stable.offset(-room)
+        if self.stability.step >= valid.inradius:
+            raise ValueError(
+                f"stability.step: ΔS = {self.stability.step} m would jump over the valid "
+                f"stable region; it must be < {valid.inradius:.4f} m (its inradius)")
         if valid.signed_distance(com[None, :2])[0] < 0.0:
             raise ValueError(
                 f"arm: the ZMP at rest ({com[0]:.3f}, {com[1]:.3f}) m is outside the valid "
