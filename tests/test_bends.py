@@ -170,3 +170,25 @@ def test_corner_radius_too_large_for_the_waypoints_is_rejected(paper_toml):
                       "max_speed": 1.0, "max_accel": 1.0, "max_jerk": 5.0}
     with pytest.raises(ScenarioError, match="corner_radius"):
         ballast.scenario_from_dict(data)
+
+
+def test_holonomic_base_turning_while_it_drives_straight(paper_toml):
+    data = tomllib.loads(paper_toml)
+    data["motion"] |= {"yaw": 0.0, "yaw_end": 90.0}
+    sc = ballast.scenario_from_dict(data)
+    m = build_motion(sc)
+    assert m.yaw[0] == 0.0 and m.yaw[-1] == pytest.approx(np.pi / 2)
+    np.testing.assert_allclose(m.position[:, 1], 0.0, atol=1e-12)  # the path stays straight
+    np.testing.assert_allclose(m.yaw_rate, np.gradient(m.yaw, m.dt), atol=2e-3)
+    plan = ballast.plan(sc)
+    assert plan.converged and plan.residual <= 1e-4
+    # while it turns, the braking acceleration swings from x̄ into ȳ of the vehicle frame
+    peak = int(np.argmin(plan.path_accel))
+    assert abs(plan.zmp_free[peak, 1]) > 0.01
+
+
+def test_yaw_end_needs_yaw(paper_toml):
+    data = tomllib.loads(paper_toml)
+    data["motion"]["yaw_end"] = 90.0
+    with pytest.raises(ScenarioError, match="yaw_end"):
+        ballast.scenario_from_dict(data)

@@ -242,7 +242,7 @@ def _time_grid(duration: float, dt: float, rest: float) -> np.ndarray:
 
 
 def motion_along_path(path: PlanarPath, profile: JerkProfile, dt: float, rest: float,
-                      yaw: float | None = None) -> VehicleMotion:
+                      yaw: float | tuple[float, float] | None = None) -> VehicleMotion:
     """Sample a path driven with an arc-length profile, ``rest`` seconds still before and after.
 
     Parameters
@@ -252,8 +252,11 @@ def motion_along_path(path: PlanarPath, profile: JerkProfile, dt: float, rest: f
         Arc length against time; its total must be the path's length.
     dt, rest : float
         Sample step and padded standstill [s].
-    yaw : float, optional
-        Fixed heading [rad] (a holonomic base); default: along the path's tangent.
+    yaw : float or (float, float), optional
+        A holonomic base's heading [rad]: fixed, or turning from the first to the second
+        value in step with the arc length, ``yaw0 + (yaw1 − yaw0) s / L`` (so it shares the
+        path's jerk-limited timing and is at rest at both ends). Default: along the
+        path's tangent.
     """
     t = _time_grid(profile.duration, dt, rest)
     s, sd, sdd, _ = profile.evaluate(t - rest)
@@ -265,13 +268,16 @@ def motion_along_path(path: PlanarPath, profile: JerkProfile, dt: float, rest: f
     tangent = np.column_stack([np.cos(heading), np.sin(heading)])
     normal = np.column_stack([-tangent[:, 1], tangent[:, 0]])
     lateral = sd**2 * kappa
+    if yaw is not None:
+        yaw0, yaw1 = (yaw, yaw) if np.isscalar(yaw) else yaw
+        turn = yaw1 - yaw0
     return VehicleMotion(
         t=t,
         position=xy,
         velocity=sd[:, None] * tangent,
         acceleration=sdd[:, None] * tangent + lateral[:, None] * normal,
-        yaw=heading if yaw is None else np.full(len(t), float(yaw)),
-        yaw_rate=kappa * sd if yaw is None else np.zeros(len(t)),
+        yaw=heading if yaw is None else yaw0 + turn * s / path.length,
+        yaw_rate=kappa * sd if yaw is None else turn * sd / path.length,
         speed=sd,
         path_accel=sdd,
         lateral_accel=lateral,
@@ -281,7 +287,7 @@ def motion_along_path(path: PlanarPath, profile: JerkProfile, dt: float, rest: f
 
 
 def vehicle_motion(start, goal, profile: JerkProfile, dt: float, rest: float,
-                   yaw: float | None = None) -> VehicleMotion:
+                   yaw: float | tuple[float, float] | None = None) -> VehicleMotion:
     """A straight line from ``start`` to ``goal`` (2,) [m] driven with ``profile``."""
     return motion_along_path(waypoint_path([start, goal], 1.0), profile, dt, rest, yaw)
 

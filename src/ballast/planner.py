@@ -44,6 +44,8 @@ def build_motion(scenario: Scenario) -> VehicleMotion:
         t, pose = read_trajectory(m.file)
         return motion_from_samples(t, pose, dt, rest)
     yaw = None if m.yaw is None else math.radians(m.yaw)
+    if yaw is not None and m.yaw_end is not None:
+        yaw = (yaw, math.radians(m.yaw_end))
     if isinstance(m, SCurveMotion):
         profile = s_curve(math.dist(m.start, m.goal), m.max_speed, m.max_accel, m.decel,
                           m.max_jerk)

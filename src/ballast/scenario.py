@@ -132,6 +132,13 @@ class _Limits(_Section):
     max_jerk: Positive  # [m/s³]
     max_decel: Positive | None = None  # [m/s²], default max_accel
     yaw: Real | None = None  # [deg] fixed heading (holonomic base); default along the path
+    yaw_end: Real | None = None  # [deg] with yaw: turn from yaw to yaw_end in step with the path
+
+    @model_validator(mode="after")
+    def _yaw_pair(self) -> _Limits:
+        if self.yaw_end is not None and self.yaw is None:
+            raise ValueError("yaw_end: needs yaw, the heading at the start [deg]")
+        return self
 
     @property
     def decel(self) -> float:
