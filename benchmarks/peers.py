@@ -23,10 +23,23 @@ __all__ = ["banded_exact", "fft_step", "osqp_mpc", "preview_control"]
 
 
 # -- exact linear solution: the two-point boundary problem, a tridiagonal solve --------------
-def banded_exact(psi: np.ndarray, height: float, dt: float) -> np.ndarray:
+def _per_column(solve):
+    """Lift a solver of one column with a scalar height to (N, k) inputs and k heights."""
+    def lifted(psi, height, dt):
+        psi = np.asarray(psi, dtype=float)
+        cols = psi.reshape(psi.shape[0], -1)
+        heights = np.broadcast_to(np.asarray(height, dtype=float), (cols.shape[1],))
+        out = np.column_stack([solve(cols[:, j], float(heights[j]), dt, j)
+                               for j in range(cols.shape[1])])
+        return out.reshape(psi.shape)
+    lifted.__name__, lifted.__doc__ = solve.__name__, solve.__doc__
+    return lifted
+
+
+@_per_column
+def banded_exact(psi: np.ndarray, height: float, dt: float, column: int = 0) -> np.ndarray:
     """Solve ``z (x[i+1] − 2 x[i] + x[i−1]) / dt² − g x[i] = ψ[i]`` with ``x`` at rest at both
     ends (``x = −ψ / g``): the exact discrete linear solution, O(N) by a banded solve."""
-    psi = np.asarray(psi, dtype=float)
     n = psi.shape[0]
     c = height / dt**2
     ab = np.zeros((3, n))
@@ -98,7 +111,8 @@ def _closed_loop_modes(height: float, dt: float):
     return lam, np.linalg.solve(v, gam), v[1, :]
 
 
-def preview_control(psi: np.ndarray, height: float, dt: float) -> np.ndarray:
+@_per_column
+def preview_control(psi: np.ndarray, height: float, dt: float, column: int = 0) -> np.ndarray:
     """Kajita et al. 2003 preview control: the cart trajectory that tracks ``p = −ψ / g``.
 
     ``u_k = −Gi Σ_{i≤k} e_i − Gx x_k − Σ_{j=1}^{L} Gd(j) p_ref[k+j]``, simulated causally from
@@ -106,28 +120,23 @@ def preview_control(psi: np.ndarray, height: float, dt: float) -> np.ndarray:
     value. The preview sum is an FFT correlation and the closed loop a linear filter, so
     the solve is O(N log N) with no Python loop over samples.
     """
-    psi = np.asarray(psi, dtype=float)
-    cols = psi.reshape(psi.shape[0], -1)
     g = preview_gains(height, dt)
     lam, gam, out_map = _closed_loop_modes(height, dt)
-    out = np.empty_like(cols)
-    for j in range(cols.shape[1]):
-        p_ref = -cols[:, j] / G
-        dev = p_ref - p_ref[0]
-        ext = np.concatenate([dev[1:], np.full(len(g.gd), dev[-1])])
-        w = scipy.signal.correlate(ext, g.gd, mode="valid", method="fft")[: len(dev)]
-        drive = gam @ np.vstack([dev, w])  # (4, N): input of each mode
-        x = np.zeros(len(dev), dtype=complex)
-        for mode in range(len(lam)):  # 4 modes, each a C-level recursion over the samples
-            # η_{k+1} = λ η_k + drive_k, η_0 = 0: the output at k sees inputs up to k − 1
-            eta = scipy.signal.lfilter([0.0, 1.0], [1.0, -lam[mode]], drive[mode])
-            x += out_map[mode] * eta
-        out[:, j] = p_ref[0] + x.real
-    return out.reshape(psi.shape)
+    p_ref = -psi / G
+    dev = p_ref - p_ref[0]
+    ext = np.concatenate([dev[1:], np.full(len(g.gd), dev[-1])])
+    w = scipy.signal.correlate(ext, g.gd, mode="valid", method="fft")[: len(dev)]
+    drive = gam @ np.vstack([dev, w])  # (4, N): input of each mode
+    x = np.zeros(len(dev), dtype=complex)
+    for mode in range(len(lam)):  # 4 modes, each a C-level recursion over the samples
+        # η_{k+1} = λ η_k + drive_k, η_0 = 0: the output at k sees inputs up to k − 1
+        eta = scipy.signal.lfilter([0.0, 1.0], [1.0, -lam[mode]], drive[mode])
+        x += out_map[mode] * eta
+    return p_ref[0] + x.real
 
 
 # -- a constrained peer: the whole horizon as one QP (OSQP) ---------------------------------
-def osqp_mpc(psi: np.ndarray, height: float, dt: float, *, bounds=None,
+def osqp_mpc(psi: np.ndarray, height, dt: float, *, bounds=None,
              r: float = 1e-6) -> np.ndarray:
     """Minimise Σ (p_k − p_ref,k)² + R Σ u_k² over the cart-table dynamics, with the ZMP kept
     inside ``bounds = [(lo, hi), ...]`` per column [m] (scalars or (N,) arrays): a QP over
@@ -136,12 +145,22 @@ def osqp_mpc(psi: np.ndarray, height: float, dt: float, *, bounds=None,
     The receding-horizon MPC of the ZMP literature solves this problem piecewise; over the
     whole horizon it is its best case (no truncation of the preview).
     """
-    import osqp
-    import scipy.sparse as sp
 
     psi = np.asarray(psi, dtype=float)
     cols = psi.reshape(psi.shape[0], -1)
-    n = cols.shape[0]
+    heights = np.broadcast_to(np.asarray(height, dtype=float), (cols.shape[1],))
+    out = np.empty_like(cols)
+    for j in range(cols.shape[1]):
+        lo, hi = (-np.inf, np.inf) if bounds is None else bounds[j]
+        out[:, j] = _osqp_column(cols[:, j], float(heights[j]), dt, lo, hi, r)
+    return out.reshape(psi.shape)
+
+
+def _osqp_column(psi, height, dt, lo, hi, r):
+    import osqp
+    import scipy.sparse as sp
+
+    n = psi.shape[0]
     a = sp.csr_matrix(np.array([[1.0, dt, dt**2 / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]]))
     # input v_k = u_k dt (the acceleration increment): better scaled than the jerk itself
     b = np.array([dt**2 / 6, dt / 2, 1.0])
@@ -155,20 +174,16 @@ def osqp_mpc(psi: np.ndarray, height: float, dt: float, *, bounds=None,
     cost_x = sp.kron(sp.eye(n), sp.csr_matrix(np.outer(cz, cz)))
     p_mat = sp.block_diag([cost_x, r / dt**2 * sp.eye(n - 1)], format="csc")
     a_mat = sp.vstack([dyn, init, zmp_rows], format="csc")
-    out = np.empty_like(cols)
-    for j in range(cols.shape[1]):
-        p_ref = -cols[:, j] / G
-        q_vec = np.concatenate([-(np.kron(p_ref, cz)), np.zeros(n - 1)])
-        lo, hi = (-np.inf, np.inf) if bounds is None else bounds[j]
-        lo, hi = np.broadcast_to(lo, (n,)), np.broadcast_to(hi, (n,))
-        x0 = np.array([p_ref[0], 0.0, 0.0])
-        lower = np.concatenate([np.zeros(3 * (n - 1)), x0, lo])
-        upper = np.concatenate([np.zeros(3 * (n - 1)), x0, hi])
-        solver = osqp.OSQP()
-        solver.setup(p_mat, q_vec, a_mat, lower, upper, verbose=False, eps_abs=1e-8,
-                     eps_rel=1e-8, max_iter=100000, polish=True)
-        res = solver.solve()
-        if os.environ.get("BALLAST_BENCH_DEBUG"):
-            print("osqp", res.info.status, res.info.iter)
-        out[:, j] = res.x[:nx:3]
-    return out.reshape(psi.shape)
+    p_ref = -psi / G
+    q_vec = np.concatenate([-(np.kron(p_ref, cz)), np.zeros(n - 1)])
+    lo, hi = np.broadcast_to(lo, (n,)), np.broadcast_to(hi, (n,))
+    x0 = np.array([p_ref[0], 0.0, 0.0])
+    lower = np.concatenate([np.zeros(3 * (n - 1)), x0, lo])
+    upper = np.concatenate([np.zeros(3 * (n - 1)), x0, hi])
+    solver = osqp.OSQP()
+    solver.setup(p_mat, q_vec, a_mat, lower, upper, verbose=False, eps_abs=1e-8,
+                 eps_rel=1e-8, max_iter=100000, polish=True)
+    res = solver.solve()
+    if os.environ.get("BALLAST_BENCH_DEBUG"):
+        print("osqp", res.info.status, res.info.iter)
+    return res.x[:nx:3]

@@ -31,7 +31,12 @@ from peers import banded_exact, osqp_mpc, preview_control  # noqa: E402
 from problems import make_problem  # noqa: E402
 
 import ballast  # noqa: E402
-from ballast.compensation import compensate, fft_step, linear_forcing  # noqa: E402
+from ballast.compensation import (  # noqa: E402
+    compensate,
+    effective_heights,
+    fft_step,
+    linear_forcing,
+)
 from ballast.inverse_kinematics import solve_arm_com  # noqa: E402
 from ballast.zmp import zmp_vehicle_frame  # noqa: E402
 
@@ -53,8 +58,9 @@ def median_time(fn, runs: int, warmup: int = 1) -> tuple[float, object]:
     return float(np.median(times)), out
 
 
-def arm_height(robot) -> float:
-    return float(robot.arm_com(robot.forward(robot.q0[None]))[0, 2])
+def arm_height(robot) -> np.ndarray:
+    """The linear model's heights for x̄ and ȳ, the same for every peer."""
+    return effective_heights(robot)
 
 
 def evaluate_mass(problem, mass: np.ndarray) -> dict:

@@ -101,8 +101,9 @@ def periodic_solution(psi: np.ndarray, height: float, dt: float, *,
     ----------
     psi : (N,) or (N, k) array
         Forcing ψ [m], one period sampled at step ``dt``; axis 0 is time.
-    height : float
-        z_a [m], the constant height of the moving mass.
+    height : float or (k,) array
+        z_a [m], the constant height of the moving mass; one per column of ``psi``
+        if an array.
     dt : float
         [s]
     discrete : bool
@@ -119,19 +120,20 @@ def periodic_solution(psi: np.ndarray, height: float, dt: float, *,
         x [m].
     """
     n = psi.shape[0]
-    gain = _gain(n, float(height), float(dt), discrete)
-    if psi.ndim > 1:
-        gain = gain.reshape((-1,) + (1,) * (psi.ndim - 1))
+    heights = tuple(float(h) for h in np.atleast_1d(height))
+    gain = _gain(n, heights, float(dt), discrete)  # (n//2 + 1, len(heights))
+    if psi.ndim == 1:
+        gain = gain[:, 0]
     return scipy.fft.irfft(scipy.fft.rfft(psi, axis=0) * gain, n=n, axis=0)
 
 
 @lru_cache(maxsize=32)
-def _gain(n: int, height: float, dt: float, discrete: bool) -> np.ndarray:
-    """(n//2 + 1,) array: −1 / (g + z ω_k²) of eq. 13 (cached: the loop reuses it)."""
+def _gain(n: int, heights: tuple[float, ...], dt: float, discrete: bool) -> np.ndarray:
+    """(n//2 + 1, k) array: −1 / (g + z ω_k²) of eq. 13 per height (cached for the loop)."""
     omega = 2.0 * np.pi * scipy.fft.rfftfreq(n, dt)  # [rad/s]
     if discrete:
         omega = 2.0 * np.sin(omega * dt / 2.0) / dt
-    gain = -1.0 / (G + height * omega**2)
+    gain = -1.0 / (G + np.asarray(heights)[None, :] * omega[:, None] ** 2)
     gain.flags.writeable = False
     return gain
 
@@ -218,6 +220,28 @@ class Compensation:
 LinearStep = Callable[[np.ndarray, float, float], np.ndarray]
 
 
+def effective_heights(robot: Robot) -> np.ndarray:
+    """The heights [m] of the linear model for x̄ and ȳ, with the arm's tilt folded in.
+
+    Eqs. 9–10 hold the moving mass's height z_a constant. Moving it horizontally by the
+    arm's joints also moves it vertically, ``δz = β · δx`` (β from the CoM Jacobian at the
+    initial posture), and the term ``z̈ x`` of eq. 1 then adds ``β_x x_a ẍ`` to the
+    ``−z_a ẍ`` one: to first order the equation keeps its form with the height
+    ``z_a − β_x x̄_a`` (and ``z_a − β_y ȳ_a`` for ȳ). For the paper's arm, at 45°, that is
+    0.85 m instead of 0.63 m, and the nonlinear loop starts from a closer guess.
+
+    Returns
+    -------
+    (2,) array
+        [m], never below a tenth of z_a.
+    """
+    kin = robot.forward(robot.q0[None, :])
+    c = robot.arm_com(kin)[0]
+    jac = robot.arm_com_jacobian(kin)[0]  # (3, n)
+    beta = jac[2] @ np.linalg.pinv(jac[:2], rcond=1e-6)  # (2,) dz per dx, dy along the IK
+    return np.maximum(c[2] - beta * c[:2], 0.1 * c[2])
+
+
 def _tick(stages: dict, name: str, since: float) -> float:
     now = time.perf_counter()
     stages[name] += now - since
@@ -258,8 +282,7 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     """
     dt = motion.dt
     n = len(motion.t)
-    arm0 = robot.arm_com(robot.forward(robot.q0[None, :]))[0]
-    height = float(arm0[2])  # z_a [m]
+    height = effective_heights(robot)  # (2,) [m] for x̄ and ȳ
     reference = np.array(target, dtype=float)
     # A smooth error δx of the moving mass moves the ZMP by (m_a / M) δx. (A rough one
     # would be amplified by z_a / (g dt²) through its acceleration; the Newton steps below
