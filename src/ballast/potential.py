@@ -46,12 +46,18 @@ def _repulsion_gain(delta0: float) -> float:
     return K_ATTRACT * delta0**4
 
 
-def potential_gradient(p: np.ndarray, regions: StabilityRegions) -> np.ndarray:
-    """∇Φ at points (N, 2) [m]; returns (N, 2) [m]."""
+def potential_gradient(p: np.ndarray, regions: StabilityRegions,
+                       distances: np.ndarray | None = None) -> np.ndarray:
+    """∇Φ at points (N, 2) [m]; returns (N, 2) [m].
+
+    ``distances`` (N, E): the points' distances to the prohibitive edges, if known.
+    """
     delta0 = regions.safety_room + regions.prohibitive_margin
     k_r = _repulsion_gain(delta0)
     grad = K_ATTRACT * (p - regions.goal)
-    d = np.maximum(regions.prohibitive.edge_distances(p), 1e-12)  # (N, E) [m]
+    if distances is None:
+        distances = regions.prohibitive.edge_distances(p)
+    d = np.maximum(distances, 1e-12)  # (N, E) [m]
     active = d < delta0
     w = np.where(active, (1.0 / d - 1.0 / delta0) / d**2, 0.0)  # (N, E)
     # ∂δ_e/∂p = −n_e (outward normal); the repulsive gradient is −k_r Σ w_e ∇δ_e
@@ -123,16 +129,16 @@ def correct_zmp(zmp: np.ndarray, regions: StabilityRegions, step: float) -> Corr
     """
     p = np.array(zmp, dtype=float)
     moved = ~regions.valid.contains(p, tol=_ON_BOUNDARY)
-    prohibitive = regions.prohibitive.edge_distances(p).min(axis=1) <= 0.0
-    degree = regions.degree(p)
-    path_index = int(np.argmin(np.where(moved, degree, np.inf))) if moved.any() else -1
+    d = regions.prohibitive.edge_distances(p)
+    prohibitive = d.min(axis=1) <= 0.0
+    moved_idx = np.flatnonzero(moved)
+    path_index = int(moved_idx[np.argmin(regions.degree(p[moved_idx]))]) if moved_idx.size \
+        else -1
     path = [p[path_index].copy()] if path_index >= 0 else []
 
     # Outside the prohibitive boundary the field is undefined: take the nearest edge's
     # inward normal until the sample is back inside, then follow the field.
-    d = regions.prohibitive.edge_distances(p)
-    nearest = np.argmin(d, axis=1)
-    outward = regions.prohibitive.normals[nearest]
+    outward = regions.prohibitive.normals[np.argmin(d, axis=1)]
     steps = np.zeros(len(p), dtype=int)
     active = moved.copy()
     diameter = np.ptp(regions.prohibitive.vertices, axis=0).max()
@@ -142,8 +148,9 @@ def correct_zmp(zmp: np.ndarray, regions: StabilityRegions, step: float) -> Corr
         if idx.size == 0:
             break
         q = p[idx]
-        outside_prohibitive = regions.prohibitive.edge_distances(q).min(axis=1) <= 0.0
-        g = potential_gradient(q, regions)
+        dq = regions.prohibitive.edge_distances(q)
+        outside_prohibitive = dq.min(axis=1) <= 0.0
+        g = potential_gradient(q, regions, dq)
         g = np.where(outside_prohibitive[:, None], outward[idx], g)
         q_next = q - step * g / np.linalg.norm(g, axis=1, keepdims=True)
         q_next, entered = _stop_at_boundary(q, q_next, regions)
