@@ -118,7 +118,7 @@ def test_trajectory_file_gives_the_same_plan_as_the_path(tmp_path):
     np.testing.assert_allclose(traj_plan.position[:n], path_plan.position[:n], atol=1e-4)
     np.testing.assert_allclose(traj_plan.zmp_free[:n], path_plan.zmp_free[:n], atol=2e-3)
     np.testing.assert_allclose(traj_plan.zmp[:n], path_plan.zmp[:n], atol=2e-3)
-    np.testing.assert_allclose(traj_plan.q[:n], path_plan.q[:n], atol=0.02)
+    np.testing.assert_allclose(traj_plan.q[:n], path_plan.q[:n], atol=1e-4)  # seen: 5e-7 rad
 
 
 def test_recorded_holonomic_trajectory_with_heading_changes_at_100_hz(tmp_path):
