@@ -61,3 +61,18 @@ def test_rotations_preserve_link_lengths(case):
     np.testing.assert_allclose(np.linalg.norm(np.diff(o, axis=1), axis=2),
                                np.tile(np.linalg.norm(robot.links, axis=1), (len(q), 1)),
                                atol=1e-12)
+
+
+def test_closed_form_ik_of_the_paper_arm_agrees_with_newton():
+    from ballast.inverse_kinematics import solve_arm_com
+
+    robot = Robot.from_scenario(ballast.load_scenario("paper"))
+    rng = np.random.default_rng(5)
+    q_true = np.column_stack([rng.uniform(-1.2, 1.2, 200), rng.uniform(0.2, 1.4, 200)])
+    target = robot.arm_com(robot.forward(q_true))[:, :2]
+    start = q_true + rng.normal(scale=0.05, size=q_true.shape)  # a nearby warm start
+    fast = solve_arm_com(robot, target, start)
+    newton = solve_arm_com(robot, target, start, fast=False, tol=1e-13, max_iterations=50)
+    assert fast.error.max() < 1e-12 and newton.error.max() < 1e-12
+    np.testing.assert_allclose(fast.q, q_true, atol=1e-9)
+    np.testing.assert_allclose(newton.q, q_true, atol=1e-9)

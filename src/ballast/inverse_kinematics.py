@@ -4,7 +4,8 @@ The compensation (eqs. 9–13) prescribes the horizontal position of the arm's
 centre of mass in O'. This module finds joint angles that put it there:
 damped Newton steps on the centre-of-mass Jacobian, all samples at once,
 warm-started from the previous solution so that each sample stays on one
-continuous branch. Redundant arms (more than two joints) use the null space to
+continuous branch. A two-joint arm whose first joint turns about the vertical
+(the paper's) is solved in closed form instead, a fast path. Redundant arms (more than two joints) use the null space to
 stay near their initial posture. Joint limits are enforced by clipping; a target
 that cannot be met within them is reported, never silently clipped.
 """
@@ -22,6 +23,7 @@ __all__ = ["ComIKResult", "solve_arm_com"]
 _DAMPING = 1e-4  # [m] λ of the damped least squares; negligible away from singularities
 _MAX_STEP = 0.3  # [rad] largest joint change per Newton step, keeps the branch
 _POSTURE_GAIN = 0.2  # [1] pull toward the initial posture in the null space, per step
+_RADIUS_TOL2 = 1e-14  # [m²] on |h|² − ρ²: a radius error of ~1e-14 m on a 0.2 m arm
 
 
 @dataclass(frozen=True)
@@ -60,9 +62,65 @@ def _damped_pinv_apply(jac: np.ndarray, e: np.ndarray) -> np.ndarray:
     return jac[:, 0] * y0[:, None] + jac[:, 1] * y1[:, None]
 
 
+def _yaw_first_terms(robot: Robot):
+    """For a two-joint arm whose first axis is vertical: (σ, base, P, Q, S), else None.
+
+    The arm's horizontal centre of mass is then ``base + Rz(σ q1) h(q2)`` with
+    ``h(q2) = P + Q cos q2 + S sin q2`` (Rodrigues' formula for joint 2 applied to the
+    mass moment it carries), which the fast path inverts in closed form.
+    """
+    if robot.n_joints != 2 or abs(abs(robot.axes[0, 2]) - 1.0) > 1e-12:
+        return None
+    a = robot.axes[1]
+    m1, m2, mp = robot.link_masses[0], robot.link_masses[1], robot.payload_mass
+    u = m2 * robot.link_coms[1] + mp * robot.links[1]  # moment carried by joint 2, frame 1
+    along = a * (a @ u)
+    p = (m1 * robot.link_coms[0] + (m2 + mp) * robot.links[0] + along)[:2] / robot.arm_mass
+    q = (u - along)[:2] / robot.arm_mass
+    s = np.cross(a, u)[:2] / robot.arm_mass
+    if np.hypot(*q) + np.hypot(*s) < 1e-12:  # joint 2 carries no moment: nothing to invert
+        return None
+    return float(np.sign(robot.axes[0, 2])), robot.base[:2], p, q, s
+
+
+def _solve_yaw_first(robot: Robot, terms, target: np.ndarray, q_start: np.ndarray,
+                     max_steps: int = 12) -> ComIKResult:
+    """Closed-form inverse kinematics of a yaw-first two-joint arm, all samples at once.
+
+    ``|h(q2)| = |target − base|`` fixes q2 (a scalar Newton iteration from the previous
+    solution, which keeps the branch), then q1 turns ``h`` onto the target's bearing.
+    """
+    sigma, base, p, qv, sv = terms
+    t = target - base
+    rho2 = t[:, 0] ** 2 + t[:, 1] ** 2
+    q2 = np.array(q_start[:, 1], dtype=float)
+    steps = 0
+    for steps in range(1, max_steps + 1):  # scalar Newton steps on q2, vectorised over samples
+        c, s = np.cos(q2), np.sin(q2)
+        hx, hy = p[0] + qv[0] * c + sv[0] * s, p[1] + qv[1] * c + sv[1] * s
+        f = hx * hx + hy * hy - rho2  # [m²]
+        if np.abs(f).max() < _RADIUS_TOL2:
+            break
+        dhx, dhy = -qv[0] * s + sv[0] * c, -qv[1] * s + sv[1] * c
+        df = 2.0 * (hx * dhx + hy * dhy)
+        safe = np.where(np.abs(df) > 1e-12, df, np.copysign(1e-12, df + 1e-300))
+        q2 = q2 - np.clip(f / safe, -_MAX_STEP, _MAX_STEP)
+    c, s = np.cos(q2), np.sin(q2)
+    hx, hy = p[0] + qv[0] * c + sv[0] * s, p[1] + qv[1] * c + sv[1] * s
+    q1 = sigma * (np.arctan2(t[:, 1], t[:, 0]) - np.arctan2(hy, hx))
+    q1 = q_start[:, 0] + (q1 - q_start[:, 0] + np.pi) % (2.0 * np.pi) - np.pi  # no wrap jumps
+    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+    q = np.clip(np.column_stack([q1, q2]), lo, hi)
+    kin = robot.forward(q)
+    e = target - robot.arm_com(kin)[:, :2]
+    at_limit = np.any((q <= lo + 1e-9) | (q >= hi - 1e-9), axis=1)
+    return ComIKResult(q=q, error=np.sqrt(e[:, 0] ** 2 + e[:, 1] ** 2), at_limit=at_limit,
+                       iterations=steps, kinematics=kin)
+
+
 def solve_arm_com(robot: Robot, target: np.ndarray, q_start: np.ndarray, *,
                   tol: float = 1e-10, max_iterations: int = 30, min_iterations: int = 0,
-                  kinematics: Kinematics | None = None) -> ComIKResult:
+                  kinematics: Kinematics | None = None, fast: bool = True) -> ComIKResult:
     """Joint angles that put the arm's centre of mass over ``target``.
 
     Parameters
@@ -82,11 +140,17 @@ def solve_arm_com(robot: Robot, target: np.ndarray, q_start: np.ndarray, *,
     min_iterations : int
         Newton steps at least, even if ``tol`` is met: inside the loop one step from the
         previous solution applies every change of the target, however small.
+    fast : bool
+        Use the closed form for two-joint arms whose first axis is vertical (the paper's,
+        and most yaw–pitch arms); the other arguments then do not apply.
 
     Returns
     -------
     ComIKResult
     """
+    terms = _yaw_first_terms(robot) if fast else None
+    if terms is not None:
+        return _solve_yaw_first(robot, terms, target, np.asarray(q_start, dtype=float))
     q = np.array(q_start, dtype=float)
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     redundant = robot.n_joints > 2

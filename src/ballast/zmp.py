@@ -135,6 +135,19 @@ def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position:
     (N, 2) array
         ZMP in O' [m].
     """
-    p_world = vehicle_to_world(particles_vehicle, position, yaw)
-    zmp_world = zmp_of_particles(mass, p_world, second_derivative(p_world, dt))
+    # eqs. 1-3 component by component: the same arithmetic as zmp_of_particles on
+    # vehicle_to_world's output, without stacking (N, P, 3) arrays (this is the loop's
+    # hot path)
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    xb, yb, z = particles_vehicle[..., 0], particles_vehicle[..., 1], particles_vehicle[..., 2]
+    x = position[:, 0:1] + c * xb - s * yb  # (N, P) world [m]
+    y = position[:, 1:2] + s * xb + c * yb
+    fz = mass * (second_derivative(z, dt) + G)  # (N, P) [N]
+    den = fz.sum(axis=1)
+    if not np.all(den > 0.0):
+        k = int(np.argmin(den))
+        raise NumericalError(f"total vertical force {den[k]:.3g} N <= 0 at sample {k}: no ZMP")
+    mz = mass * z
+    zmp_world = np.stack([(fz * x - mz * second_derivative(x, dt)).sum(axis=1) / den,
+                          (fz * y - mz * second_derivative(y, dt)).sum(axis=1) / den], axis=1)
     return world_to_vehicle(zmp_world, position, yaw)
