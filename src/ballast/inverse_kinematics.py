@@ -5,8 +5,8 @@ centre of mass in O'. This module finds joint angles that put it there:
 damped Newton steps on the centre-of-mass Jacobian, all samples at once,
 warm-started from the previous solution so that each sample stays on one
 continuous branch. A two-joint arm whose first joint turns about the vertical
-(the paper's) is solved in closed form instead, a fast path. Redundant arms (more than two joints) use the null space to
-stay near their initial posture. Joint limits are enforced by clipping; a target
+(the paper's) is solved in closed form instead, a fast path. Redundant arms
+(more than two joints) use the null space to stay near their initial posture. Joint limits are enforced by clipping; a target
 that cannot be met within them is reported, never silently clipped.
 """
 
@@ -95,7 +95,8 @@ def _solve_yaw_first(robot: Robot, terms, target: np.ndarray, q_start: np.ndarra
     rho2 = t[:, 0] ** 2 + t[:, 1] ** 2
     q2 = np.array(q_start[:, 1], dtype=float)
     steps = 0
-    for steps in range(1, max_steps + 1):  # scalar Newton steps on q2, vectorised over samples
+    while steps < max_steps:  # scalar Newton steps on q2, vectorised over samples
+        steps += 1
         c, s = np.cos(q2), np.sin(q2)
         hx, hy = p[0] + qv[0] * c + sv[0] * s, p[1] + qv[1] * c + sv[1] * s
         f = hx * hx + hy * hy - rho2  # [m²]
