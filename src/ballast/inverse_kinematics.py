@@ -6,8 +6,9 @@ damped Newton steps on the centre-of-mass Jacobian, all samples at once,
 warm-started from the previous solution so that each sample stays on one
 continuous branch. A two-joint arm whose first joint turns about the vertical
 (the paper's) is solved in closed form instead, a fast path. Redundant arms
-(more than two joints) use the null space to stay near their initial posture. Joint limits are enforced by clipping; a target
-that cannot be met within them is reported, never silently clipped.
+(more than two joints) use the null space to stay near their initial posture.
+Joint limits are enforced by clipping; a target that cannot be met within them is
+reported, never silently clipped.
 """
 
 from __future__ import annotations
