@@ -220,26 +220,60 @@ class Compensation:
 LinearStep = Callable[[np.ndarray, float, float], np.ndarray]
 
 
-def effective_heights(robot: Robot) -> np.ndarray:
-    """The heights [m] of the linear model for x̄ and ȳ, with the arm's tilt folded in.
+def effective_heights(robot: Robot, zmp: np.ndarray | None = None) -> np.ndarray:
+    """The heights [m] of the linear model for x̄ and ȳ, from the arm's real particles.
 
-    Eqs. 9–10 hold the moving mass's height z_a constant. Moving it horizontally by the
-    arm's joints also moves it vertically, ``δz = β · δx`` (β from the CoM Jacobian at the
-    initial posture), and the term ``z̈ x`` of eq. 1 then adds ``β_x x_a ẍ`` to the
-    ``−z_a ẍ`` one: to first order the equation keeps its form with the height
-    ``z_a − β_x x̄_a`` (and ``z_a − β_y ȳ_a`` for ȳ). For the paper's arm, at 45°, that is
-    0.85 m instead of 0.63 m, and the nonlinear loop starts from a closer guess.
+    Eqs. 9–10 lump the arm into one mass at a constant height. Linearising instead the
+    moment balance about the ZMP ``r``, Σ m_i [(z̈_i + g)(x_i − r) − ẍ_i z_i] = 0, about
+    the initial posture: a change δc of the arm's centre of mass (made by the inverse
+    kinematics, δq = J⁺ δc) moves each particle by δp_i = D_i δc, D_i = J_i J⁺, and the
+    dynamic term becomes m_a h_x δc̈_x with
+
+    .. math:: h_x = \\frac{1}{m_a} \\sum_i m_i \\left(z_i D_{i,xx} − (x_i − r_x) D_{i,zx}\\right)
+
+    (likewise h_y): particles that move more count more, and a mass that rises as it
+    moves toward the ZMP acts taller. ``r`` is where the compensation works: the mean of
+    the target samples given (those the potential field moved), else the static ZMP.
+    For the paper's arm, braking with the ZMP held at 0.2 m: h_x = 0.77 m, against
+    0.60 m for the arm's centre-of-mass height.
+
+    Parameters
+    ----------
+    robot : Robot
+    zmp : (K, 2) array, optional
+        The target ZMP where the arm has to work, in O' [m]; default: the static ZMP.
 
     Returns
     -------
     (2,) array
-        [m], never below a tenth of z_a.
+        [m], never below a tenth of the arm's centre-of-mass height.
     """
+    q0 = robot.q0[None, :]
+    kin = robot.forward(q0)
+    p_all = kin.particles[0]
+    static = (robot.masses @ p_all)[:2] / robot.total_mass
+    r = static if zmp is None or len(zmp) == 0 else np.asarray(zmp).reshape(-1, 2).mean(axis=0)
+    p0 = p_all[1:]  # (n + 1, 3): links and payload
+    eps = 1e-6
+    jac_p = np.stack([(robot.forward(q0 + eps * np.eye(robot.n_joints)[j][None]).particles[0, 1:]
+                       - p0) / eps for j in range(robot.n_joints)], axis=-1)  # (n+1, 3, n)
+    jac_c = robot.arm_com_jacobian(kin)[0]  # (3, n)
+    d = jac_p @ np.linalg.pinv(jac_c[:2], rcond=1e-6)  # (n+1, 3, 2): δp_i per δc
+    m = robot.masses[1:]
+    h = np.array([m @ (p0[:, 2] * d[:, k, k] - (p0[:, k] - r[k]) * d[:, 2, k])
+                  for k in range(2)]) / robot.arm_mass
+    return np.maximum(h, 0.1 * robot.arm_com(kin)[0, 2])
+
+
+def _rise_per_shift(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """β (2,): the arm CoM's rise per horizontal shift along the IK, and the CoM (2,) [m]."""
     kin = robot.forward(robot.q0[None, :])
-    c = robot.arm_com(kin)[0]
-    jac = robot.arm_com_jacobian(kin)[0]  # (3, n)
-    beta = jac[2] @ np.linalg.pinv(jac[:2], rcond=1e-6)  # (2,) dz per dx, dy along the IK
-    return np.maximum(c[2] - beta * c[:2], 0.1 * c[2])
+    jac = robot.arm_com_jacobian(kin)[0]
+    return jac[2] @ np.linalg.pinv(jac[:2], rcond=1e-6), robot.arm_com(kin)[0, :2]
+
+
+_RISE_DENOMINATOR = False
+_RISE_PASSES = 1  # extra linear solves per iteration for the arm's rise (cheap: two FFTs)
 
 
 def _tick(stages: dict, name: str, since: float) -> float:
@@ -260,7 +294,8 @@ def fft_step(psi: np.ndarray, height: float, dt: float) -> np.ndarray:
 
 def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
                tolerance: float, max_iterations: int,
-               linear_step: LinearStep = fft_step) -> Compensation:
+               linear_step: LinearStep = fft_step,
+               active: np.ndarray | None = None) -> Compensation:
     """Arm motion whose nonlinear ZMP follows ``target`` (Takanishi's iterative FFT method).
 
     Parameters
@@ -275,6 +310,9 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     linear_step : callable, optional
         ``(ψ (N, 2), z_a, dt) -> x (N, 2)``: the solver of the linearised eqs. 9–10.
         Default :func:`fft_step`; the benchmarks plug in their peers here.
+    active : (N,) bool array, optional
+        The samples whose target was moved (where the arm has to work); they set the
+        lever arm of :func:`effective_heights`.
 
     Returns
     -------
@@ -282,7 +320,9 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     """
     dt = motion.dt
     n = len(motion.t)
-    height = effective_heights(robot)  # (2,) [m] for x̄ and ȳ
+    height = effective_heights(robot, None if active is None else target[active])  # (2,) [m]
+    beta, com0 = _rise_per_shift(robot)
+    acc = rotate_to_vehicle(second_derivative(motion.position, dt), motion.yaw)  # (N, 2)
     reference = np.array(target, dtype=float)
     # A smooth error δx of the moving mass moves the ZMP by (m_a / M) δx. (A rough one
     # would be amplified by z_a / (g dt²) through its acceleration; the Newton steps below
@@ -302,7 +342,17 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     stages = {"linear_step": 0.0, "inverse_kinematics": 0.0, "nonlinear_zmp": 0.0}
     for _ in range(max_iterations):
         clock = time.perf_counter()
-        mass_target = linear_step(linear_forcing(robot, motion, reference), height, dt)
+        psi = linear_forcing(robot, motion, reference)
+        mass_target = linear_step(psi, height, dt)
+        for _ in range(_RISE_PASSES):
+            # the arm's mass rises as it moves (δz = β·δc): braking acts on a taller robot;
+            # ψ's −ā Σ m z term with that rise, from the last linear solution
+            rise = (mass_target - com0) @ beta  # (N,) [m]
+            if _RISE_DENOMINATOR:
+                extra = acc * rise[:, None] + reference * second_derivative(rise, dt)[:, None]
+            else:
+                extra = acc * rise[:, None]
+            mass_target = linear_step(psi - extra, height, dt)
         clock = _tick(stages, "linear_step", clock)
         ik = solve_arm_com(robot, mass_target, q, tol=ik_tolerance,
                            max_iterations=_IK_STEPS, min_iterations=1, kinematics=kin)

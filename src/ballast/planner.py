@@ -129,7 +129,7 @@ def plan(scenario: Scenario) -> Plan:
     correction = correct_zmp(zmp_free, regions, scenario.stability.step)
     tick("potential_correction")
     comp = compensate(robot, motion, correction.target, tolerance=scenario.solver.tolerance,
-                      max_iterations=scenario.solver.max_iterations)
+                      max_iterations=scenario.solver.max_iterations, active=correction.moved)
     tick("compensation")
     stages |= {f"compensation.{k}": v for k, v in comp.stage_seconds.items()}
     endpoint = comp.ik.kinematics.endpoint
