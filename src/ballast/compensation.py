@@ -272,7 +272,6 @@ def _rise_per_shift(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     return jac[2] @ np.linalg.pinv(jac[:2], rcond=1e-6), robot.arm_com(kin)[0, :2]
 
 
-_RISE_DENOMINATOR = False
 _RISE_PASSES = 1  # extra linear solves per iteration for the arm's rise (cheap: two FFTs)
 
 
@@ -348,11 +347,7 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
             # the arm's mass rises as it moves (δz = β·δc): braking acts on a taller robot;
             # ψ's −ā Σ m z term with that rise, from the last linear solution
             rise = (mass_target - com0) @ beta  # (N,) [m]
-            if _RISE_DENOMINATOR:
-                extra = acc * rise[:, None] + reference * second_derivative(rise, dt)[:, None]
-            else:
-                extra = acc * rise[:, None]
-            mass_target = linear_step(psi - extra, height, dt)
+            mass_target = linear_step(psi - acc * rise[:, None], height, dt)
         clock = _tick(stages, "linear_step", clock)
         ik = solve_arm_com(robot, mass_target, q, tol=ik_tolerance,
                            max_iterations=_IK_STEPS, min_iterations=1, kinematics=kin)
