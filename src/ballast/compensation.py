@@ -26,6 +26,12 @@ vehicle accelerates, which is why the horizon is padded with rest.
 The moving mass is every particle the arm carries (links and payload), so the
 method applies unchanged to any serial arm; particles that the joints cannot
 move (the paper's link 1) only add a constant to its centre of mass.
+
+Two refinements keep the paper's form and its FFT but start the loop closer:
+the constant height is the one the real particles give, linearised about the
+ZMP (:func:`effective_heights`), and one extra solve adds the braking force on
+the rise of the arm's mass as it moves. The Fourier symbol is that of the
+central second difference, and Takanishi's update is Anderson-accelerated.
 """
 
 from __future__ import annotations
