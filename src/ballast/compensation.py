@@ -29,8 +29,9 @@ move (the paper's link 1) only add a constant to its centre of mass.
 
 Two refinements keep the paper's form and its FFT but start the loop closer:
 the constant height is the one the real particles give, linearised about the
-ZMP (:func:`effective_heights`), and one extra solve adds the braking force on
-the rise of the arm's mass as it moves. The Fourier symbol is that of the
+ZMP (:func:`effective_heights`), and a second solve per iteration adds what the
+first left out (:func:`_known_terms`): the braking force on the rise of the
+arm's mass, and the rotation of the vehicle frame. The Fourier symbol is that of the
 central second difference, and Takanishi's update is Anderson-accelerated.
 """
 
@@ -278,7 +279,45 @@ def _rise_per_shift(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     return jac[2] @ np.linalg.pinv(jac[:2], rcond=1e-6), robot.arm_com(kin)[0, :2]
 
 
-_RISE_PASSES = 1  # extra linear solves per iteration for the arm's rise (cheap: two FFTs)
+_EXTRA_PASSES = 1  # linear solves per iteration after the first (each is one FFT)
+
+
+def _known_terms(robot: Robot, motion: VehicleMotion, beta: np.ndarray, com0: np.ndarray,
+                 acc: np.ndarray):
+    """ψ's terms that depend on the arm's motion but that eqs. 9–10 leave out.
+
+    Returns ``f(c) -> (N, 2)``: for a trajectory ``c`` (N, 2) of the arm's centre of mass
+    in O', what to subtract from ψ:
+
+    - the arm's rise δz = β·(c − c0) under the vehicle's acceleration: ``ā δz``;
+    - the rotation of O' (yaw rate ω, yaw acceleration α): the tangential, Coriolis
+      and centripetal accelerations of the arm's mass and of the vehicle particle,
+      ``−Σ m z (α ȳ + 2ω ẏ + ω² x̄) / m_a`` in x̄ and ``−Σ m z (−α x̄ − 2ω ẋ + ω² ȳ) / m_a``
+      in ȳ.
+    """
+    dt = motion.dt
+    omega = np.gradient(motion.yaw, dt)
+    alpha = second_derivative(motion.yaw, dt)
+    turning = bool(np.abs(omega).max() > 0.0 or np.abs(alpha).max() > 0.0)
+    kin0 = robot.forward(robot.q0[None, :])
+    z_arm = robot.arm_com(kin0)[0, 2]
+    m_v, pv = robot.vehicle_mass, robot.vehicle_com
+    m_a = robot.arm_mass
+
+    def terms(c: np.ndarray) -> np.ndarray:
+        out = acc * ((c - com0) @ beta)[:, None]
+        if turning:
+            cd = np.gradient(c, dt, axis=0)
+            w, a = omega[:, None], alpha[:, None]
+            x, y = c[:, 0:1], c[:, 1:2]
+            rot_x = z_arm * m_a * (a * y + 2 * w * cd[:, 1:2] + w**2 * x) \
+                + pv[2] * m_v * (a * pv[1] + w**2 * pv[0])
+            rot_y = z_arm * m_a * (-a * x - 2 * w * cd[:, 0:1] + w**2 * y) \
+                + pv[2] * m_v * (-a * pv[0] + w**2 * pv[1])
+            out = out - np.hstack([rot_x, rot_y]) / m_a
+        return out
+
+    return terms
 
 
 def _tick(stages: dict, name: str, since: float) -> float:
@@ -328,6 +367,7 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     height = effective_heights(robot, None if active is None else target[active])  # (2,) [m]
     beta, com0 = _rise_per_shift(robot)
     acc = rotate_to_vehicle(second_derivative(motion.position, dt), motion.yaw)  # (N, 2)
+    known = _known_terms(robot, motion, beta, com0, acc)
     reference = np.array(target, dtype=float)
     # A smooth error δx of the moving mass moves the ZMP by (m_a / M) δx. (A rough one
     # would be amplified by z_a / (g dt²) through its acceleration; the Newton steps below
@@ -348,12 +388,11 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     for _ in range(max_iterations):
         clock = time.perf_counter()
         psi = linear_forcing(robot, motion, reference)
-        mass_target = linear_step(psi, height, dt)
-        for _ in range(_RISE_PASSES):
-            # the arm's mass rises as it moves (δz = β·δc): braking acts on a taller robot;
-            # ψ's −ā Σ m z term with that rise, from the last linear solution
-            rise = (mass_target - com0) @ beta  # (N,) [m]
-            mass_target = linear_step(psi - acc * rise[:, None], height, dt)
+        mass_target = np.broadcast_to(com0, (n, 2))
+        for _ in range(1 + _EXTRA_PASSES):
+            # terms the linear step leaves out, from the last linear solution (the frozen
+            # arm at first): the braking force on the arm's rise, and the rotation of O'
+            mass_target = linear_step(psi - known(mass_target), height, dt)
         clock = _tick(stages, "linear_step", clock)
         ik = solve_arm_com(robot, mass_target, q, tol=ik_tolerance,
                            max_iterations=_IK_STEPS, min_iterations=1, kinematics=kin)
