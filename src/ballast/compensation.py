@@ -58,6 +58,7 @@ __all__ = [
     "compensate",
     "fft_step",
     "linear_forcing",
+    "vehicle_acceleration",
     "padded_length",
     "periodic_solution",
 ]
@@ -150,7 +151,14 @@ def padded_length(n: int) -> int:
     return scipy.fft.next_fast_len(n, real=True)
 
 
-def linear_forcing(robot: Robot, motion: VehicleMotion, reference: np.ndarray) -> np.ndarray:
+def vehicle_acceleration(motion: VehicleMotion) -> np.ndarray:
+    """(N, 2) array: the vehicle's acceleration in O' [m/s²], by the same finite differences
+    as the nonlinear ZMP, so that a target the frozen arm already meets asks for no motion."""
+    return rotate_to_vehicle(second_derivative(motion.position, motion.dt), motion.yaw)
+
+
+def linear_forcing(robot: Robot, motion: VehicleMotion, reference: np.ndarray,
+                   acceleration: np.ndarray | None = None) -> np.ndarray:
     """ψ(t) of eqs. 9–10 for a ZMP reference, in O'.
 
     Parameters
@@ -159,6 +167,8 @@ def linear_forcing(robot: Robot, motion: VehicleMotion, reference: np.ndarray) -
     motion : VehicleMotion
     reference : (N, 2) array
         ZMP reference x̄*, ȳ* in O' [m].
+    acceleration : (N, 2) array, optional
+        :func:`vehicle_acceleration` of ``motion``, if the caller has it.
 
     Returns
     -------
@@ -168,12 +178,8 @@ def linear_forcing(robot: Robot, motion: VehicleMotion, reference: np.ndarray) -
     p0 = robot.forward(robot.q0[None, :]).particles[0]  # (P, 3) at the initial posture
     sum_mz = robot.masses @ p0[:, 2]  # [kg m], z held constant
     fixed = robot.vehicle_mass * robot.vehicle_com[:2]  # [kg m]
-    # The vehicle's acceleration by the same finite differences as the nonlinear ZMP, so
-    # that a target the frozen arm already meets asks for no motion at all; expressed in
-    # O' (the rotation of O' itself is left to the nonlinear loop).
-    acc = rotate_to_vehicle(second_derivative(motion.position, motion.dt), motion.yaw)
-    m_total = robot.total_mass
-    return (G * fixed - acc * sum_mz - m_total * G * reference) / robot.arm_mass
+    acc = vehicle_acceleration(motion) if acceleration is None else acceleration
+    return (G * fixed - acc * sum_mz - robot.total_mass * G * reference) / robot.arm_mass
 
 
 @dataclass(frozen=True)
@@ -366,7 +372,7 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     n = len(motion.t)
     height = effective_heights(robot, None if active is None else target[active])  # (2,) [m]
     beta, com0 = _rise_per_shift(robot)
-    acc = rotate_to_vehicle(second_derivative(motion.position, dt), motion.yaw)  # (N, 2)
+    acc = vehicle_acceleration(motion)  # (N, 2) [m/s²]
     known = _known_terms(robot, motion, beta, com0, acc)
     reference = np.array(target, dtype=float)
     # A smooth error δx of the moving mass moves the ZMP by (m_a / M) δx. (A rough one
@@ -387,7 +393,7 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
     stages = {"linear_step": 0.0, "inverse_kinematics": 0.0, "nonlinear_zmp": 0.0}
     for _ in range(max_iterations):
         clock = time.perf_counter()
-        psi = linear_forcing(robot, motion, reference)
+        psi = linear_forcing(robot, motion, reference, acc)
         mass_target = np.broadcast_to(com0, (n, 2))
         for _ in range(1 + _EXTRA_PASSES):
             # terms the linear step leaves out, from the last linear solution (the frozen

@@ -21,7 +21,7 @@ from .constants import G
 if TYPE_CHECKING:
     from .scenario import Scenario
 
-__all__ = ["Kinematics", "Robot", "cross", "rotation_about_axis"]
+__all__ = ["Kinematics", "Robot", "cross"]
 
 _BLOCK = 8192  # samples per block of the forward kinematics
 
@@ -30,26 +30,6 @@ def _cross_matrix(axis: np.ndarray) -> np.ndarray:
     """(3, 3) array K with ``K v = axis × v``."""
     x, y, z = axis
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-
-
-def rotation_about_axis(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotation matrices about a fixed unit axis (Rodrigues' formula).
-
-    Parameters
-    ----------
-    axis : (3,) array
-        Unit rotation axis.
-    angle : (N,) array
-        Angles [rad].
-
-    Returns
-    -------
-    (N, 3, 3) array
-    """
-    k = _cross_matrix(axis)
-    s = np.sin(angle)[:, None, None]
-    c = np.cos(angle)[:, None, None]
-    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
 
 
 def _rotate(rot: np.ndarray, v: np.ndarray) -> np.ndarray:
