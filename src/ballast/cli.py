@@ -24,6 +24,7 @@ EXIT_BAD_INPUT = 2
 EXIT_INFEASIBLE = 3
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  rich_markup_mode=None,
                   help="Plan a mobile manipulator's arm motion so that it does not tip over.")
 console = Console()
 err_console = Console(stderr=True)
