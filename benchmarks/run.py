@@ -269,6 +269,13 @@ def _solve(results, ref, n, peer):
                 if r["reference"] == ref and r["samples"] == n and r["peer"] == peer)
 
 
+def _versus_ballast(results, peer: str, key: str) -> dict:
+    """{(reference, N): peer's ``key`` / ballast's ``key``} over every case the peer ran."""
+    return {(r["reference"], r["samples"]): r[key] / _solve(
+                results, r["reference"], r["samples"], "ballast (FFT, nonlinear loop)")[key]
+            for r in results["solvers"] if r["peer"] == peer}
+
+
 def targets(results) -> list[dict]:
     out = []
     t_plan = results["plan_paper"]["median_seconds"]
@@ -280,19 +287,11 @@ def targets(results) -> list[dict]:
     out.append({"target": "linear step >= 10x faster than preview control at the same N",
                 "measured": ", ".join(f"N={n:g}: {s:.1f}x" for n, s in speed.items()),
                 "pass": all(s >= 10 for s in speed.values())})
-    ratios = {}
-    for r in results["solvers"]:
-        if r["peer"] == "preview control, one-shot":
-            mine = _solve(results, r["reference"], r["samples"], "ballast (FFT, nonlinear loop)")
-            ratios[(r["reference"], r["samples"])] = r["max_error"] / mine["max_error"]
+    ratios = _versus_ballast(results, "preview control, one-shot", "max_error")
     out.append({"target": "max nonlinear ZMP error >= 10x smaller than preview control's",
                 "measured": ", ".join(f"{a} N={b}: {v:.0f}x" for (a, b), v in ratios.items()),
                 "pass": all(v >= 10 for v in ratios.values())})
-    loop = {}
-    for r in results["solvers"]:
-        if r["peer"] == "preview control, nonlinear loop":
-            mine = _solve(results, r["reference"], r["samples"], "ballast (FFT, nonlinear loop)")
-            loop[(r["reference"], r["samples"])] = r["seconds"] / mine["seconds"]
+    loop = _versus_ballast(results, "preview control, nonlinear loop", "seconds")
     out.append({"target": "(context) full solve to tolerance vs preview control in the same "
                           "nonlinear loop", "measured": ", ".join(
                               f"{a} N={b}: {v:.2f}x" for (a, b), v in loop.items()),

@@ -37,6 +37,19 @@ def _region_patch(region: ConvexRegion, **kw) -> Polygon:
     return Polygon(region.vertices, closed=True, fill=False, **kw)
 
 
+def _region_band(ax, regions, k: int) -> tuple[float, float]:
+    """Shade the valid region's extent along axis ``k`` and mark the stable region's edges.
+
+    Returns the stable region's extent (lo, hi) [m].
+    """
+    vlo, vhi = regions.valid.vertices[:, k].min(), regions.valid.vertices[:, k].max()
+    slo, shi = regions.stable.vertices[:, k].min(), regions.stable.vertices[:, k].max()
+    ax.axhspan(vlo, vhi, color="0.9", label="valid stable region")
+    for v in (slo, shi):
+        ax.axhline(v, color="k", lw=1.0)
+    return slo, shi
+
+
 def vehicle_motion(plan: Plan) -> Figure:
     """Fig. 4: the vehicle's distance along its path, speed and accelerations against time.
 
@@ -98,11 +111,7 @@ def zmp_time(plan: Plan) -> Figure:
     axs = fig.subplots(2, 1, sharex=True)
     reg = plan.regions
     for k, (ax, name) in enumerate(zip(axs, ("x̄", "ȳ"), strict=True)):
-        vlo, vhi = reg.valid.vertices[:, k].min(), reg.valid.vertices[:, k].max()
-        slo, shi = reg.stable.vertices[:, k].min(), reg.stable.vertices[:, k].max()
-        ax.axhspan(vlo, vhi, color="0.9", label="valid stable region")
-        for v in (slo, shi):
-            ax.axhline(v, color="k", lw=1.0)
+        slo, shi = _region_band(ax, reg, k)
         ax.plot(plan.t, plan.zmp_free[:, k], color=_C_FREE, lw=1.5, label="un-corrected")
         ax.plot(plan.t, plan.zmp_target[:, k], color=_C_TARGET, lw=1.5, ls="--",
                 label="corrected")
@@ -196,11 +205,7 @@ def verification(ver) -> Figure:
     reg = ver.regions
     t = ver.t
     for k, ax in enumerate(axs[:2]):
-        vlo, vhi = reg.valid.vertices[:, k].min(), reg.valid.vertices[:, k].max()
-        slo, shi = reg.stable.vertices[:, k].min(), reg.stable.vertices[:, k].max()
-        ax.axhspan(vlo, vhi, color="0.9", label="valid stable region")
-        for v in (slo, shi):
-            ax.axhline(v, color="k", lw=1.0)
+        slo, shi = _region_band(ax, reg, k)
         ax.plot(t, ver.zmp_free[:, k], color=_C_FREE, lw=1.2, ls="--",
                 label="frozen arm: predicted ZMP")
         ax.plot(t, ver.frozen.cop[:, k], color=_C_FREE, lw=1.8, alpha=0.6,
