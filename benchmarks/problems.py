@@ -22,7 +22,7 @@ import ballast
 from ballast.motion import VehicleMotion
 from ballast.planner import build_motion, build_regions
 from ballast.potential import correct_zmp
-from ballast.robot import Robot
+from ballast.model import RobotModel, build_model
 from ballast.zmp import zmp_vehicle_frame
 
 __all__ = ["Problem", "make_problem"]
@@ -31,7 +31,7 @@ __all__ = ["Problem", "make_problem"]
 @dataclass(frozen=True)
 class Problem:
     name: str
-    robot: Robot
+    robot: RobotModel
     motion: VehicleMotion
     target: np.ndarray  # (N, 2) [m]
 
@@ -41,10 +41,10 @@ class Problem:
 
 
 def _paper_dict() -> dict:
-    return tomllib.loads(resources.files("ballast.scenarios").joinpath("paper.toml").read_text())
+    return tomllib.loads(resources.files("ballast.scenario").joinpath("builtin", "paper.toml").read_text())
 
 
-def _parked(robot: Robot, duration: float, n: int) -> tuple[VehicleMotion, np.ndarray]:
+def _parked(robot: RobotModel, duration: float, n: int) -> tuple[VehicleMotion, np.ndarray]:
     t = np.linspace(0.0, duration, n)
     z2, z1 = np.zeros((n, 2)), np.zeros(n)
     motion = VehicleMotion(t=t, position=z2, velocity=z2, acceleration=z2, yaw=z1, yaw_rate=z1,
@@ -62,14 +62,14 @@ def make_problem(name: str, n: int) -> Problem:
         duration = 4.75  # [s] 2.75 s of motion and 1 s of rest each side
         data["solver"]["dt"] = duration / (n - 1)
         sc = ballast.scenario_from_dict(data)
-        robot = Robot.from_scenario(sc)
+        robot = build_model(sc)
         motion = build_motion(sc)
         p0 = robot.forward(robot.q0[None]).particles
         free = zmp_vehicle_frame(robot.masses, np.broadcast_to(p0, (len(motion.t), *p0.shape[1:])),
                                  motion.position, motion.yaw, motion.dt)
         target = correct_zmp(free, build_regions(sc, robot), sc.stability.step).target
         return Problem(name, robot, motion, target)
-    robot = Robot.from_scenario(ballast.scenario_from_dict(data))
+    robot = build_model(ballast.scenario_from_dict(data))
     if name == "step":
         motion, target = _parked(robot, 8.0, n)
         t = motion.t

@@ -188,7 +188,7 @@ def python_calls(dt: float) -> int:
     import tomllib
     from importlib import resources
 
-    d = tomllib.loads(resources.files("ballast.scenarios").joinpath("paper.toml").read_text())
+    d = tomllib.loads(resources.files("ballast.scenario").joinpath("builtin", "paper.toml").read_text())
     d["solver"]["dt"] = dt
     sc = ballast.scenario_from_dict(d)
     ballast.plan(sc)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from importlib import resources
+
 import os
 
 import pytest
@@ -17,7 +19,7 @@ if os.environ.get("CI"):
 
 import ballast  # noqa: E402
 
-PAPER_TOML = ballast.scenario.resources.files("ballast.scenarios").joinpath(
+PAPER_TOML = resources.files("ballast.scenario").joinpath("builtin", 
     "paper.toml").read_text(encoding="utf-8")
 
 

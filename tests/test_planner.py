@@ -1,5 +1,6 @@
 """End-to-end plans: the paper's claims, and independent re-computation from plan.csv."""
 
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,7 @@ OTHERS = sorted((HERE / "scenarios").glob("*.toml"))
 def _text(name_or_path) -> str:
     if isinstance(name_or_path, Path):
         return name_or_path.read_text()
-    return ballast.scenario.resources.files("ballast.scenarios").joinpath(
+    return resources.files("ballast.scenario").joinpath("builtin", 
         f"{name_or_path}.toml").read_text()
 
 

@@ -1,16 +1,19 @@
 """Kinematics of the particle model against the paper and against finite differences."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import ballast
-from ballast.robot import Robot
+from ballast.model import build_model
+from ballast.model.particles import particle_model
 
 
 def test_paper_initial_endpoint_is_0_28_0_0_68():
-    robot = Robot.from_scenario(ballast.load_scenario("paper"))
+    robot = build_model(ballast.load_scenario("paper"))
     end = robot.forward(robot.q0[None]).endpoint[0]
     np.testing.assert_allclose(end, [0.4 * np.sin(np.pi / 4), 0.0, 0.4 + 0.4 * np.cos(np.pi / 4)],
                                atol=1e-12)
@@ -18,7 +21,7 @@ def test_paper_initial_endpoint_is_0_28_0_0_68():
 
 
 def test_negative_pitch_leans_backward_and_yaw_turns_left():
-    robot = Robot.from_scenario(ballast.load_scenario("paper"))
+    robot = build_model(ballast.load_scenario("paper"))
     end = robot.forward(np.array([[0.0, -np.pi / 4], [np.pi / 2, np.pi / 4]])).endpoint
     assert end[0, 0] < 0 and abs(end[0, 1]) < 1e-12
     assert end[1, 1] > 0 and abs(end[1, 0]) < 1e-12
@@ -29,14 +32,16 @@ def random_robot(draw):
     n = draw(st.integers(2, 4))
     rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
     axes = rng.normal(size=(n, 3))
-    return Robot(
-        vehicle_mass=50.0, vehicle_com=np.array([0.0, 0.0, 0.2]), base=rng.normal(size=3) * 0.1,
-        axes=axes / np.linalg.norm(axes, axis=1, keepdims=True),
-        links=rng.normal(size=(n, 3)) * 0.3, link_coms=rng.normal(size=(n, 3)) * 0.2,
-        link_masses=rng.uniform(1, 20, n), limits=np.tile([-3.0, 3.0], (n, 1)),
-        q0=np.zeros(n), payload_mass=float(rng.uniform(0, 10)),
-        joint_names=tuple(f"j{i}" for i in range(n)),
-    ), rng.uniform(-2, 2, size=(7, n))
+    links, coms, masses = rng.normal(size=(n, 3)) * 0.3, rng.normal(size=(n, 3)) * 0.2, \
+        rng.uniform(1, 20, n)
+    joints = [SimpleNamespace(name=f"j{i}", axis=axes[i], link=links[i], com=coms[i],
+                              mass=masses[i], limits=(-172.0, 172.0), initial=0.0)
+              for i in range(n)]
+    vehicle = SimpleNamespace(mass=50.0, com=(0.0, 0.0, 0.2),
+                              support=((0.3, 0.2), (-0.3, 0.2), (-0.3, -0.2), (0.3, -0.2)))
+    arm = SimpleNamespace(base=rng.normal(size=3) * 0.1, joints=joints)
+    payload = SimpleNamespace(mass=float(rng.uniform(0, 10)))
+    return particle_model(vehicle, arm, payload), rng.uniform(-2, 2, size=(7, n))
 
 
 @settings(max_examples=30, deadline=None)
@@ -59,14 +64,14 @@ def test_rotations_preserve_link_lengths(case):
     kin = robot.forward(q)
     o = np.concatenate([kin.joint_origins, kin.endpoint[:, None]], axis=1)
     np.testing.assert_allclose(np.linalg.norm(np.diff(o, axis=1), axis=2),
-                               np.tile(np.linalg.norm(robot.links, axis=1), (len(q), 1)),
+                               np.tile(np.linalg.norm(np.vstack([robot.placement_position[1:], robot.endpoint_offset[None]]), axis=1), (len(q), 1)),
                                atol=1e-12)
 
 
 def test_closed_form_ik_of_the_paper_arm_agrees_with_newton():
     from ballast.inverse_kinematics import solve_arm_com
 
-    robot = Robot.from_scenario(ballast.load_scenario("paper"))
+    robot = build_model(ballast.load_scenario("paper"))
     rng = np.random.default_rng(5)
     q_true = np.column_stack([rng.uniform(-1.2, 1.2, 200), rng.uniform(0.2, 1.4, 200)])
     target = robot.arm_com(robot.forward(q_true))[:, :2]

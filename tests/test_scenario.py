@@ -86,10 +86,10 @@ def test_scenario_is_immutable():
 
 def test_disturbance_gives_the_quasi_static_safety_room(paper_toml):
     from ballast.planner import build_regions
-    from ballast.robot import Robot
+    from ballast.model import build_model
 
     sc = scenario_from_dict(_variant(paper_toml, "safety_room = 0.1", "disturbance_accel = 2.0"))
-    robot = Robot.from_scenario(sc)
+    robot = build_model(sc)
     room = build_regions(sc, robot).safety_room
     # Σ m z = 80·0.15 + 30·0.3 + 110·(0.4 + 0.4 cos 45°); M = 220 kg
     sum_mz = 80 * 0.15 + 30 * 0.3 + 110 * (0.4 + 0.4 * 2**-0.5)

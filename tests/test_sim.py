@@ -7,7 +7,7 @@ import pytest
 
 import ballast
 from ballast import G
-from ballast.robot import Robot
+from ballast.model import build_model
 
 pytest.importorskip("mujoco")
 
@@ -20,7 +20,7 @@ HERE = Path(__file__).parent
 @pytest.fixture(scope="module")
 def paper():
     sc = ballast.load_scenario("paper")
-    return sc, Robot.from_scenario(sc), np.asarray(sc.vehicle.support)
+    return sc, build_model(sc), np.asarray(sc.vehicle.support)
 
 
 def _smooth_accel_motion(accel: float, dt=0.001, ramp=0.3, hold=0.6, rest=0.3):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ballast import G
-from ballast.robot import Robot
+from ballast.model import build_model
 from ballast.zmp import (
     second_derivative,
     vehicle_to_world,
@@ -17,7 +17,7 @@ from ballast.zmp import (
 def test_static_robot_zmp_is_the_ground_projection_of_its_com():
     import ballast
 
-    robot = Robot.from_scenario(ballast.load_scenario("paper"))
+    robot = build_model(ballast.load_scenario("paper"))
     rng = np.random.default_rng(0)
     q = rng.uniform(robot.limits[:, 0], robot.limits[:, 1], size=(50, robot.n_joints))
     p = robot.forward(q).particles
@@ -80,7 +80,7 @@ def test_braking_shifts_the_frozen_zmp_forward_by_a_sum_mz_over_mg(paper_plan):
     """Quasi-static check of the paper's number: x̄ = (Σ m x̄ + a Σ m z / g) / M while braking."""
     import ballast
 
-    robot = Robot.from_scenario(ballast.load_scenario("paper"))
+    robot = build_model(ballast.load_scenario("paper"))
     p0 = robot.forward(robot.q0[None]).particles[0]
     m = robot.masses
     peak = (m @ p0[:, 0] + 2.0 * (m @ p0[:, 2]) / G) / m.sum()

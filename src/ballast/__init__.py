@@ -10,8 +10,10 @@ from .batch import plan_many
 from .constants import G
 from .exceptions import BallastError, MissingExtraError, NumericalError, OutputError, ScenarioError
 from .planner import plan
+from .model import RobotModel, build_model
 from .result import Plan, Span
-from .scenario import Scenario, builtin_scenarios, load_scenario, scenario_from_dict
+from .scenario import Scenario, builtin_scenarios
+from .validation import load_scenario, scenario_from_dict
 
 __all__ = [
     "G",
@@ -20,9 +22,11 @@ __all__ = [
     "NumericalError",
     "OutputError",
     "Plan",
+    "RobotModel",
     "Scenario",
     "ScenarioError",
     "Span",
+    "build_model",
     "builtin_scenarios",
     "load_scenario",
     "plan",

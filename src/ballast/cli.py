@@ -139,10 +139,10 @@ def verify_command(
             record = MotionRecord.from_plan(result)
         the_push: bool | object = push or push_accel is not None
         if the_push and push_accel is not None:
+            from .model import build_model
             from .planner import build_regions
-            from .robot import Robot
 
-            robot = Robot.from_scenario(record.scenario)
+            robot = build_model(record.scenario)
             base = default_push(record, build_regions(record.scenario, robot), robot)
             the_push = replace(base, accel=push_accel)
         ver = verify(record, push=the_push)

@@ -49,8 +49,8 @@ from .constants import G
 from .exceptions import NumericalError
 from .inverse_kinematics import ComIKResult, solve_arm_com
 from .motion import VehicleMotion
-from .robot import Robot
-from .zmp import rotate_to_vehicle, second_derivative, zmp_vehicle_frame
+from .model import RobotModel
+from .zmp import robot_zmp, rotate_to_vehicle, second_derivative
 
 __all__ = [
     "Compensation",
@@ -157,7 +157,7 @@ def vehicle_acceleration(motion: VehicleMotion) -> np.ndarray:
     return rotate_to_vehicle(second_derivative(motion.position, motion.dt), motion.yaw)
 
 
-def linear_forcing(robot: Robot, motion: VehicleMotion, reference: np.ndarray,
+def linear_forcing(robot: RobotModel, motion: VehicleMotion, reference: np.ndarray,
                    acceleration: np.ndarray | None = None) -> np.ndarray:
     """ψ(t) of eqs. 9–10 for a ZMP reference, in O'.
 
@@ -233,7 +233,7 @@ class Compensation:
 LinearStep = Callable[[np.ndarray, float, float], np.ndarray]
 
 
-def effective_heights(robot: Robot, zmp: np.ndarray | None = None) -> np.ndarray:
+def effective_heights(robot: RobotModel, zmp: np.ndarray | None = None) -> np.ndarray:
     """The heights [m] of the linear model for x̄ and ȳ, from the arm's real particles.
 
     Eqs. 9–10 lump the arm into one mass at a constant height. Linearising instead the
@@ -278,7 +278,7 @@ def effective_heights(robot: Robot, zmp: np.ndarray | None = None) -> np.ndarray
     return np.maximum(h, 0.1 * robot.arm_com(kin)[0, 2])
 
 
-def _rise_per_shift(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+def _rise_per_shift(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
     """β (2,): the arm CoM's rise per horizontal shift along the IK, and the CoM (2,) [m]."""
     kin = robot.forward(robot.q0[None, :])
     jac = robot.arm_com_jacobian(kin)[0]
@@ -288,7 +288,7 @@ def _rise_per_shift(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
 _EXTRA_PASSES = 1  # linear solves per iteration after the first (each is one FFT)
 
 
-def _known_terms(robot: Robot, motion: VehicleMotion, beta: np.ndarray, com0: np.ndarray,
+def _known_terms(robot: RobotModel, motion: VehicleMotion, beta: np.ndarray, com0: np.ndarray,
                  acc: np.ndarray):
     """ψ's terms that depend on the arm's motion but that eqs. 9–10 leave out.
 
@@ -342,7 +342,7 @@ def fft_step(psi: np.ndarray, height: float, dt: float) -> np.ndarray:
     return periodic_solution(psi, height, dt, discrete=True)[:n]
 
 
-def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
+def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
                tolerance: float, max_iterations: int,
                linear_step: LinearStep = fft_step,
                active: np.ndarray | None = None) -> Compensation:
@@ -408,8 +408,7 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
         at_limit |= missed & ik.at_limit
         unreachable |= missed & ~ik.at_limit
         try:
-            zmp = zmp_vehicle_frame(robot.masses, kin.particles, motion.position, motion.yaw,
-                                    dt)
+            zmp = robot_zmp(robot, kin, motion.position, motion.yaw, dt)
         except NumericalError:  # the arm's motion lifts the robot off the ground: no ZMP
             stop = "diverging"
             break
@@ -433,8 +432,7 @@ def compensate(robot: Robot, motion: VehicleMotion, target: np.ndarray, *,
             accelerator.reset()  # the extrapolation stalled: restart from the plain update
         reference = accelerator.update(reference, error)
     if best is None:  # not one finite iteration: report the frozen arm
-        zmp0 = zmp_vehicle_frame(robot.masses, robot.forward(np.broadcast_to(
-            robot.q0, (n, robot.n_joints))).particles, motion.position, motion.yaw, dt)
+        zmp0 = robot_zmp(robot, robot.frozen(n), motion.position, motion.yaw, dt)
         ik0 = solve_arm_com(robot, robot.arm_com(robot.forward(robot.q0[None]))[:, :2].repeat(
             n, axis=0), np.broadcast_to(robot.q0, (n, robot.n_joints)), max_iterations=0)
         best = (np.inf, ik0.q, zmp0, np.zeros((n, 2)), ik0)

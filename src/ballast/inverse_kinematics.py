@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .robot import Kinematics, Robot
+from .model import Kinematics, RobotModel
 
 __all__ = ["ComIKResult", "solve_arm_com"]
 
@@ -63,35 +63,41 @@ def _damped_pinv_apply(jac: np.ndarray, e: np.ndarray) -> np.ndarray:
     return jac[:, 0] * y0[:, None] + jac[:, 1] * y1[:, None]
 
 
-def _yaw_first_terms(robot: Robot):
-    """For a two-joint arm whose first axis is vertical: (σ, base, P, Q, S), else None.
+def _yaw_first_terms(robot: RobotModelModel):
+    """For two revolute joints, the first about the vertical: (σ, θ0, base, P, Q, S), else None.
 
-    The arm's horizontal centre of mass is then ``base + Rz(σ q1) h(q2)`` with
+    The moving mass's horizontal centre is then ``base + Rz(θ0 + σ q1) h(q2)`` with
     ``h(q2) = P + Q cos q2 + S sin q2`` (Rodrigues' formula for joint 2 applied to the
-    mass moment it carries), which the fast path inverts in closed form.
+    mass moment it carries, in joint 1's frame), which the fast path inverts in closed
+    form. ``θ0`` is joint 1's fixed heading in O'.
     """
-    if robot.n_joints != 2 or abs(abs(robot.axes[0, 2]) - 1.0) > 1e-12:
+    if robot.n_joints != 2 or robot.prismatic.any() or tuple(robot.parent) != (-1, 0):
         return None
-    a = robot.axes[1]
-    m1, m2, mp = robot.link_masses[0], robot.link_masses[1], robot.payload_mass
-    u = m2 * robot.link_coms[1] + mp * robot.links[1]  # moment carried by joint 2, frame 1
+    r0, a0 = robot.placement_rotation[0], robot.axis[0]
+    if abs(abs(a0[2]) - 1.0) > 1e-12 or abs(r0[2, 2] - 1.0) > 1e-12:
+        return None  # joint 1 is not a turn about the vertical of O'
+    m, c, on = robot.body_mass, robot.body_com, robot.body_joint
+    first, second = on == 0, on == 1
+    a, r1, p1 = robot.axis[1], robot.placement_rotation[1], robot.placement_position[1]
+    u = m[second] @ c[second]  # [kg m] moment carried by joint 2, in its frame
     along = a * (a @ u)
-    p = (m1 * robot.link_coms[0] + (m2 + mp) * robot.links[0] + along)[:2] / robot.arm_mass
-    q = (u - along)[:2] / robot.arm_mass
-    s = np.cross(a, u)[:2] / robot.arm_mass
+    p = (m[first] @ c[first] + m[second].sum() * p1 + r1 @ along)[:2] / robot.arm_mass
+    q = (r1 @ (u - along))[:2] / robot.arm_mass
+    s = (r1 @ np.cross(a, u))[:2] / robot.arm_mass
     if np.hypot(*q) + np.hypot(*s) < 1e-12:  # joint 2 carries no moment: nothing to invert
         return None
-    return float(np.sign(robot.axes[0, 2])), robot.base[:2], p, q, s
+    theta0 = float(np.arctan2(r0[1, 0], r0[0, 0]))
+    return float(np.sign(a0[2])), theta0, robot.placement_position[0][:2], p, q, s
 
 
-def _solve_yaw_first(robot: Robot, terms, target: np.ndarray, q_start: np.ndarray,
+def _solve_yaw_first(robot: RobotModel, terms, target: np.ndarray, q_start: np.ndarray,
                      max_steps: int = 12) -> ComIKResult:
     """Closed-form inverse kinematics of a yaw-first two-joint arm, all samples at once.
 
     ``|h(q2)| = |target − base|`` fixes q2 (a scalar Newton iteration from the previous
     solution, which keeps the branch), then q1 turns ``h`` onto the target's bearing.
     """
-    sigma, base, p, qv, sv = terms
+    sigma, theta0, base, p, qv, sv = terms
     t = target - base
     rho2 = t[:, 0] ** 2 + t[:, 1] ** 2
     q2 = np.array(q_start[:, 1], dtype=float)
@@ -109,7 +115,7 @@ def _solve_yaw_first(robot: Robot, terms, target: np.ndarray, q_start: np.ndarra
         q2 = q2 - np.clip(f / safe, -_MAX_STEP, _MAX_STEP)
     c, s = np.cos(q2), np.sin(q2)
     hx, hy = p[0] + qv[0] * c + sv[0] * s, p[1] + qv[1] * c + sv[1] * s
-    q1 = sigma * (np.arctan2(t[:, 1], t[:, 0]) - np.arctan2(hy, hx))
+    q1 = sigma * (np.arctan2(t[:, 1], t[:, 0]) - theta0 - np.arctan2(hy, hx))
     q1 = q_start[:, 0] + (q1 - q_start[:, 0] + np.pi) % (2.0 * np.pi) - np.pi  # no wrap jumps
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     q = np.clip(np.column_stack([q1, q2]), lo, hi)
@@ -120,7 +126,7 @@ def _solve_yaw_first(robot: Robot, terms, target: np.ndarray, q_start: np.ndarra
                        iterations=steps, kinematics=kin)
 
 
-def solve_arm_com(robot: Robot, target: np.ndarray, q_start: np.ndarray, *,
+def solve_arm_com(robot: RobotModel, target: np.ndarray, q_start: np.ndarray, *,
                   tol: float = 1e-10, max_iterations: int = 30, min_iterations: int = 0,
                   kinematics: Kinematics | None = None, fast: bool = True) -> ComIKResult:
     """Joint angles that put the arm's centre of mass over ``target``.

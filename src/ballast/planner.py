@@ -28,10 +28,10 @@ from .path import waypoint_path
 from .potential import Correction, correct_zmp
 from .regions import StabilityRegions
 from .result import Plan, Span, spans_of
-from .robot import Robot
+from .model import RobotModel, build_model
 from .scenario import Scenario, SCurveMotion, TrajectoryMotion
 from .trajectory import read_trajectory
-from .zmp import zmp_vehicle_frame
+from .zmp import robot_zmp
 
 __all__ = ["build_motion", "build_regions", "plan"]
 
@@ -56,11 +56,12 @@ def build_motion(scenario: Scenario) -> VehicleMotion:
     return motion_along_path(path, profile, dt, rest, yaw)
 
 
-def build_regions(scenario: Scenario, robot: Robot) -> StabilityRegions:
+def build_regions(scenario: Scenario, robot: RobotModel) -> StabilityRegions:
     """Stable, valid and prohibitive regions and the goal state (SPEC §4)."""
     s = scenario.stability
     room = robot.safety_room(s.safety_room, s.disturbance_accel)
-    return _regions(scenario.vehicle.support, room, s.prohibitive_margin, s.goal)
+    support = tuple(map(tuple, np.asarray(robot.support, dtype=float).tolist()))
+    return _regions(support, room, s.prohibitive_margin, s.goal)
 
 
 @lru_cache(maxsize=64)
@@ -115,16 +116,14 @@ def plan(scenario: Scenario) -> Plan:
         stages[name] = now - clock
         clock = now
 
-    robot = Robot.from_scenario(scenario)
+    robot = build_model(scenario)
     regions = build_regions(scenario, robot)
     tick("robot_and_regions")
     motion = build_motion(scenario)
     n = len(motion.t)
     tick("vehicle_motion")
-    frozen = robot.forward(robot.q0[None, :])
-    particles_frozen = np.broadcast_to(frozen.particles, (n, *frozen.particles.shape[1:]))
-    zmp_free = zmp_vehicle_frame(robot.masses, particles_frozen, motion.position, motion.yaw,
-                                 motion.dt)
+    frozen = robot.frozen(n)
+    zmp_free = robot_zmp(robot, frozen, motion.position, motion.yaw, motion.dt)
     tick("uncorrected_zmp")
     correction = correct_zmp(zmp_free, regions, scenario.stability.step)
     tick("potential_correction")
@@ -149,6 +148,7 @@ def plan(scenario: Scenario) -> Plan:
         q=comp.q,
         endpoint=endpoint,
         endpoint_free=frozen.endpoint[0],
+        model=robot,
         zmp_free=zmp_free,
         zmp_target=correction.target,
         zmp=comp.zmp,

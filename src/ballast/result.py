@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from .model import RobotModel
 from .regions import StabilityRegions
 from .scenario import Scenario
 
@@ -72,6 +73,8 @@ class Plan:
         Arm endpoint in O' [m].
     endpoint_free : (3,) array
         The frozen arm's endpoint in O' [m].
+    model : RobotModel
+        The robot that was planned for.
     zmp_free, zmp_target, zmp : (N, 2) arrays
         Un-corrected (arm frozen), corrected (potential method) and achieved
         (nonlinear model of the compensated motion) ZMP in O' [m].
@@ -107,6 +110,7 @@ class Plan:
     q: np.ndarray
     endpoint: np.ndarray
     endpoint_free: np.ndarray
+    model: RobotModel
     zmp_free: np.ndarray
     zmp_target: np.ndarray
     zmp: np.ndarray
@@ -187,7 +191,10 @@ class Plan:
             "end_offset": float(np.linalg.norm(self.endpoint[-1] - self.endpoint_free)),
             "history": [float(h) for h in self.history],
             "spans": [s.as_dict() for s in self.spans],
-            "scenario_spec": self.scenario.model_dump(mode="json"),
+            "robot_form": self.model.form,
+            "posture": {k: float(v) for k, v in self.model.posture.items()},
+            "support": np.asarray(self.model.support, dtype=float).tolist(),
+            "scenario_spec": self.scenario.model_dump(mode="json", exclude_none=True),
         }
 
     def columns(self) -> dict[str, np.ndarray]:

@@ -10,6 +10,19 @@ in the vehicle frame with eq. 3, ``p̄ = R(yaw)ᵀ (p − q)``. Accelerations ar
 taken in the world frame by finite differences of world positions, so on a
 driven or turning vehicle they include its acceleration and the centripetal
 and Coriolis terms.
+
+Rigid bodies add the rate of their angular momentum about their own centres of
+mass, ``L̇`` (SPEC §3's general form, no external force):
+
+.. math::
+
+    x_{zmp} = \\frac{\\sum m_i ((\\ddot z_i + g) x_i - \\ddot x_i z_i) - \\dot L_y}
+                   {\\sum m_i (\\ddot z_i + g)}, \\qquad
+    y_{zmp} = \\frac{\\sum m_i ((\\ddot z_i + g) y_i - \\ddot y_i z_i) + \\dot L_x}
+                   {\\sum m_i (\\ddot z_i + g)}
+
+that is, the point of the ground about which the horizontal moment of the ground
+reaction vanishes.
 """
 
 from __future__ import annotations
@@ -20,6 +33,7 @@ from .constants import G
 from .exceptions import NumericalError
 
 __all__ = [
+    "robot_zmp",
     "rotate_to_vehicle",
     "second_derivative",
     "vehicle_to_world",
@@ -114,7 +128,8 @@ def world_to_vehicle(points: np.ndarray, position: np.ndarray, yaw: np.ndarray) 
 
 
 def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position: np.ndarray,
-                      yaw: np.ndarray, dt: float) -> np.ndarray:
+                      yaw: np.ndarray, dt: float,
+                      angular_momentum: np.ndarray | None = None) -> np.ndarray:
     """ZMP in O' of particles given in O' on a moving vehicle.
 
     Parameters
@@ -129,6 +144,10 @@ def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position:
         Vehicle heading [rad].
     dt : float
         Sample step [s].
+    angular_momentum : (N, 3) array, optional
+        Σ of the bodies' angular momenta about their own centres of mass, in O' axes
+        [kg m²/s]; its rate (central differences, in the world frame) enters the
+        general form. None for particles.
 
     Returns
     -------
@@ -148,6 +167,30 @@ def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position:
         k = int(np.argmin(den))
         raise NumericalError(f"total vertical force {den[k]:.3g} N <= 0 at sample {k}: no ZMP")
     mz = mass * z
-    zmp_world = np.stack([(fz * x - mz * second_derivative(x, dt)).sum(axis=1) / den,
-                          (fz * y - mz * second_derivative(y, dt)).sum(axis=1) / den], axis=1)
+    num_x = (fz * x - mz * second_derivative(x, dt)).sum(axis=1)
+    num_y = (fz * y - mz * second_derivative(y, dt)).sum(axis=1)
+    if angular_momentum is not None:
+        c1, s1 = c[:, 0], s[:, 0]
+        lx = c1 * angular_momentum[:, 0] - s1 * angular_momentum[:, 1]  # world axes
+        ly = s1 * angular_momentum[:, 0] + c1 * angular_momentum[:, 1]
+        num_x -= np.gradient(ly, dt)
+        num_y += np.gradient(lx, dt)
+    zmp_world = np.stack([num_x / den, num_y / den], axis=1)
     return world_to_vehicle(zmp_world, position, yaw)
+
+
+def robot_zmp(model, kin, position: np.ndarray, yaw: np.ndarray, dt: float) -> np.ndarray:
+    """(N, 2) array: the ZMP in O' [m] of a robot model's motion on a moving vehicle.
+
+    Parameters
+    ----------
+    model : RobotModel
+    kin : Kinematics
+        Its forward kinematics over the trajectory, N samples at ``dt`` [s].
+    position : (N, 2) array
+        Vehicle origin in the world [m].
+    yaw : (N,) array
+        [rad]
+    """
+    spin = model.angular_momentum(kin, dt, np.gradient(yaw, dt)) if model.has_inertia else None
+    return zmp_vehicle_frame(model.masses, kin.particles, position, yaw, dt, spin)

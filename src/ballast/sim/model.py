@@ -1,4 +1,4 @@
-"""An MJCF model of a scenario's robot, generated (no hand-written model files).
+"""An MJCF model of a scenario's robot, generated from its :class:`RobotModel` (no model files).
 
 Bodies and joints, from the world down:
 
@@ -6,14 +6,15 @@ Bodies and joints, from the world down:
   ``drive_yaw``, then the free joints that let it lift and tip: ``lift`` (slide z),
   ``pitch`` (about Y') and ``roll`` (about X'). The tipping hinges are anchored on
   the ground (z̄ = 0), so the drive's traction, transmitted through them, acts at
-  ground level as in the ZMP model. The vehicle's inertia is that of a solid box
-  over the support polygon's footprint, as tall as twice its particle's height.
+  ground level as in the ZMP model. The vehicle's inertia is the model's (a URDF's
+  merged fixed bodies); a particle vehicle gets that of a solid box over the support
+  polygon's footprint, as tall as twice its particle's height.
 - one small sphere per wheel contact, centred a radius above the support point:
   frictionless (``condim=1``), so the ground pushes only normally and the drive
   joints carry all horizontal forces ("frictionless wheels with a planar drive").
-- the arm: a chain of bodies with hinge joints on the scenario's axes and links,
-  each a point mass (with a tiny valid inertia) at its particle; the payload is a
-  point mass at the endpoint.
+- the ballast joints as the model's tree: one body per joint at its placement, with a
+  hinge or a slide on its axis, and the model's bodies welded to it, each with its
+  mass, centre of mass and inertia (a point mass gets a tiny valid inertia).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..constants import G
-from ..robot import Robot
+from ..model import RobotModel
 
 __all__ = ["WHEEL_RADIUS", "DRIVE_JOINTS", "FREE_JOINTS", "mjcf"]
 
@@ -29,6 +30,8 @@ WHEEL_RADIUS = 0.02  # [m]
 DRIVE_JOINTS = ("drive_x", "drive_y", "drive_yaw")
 FREE_JOINTS = ("lift", "pitch", "roll")
 _POINT_INERTIA = 1e-6  # [kg m²] tiny but valid inertia of a point mass
+_POINT_MASS = 1e-9  # [kg] of a joint's own body (its bodies are welded children)
+INTEGRATOR = "Euler"
 _CONTACT_SOLREF = "0.004 1"  # [s], [1] stiff, critically damped wheel contacts
 
 
@@ -41,12 +44,45 @@ def _box_inertia(mass: float, size: np.ndarray) -> np.ndarray:
     return mass / 12.0 * np.array([ly**2 + lz**2, lx**2 + lz**2, lx**2 + ly**2])
 
 
-def mjcf(robot: Robot, support: np.ndarray, timestep: float, name: str = "robot") -> str:
+def _quat(rot: np.ndarray) -> str:
+    from scipy.spatial.transform import Rotation
+
+    x, y, z, w = Rotation.from_matrix(rot).as_quat()
+    return _v([w, x, y, z])
+
+
+def _inertial(mass: float, com: np.ndarray, inertia: np.ndarray) -> str:
+    if not np.any(inertia):
+        inertia = np.eye(3) * _POINT_INERTIA
+    i = inertia
+    full = _v([i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]])
+    return f'<inertial pos="{_v(com)}" mass="{mass:.12g}" fullinertia="{full}"/>'
+
+
+def _joint_body(robot: RobotModel, j: int, indent: str) -> str:
+    """The MJCF body of joint ``j``, its welded bodies and, nested, its children."""
+    name = robot.joint_names[j]
+    kind = "slide" if robot.prismatic[j] else "hinge"
+    out = (f'{indent}<body name="link_{name}" pos="{_v(robot.placement_position[j])}" '
+           f'quat="{_quat(robot.placement_rotation[j])}">\n'
+           f'{indent}  <joint name="q_{name}" type="{kind}" axis="{_v(robot.axis[j])}" '
+           f'limited="false"/>\n'
+           f'{indent}  {_inertial(_POINT_MASS, np.zeros(3), np.zeros((3, 3)))}\n')
+    for b in np.flatnonzero(robot.body_joint == j):
+        out += (f'{indent}  <body name="body{b}_{robot.body_names[b]}">\n'
+                f'{indent}    {_inertial(robot.body_mass[b], robot.body_com[b], robot.body_inertia[b])}\n'
+                f'{indent}  </body>\n')
+    for child in np.flatnonzero(robot.parent == j):
+        out += _joint_body(robot, int(child), indent + "  ")
+    return out + f"{indent}</body>\n"
+
+
+def mjcf(robot: RobotModel, support: np.ndarray, timestep: float, name: str = "robot") -> str:
     """MJCF text of the robot.
 
     Parameters
     ----------
-    robot : Robot
+    robot : RobotModel
     support : (K, 2) array
         Wheel contacts in O' [m].
     timestep : float
@@ -54,41 +90,25 @@ def mjcf(robot: Robot, support: np.ndarray, timestep: float, name: str = "robot"
     name : str
     """
     support = np.asarray(support, dtype=float)
-    footprint = np.ptp(support, axis=0)
-    height = max(2.0 * robot.vehicle_com[2], 0.05)
-    inertia = _box_inertia(robot.vehicle_mass, np.array([*footprint, height]))
+    inertia = robot.body_inertia[0]
+    if not np.any(inertia):
+        footprint = np.ptp(support, axis=0)
+        height = max(2.0 * robot.vehicle_com[2], 0.05)
+        inertia = np.diag(_box_inertia(robot.vehicle_mass, np.array([*footprint, height])))
     wheels = "\n".join(
         f'      <geom name="wheel{i}" type="sphere" size="{WHEEL_RADIUS}" '
         f'pos="{_v([x, y, WHEEL_RADIUS])}" contype="1" conaffinity="1" condim="1" '
         f'solref="{_CONTACT_SOLREF}"/>'
         for i, (x, y) in enumerate(support))
-
-    arm = ""
-    closing = ""
-    indent = "      "
-    parent_to_joint = robot.base
-    for i, jname in enumerate(robot.joint_names):
-        arm += (f'{indent}<body name="link_{jname}" pos="{_v(parent_to_joint)}">\n'
-                f'{indent}  <joint name="q_{jname}" type="hinge" axis="{_v(robot.axes[i])}" '
-                f'limited="false"/>\n'
-                f'{indent}  <inertial pos="{_v(robot.link_coms[i])}" mass="{robot.link_masses[i]:.12g}" '
-                f'diaginertia="{_v([_POINT_INERTIA] * 3)}"/>\n')
-        closing = f"{indent}</body>\n" + closing
-        parent_to_joint = robot.links[i]
-        indent += "  "
-    if robot.payload_mass > 0.0:
-        arm += (f'{indent}<body name="payload" pos="{_v(parent_to_joint)}">\n'
-                f'{indent}  <inertial pos="0 0 0" mass="{robot.payload_mass:.12g}" '
-                f'diaginertia="{_v([_POINT_INERTIA] * 3)}"/>\n'
-                f'{indent}</body>\n')
-    arm += closing
+    arm = "".join(_joint_body(robot, int(j), "      ") for j in np.flatnonzero(robot.parent < 0))
+    vehicle = _inertial(robot.vehicle_mass, robot.vehicle_com, inertia)
 
     return f"""<mujoco model="ballast-{name}">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{timestep:.12g}" integrator="Euler" gravity="0 0 {-G}">
+  <option timestep="{timestep:.12g}" integrator="{INTEGRATOR}" gravity="0 0 {-G}">
     <flag autoreset="disable"/>
   </option>
-  <size memory="8M"/>
+  <size memory="64M"/>
   <worldbody>
     <geom name="ground" type="plane" size="0 0 1" contype="1" conaffinity="1" condim="1"
           solref="{_CONTACT_SOLREF}"/>
@@ -99,8 +119,7 @@ def mjcf(robot: Robot, support: np.ndarray, timestep: float, name: str = "robot"
       <joint name="lift" type="slide" axis="0 0 1"/>
       <joint name="pitch" type="hinge" axis="0 1 0" pos="0 0 0"/>
       <joint name="roll" type="hinge" axis="1 0 0" pos="0 0 0"/>
-      <inertial pos="{_v(robot.vehicle_com)}" mass="{robot.vehicle_mass:.12g}"
-                diaginertia="{_v(inertia)}"/>
+      {vehicle}
 {wheels}
 {arm}    </body>
   </worldbody>

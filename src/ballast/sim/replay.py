@@ -20,7 +20,7 @@ from scipy.interpolate import CubicSpline
 
 from ..constants import G
 from ..exceptions import NumericalError
-from ..robot import Robot
+from ..model import RobotModel
 from ..zmp import world_to_vehicle
 from . import require_mujoco
 from .model import DRIVE_JOINTS, FREE_JOINTS, mjcf
@@ -115,7 +115,7 @@ def _runs(mask: np.ndarray, min_length: int) -> np.ndarray:
     return np.flatnonzero(run == min_length) + min_length - 1
 
 
-def replay(robot: Robot, support: np.ndarray, t: np.ndarray, pose: np.ndarray, q: np.ndarray,
+def replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarray, q: np.ndarray,
            *, push: Push | None = None, lead_in: float | None = None) -> Replay:
     """Simulate the robot following a vehicle pose and joint trajectory.
 

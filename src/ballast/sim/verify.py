@@ -21,8 +21,9 @@ from ..io import read_plan_csv
 from ..planner import build_regions
 from ..regions import StabilityRegions
 from ..result import Plan
-from ..robot import Robot
-from ..scenario import Scenario, scenario_from_dict
+from ..model import RobotModel, build_model
+from ..scenario import Scenario
+from ..validation import scenario_from_dict
 from .replay import Push, Replay, replay
 
 __all__ = ["MotionRecord", "Verification", "default_push", "verify"]
@@ -70,7 +71,7 @@ class MotionRecord:
         if "scenario_spec" not in summary:
             raise ScenarioError(f"{directory}/summary.json: scenario_spec is missing")
         sc = scenario_from_dict(summary["scenario_spec"], f"{directory}/summary.json")
-        q = np.column_stack([cols[f"q_{j.name}"] for j in sc.arm.joints])
+        q = np.column_stack([cols[f"q_{name}"] for name in build_model(sc).joint_names])
         return cls(sc, cols["t"], np.column_stack([cols["x"], cols["y"], cols["yaw"]]), q,
                    np.column_stack([cols["zmp_free_x"], cols["zmp_free_y"]]),
                    np.column_stack([cols["zmp_x"], cols["zmp_y"]]))
@@ -158,7 +159,7 @@ class Verification:
         return directory
 
 
-def default_push(record: MotionRecord, regions: StabilityRegions, robot: Robot) -> Push:
+def default_push(record: MotionRecord, regions: StabilityRegions, robot: RobotModel) -> Push:
     """The scenario's tolerated disturbance, applied where the compensated plan is least stable.
 
     Its size is ``disturbance_accel``, or the one the safety room stands for,
@@ -200,9 +201,9 @@ def verify(plan: Plan | MotionRecord | str | Path, *, push: bool | Push = False)
     else:
         record = MotionRecord.from_directory(plan)
     sc = record.scenario
-    robot = Robot.from_scenario(sc)
+    robot = build_model(sc)
     regions = build_regions(sc, robot)
-    support = np.asarray(sc.vehicle.support, dtype=float)
+    support = np.asarray(robot.support, dtype=float)
     the_push = default_push(record, regions, robot) if push is True else (push or None)
     frozen_q = np.broadcast_to(robot.q0, record.q.shape)
     frozen = replay(robot, support, record.t, record.pose, frozen_q, push=the_push)

@@ -1,0 +1,56 @@
+"""The paper's robot form (SPEC §2, paper §3.1): particles on a serial revolute chain.
+
+Particles, in this order: the vehicle, one per arm link, the payload at the endpoint.
+At zero joint angles every link frame is parallel to O'. Joint ``i`` sits at ``o_i``;
+its link frame is its parent's rotated by ``Rot(axis_i, q_i)``;
+``o_{i+1} = o_i + R_i link_i`` and the link's particle is at ``o_i + R_i com_i``.
+As a :class:`~ballast.model.tree.RobotModel` these are bodies of zero inertia.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .tree import RobotModel
+
+__all__ = ["particle_model"]
+
+
+def particle_model(vehicle, arm, payload) -> RobotModel:
+    """Build the particle model from the ``[vehicle]``, ``[arm]`` and ``[payload]``
+    descriptions (degrees become radians).
+
+    Parameters
+    ----------
+    vehicle, arm, payload
+        The scenario's sections (:mod:`ballast.scenario.schema`).
+    """
+    joints = arm.joints
+    n = len(joints)
+    axes = np.array([j.axis for j in joints], dtype=float)
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    links = np.array([j.link for j in joints], dtype=float)
+    positions = np.vstack([np.asarray(arm.base, dtype=float)[None], links[:-1]])
+    q0 = np.deg2rad(np.array([j.initial for j in joints], dtype=float))
+    names = tuple(j.name for j in joints)
+    return RobotModel(
+        joint_names=names,
+        parent=np.arange(n) - 1,
+        placement_rotation=np.broadcast_to(np.eye(3), (n, 3, 3)).copy(),
+        placement_position=positions,
+        axis=axes,
+        prismatic=np.zeros(n, dtype=bool),
+        limits=np.deg2rad(np.array([j.limits for j in joints], dtype=float)),
+        q0=q0,
+        body_joint=np.concatenate([[-1], np.arange(n), [n - 1]]),
+        body_mass=np.array([vehicle.mass, *(j.mass for j in joints), payload.mass], dtype=float),
+        body_com=np.vstack([np.asarray(vehicle.com, dtype=float)[None],
+                            np.array([j.com for j in joints], dtype=float), links[-1:]]),
+        body_inertia=np.zeros((n + 2, 3, 3)),
+        body_names=("vehicle", *names, "payload"),
+        endpoint_joint=n - 1,
+        endpoint_offset=links[-1].copy(),
+        support=np.asarray(vehicle.support, dtype=float),
+        form="particles",
+        posture={name: float(v) for name, v in zip(names, q0, strict=True)},
+    )

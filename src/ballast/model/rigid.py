@@ -1,0 +1,354 @@
+"""A robot from its URDF (SPEC §8): rigid bodies, ballast joints, support from geometry.
+
+pinocchio reads the URDF and its collision geometry. Every joint that is not a
+ballast joint is locked at its posture (``buildReducedModel``), which merges the
+bodies it carried into their parent; what no ballast joint moves ends up on the
+root, whose inertia a fixed-base pinocchio model keeps in ``inertias[0]`` (and
+leaves out of ``computeTotalMass``): that is the vehicle body. The tree of ballast
+joints with their merged inertias becomes a :class:`~ballast.model.tree.RobotModel`,
+expressed in O', the frame of ``base_link`` at the initial posture. Mesh files are
+read only to find the support polygon, and only when no ``contacts`` are given.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from ..exceptions import MissingExtraError, ScenarioError
+from .packages import package_roots
+from .support import Shape, ground_points, support_polygon
+from .tree import RobotModel
+
+__all__ = ["require_pinocchio", "urdf_model"]
+
+_REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
+_CONTINUOUS = ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ",
+               "JointModelRevoluteUnboundedUnaligned")
+_PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
+
+
+def require_pinocchio():
+    """Import pinocchio, or say which extra to install."""
+    try:
+        import pinocchio
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise MissingExtraError("URDF robots need pinocchio: pip install 'ballast[urdf]'") from None
+    return pinocchio
+
+
+def _closest(name: str, options) -> str:
+    near = difflib.get_close_matches(name, list(options), n=1)
+    return f" (did you mean '{near[0]}'?)" if near else ""
+
+
+def _kind(joint) -> str:
+    short = joint.shortname()
+    if short in _REVOLUTE:
+        return "revolute"
+    if short in _CONTINUOUS:
+        return "continuous"
+    if short in _PRISMATIC:
+        return "prismatic"
+    return short.removeprefix("JointModel").lower()
+
+
+def _shapes(pin, geom_model, geom_data, from_root) -> list[Shape]:
+    """Collision shapes placed in O' (``from_root``: root frame → O')."""
+    out = []
+    for i, obj in enumerate(geom_model.geometryObjects):
+        placement = from_root * geom_data.oMg[i]
+        geo, kind = obj.geometry, type(obj.geometry).__name__
+        size, vertices = np.zeros(0), None
+        if kind == "Sphere":
+            k, size = "sphere", np.array([geo.radius])
+        elif kind == "Cylinder":
+            k, size = "cylinder", np.array([geo.radius, geo.halfLength])
+        elif kind == "Capsule":
+            k, size = "capsule", np.array([geo.radius, geo.halfLength])
+        elif kind == "Box":
+            k, size = "box", np.array(geo.halfSide, dtype=float)
+        elif kind.startswith(("BVHModel", "Convex")):
+            k, vertices = "mesh", np.asarray(geo.vertices(), dtype=float)
+        else:  # planes, cones, height fields...: not a wheel
+            continue
+        out.append(Shape(obj.name, k, np.array(placement.rotation), np.array(placement.translation),
+                         size, vertices))
+    return out
+
+
+def _axis(pin, joint) -> np.ndarray:
+    """Unit axis of a one-degree-of-freedom joint in its own frame (its motion subspace)."""
+    data = joint.createData()
+    joint.calc(data, np.concatenate([[1.0], np.zeros(joint.nq - 1)]) if joint.nq == 2
+               else np.zeros(joint.nq))
+    s = np.asarray(data.S).reshape(6)
+    a = s[:3] if np.linalg.norm(s[:3]) > 0.5 else s[3:]
+    return a / np.linalg.norm(a)
+
+
+def urdf_model(spec, source: str = "<scenario>") -> RobotModel:
+    """Build the rigid-body model of a ``[robot]`` description (cached by its content).
+
+    Parameters
+    ----------
+    spec : RobotSpec
+        ``urdf`` already resolved to an absolute path.
+    source : str
+        The scenario's name in error messages.
+
+    Raises
+    ------
+    ScenarioError
+        One line naming ``source``, the key and what is allowed.
+    MissingExtraError
+        Without pinocchio.
+    """
+    return _cached(spec.model_dump_json(), source)
+
+
+@lru_cache(maxsize=16)
+def _cached(spec_json: str, source: str) -> RobotModel:
+    from ..scenario.schema import RobotSpec
+
+    return _build(RobotSpec.model_validate_json(spec_json), source)
+
+
+def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, checked in order
+    pin = require_pinocchio()
+    path = Path(spec.urdf)
+
+    def fail(key: str, message: str) -> ScenarioError:
+        return ScenarioError(f"{source}: robot.{key}: {message}")
+
+    try:
+        full = pin.buildModelFromUrdf(str(path))
+    except Exception as exc:  # pinocchio raises ValueError or RuntimeError with urdfdom's text
+        text = " ".join(str(exc).split())
+        raise fail("urdf", f"{path}: the URDF does not parse: {text}") from None
+    data = full.createData()
+    joint_ids = {full.names[i]: i for i in range(1, full.njoints)}
+    fixed_joints = {f.name for f in full.frames if f.type == pin.FrameType.FIXED_JOINT}
+    links = {f.name for f in full.frames if f.type == pin.FrameType.BODY}
+    root = full.frames[1].name if full.nframes > 1 else "universe"
+
+    def joint_id(key: str, name: str) -> int:
+        if name in joint_ids:
+            return joint_ids[name]
+        if name in fixed_joints:
+            raise fail(key, f"'{name}' is a fixed joint; a ballast joint must be revolute, "
+                            "continuous or prismatic")
+        raise fail(key, f"no joint '{name}' in {path.name}{_closest(name, joint_ids)}")
+
+    def link_id(key: str, name: str) -> int:
+        if name not in links:
+            raise fail(key, f"no link '{name}' in {path.name}{_closest(name, links)}")
+        return full.getFrameId(name, pin.FrameType.BODY)
+
+    kinds = {}
+    for name in spec.ballast_joints:
+        j = joint_id("ballast_joints", name)
+        kinds[name] = _kind(full.joints[j])
+        if kinds[name] not in ("revolute", "continuous", "prismatic"):
+            raise fail("ballast_joints", f"'{name}' is a {kinds[name]} joint; a ballast joint "
+                                         "must be revolute, continuous or prismatic")
+
+    # -- the posture: SI values, within limits ------------------------------------------
+    q_full = pin.neutral(full)
+    lower, upper = full.lowerPositionLimit, full.upperPositionLimit
+    posture: dict[str, float] = {}
+    bounds: dict[str, tuple[float, float]] = {}
+    for name, j in joint_ids.items():
+        kind, joint = _kind(full.joints[j]), full.joints[j]
+        if kind in ("revolute", "prismatic"):
+            lo, hi = float(lower[joint.idx_q]), float(upper[joint.idx_q])
+            bounds[name] = (lo, hi) if lo < hi else (-math.inf, math.inf)
+        else:
+            bounds[name] = (-math.inf, math.inf)
+    unit = {name: ("m" if _kind(full.joints[j]) == "prismatic" else "deg")
+            for name, j in joint_ids.items()}
+
+    def to_si(name: str, value: float) -> float:
+        return value if unit[name] == "m" else math.radians(value)
+
+    def shown(name: str, lo: float, hi: float) -> str:
+        f = (lambda v: v) if unit[name] == "m" else math.degrees
+        return f"[{f(lo):.4g}, {f(hi):.4g}] {unit[name]}"
+
+    for name, (lo_u, hi_u) in spec.limits.items():
+        joint_id("limits", name)
+        lo, hi = to_si(name, lo_u), to_si(name, hi_u)
+        ulo, uhi = bounds[name]
+        if lo < ulo - 1e-12 or hi > uhi + 1e-12:
+            raise fail(f"limits.{name}", f"{shown(name, lo, hi)} is wider than the URDF's "
+                                         f"{shown(name, ulo, uhi)}; limits may only tighten")
+        bounds[name] = (lo, hi)
+    for name, value in spec.posture.items():
+        j = joint_id("posture", name)
+        kind, joint = _kind(full.joints[j]), full.joints[j]
+        if kind not in ("revolute", "continuous", "prismatic"):
+            raise fail(f"posture.{name}", f"'{name}' is a {kind} joint; a posture sets revolute, "
+                                          "continuous or prismatic joints")
+        v = to_si(name, value)
+        lo, hi = bounds[name]
+        if not lo - 1e-12 <= v <= hi + 1e-12:
+            raise fail(f"posture.{name}", f"{value:g} {unit[name]} is outside the limits "
+                                          f"{shown(name, lo, hi)}")
+        if kind == "continuous":
+            q_full[joint.idx_q:joint.idx_q + 2] = (math.cos(v), math.sin(v))
+        else:
+            q_full[joint.idx_q] = v
+    for name, j in joint_ids.items():
+        joint = full.joints[j]
+        if _kind(joint) == "continuous":
+            c, s = q_full[joint.idx_q:joint.idx_q + 2]
+            posture[name] = math.atan2(s, c)
+        elif joint.nq == 1:
+            posture[name] = float(q_full[joint.idx_q])
+        lo, hi = bounds.get(name, (-math.inf, math.inf))
+        if name in posture and name not in spec.posture and not lo <= posture[name] <= hi:
+            raise fail("posture", f"'{name}' is not listed, so it is 0, outside its limits "
+                                  f"{shown(name, lo, hi)}; give its initial value")
+
+    # -- O': the base link's frame at the posture ---------------------------------------
+    pin.framesForwardKinematics(full, data, q_full)
+    base_name = spec.base_link or root
+    base_frame = link_id("base_link", base_name)
+    from_root = data.oMf[base_frame].inverse()
+    moving = {joint_ids[n] for n in spec.ballast_joints}
+    j = full.frames[base_frame].parentJoint
+    while j > 0:
+        if j in moving:
+            raise fail("base_link", f"'{base_name}' is moved by ballast joint '{full.names[j]}'; "
+                                    "O' must be fixed to the vehicle")
+        j = full.parents[j]
+
+    # -- the support: explicit, or from the collision geometry --------------------------
+    geom = None
+    try:
+        geom = pin.buildGeomFromUrdf(full, str(path), pin.GeometryType.COLLISION,
+                                     package_dirs=[str(r) for r in package_roots()])
+    except Exception as exc:  # a mesh that cannot be read, or no collision section at all
+        geom_error = " ".join(str(exc).split())
+    else:
+        geom_error = ""
+    touching: list[str] = []
+    if geom is not None:
+        gdata = geom.createData()
+        pin.updateGeometryPlacements(full, data, geom, gdata, q_full)
+        shapes = _shapes(pin, geom, gdata, from_root)
+        points, touching = ground_points(shapes)
+        for obj in geom.geometryObjects:  # a ballast joint must not move what the robot stands on
+            if obj.name not in touching:
+                continue
+            j = obj.parentJoint
+            while j > 0:
+                if j in moving:
+                    raise fail("ballast_joints", f"'{full.names[j]}' moves '{obj.name}', which "
+                                                 "touches the ground: a wheel or caster cannot "
+                                                 "be ballast")
+                j = full.parents[j]
+    if spec.support is not None:
+        support = np.asarray(spec.support.contacts, dtype=float)
+    elif geom is None:
+        raise fail("support", f"cannot be derived: the collision geometry of {path.name} did "
+                              f"not load ({geom_error}); give [robot.support] contacts")
+    else:
+        try:
+            support = support_polygon(points)
+        except ValueError as exc:
+            raise fail("support", f"cannot be derived: {exc} (touching: "
+                                  f"{', '.join(touching) or 'none'}); give [robot.support] "
+                                  "contacts = [[x, y], ...]") from None
+
+    # -- lock everything else, keep the ballast joints ----------------------------------
+    lock = [j for name, j in joint_ids.items() if name not in spec.ballast_joints]
+    reduced = pin.buildReducedModel(full, lock, q_full)
+    r_ids = {reduced.names[i]: i for i in range(1, reduced.njoints)}
+    order = [r_ids[n] for n in spec.ballast_joints]  # ours → pinocchio's joint index
+    index = {rid: k for k, rid in enumerate(order)}
+
+    def in_base(placement, parent_rid: int):
+        """A placement relative to joint ``parent_rid``, re-rooted at O' when that is the root."""
+        return from_root * placement if parent_rid == 0 else placement
+
+    n = len(order)
+    parent = np.array([index.get(reduced.parents[rid], -1) for rid in order], dtype=int)
+    rot, pos, axis = np.zeros((n, 3, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+    for k, rid in enumerate(order):
+        placement = in_base(reduced.jointPlacements[rid], reduced.parents[rid])
+        rot[k], pos[k] = placement.rotation, placement.translation
+        axis[k] = _axis(pin, reduced.joints[rid])
+    prismatic = np.array([kinds[nm] == "prismatic" for nm in spec.ballast_joints])
+    limits = np.array([bounds[nm] for nm in spec.ballast_joints], dtype=float)
+    q0 = np.array([posture[nm] for nm in spec.ballast_joints], dtype=float)
+
+    # -- bodies: the vehicle (root), one per ballast joint, the payload ------------------
+    def inertia_in(inertia, placement):
+        return placement.act(inertia)
+
+    vehicle = inertia_in(reduced.inertias[0], from_root)
+    body_joint, masses, coms, inertias, names = [-1], [], [], [], ["vehicle"]
+    payload_joint, payload_point = None, None
+    if spec.payload is not None:
+        fid = link_id("payload.link", spec.payload.link)
+        frame = reduced.frames[reduced.getFrameId(spec.payload.link, pin.FrameType.BODY)]
+        payload_point = frame.placement.act(np.asarray(spec.payload.offset, dtype=float))
+        payload_joint = frame.parentJoint
+        del fid
+        if payload_joint == 0:  # on the vehicle: part of its body
+            vehicle = vehicle + pin.Inertia(spec.payload.mass, from_root.act(payload_point),
+                                            np.zeros((3, 3)))
+    masses.append(vehicle.mass)
+    coms.append(np.array(vehicle.lever))
+    inertias.append(np.array(vehicle.inertia))
+    for k, rid in enumerate(order):
+        body = reduced.inertias[rid]
+        if body.mass > 0.0:
+            body_joint.append(k)
+            masses.append(body.mass)
+            coms.append(np.array(body.lever))
+            inertias.append(np.array(body.inertia))
+            names.append(spec.ballast_joints[k])
+    if payload_joint is not None and payload_joint > 0 and spec.payload.mass > 0.0:
+        body_joint.append(index[payload_joint])
+        masses.append(spec.payload.mass)
+        coms.append(np.array(payload_point))
+        inertias.append(np.zeros((3, 3)))
+        names.append("payload")
+
+    # -- the endpoint: a link's origin, else the payload point, else the last joint's link -
+    if spec.endpoint is not None:
+        link_id("endpoint", spec.endpoint)
+        frame = reduced.frames[reduced.getFrameId(spec.endpoint, pin.FrameType.BODY)]
+        ep_joint, ep_offset = frame.parentJoint, np.array(frame.placement.translation)
+    elif payload_joint is not None:
+        ep_joint, ep_offset = payload_joint, np.array(payload_point)
+    else:
+        ep_joint, ep_offset = order[-1], np.zeros(3)
+    if ep_joint == 0:
+        ep_offset = np.array(from_root.act(ep_offset))
+    return RobotModel(
+        joint_names=tuple(spec.ballast_joints),
+        parent=parent,
+        placement_rotation=rot,
+        placement_position=pos,
+        axis=axis,
+        prismatic=prismatic,
+        limits=limits,
+        q0=q0,
+        body_joint=np.array(body_joint, dtype=int),
+        body_mass=np.array(masses, dtype=float),
+        body_com=np.array(coms, dtype=float),
+        body_inertia=np.array(inertias, dtype=float),
+        body_names=tuple(names),
+        endpoint_joint=index.get(ep_joint, -1),
+        endpoint_offset=ep_offset,
+        support=support,
+        form="urdf",
+        posture=posture,
+    )

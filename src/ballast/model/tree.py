@@ -1,0 +1,373 @@
+"""The model interface: a vehicle and its ballast joints as a tree of rigid bodies.
+
+Both robot forms build one :class:`RobotModel`: a particle scenario (SPEC §2) is the
+special case whose bodies have no rotational inertia, a URDF (SPEC §8) gives rigid
+bodies with the file's inertias. Everything downstream (the planner, the
+compensation, the regions, the plots, the simulation) sees only this class.
+
+Frames. Everything is in the vehicle frame O' (the paper's barred quantities). Joint
+``j`` hangs from joint ``parent[j]`` (or from O' itself, ``-1``) through a fixed
+placement ``(R_j, p_j)``, then moves about (revolute) or along (prismatic) its unit
+``axis_j``, given in its own frame:
+
+.. math::
+
+    R^{O'}_j = R^{O'}_{parent} R_j \\, \\mathrm{Rot}(a_j, q_j), \\qquad
+    o_j = o_{parent} + R^{O'}_{parent} p_j \\; (+ R^{O'}_{parent} R_j a_j q_j
+    \\text{ if prismatic})
+
+Bodies. Body 0 is the vehicle: every body that no ballast joint moves, merged into
+one (its mass, centre of mass and inertia in O'). Every other body is attached to one
+joint, with its mass, its centre of mass and its inertia about that centre in the
+joint's frame. A particle is a body of zero inertia. The *moving mass* of the
+compensation (eqs. 9–13) is every body but the vehicle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..constants import G
+
+__all__ = ["Kinematics", "RobotModel", "cross"]
+
+_BLOCK = 8192  # samples per block of the forward kinematics (keeps temporaries in cache)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a × b`` along the last axis (faster than np.cross on small trailing axes)."""
+    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
+
+
+def _cross_matrix(axis: np.ndarray) -> np.ndarray:
+    """(3, 3) array K with ``K v = axis × v``."""
+    x, y, z = axis
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def _rotate(rot: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(N, 3) array ``rot[n] @ v`` for rotations (N, 3, 3) and one vector (3,), as one gemv."""
+    return (rot.reshape(-1, 3) @ v).reshape(-1, 3)
+
+
+def _is_identity(r: np.ndarray) -> bool:
+    return bool(np.abs(r - np.eye(3)).max() < 1e-15)
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Forward kinematics of a joint trajectory, in O'.
+
+    Attributes
+    ----------
+    q : (N, n) array
+        Joint values [rad] or [m].
+    particles : (N, B, 3) array
+        Every body's centre of mass [m]; body 0 is the vehicle.
+    endpoint : (N, 3) array
+        The endpoint [m].
+    joint_origins : (N, n, 3) array
+        A point on each joint's axis [m].
+    joint_axes : (N, n, 3) array
+        Each joint's unit axis.
+    rotations : (N, n, 3, 3) array
+        Each joint frame's orientation in O'.
+    """
+
+    q: np.ndarray
+    particles: np.ndarray
+    endpoint: np.ndarray
+    joint_origins: np.ndarray
+    joint_axes: np.ndarray
+    rotations: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class RobotModel:
+    """A vehicle with ballast joints carrying rigid bodies (read-only; built once).
+
+    Attributes
+    ----------
+    joint_names : tuple of str
+        The ballast joints, in the scenario's order.
+    parent : (n,) int array
+        Parent joint of each joint, -1 for O' (any order: the tree is walked parents first).
+    placement_rotation : (n, 3, 3) array
+        Fixed rotation of each joint frame in its parent's frame.
+    placement_position : (n, 3) array
+        Fixed position of each joint frame in its parent's frame [m].
+    axis : (n, 3) array
+        Unit joint axis in the joint's own frame.
+    prismatic : (n,) bool array
+        True for a prismatic joint [m], False for a revolute one [rad].
+    limits : (n, 2) array
+        Lower and upper joint limits [rad] or [m].
+    q0 : (n,) array
+        Initial posture [rad] or [m].
+    body_joint : (B,) int array
+        The joint each body is attached to; -1 (body 0 only) for the vehicle.
+    body_mass : (B,) array
+        [kg]
+    body_com : (B, 3) array
+        Centre of mass in the joint's frame (O' for the vehicle) [m].
+    body_inertia : (B, 3, 3) array
+        Inertia about the centre of mass, in the joint's frame [kg m²].
+    body_names : tuple of str
+    endpoint_joint : int
+        The joint that carries the endpoint (-1: fixed to the vehicle).
+    endpoint_offset : (3,) array
+        The endpoint in that joint's frame [m].
+    support : (K, 2) array
+        Wheel contacts in O' [m]; their convex hull is the stable region.
+    form : str
+        ``"particles"`` or ``"urdf"``.
+    posture : dict
+        Every joint's initial value in SI units (the summary's ``posture``).
+    """
+
+    joint_names: tuple[str, ...]
+    parent: np.ndarray
+    placement_rotation: np.ndarray
+    placement_position: np.ndarray
+    axis: np.ndarray
+    prismatic: np.ndarray
+    limits: np.ndarray
+    q0: np.ndarray
+    body_joint: np.ndarray
+    body_mass: np.ndarray
+    body_com: np.ndarray
+    body_inertia: np.ndarray
+    body_names: tuple[str, ...]
+    endpoint_joint: int
+    endpoint_offset: np.ndarray
+    support: np.ndarray
+    form: str = "particles"
+    posture: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        n = len(self.joint_names)
+        assert self.body_joint[0] == -1 and np.all(self.body_joint[1:] >= 0), "body 0 is the vehicle"
+        order: list[int] = []  # joints with their parents first
+        while len(order) < n:
+            ready = [j for j in range(n) if j not in order
+                     and (self.parent[j] < 0 or self.parent[j] in order)]
+            assert ready, "the joints form a tree"
+            order += ready
+        object.__setattr__(self, "_order", order)
+        for arr in (self.parent, self.placement_rotation, self.placement_position, self.axis,
+                    self.prismatic, self.limits, self.q0, self.body_joint, self.body_mass,
+                    self.body_com, self.body_inertia, self.endpoint_offset, self.support):
+            arr.flags.writeable = False
+        # moves[j, b]: joint j moves body b (b hangs from j or from one of its descendants)
+        ancestors = np.zeros((n, n), dtype=bool)  # ancestors[j, k]: k is j or above j
+        for j in order:
+            ancestors[j, j] = True
+            if self.parent[j] >= 0:
+                ancestors[j] |= ancestors[self.parent[j]]
+        moves = np.zeros((n, len(self.body_mass)), dtype=bool)
+        moves[:, 1:] = ancestors[self.body_joint[1:]].T
+        object.__setattr__(self, "_moves", moves)
+        object.__setattr__(self, "_moved_mass", moves * self.body_mass[None, :])
+        object.__setattr__(self, "_ancestors", ancestors)
+        object.__setattr__(self, "_plain", [_is_identity(r) for r in self.placement_rotation])
+        # Rodrigues' basis [I, K, K²] per revolute joint, flattened: R = basis · [1, sin, 1 − cos]
+        basis = np.stack([np.stack([np.eye(3).ravel(), _cross_matrix(a).ravel(),
+                                    (_cross_matrix(a) @ _cross_matrix(a)).ravel()])
+                          for a in self.axis]) if n else np.zeros((0, 3, 9))
+        object.__setattr__(self, "_basis", basis)
+
+    # -- masses -------------------------------------------------------------------------
+    @property
+    def n_joints(self) -> int:
+        return len(self.joint_names)
+
+    @property
+    def masses(self) -> np.ndarray:
+        """(B,) array: body masses [kg], the vehicle first."""
+        return self.body_mass
+
+    @property
+    def total_mass(self) -> float:
+        """M [kg]."""
+        return float(self.body_mass.sum())
+
+    @property
+    def arm_mass(self) -> float:
+        """m_a [kg]: every body the ballast joints move."""
+        return float(self.body_mass[1:].sum())
+
+    @property
+    def vehicle_mass(self) -> float:
+        """[kg] the bodies no ballast joint moves."""
+        return float(self.body_mass[0])
+
+    @property
+    def vehicle_com(self) -> np.ndarray:
+        """(3,) array: their centre of mass in O' [m]."""
+        return self.body_com[0]
+
+    @property
+    def has_inertia(self) -> bool:
+        """Whether any body has rotational inertia (False for particles)."""
+        return bool(np.abs(self.body_inertia).max() > 0.0)
+
+    # -- kinematics ---------------------------------------------------------------------
+    def forward(self, q: np.ndarray) -> Kinematics:
+        """Forward kinematics of a whole trajectory at once.
+
+        Parameters
+        ----------
+        q : (N, n) array
+            Joint values [rad] or [m].
+
+        Returns
+        -------
+        Kinematics
+        """
+        q = np.asarray(q, dtype=float)
+        n_samples, n = q.shape[0], self.n_joints
+        particles = np.empty((n_samples, len(self.body_mass), 3))
+        endpoint = np.empty((n_samples, 3))
+        origins = np.empty((n_samples, n, 3))
+        axes = np.empty((n_samples, n, 3))
+        rotations = np.empty((n_samples, n, 3, 3))
+        # Blocks of samples keep the (B, 3, 3) temporaries in cache: on long trajectories
+        # this is several times faster than one pass (a loop over blocks, not samples).
+        for a in range(0, n_samples, _BLOCK):
+            b = min(a + _BLOCK, n_samples)
+            self._forward_block(q[a:b], particles[a:b], endpoint[a:b], origins[a:b], axes[a:b],
+                                rotations[a:b])
+        return Kinematics(q=q, particles=particles, endpoint=endpoint, joint_origins=origins,
+                          joint_axes=axes, rotations=rotations)
+
+    def _forward_block(self, q, particles, endpoint, origins, axes, rotations) -> None:
+        n_samples = q.shape[0]
+        particles[:, 0] = self.body_com[0]
+        for j in self._order:  # loop over joints, vectorised over time
+            p = self.parent[j]
+            if p < 0:
+                fixed = None if self._plain[j] else self.placement_rotation[j]
+                origin = np.broadcast_to(self.placement_position[j], (n_samples, 3))
+            else:
+                fixed = rotations[:, p] if self._plain[j] else rotations[:, p] @ \
+                    self.placement_rotation[j]
+                origin = origins[:, p] + _rotate(rotations[:, p], self.placement_position[j])
+            axis = self.axis[j] if fixed is None else (
+                fixed @ self.axis[j] if fixed.ndim == 2 else _rotate(fixed, self.axis[j]))
+            axes[:, j] = axis
+            if self.prismatic[j]:
+                origins[:, j] = origin + axis * q[:, j:j + 1]
+                rotations[:, j] = np.eye(3) if fixed is None else fixed
+            else:
+                origins[:, j] = origin
+                # Rodrigues, R = I + sin q K + (1 − cos q) K², as one (N, 3) @ (3, 9) product
+                coeff = np.stack([np.ones(n_samples), np.sin(q[:, j]), 1.0 - np.cos(q[:, j])],
+                                 axis=1)
+                r_joint = (coeff @ self._basis[j]).reshape(n_samples, 3, 3)
+                rotations[:, j] = r_joint if fixed is None else fixed @ r_joint
+        for b in range(1, len(self.body_mass)):
+            j = self.body_joint[b]
+            particles[:, b] = origins[:, j] + _rotate(rotations[:, j], self.body_com[b])
+        if self.endpoint_joint < 0:
+            endpoint[:] = self.endpoint_offset
+        else:
+            j = self.endpoint_joint
+            endpoint[:] = origins[:, j] + _rotate(rotations[:, j], self.endpoint_offset)
+
+    def frozen(self, n_samples: int = 1) -> Kinematics:
+        """Forward kinematics of the initial posture held for ``n_samples`` (read-only views)."""
+        one = self.forward(self.q0[None, :])
+        if n_samples == 1:
+            return one
+        return Kinematics(*(np.broadcast_to(a, (n_samples, *a.shape[1:])) for a in (
+            one.q, one.particles, one.endpoint, one.joint_origins, one.joint_axes, one.rotations)))
+
+    def com(self, q: np.ndarray) -> np.ndarray:
+        """(N, 3) array: the whole robot's centre of mass in O' [m] for joint values (N, n)."""
+        p = self.forward(q).particles
+        return np.einsum("p,npk->nk", self.body_mass, p) / self.total_mass
+
+    def arm_com(self, kin: Kinematics) -> np.ndarray:
+        """(N, 3) array: centre of mass of the moving bodies [m]."""
+        return np.einsum("p,npk->nk", self.body_mass[1:], kin.particles[:, 1:]) / self.arm_mass
+
+    def arm_com_jacobian(self, kin: Kinematics) -> np.ndarray:
+        """Jacobian of the moving bodies' centre of mass with respect to the joints.
+
+        Column ``j`` is ``a_j × (c_j − o_j) M_j / m_a`` for a revolute joint and
+        ``a_j M_j / m_a`` for a prismatic one, with ``M_j`` and ``c_j`` the mass and
+        centre of mass of every body joint ``j`` moves.
+
+        Returns
+        -------
+        (N, 3, n) array
+            [m/rad] or [m/m]
+        """
+        moment = np.einsum("jb,nbk->njk", self._moved_mass, kin.particles)  # (N, n, 3) [kg m]
+        mass = self._moved_mass.sum(axis=1)[None, :, None]  # (1, n, 1) [kg]
+        cols = np.where(self.prismatic[None, :, None], kin.joint_axes * mass,
+                        cross(kin.joint_axes, moment - mass * kin.joint_origins))
+        return np.swapaxes(cols, 1, 2) / self.arm_mass
+
+    def angular_momentum(self, kin: Kinematics, dt: float, yaw_rate: np.ndarray) -> np.ndarray | None:
+        """Σ of every body's angular momentum about its own centre of mass, in O' axes.
+
+        .. math:: L = \\sum_b R_b I_b R_b^T (\\omega_b + \\dot\\psi \\hat z)
+
+        with ``ω_b`` the angular velocity of body ``b`` relative to O' (from the joint
+        rates, central differences of ``q``) and ``ψ̇`` the vehicle's yaw rate.
+
+        Parameters
+        ----------
+        kin : Kinematics
+            Of a trajectory sampled at ``dt`` [s].
+        dt : float
+        yaw_rate : (N,) array
+            [rad/s]
+
+        Returns
+        -------
+        (N, 3) array or None
+            [kg m²/s]; None when no body has inertia (particles).
+        """
+        if not self.has_inertia:
+            return None
+        n_samples = kin.q.shape[0]
+        qd = np.gradient(kin.q, dt, axis=0) if n_samples > 2 else np.zeros_like(kin.q)
+        revolute = ~self.prismatic
+        # ω_j relative to O': Σ over the revolute joints above j (and j) of a_k q̇_k
+        rates = kin.joint_axes * (qd * revolute)[:, :, None]  # (N, n, 3)
+        omega_joint = np.einsum("jk,nkc->njc", self._ancestors.astype(float), rates)
+        z = np.zeros(3)
+        z[2] = 1.0
+        spin = yaw_rate[:, None] * z  # (N, 3)
+        # the vehicle body, in O' axes already
+        total = spin @ self.body_inertia[0].T
+        for b in range(1, len(self.body_mass)):
+            inertia = self.body_inertia[b]
+            if not np.any(inertia):
+                continue
+            j = self.body_joint[b]
+            rot = kin.rotations[:, j]
+            w = omega_joint[:, j] + spin
+            w_body = np.einsum("nji,nj->ni", rot, w)  # Rᵀ ω
+            total = total + np.einsum("nij,nj->ni", rot, w_body @ inertia.T)
+        return total
+
+    def safety_room(self, safety_room: float | None, disturbance_accel: float | None) -> float:
+        """Safety room r [m] (SPEC §4).
+
+        Either given, or ``r = a_d Σ m_i z_i / (M g)``: the quasi-static ZMP shift of a
+        disturbance that accelerates the robot horizontally by ``a_d`` [m/s²], at the
+        initial posture. With neither, the paper's 0.1 m.
+        """
+        if safety_room is not None:
+            return float(safety_room)
+        if disturbance_accel is None:
+            return 0.1
+        z = self.frozen().particles[0, :, 2]
+        return float(disturbance_accel * (self.body_mass @ z) / (self.total_mass * G))

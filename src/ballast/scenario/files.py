@@ -1,0 +1,157 @@
+"""Scenario files (SPEC §6): a TOML file becomes a validated :class:`~.schema.Scenario`.
+
+This is the boundary of the library: everything past it trusts its input. Every
+error is a :class:`~ballast.exceptions.ScenarioError` whose message is a single line
+naming the source, the field and what is allowed. Unknown keys are errors, so a
+misspelt key is never ignored. Built-in scenarios are the TOML files in ``builtin/``.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from ..exceptions import ScenarioError
+from .schema import Scenario
+
+__all__ = ["builtin_scenarios", "parse_scenario", "read_scenario", "read_toml"]
+
+
+def _builtin_dir():
+    return resources.files("ballast.scenario").joinpath("builtin")
+
+
+_MOTION_KINDS = {"s-curve", "path", "trajectory"}
+
+
+def _format_loc(loc: tuple[Any, ...]) -> str:
+    out = ""
+    for part in loc:
+        if out == "motion" and part in _MOTION_KINDS:  # the discriminated union's tag
+            continue
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif not out:
+            out = str(part)
+        elif str(part).startswith(("function-", "tagged-union")):
+            continue
+        else:
+            out += f".{part}"
+    return out or "(top level)"
+
+
+def _format_error(source: str, err: ValidationError) -> str:
+    errors = err.errors(include_url=False)
+    first = errors[0]
+    loc = _format_loc(tuple(first["loc"]))
+    msg = first["msg"].removeprefix("Value error, ")
+    if first["type"] in {"union_tag_invalid", "union_tag_not_found"}:
+        ctx = first.get("ctx", {})
+        loc = f"{loc}.{str(ctx.get('discriminator', 'kind')).strip(chr(39))}"
+        allowed = str(ctx.get("expected_tags", ", ".join(sorted(_MOTION_KINDS)))).replace("'", "")
+        got = f"{ctx['tag']!r} is not allowed" if "tag" in ctx else "required field is missing"
+        msg = f"{got}; allowed: {allowed}"
+    elif first["type"] == "extra_forbidden":
+        msg = "unknown key (check the spelling against SPEC §6)"
+    elif first["type"] == "missing":
+        msg = "required field is missing"
+    elif "input" in first and first["type"] not in {"value_error", "assertion_error"}:
+        shown = repr(first["input"])
+        msg = f"{msg} (got {shown if len(shown) < 60 else shown[:57] + '...'})"
+    named = re.match(r"^([A-Za-z_][A-Za-z0-9_.]*): (.*)$", msg)
+    if named and first["type"] == "value_error":  # a validator that names its field
+        loc = named.group(1) if loc == "(top level)" else f"{loc}.{named.group(1)}"
+        msg = named.group(2)
+    more = f" (+{len(errors) - 1} more)" if len(errors) > 1 else ""
+    return f"{source}: {loc}: {msg}{more}"
+
+
+def parse_scenario(data: dict[str, Any], source: str = "<scenario>",
+                       base_dir: str | Path | None = None) -> Scenario:
+    """Validate a scenario given as a nested mapping (the parsed TOML).
+
+    Parameters
+    ----------
+    data : dict
+        The scenario's keys, exactly as in the TOML file.
+    source : str
+        Where it came from, used in error messages.
+    base_dir : path, optional
+        What relative file names (a trajectory's ``file``) are relative to.
+
+    Raises
+    ------
+    ScenarioError
+        One line naming ``source``, the field and what is allowed.
+    """
+    if "name" not in data:
+        data = {**data, "name": Path(source).stem or "scenario"}
+    try:
+        return Scenario.model_validate(data, context={"base_dir": base_dir})
+    except ValidationError as err:
+        raise ScenarioError(_format_error(source, err)) from None
+
+
+def builtin_scenarios() -> dict[str, str]:
+    """The built-in scenarios: ``{name: one-line description}``."""
+    out = {}
+    for entry in sorted(_builtin_dir().iterdir(), key=lambda p: p.name):
+        if entry.name.endswith(".toml"):
+            first = entry.read_text(encoding="utf-8").splitlines()[0]
+            out[entry.name.removesuffix(".toml")] = first.lstrip("# ").strip()
+    return out
+
+
+def read_toml(name_or_path: str | Path) -> tuple[dict[str, Any], str, Path | None]:
+    """The parsed TOML of a built-in scenario (by name) or of a file (by path).
+
+    Returns
+    -------
+    data : dict
+    source : str
+        What error messages call it.
+    base_dir : Path or None
+        What relative file names inside it are relative to.
+
+    Raises
+    ------
+    ScenarioError
+        If the file does not exist or is not valid TOML.
+    """
+    text: str
+    key = str(name_or_path)
+    builtin = _builtin_dir().joinpath(f"{key}.toml")
+    path = Path(name_or_path)
+    if not key.endswith(".toml") and "/" not in key and builtin.is_file():
+        source, text = f"{key} (built-in)", builtin.read_text(encoding="utf-8")
+        base_dir = Path(str(_builtin_dir()))
+    elif path.is_file():
+        source, base_dir = str(path), path.parent
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ScenarioError(f"{source}: cannot read the file ({exc})") from None
+    else:
+        names = ", ".join(builtin_scenarios())
+        raise ScenarioError(f"{key}: no such scenario file, and not a built-in ({names})")
+    try:
+        return tomllib.loads(text), source, base_dir
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: invalid TOML: {exc}") from None
+
+
+def read_scenario(name_or_path: str | Path) -> Scenario:
+    """Read and validate a built-in scenario by name, or a scenario file by path.
+
+    Raises
+    ------
+    ScenarioError
+        If the file does not exist, is not valid TOML, or fails the schema.
+    """
+    data, source, base_dir = read_toml(name_or_path)
+    return parse_scenario(data, source, base_dir)

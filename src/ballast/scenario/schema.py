@@ -1,0 +1,334 @@
+"""The scenario schema (SPEC §6, §8): what a scenario file may say, as immutable descriptions.
+
+Parsing a file gives a :class:`Scenario`, a validated description with no physics:
+every field has its type, range and unit, unknown keys are errors, and a robot is
+given either as particles (``[vehicle]``, ``[arm]``, ``[payload]``) or by a URDF
+(``[robot]``), never both. Whether that robot can stand (its centre of mass over its
+support) is asked of the model built from it (:func:`ballast.model.build_model`).
+
+Units are those of the file: SI everywhere except angles, which a scenario gives
+in degrees (``limits``, ``initial``, ``posture``, ``motion.yaw``). The numerical core
+works in radians; the model layer converts.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    Strict,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
+
+__all__ = [
+    "ArmSpec",
+    "JointSpec",
+    "MotionSpec",
+    "PathMotion",
+    "PayloadSpec",
+    "RobotPayloadSpec",
+    "RobotSpec",
+    "SCurveMotion",
+    "Scenario",
+    "SolverSpec",
+    "StabilitySpec",
+    "SupportSpec",
+    "TrajectoryMotion",
+    "VehicleSpec",
+]
+
+# A finite real number; ints are accepted (TOML writes ``0`` for ``0.0``), strings are not.
+Real = Annotated[float, Strict(), Field(allow_inf_nan=False)]
+Positive = Annotated[float, Strict(), Field(gt=0.0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Strict(), Field(ge=0.0, allow_inf_nan=False)]
+Vec2 = tuple[Real, Real]
+Vec3 = tuple[Real, Real, Real]
+
+_LENGTH_EPS = 1e-9  # [m] shorter vectors count as degenerate
+_SAMPLES_PER_RAMP = 5  # a jerk ramp sampled more coarsely than this is not resolved
+
+
+def _check_polygon(points, key: str) -> None:
+    pts = np.asarray(points, dtype=float)
+    if len(pts) < 3:
+        raise ValueError(f"{key}: needs at least 3 wheel contacts [x, y], got {len(pts)}")
+    if np.linalg.matrix_rank(pts - pts.mean(axis=0), tol=1e-9) < 2:
+        raise ValueError(f"{key}: the wheel contacts are collinear; they must span an area")
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class VehicleSpec(_Section):
+    """``[vehicle]``: the vehicle particle and its wheel contacts."""
+
+    mass: Positive  # [kg]
+    com: Vec3  # [m] in O'
+    support: tuple[Vec2, ...]  # [m] wheel contacts in O'
+
+    @model_validator(mode="after")
+    def _support_is_a_polygon(self) -> VehicleSpec:
+        _check_polygon(self.support, "support")
+        if self.com[2] < 0.0:
+            raise ValueError(f"com: height must be >= 0 m (on or above the ground), got {self.com[2]}")
+        return self
+
+
+class JointSpec(_Section):
+    """``[[arm.joints]]``: one revolute joint and the link it carries."""
+
+    name: Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")]
+    axis: Vec3  # in the parent frame at zero angles
+    link: Vec3  # [m] this joint to the next one
+    mass: Positive  # [kg]
+    com: Vec3  # [m] link particle, in the link frame
+    limits: Vec2  # [deg]
+    initial: Real = 0.0  # [deg]
+
+    @model_validator(mode="after")
+    def _geometry_and_limits(self) -> JointSpec:
+        if math.hypot(*self.axis) < _LENGTH_EPS:
+            raise ValueError("axis: must be a non-zero vector")
+        if math.hypot(*self.link) < _LENGTH_EPS:
+            raise ValueError("link: must be a non-zero vector (joint to next joint or endpoint) [m]")
+        lo, hi = self.limits
+        if not lo < hi:
+            raise ValueError(f"limits: need lower < upper [deg], got [{lo}, {hi}]")
+        if not lo <= self.initial <= hi:
+            raise ValueError(f"initial: {self.initial} deg is outside limits [{lo}, {hi}] deg")
+        return self
+
+
+class ArmSpec(_Section):
+    """``[arm]``: a serial chain of revolute joints mounted at ``base``."""
+
+    base: Vec3  # [m] in O'
+    joints: Annotated[tuple[JointSpec, ...], Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _unique_names(self) -> ArmSpec:
+        names = [j.name for j in self.joints]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ValueError(f"joints: names must be unique, repeated: {', '.join(dup)}")
+        return self
+
+
+class PayloadSpec(_Section):
+    """``[payload]``: a particle at the arm's endpoint (mass 0 means none)."""
+
+    mass: NonNegative = 0.0  # [kg]
+
+
+class _Limits(_Section):
+    max_speed: Positive  # [m/s]
+    max_accel: Positive  # [m/s²]
+    max_jerk: Positive  # [m/s³]
+    max_decel: Positive | None = None  # [m/s²], default max_accel
+    yaw: Real | None = None  # [deg] fixed heading (holonomic base); default along the path
+    yaw_end: Real | None = None  # [deg] with yaw: turn from yaw to yaw_end in step with the path
+
+    @model_validator(mode="after")
+    def _yaw_pair(self) -> _Limits:
+        if self.yaw_end is not None and self.yaw is None:
+            raise ValueError("yaw_end: needs yaw, the heading at the start [deg]")
+        return self
+
+    @property
+    def decel(self) -> float:
+        """Braking limit [m/s²]."""
+        return self.max_accel if self.max_decel is None else self.max_decel
+
+
+class SCurveMotion(_Limits):
+    """``[motion] kind = "s-curve"``: point to point along a straight line."""
+
+    kind: Literal["s-curve"]
+    start: Vec2  # [m] world
+    goal: Vec2  # [m] world
+
+    @model_validator(mode="after")
+    def _goal_differs(self) -> SCurveMotion:
+        if math.dist(self.start, self.goal) < 1e-6:
+            raise ValueError("goal: must differ from start (a point-to-point motion needs a distance)")
+        return self
+
+
+class PathMotion(_Limits):
+    """``[motion] kind = "path"``: waypoints joined by straight lines and smooth corners."""
+
+    kind: Literal["path"]
+    waypoints: Annotated[tuple[Vec2, ...], Field(min_length=2)]  # [m] world
+    corner_radius: Positive = 0.5  # [m] minimum radius of the blended corners
+    max_lateral_accel: Positive | None = None  # [m/s²] v²κ limit, default max_accel
+
+    @model_validator(mode="after")
+    def _geometry(self) -> PathMotion:
+        from ..path import waypoint_path
+
+        waypoint_path(self.waypoints, self.corner_radius)  # raises with the reason
+        return self
+
+    @property
+    def lateral_limit(self) -> float:
+        """[m/s²]"""
+        return self.max_accel if self.max_lateral_accel is None else self.max_lateral_accel
+
+
+class TrajectoryMotion(_Section):
+    """``[motion] kind = "trajectory"``: a recorded ``t, x, y, yaw`` CSV file."""
+
+    kind: Literal["trajectory"]
+    file: Annotated[str, Field(min_length=1)]  # relative to the scenario file
+
+    @field_validator("file")
+    @classmethod
+    def _readable(cls, value: str, info: ValidationInfo) -> str:
+        from ..trajectory import read_trajectory
+
+        base = (info.context or {}).get("base_dir")
+        path = Path(value)
+        if not path.is_absolute() and base is not None:
+            path = Path(base) / path
+        read_trajectory(path)  # raises with the reason
+        return str(path.resolve())
+
+
+MotionSpec = Annotated[SCurveMotion | PathMotion | TrajectoryMotion, Field(discriminator="kind")]
+
+
+class StabilitySpec(_Section):
+    """``[stability]``: valid region, prohibitive boundary and the potential step."""
+
+    safety_room: Positive | None = None  # [m]
+    disturbance_accel: Positive | None = None  # [m/s²]
+    prohibitive_margin: Positive = 0.1  # [m]
+    step: Positive = 0.005  # ΔS [m]
+    goal: Vec2 | None = None  # [m] in O'; default: centroid of the stable region
+
+    @model_validator(mode="after")
+    def _one_safety_source(self) -> StabilitySpec:
+        if self.safety_room is not None and self.disturbance_accel is not None:
+            raise ValueError("give either safety_room [m] or disturbance_accel [m/s²], not both")
+        return self
+
+
+class SolverSpec(_Section):
+    """``[solver]``: sampling and the nonlinear loop."""
+
+    dt: Positive = 0.001  # [s]
+    rest: NonNegative = 1.0  # [s] padded before and after the motion
+    tolerance: Positive = 1e-4  # [m] on |ZMP − corrected ZMP|
+    max_iterations: Annotated[int, Strict(), Field(ge=1, le=10_000)] = 50
+
+
+
+Name = Annotated[str, Field(min_length=1)]
+
+
+class RobotPayloadSpec(_Section):
+    """``[robot.payload]``: a point mass fixed to a link."""
+
+    link: Name
+    mass: NonNegative  # [kg]
+    offset: Vec3 = (0.0, 0.0, 0.0)  # [m] in that link's frame
+
+
+class SupportSpec(_Section):
+    """``[robot.support]``: explicit wheel contacts (default: from the collision geometry)."""
+
+    contacts: tuple[Vec2, ...]  # [m] in O'
+
+    @model_validator(mode="after")
+    def _a_polygon(self) -> SupportSpec:
+        _check_polygon(self.contacts, "contacts")
+        return self
+
+
+class RobotSpec(_Section):
+    """``[robot]``: a robot from its URDF (SPEC §8)."""
+
+    urdf: Name  # a path relative to the scenario file, or a package:// URI
+    base_link: Name | None = None  # the link whose frame is O'; default: the root link
+    ballast_joints: Annotated[tuple[Name, ...], Field(min_length=1)]
+    endpoint: Name | None = None  # the link whose origin is ee_*
+    posture: dict[str, Real] = {}  # [deg] revolute and continuous, [m] prismatic
+    limits: dict[str, Vec2] = {}  # same units, tighter than the URDF's
+    payload: RobotPayloadSpec | None = None
+    support: SupportSpec | None = None
+
+    @field_validator("urdf")
+    @classmethod
+    def _resolvable(cls, value: str, info: ValidationInfo) -> str:
+        from ..model.packages import resolve_uri  # data only: finds a file, reads nothing
+
+        return str(resolve_uri(value, (info.context or {}).get("base_dir")))
+
+    @model_validator(mode="after")
+    def _joints_once(self) -> RobotSpec:
+        names = list(self.ballast_joints)
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ValueError(f"ballast_joints: each joint once, repeated: {', '.join(dup)}")
+        for name, (lo, hi) in self.limits.items():
+            if not lo < hi:
+                raise ValueError(f"limits.{name}: need lower < upper, got [{lo}, {hi}]")
+        return self
+
+
+class Scenario(_Section):
+    """A validated, immutable scenario (SPEC §6)."""
+
+    name: Annotated[str, Field(min_length=1)]
+    vehicle: VehicleSpec | None = None
+    arm: ArmSpec | None = None
+    payload: PayloadSpec | None = None
+    robot: RobotSpec | None = None
+    motion: MotionSpec
+    stability: StabilitySpec = StabilitySpec()
+    solver: SolverSpec = SolverSpec()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _one_robot_form(cls, data):
+        if not isinstance(data, dict):
+            return data
+        particles = [k for k in ("vehicle", "arm", "payload") if k in data]
+        if "robot" in data and particles:
+            raise ValueError(f"robot: give the robot either as [robot] (a URDF) or as "
+                             f"[vehicle]/[arm]/[payload] (particles), not both (found "
+                             f"[{'], ['.join(particles)}] too)")
+        if "robot" not in data:
+            for key in ("vehicle", "arm"):
+                if key not in data:
+                    raise ValueError(f"{key}: required field is missing (or describe the "
+                                     "robot by a URDF in [robot])")
+            if "payload" not in data:
+                data = {**data, "payload": {}}
+        return data
+
+    @property
+    def is_urdf(self) -> bool:
+        """Whether the robot is given by a URDF (``[robot]``) rather than as particles."""
+        return self.robot is not None
+
+    @model_validator(mode="after")
+    def _sampling_resolves_the_motion(self) -> Scenario:
+        m, dt = self.motion, self.solver.dt
+        if isinstance(m, _Limits):
+            ramp = min(m.max_accel, m.decel) / m.max_jerk  # [s] shortest jerk ramp
+            if ramp < _SAMPLES_PER_RAMP * dt:
+                raise ValueError(
+                    f"solver.dt: {dt} s is too coarse for the motion: its shortest jerk ramp "
+                    f"(max_accel / max_jerk) lasts {ramp:.4g} s; dt must be <= "
+                    f"{ramp / _SAMPLES_PER_RAMP:.4g} s ({_SAMPLES_PER_RAMP} samples per ramp)")
+        return self

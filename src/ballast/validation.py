@@ -1,0 +1,87 @@
+"""A scenario is valid when its schema holds *and* its robot can stand.
+
+:mod:`ballast.scenario` checks what a file says; this module builds the robot model
+from it and checks the physics at rest: the centre of mass over the support, a
+safety room that leaves a valid region, a potential step that cannot jump over it,
+a static ZMP and a goal inside it. ``load_scenario`` and ``scenario_from_dict`` are
+the two entry points that do both.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .exceptions import ScenarioError
+from .model import RobotModel, build_model
+from .regions import ConvexRegion
+from .scenario import Scenario, parse_scenario, read_toml
+
+__all__ = ["check_can_stand", "load_scenario", "scenario_from_dict"]
+
+
+def check_can_stand(scenario: Scenario, model: RobotModel, source: str) -> None:
+    """Raise a one-line :class:`ScenarioError` if the robot cannot stand as described."""
+    section = "robot" if scenario.is_urdf else "vehicle"
+    stable = ConvexRegion.from_points(model.support)
+    com = model.com(model.q0[None, :])[0]
+    if stable.signed_distance(com[None, :2])[0] <= 0.0:
+        raise ScenarioError(
+            f"{source}: {section}: the robot's centre of mass at rest ({com[0]:.3f}, "
+            f"{com[1]:.3f}) m is not inside the support polygon")
+    st = scenario.stability
+    room = model.safety_room(st.safety_room, st.disturbance_accel)
+    if room >= stable.inradius:
+        raise ScenarioError(
+            f"{source}: stability: safety room {room:.4f} m leaves no valid region "
+            f"(must be < {stable.inradius:.4f} m, the support polygon's inradius)")
+    valid = stable.offset(-room)
+    if st.step >= valid.inradius:
+        raise ScenarioError(
+            f"{source}: stability.step: ΔS = {st.step} m would jump over the valid "
+            f"stable region; it must be < {valid.inradius:.4f} m (its inradius)")
+    if valid.signed_distance(com[None, :2])[0] < 0.0:
+        raise ScenarioError(
+            f"{source}: {'robot.posture' if scenario.is_urdf else 'arm'}: the ZMP at rest "
+            f"({com[0]:.3f}, {com[1]:.3f}) m is outside the valid stable region; choose an "
+            "initial posture closer to the support's centre")
+    if st.goal is not None and valid.signed_distance(np.asarray([st.goal]))[0] < 0.0:
+        raise ScenarioError(f"{source}: stability.goal: must lie inside the valid stable region")
+
+
+def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>",
+                       base_dir: str | Path | None = None) -> Scenario:
+    """Validate a scenario given as a nested mapping (the parsed TOML).
+
+    Parameters
+    ----------
+    data : dict
+        The scenario's keys, exactly as in the TOML file.
+    source : str
+        Where it came from, used in error messages.
+    base_dir : path, optional
+        What relative file names (a trajectory's ``file``, a ``urdf``) are relative to.
+
+    Raises
+    ------
+    ScenarioError
+        One line naming ``source``, the field and what is allowed.
+    """
+    scenario = parse_scenario(data, source, base_dir)
+    check_can_stand(scenario, build_model(scenario, source), source)
+    return scenario
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a built-in scenario by name, or a scenario file by path, and check it.
+
+    Raises
+    ------
+    ScenarioError
+        If the file does not exist, is not valid TOML, fails the schema, or describes
+        a robot that cannot stand.
+    """
+    data, source, base_dir = read_toml(name_or_path)
+    return scenario_from_dict(data, source, base_dir)
