@@ -245,7 +245,8 @@ def effective_heights(robot: RobotModel, zmp: np.ndarray | None = None) -> np.nd
     .. math:: h_x = \\frac{1}{m_a} \\sum_i m_i \\left(z_i D_{i,xx} − (x_i − r_x) D_{i,zx}\\right)
 
     (likewise h_y): particles that move more count more, and a mass that rises as it
-    moves toward the ZMP acts taller. ``r`` is where the compensation works: the mean of
+    moves toward the ZMP acts taller. Rigid bodies that turn as the mass shifts add their
+    angular momentum, ``L̇ = H J⁺ δc̈``: ``+K_{yx} / m_a`` to h_x and ``−K_{xy} / m_a`` to h_y. ``r`` is where the compensation works: the mean of
     the target samples given (those the potential field moved), else the static ZMP.
     For the paper's arm, braking with the ZMP held at 0.2 m: h_x = 0.77 m, against
     0.60 m for the arm's centre-of-mass height.
@@ -266,15 +267,19 @@ def effective_heights(robot: RobotModel, zmp: np.ndarray | None = None) -> np.nd
     p_all = kin.particles[0]
     static = (robot.masses @ p_all)[:2] / robot.total_mass
     r = static if zmp is None or len(zmp) == 0 else np.asarray(zmp).reshape(-1, 2).mean(axis=0)
-    p0 = p_all[1:]  # (n + 1, 3): links and payload
+    p0 = p_all[1:]  # (B − 1, 3): the moving bodies
     eps = 1e-6
     jac_p = np.stack([(robot.forward(q0 + eps * np.eye(robot.n_joints)[j][None]).particles[0, 1:]
-                       - p0) / eps for j in range(robot.n_joints)], axis=-1)  # (n+1, 3, n)
+                       - p0) / eps for j in range(robot.n_joints)], axis=-1)  # (B-1, 3, n)
     jac_c = robot.arm_com_jacobian(kin)[0]  # (3, n)
-    d = jac_p @ np.linalg.pinv(jac_c[:2], rcond=1e-6)  # (n+1, 3, 2): δp_i per δc
+    per_shift = np.linalg.pinv(jac_c[:2], rcond=1e-6)  # (n, 2): δq per δc
+    d = jac_p @ per_shift  # (B-1, 3, 2): δp_i per δc
     m = robot.masses[1:]
     h = np.array([m @ (p0[:, 2] * d[:, k, k] - (p0[:, k] - r[k]) * d[:, 2, k])
                   for k in range(2)]) / robot.arm_mass
+    if robot.has_inertia:  # a body that turns as the mass shifts: L̇ = K δc̈ adds to the lever
+        spin = robot.angular_momentum_matrix(kin)[0] @ per_shift  # (3, 2) [kg m]
+        h = h + np.array([spin[1, 0], -spin[0, 1]]) / robot.arm_mass
     return np.maximum(h, 0.1 * robot.arm_com(kin)[0, 2])
 
 

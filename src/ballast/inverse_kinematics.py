@@ -175,7 +175,9 @@ def solve_arm_com(robot: RobotModel, target: np.ndarray, q_start: np.ndarray, *,
         if redundant:
             z = _POSTURE_GAIN * (robot.q0 - q)
             dq += z - _damped_pinv_apply(jac, np.einsum("nij,nj->ni", jac, z))
-        scale = np.maximum(1.0, np.abs(dq).max(axis=1, keepdims=True) / _MAX_STEP)
+        # a smooth step limit: a clipped step (max(1, |dq| / step)) would leave a kink in q
+        # wherever samples cross the clip, and the ZMP sees a kink's acceleration
+        scale = np.sqrt(1.0 + np.einsum("nj,nj->n", dq, dq)[:, None] / _MAX_STEP**2)
         q = np.clip(q + dq / scale, lo, hi)
         kin = robot.forward(q)
     at_limit = np.any((q <= lo + 1e-9) | (q >= hi - 1e-9), axis=1)

@@ -313,6 +313,24 @@ class RobotModel:
                         cross(kin.joint_axes, moment - mass * kin.joint_origins))
         return np.swapaxes(cols, 1, 2) / self.arm_mass
 
+    def angular_momentum_matrix(self, kin: Kinematics) -> np.ndarray:
+        """H (N, 3, n) with ``L = H q̇``: the bodies' angular momentum about their own centres
+        of mass per joint rate, on a vehicle at rest [kg m²/rad] (zero for prismatic joints).
+
+        .. math:: H_{:, k} = \\sum_{b \\text{ moved by } k} R_b I_b R_b^T a_k
+        """
+        n_samples, n = kin.q.shape[0], self.n_joints
+        h = np.zeros((n_samples, 3, n))
+        for b in range(1, len(self.body_mass)):
+            inertia = self.body_inertia[b]
+            if not np.any(inertia):
+                continue
+            rot = kin.rotations[:, self.body_joint[b]]
+            world = rot @ inertia @ np.swapaxes(rot, 1, 2)  # (N, 3, 3) in O' axes
+            cols = self._moves[:, b] & ~self.prismatic
+            h[:, :, cols] += world @ np.swapaxes(kin.joint_axes[:, cols], 1, 2)
+        return h
+
     def angular_momentum(self, kin: Kinematics, dt: float, yaw_rate: np.ndarray) -> np.ndarray | None:
         """Σ of every body's angular momentum about its own centre of mass, in O' axes.
 
