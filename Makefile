@@ -10,7 +10,7 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(PIP) -e '.[sim,test]'
+	$(PIP) -e '.[sim,test,urdf]'
 	touch $@
 
 demo: $(VENV)/.installed
@@ -29,7 +29,7 @@ lint: $(VENV)/.installed
 
 # Benchmarks (not part of make test): writes benchmarks/results.{json,md} and time_vs_n.png.
 bench: $(VENV)/.installed
-	$(PIP) -e '.[sim,test,bench]'
+	$(PIP) -e '.[sim,test,urdf,bench]'
 	$(BIN)/python benchmarks/run.py
 
 # Regenerate the figures embedded in the README (committed under docs/).
