@@ -1,0 +1,142 @@
+"""An independent re-computation of a URDF plan's physics with pinocchio, for tests.
+
+It shares no physics with ballast: the whole URDF is loaded on a free-flyer root
+(every body counts, the root's too), every joint that is not a ballast joint is set
+at its posture, and each sample's centre of mass and centroidal momentum come from
+``pinocchio.computeCentroidalMomentum``; the time derivatives are ``np.gradient``.
+The ZMP is where the ground reaction's horizontal moment vanishes:
+
+    p_x = c_x − (c_z M c̈_x + L̇_y) / (M (c̈_z + g)),   p_y = c_y − (c_z M c̈_y − L̇_x) / (M (c̈_z + g))
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+G = 9.80665  # [m/s²]
+
+
+def _pin():
+    import pinocchio
+
+    return pinocchio
+
+
+def free_flyer_model(robot: dict, urdf: Path):
+    """pinocchio model of the URDF on a free-flyer root, with the payload appended."""
+    pin = _pin()
+    model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+    payload = robot.get("payload")
+    if payload:
+        frame = model.frames[model.getFrameId(payload["link"])]
+        point = frame.placement.act(np.asarray(payload.get("offset", [0, 0, 0]), float))
+        model.appendBodyToJoint(frame.parentJoint,
+                                pin.Inertia(payload["mass"], point, np.zeros((3, 3))),
+                                pin.SE3.Identity())
+    return model
+
+
+def configuration(model, robot: dict, joint_values: dict[str, float]):
+    """q (nq,) at the posture, with ``joint_values`` (SI) over it; the root at the origin."""
+    pin = _pin()
+    q = pin.neutral(model)
+    values = {}
+    for name, v in robot.get("posture", {}).items():
+        j = model.joints[model.getJointId(name)]
+        values[name] = v if j.shortname().startswith(("JointModelP",)) else math.radians(v)
+    values |= joint_values
+    for name, v in values.items():
+        j = model.joints[model.getJointId(name)]
+        if j.nq == 2:
+            q[j.idx_q:j.idx_q + 2] = (math.cos(v), math.sin(v))
+        else:
+            q[j.idx_q] = v
+    return q
+
+
+def base_offset(model, robot: dict, q):
+    """The root's placement in O' (the base link's frame at the posture)."""
+    pin = _pin()
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    name = robot.get("base_link")
+    if name is None:
+        return pin.SE3.Identity()
+    return data.oMf[model.getFrameId(name)].inverse()
+
+
+def zmp_from_columns(scenario: dict, urdf: Path, cols: dict[str, np.ndarray]):
+    """ZMP (N, 2) and endpoint (N, 3) in O', recomputed from plan.csv's columns."""
+    pin = _pin()
+    robot = scenario["robot"]
+    model = free_flyer_model(robot, urdf)
+    data = model.createData()
+    t = cols["t"]
+    n = len(t)
+    names = robot["ballast_joints"]
+    q_all = np.empty((n, model.nq))
+    for k in range(n):
+        q_all[k] = configuration(model, robot, {nm: cols[f"q_{nm}"][k] for nm in names})
+    offset = base_offset(model, robot, q_all[0])  # root in O'
+    # the root's pose in the world: vehicle pose ∘ offset
+    yaw = cols["yaw"]
+    c, s = np.cos(yaw), np.sin(yaw)
+    r_off, p_off = offset.rotation, offset.translation
+    root_rot = np.einsum("nij,jk->nik", np.stack([np.stack([c, -s, 0 * c], 1),
+                                                  np.stack([s, c, 0 * c], 1),
+                                                  np.stack([0 * c, 0 * c, 1 + 0 * c], 1)], 1),
+                         r_off)
+    root_pos = np.column_stack([cols["x"], cols["y"], np.zeros(n)]) + \
+        np.einsum("nij,j->ni", root_rot @ r_off.T, p_off)
+    q_all[:, :3] = root_pos
+    for k in range(n):
+        q_all[k, 3:7] = pin.Quaternion(root_rot[k]).coeffs()
+    # velocities: world-frame derivatives, then the free flyer's local twist
+    dq_world = np.gradient(q_all, t, axis=0)
+    omega_z = np.gradient(np.unwrap(yaw), t)
+    com = np.empty((n, 3))
+    ang = np.empty((n, 3))
+    ee = np.empty((n, 3))
+    endpoint = robot.get("endpoint") or (robot.get("payload") or {}).get("link")
+    ee_frame = model.getFrameId(endpoint) if endpoint else None
+    ee_offset = np.asarray((robot.get("payload") or {}).get("offset", [0, 0, 0]), float) \
+        if endpoint and not robot.get("endpoint") else np.zeros(3)
+    mass = sum(i.mass for i in model.inertias)
+    for k in range(n):
+        v = np.zeros(model.nv)
+        rt = root_rot[k]
+        v[:3] = rt.T @ dq_world[k, :3]
+        v[3:6] = rt.T @ np.array([0.0, 0.0, omega_z[k]])
+        for nm in names:
+            j = model.joints[model.getJointId(nm)]
+            if j.nq == 2:
+                v[j.idx_v] = np.gradient(cols[f"q_{nm}"], t)[k]
+            else:
+                v[j.idx_v] = dq_world[k, j.idx_q]
+        hg = pin.computeCentroidalMomentum(model, data, q_all[k], v)
+        com[k] = data.com[0]
+        ang[k] = hg.angular
+        if ee_frame is not None:
+            pin.updateFramePlacements(model, data)
+            ee[k] = data.oMf[ee_frame].act(ee_offset)
+    acc = np.gradient(np.gradient(com, t, axis=0), t, axis=0)
+    ldot = np.gradient(ang, t, axis=0)
+    den = mass * (acc[:, 2] + G)
+    px = com[:, 0] - (com[:, 2] * mass * acc[:, 0] + ldot[:, 1]) / den
+    py = com[:, 1] - (com[:, 2] * mass * acc[:, 1] - ldot[:, 0]) / den
+    d = np.column_stack([px - cols["x"], py - cols["y"]])
+    zmp_bar = np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
+    dee = ee - np.column_stack([cols["x"], cols["y"], np.zeros(n)])
+    ee_bar = np.column_stack([c * dee[:, 0] + s * dee[:, 1], -s * dee[:, 0] + c * dee[:, 1],
+                              dee[:, 2]])
+    return zmp_bar, ee_bar
+
+
+def load_scenario_toml(path_or_text: str | Path) -> dict:
+    if isinstance(path_or_text, Path):
+        return tomllib.loads(path_or_text.read_text())
+    return tomllib.loads(path_or_text)
