@@ -1,5 +1,7 @@
 """MuJoCo replays: the measured centre of pressure against statics, the model and the plans."""
 
+import tomllib
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -129,3 +131,22 @@ def test_verify_reads_a_plan_directory(tmp_path, paper_plan):
     assert ver.summary()["compensated"]["cop_rms"] <= 2e-3
     written = ver.write(out, figures=True)
     assert (written / "verify.json").is_file() and (written / "figures" / "verify.png").is_file()
+
+
+def test_an_aggressive_drive_replays_stably_frozen_arm_falls_compensated_holds(tmp_path,
+                                                                              monkeypatch):
+    """The paper's robot at 3 m/s, 6 m/s² up, 5 m/s² down, 40 m/s³: the frozen arm tips over
+    (the replay ends once it is falling, instead of driving the integrator unstable), the
+    compensated arm keeps every wheel loaded, and MuJoCo writes no MUJOCO_LOG.TXT."""
+    monkeypatch.chdir(tmp_path)
+    text = resources.files("ballast.scenario").joinpath("builtin", "paper.toml").read_text()
+    data = tomllib.loads(text)
+    data["motion"] |= {"max_speed": 3.0, "max_accel": 6.0, "max_decel": 5.0, "max_jerk": 40.0}
+    plan = ballast.plan(ballast.scenario_from_dict(data))
+    assert plan.feasible
+    ver = verify(plan)
+    s = ver.summary()
+    assert s["frozen"]["tipped"] and ver.proven
+    assert s["compensated"]["min_wheel_load"] > 1.0 and not s["compensated"]["lift_off"]
+    assert s["compensated"]["cop_rms"] < 1e-3
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()

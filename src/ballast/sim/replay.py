@@ -34,6 +34,9 @@ SETTLE_TIME = 1.0  # [s] standing still before t = 0, to load the soft contacts
 LIFT_OFF_LOAD = 1.0  # [N] a wheel carrying less is unloaded
 LIFT_OFF_DURATION = 0.020  # [s] unloaded for this long is a lift-off
 TIP_ANGLE = np.radians(10.0)  # [rad] pitch or roll beyond this is a tip-over
+FALLEN_ANGLE = np.radians(30.0)  # [rad] beyond this the robot is falling over: the replay ends
+# (a robot lying on its side turns the drive joints' axes, and tracking them there only
+# drives the integrator unstable)
 PINNED_DURATION = 0.5  # [s] CoP pinned on an edge with a wheel unloaded this long: tipping
 PINNED_DISTANCE = 0.002  # [m] "on the edge"
 
@@ -115,8 +118,28 @@ def _runs(mask: np.ndarray, min_length: int) -> np.ndarray:
     return np.flatnonzero(run == min_length) + min_length - 1
 
 
+_MESSAGES: list[str] = []  # MuJoCo's warning texts during the current replay
+
+
 def replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarray, q: np.ndarray,
            *, push: Push | None = None, lead_in: float | None = None) -> Replay:
+    """Simulate the robot following a vehicle pose and joint trajectory (see :func:`_replay`).
+
+    MuJoCo's own warnings, which it would write to ``MUJOCO_LOG.TXT`` in the working
+    directory, are collected and raised as a :class:`NumericalError` instead.
+    """
+    mujoco = require_mujoco()
+    previous = mujoco.get_mju_user_warning()
+    _MESSAGES.clear()
+    mujoco.set_mju_user_warning(lambda text: _MESSAGES.append(str(text).strip()))
+    try:
+        return _replay(robot, support, t, pose, q, push=push, lead_in=lead_in)
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarray,
+            q: np.ndarray, *, push: Push | None = None, lead_in: float | None = None) -> Replay:
     """Simulate the robot following a vehicle pose and joint trajectory.
 
     Parameters
@@ -195,7 +218,7 @@ def replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarr
         if any(fired):
             bad = [mujoco.mjtWarning(i).name for i, c in enumerate(fired) if c]
             raise NumericalError(f"MuJoCo became unstable at t = {data.time:.4f} s: "
-                                 f"{', '.join(bad)}")
+                                 f"{', '.join(bad)} ({' '.join(_MESSAGES)})")
 
     # Lead-in before t = 0: at rest first, to load the soft contacts, then joining the
     # plan's position and velocity smoothly (an exponential with the precursor's τ).
@@ -213,7 +236,10 @@ def replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarr
         control(None, (lead_r[j], lead_rd[j], lead_rdd[j]))
         step()
 
+    fallen_at = None
     for k in range(n):  # the simulation is sequential by nature
+        if fallen_at is not None:
+            break
         for s in range(substeps):
             i = k * substeps + s
             time = times[i]
@@ -247,6 +273,13 @@ def replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarr
                                               state[qadr[2:3]])[0]
                 com[k, 2] = com_world[2]
                 err[k] = state[qadr] - r_all[i]
+                if np.abs(tilt[k]).max() > FALLEN_ANGLE:
+                    fallen_at = k  # it is falling over: what follows is not a replay of the plan
+                    break
+    if fallen_at is not None:
+        rest = slice(fallen_at + 1, None)
+        cop[rest], loads[rest], err[rest] = np.nan, 0.0, np.nan
+        tilt[rest], com[rest] = tilt[fallen_at], com[fallen_at]
 
     unloaded = loads < LIFT_OFF_LOAD
     lift_idx = _runs(unloaded.any(axis=1), max(1, int(round(LIFT_OFF_DURATION / dt))))

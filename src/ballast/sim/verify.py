@@ -116,8 +116,8 @@ class Verification:
             "lift_off": rep.lift_off,
             "lift_off_time": rep.lift_off_time,
             "tipped": rep.tipped,
-            "max_tilt": float(np.abs(rep.tilt).max()),
-            "joint_tracking_rms": float(np.sqrt(np.mean(rep.q_error**2))),
+            "max_tilt": float(np.nanmax(np.abs(rep.tilt))),
+            "joint_tracking_rms": float(np.sqrt(np.nanmean(rep.q_error**2))),
         }
 
     def summary(self) -> dict[str, Any]:
