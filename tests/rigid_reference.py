@@ -69,8 +69,13 @@ def base_offset(model, robot: dict, q):
     return data.oMf[model.getFrameId(name)].inverse()
 
 
-def zmp_from_columns(scenario: dict, urdf: Path, cols: dict[str, np.ndarray]):
-    """ZMP (N, 2) and endpoint (N, 3) in O', recomputed from plan.csv's columns."""
+def zmp_from_columns(scenario: dict, urdf: Path, cols: dict[str, np.ndarray],
+                     stencil: str = "gradient"):
+    """ZMP (N, 2) and endpoint (N, 3) in O', recomputed from plan.csv's columns.
+
+    ``stencil``: "gradient" takes ``np.gradient`` twice for c̈ (5 points wide); "central"
+    the 3-point second difference, the planner's own (ends copied).
+    """
     pin = _pin()
     robot = scenario["robot"]
     model = free_flyer_model(robot, urdf)
@@ -123,7 +128,12 @@ def zmp_from_columns(scenario: dict, urdf: Path, cols: dict[str, np.ndarray]):
         if ee_frame is not None:
             pin.updateFramePlacements(model, data)
             ee[k] = data.oMf[ee_frame].act(ee_offset)
-    acc = np.gradient(np.gradient(com, t, axis=0), t, axis=0)
+    if stencil == "gradient":
+        acc = np.gradient(np.gradient(com, t, axis=0), t, axis=0)
+    else:
+        acc = np.empty_like(com)
+        acc[1:-1] = (com[2:] - 2 * com[1:-1] + com[:-2]) / np.diff(t)[:-1, None] ** 2
+        acc[0], acc[-1] = acc[1], acc[-2]
     ldot = np.gradient(ang, t, axis=0)
     den = mass * (acc[:, 2] + G)
     px = com[:, 0] - (com[:, 2] * mass * acc[:, 0] + ldot[:, 1]) / den
