@@ -164,8 +164,8 @@ def bench_solvers(cases, runs, log, with_mpc_up_to: int) -> list[dict]:
     return rows
 
 
-def bench_plan(runs, log) -> dict:
-    sc = ballast.load_scenario("paper")
+def bench_plan(runs, log, name: str = "paper") -> dict:
+    sc = ballast.load_scenario(name)
     ballast.plan(sc)
     plans, times = [], []
     for _ in range(runs):
@@ -175,8 +175,11 @@ def bench_plan(runs, log) -> dict:
     stages = {k: float(np.median([p.stage_seconds[k] for p in plans]))
               for k in plans[0].stage_seconds}
     out = {"median_seconds": float(np.median(times)), "runs": runs, "stages": stages,
-           "iterations": plans[0].iterations, "residual": plans[0].residual}
-    log(f"plan(paper): median {out['median_seconds'] * 1e3:.2f} ms over {runs} runs")
+           "iterations": plans[0].iterations, "residual": plans[0].residual,
+           "samples": plans[0].samples,
+           "seconds_per_sample": float(np.median(times)) / plans[0].samples}
+    log(f"plan({name}): median {out['median_seconds'] * 1e3:.2f} ms over {runs} runs, "
+        f"{out['seconds_per_sample'] * 1e6:.2f} µs per sample, {out['iterations']} iterations")
     for k, v in stages.items():
         log(f"   {k:36s} {v * 1e3:8.2f} ms")
     return out
@@ -227,6 +230,7 @@ def main(argv=None) -> int:
         "tolerance": TOLERANCE,
     }
     results["plan_paper"] = bench_plan(runs, log)
+    results["plan_tiago"] = bench_plan(runs, log, "tiago-estop")
     results["linear_step"] = bench_linear_steps(sizes, runs, log)
     cases = [("paper", 4751), ("paper", 1_000), ("step", 10_000), ("random", 10_000)]
     if not args.quick:
@@ -281,6 +285,13 @@ def targets(results) -> list[dict]:
     t_plan = results["plan_paper"]["median_seconds"]
     out.append({"target": "plan(paper) at dt = 1 ms: median <= 10 ms",
                 "measured": f"{t_plan * 1e3:.1f} ms", "pass": t_plan <= 0.010})
+    tiago = results["plan_tiago"]
+    per_sample = tiago["seconds_per_sample"] / results["plan_paper"]["seconds_per_sample"]
+    out.append({"target": "plan(tiago-estop) (URDF, rigid bodies, 4 ballast joints) per sample "
+                          "<= 5x plan(paper)'s",
+                "measured": f"{tiago['median_seconds'] * 1e3:.1f} ms for {tiago['samples']} "
+                            f"samples, {per_sample:.1f}x per sample ({tiago['iterations']} "
+                            "iterations)", "pass": per_sample <= 5.0})
     sizes = sorted({r["samples"] for r in results["linear_step"]})
     speed = {n: _lin(results, "preview control", n) / _lin(results, "ballast FFT", n)
              for n in sizes}
@@ -334,11 +345,13 @@ def markdown(results) -> str:
         cells = [f"{r['seconds'] * 1e3:.3f} ms" for r in results["linear_step"]
                  if r["peer"] == peer]
         lines.append(f"| {peer} | " + " | ".join(cells) + " |")
-    st = results["plan_paper"]
+    st, tg = results["plan_paper"], results["plan_tiago"]
     lines += ["", f"`plan(paper)`: median {st['median_seconds'] * 1e3:.1f} ms over "
-              f"{st['runs']} runs; by stage (medians):", "",
-              "| stage | ms |", "|---|---|"]
-    lines += [f"| {k} | {v * 1e3:.2f} |" for k, v in st["stages"].items()]
+              f"{st['runs']} runs ({st['samples']} samples); `plan(tiago-estop)`: "
+              f"{tg['median_seconds'] * 1e3:.1f} ms ({tg['samples']} samples); by stage "
+              "(medians):", "", "| stage | paper [ms] | tiago-estop [ms] |", "|---|---|---|"]
+    lines += [f"| {k} | {v * 1e3:.2f} | {tg['stages'].get(k, float('nan')) * 1e3:.2f} |"
+              for k, v in st["stages"].items()]
     m = results["machine"]
     lines += ["", f"Machine: {m['cpus']} CPUs, Python {m['python']}, numpy {m['numpy']}; "
               f"medians of {results['runs']} runs after a warm-up; the suite took "

@@ -146,6 +146,59 @@ def zmp_from_columns(scenario: dict, urdf: Path, cols: dict[str, np.ndarray],
     return zmp_bar, ee_bar
 
 
+def zmp_of_bodies_from_columns(scenario: dict, urdf: Path, cols: dict[str, np.ndarray]):
+    """ZMP (N, 2) in O' from pinocchio's placement and velocity of every body (the
+    payload a point apart), summed as SPEC §3's general form with the planner's own
+    stencils: central second differences of each body's world position, ``np.gradient`` of
+    the bodies' spin about their own centres. For robots whose links are one body each,
+    this agrees with the planner to round-off; it shares with it no kinematics."""
+    pin = _pin()
+    robot = scenario["robot"]
+    model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+    data = model.createData()
+    t, n = cols["t"], len(cols["t"])
+    names = robot["ballast_joints"]
+    payload = robot.get("payload")
+    frame = model.getFrameId(payload["link"]) if payload else None
+    offset = np.asarray((payload or {}).get("offset", [0, 0, 0]), float)
+    yaw, dt = cols["yaw"], float(t[1] - t[0])
+    qd = {nm: np.gradient(cols[f"q_{nm}"], dt) for nm in names}
+    yaw_rate = np.gradient(yaw, dt)
+    masses = [model.inertias[j].mass for j in range(1, model.njoints)]
+    if payload:
+        masses.append(payload["mass"])
+    pos = np.empty((n, len(masses), 3))
+    spin = np.zeros((n, 3))
+    for k in range(n):
+        q = configuration(model, robot, {nm: cols[f"q_{nm}"][k] for nm in names})
+        r = pin.utils.rpyToMatrix(0.0, 0.0, yaw[k])
+        q[:3] = [cols["x"][k], cols["y"][k], 0.0]
+        q[3:7] = pin.Quaternion(r).coeffs()
+        v = np.zeros(model.nv)
+        v[5] = yaw_rate[k]  # the base's translation rate does not turn anything
+        for nm in names:
+            v[model.joints[model.getJointId(nm)].idx_v] = qd[nm][k]
+        pin.forwardKinematics(model, data, q, v)
+        for j in range(1, model.njoints):
+            m_j, inertia = data.oMi[j], model.inertias[j]
+            pos[k, j - 1] = m_j.act(inertia.lever)
+            omega = m_j.rotation @ data.v[j].angular
+            spin[k] += m_j.rotation @ inertia.inertia @ m_j.rotation.T @ omega
+        if payload:
+            pin.updateFramePlacements(model, data)
+            pos[k, -1] = data.oMf[frame].act(offset)
+    masses = np.asarray(masses)
+    acc = np.zeros_like(pos)
+    acc[1:-1] = (pos[2:] - 2 * pos[1:-1] + pos[:-2]) / dt**2
+    ldot = np.gradient(spin, dt, axis=0)
+    fz = masses * (acc[..., 2] + G)
+    px = ((fz * pos[..., 0] - masses * acc[..., 0] * pos[..., 2]).sum(1) - ldot[:, 1]) / fz.sum(1)
+    py = ((fz * pos[..., 1] - masses * acc[..., 1] * pos[..., 2]).sum(1) + ldot[:, 0]) / fz.sum(1)
+    c, s = np.cos(yaw), np.sin(yaw)
+    d = np.column_stack([px - cols["x"], py - cols["y"]])
+    return np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
+
+
 def load_scenario_toml(path_or_text: str | Path) -> dict:
     if isinstance(path_or_text, Path):
         return tomllib.loads(path_or_text.read_text())

@@ -19,7 +19,7 @@ import ballast  # noqa: E402
 from ballast import ScenarioError  # noqa: E402
 from ballast.io import read_plan_csv  # noqa: E402
 
-from rigid_reference import zmp_from_columns  # noqa: E402
+from rigid_reference import zmp_from_columns, zmp_of_bodies_from_columns  # noqa: E402
 
 pytestmark = pytest.mark.urdf
 EXAMPLES = 1000 if os.environ.get("CI") else 120
@@ -127,11 +127,13 @@ def test_random_rigid_robot_plans_correctly_or_says_why_not(seed):
         assert plan.regions.valid.contains(plan.zmp, tol=sc.solver.tolerance).all()
         out = plan.write(tmp / "plan", figures=False)
         cols = read_plan_csv(out / "plan.csv")
-        # pinocchio's kinematics and centroidal momentum, differentiated with their own
-        # stencils (the orbital momentum differentiated once, not each body twice): they
-        # differ from the planner's by O(dt²) where the jerk steps
-        zmp, ee = zmp_from_columns(data, tmp / "robot.urdf", cols, stencil="central")
         got = np.column_stack([cols["zmp_x"], cols["zmp_y"]])
-        assert np.abs(zmp - got)[2:-2].max() < 1e-3
+        # pinocchio's kinematics of every body, the planner's stencils: round-off apart
+        zmp_bodies = zmp_of_bodies_from_columns(data, tmp / "robot.urdf", cols)
+        assert np.abs(zmp_bodies - got)[1:-1].max() < 1e-6
+        # pinocchio's centroidal momentum, differentiated once (the orbital momentum too):
+        # O(dt²) from the planner's where the jerk steps
+        zmp, ee = zmp_from_columns(data, tmp / "robot.urdf", cols, stencil="central")
+        assert np.abs(zmp - got)[2:-2].max() < 2e-3
         np.testing.assert_allclose(ee, np.column_stack([cols["ee_x"], cols["ee_y"],
                                                         cols["ee_z"]]), atol=1e-9)
