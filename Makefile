@@ -19,6 +19,8 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast plan emergency-stop --out runs/emergency-stop
 	$(BIN)/ballast verify emergency-stop --out runs/emergency-stop
 	$(BIN)/ballast plan bend --out runs/bend
+	$(BIN)/ballast plan paper-urdf --out runs/paper-urdf
+	$(BIN)/ballast verify tiago-estop --out runs/tiago-estop
 
 test: $(VENV)/.installed
 	$(BIN)/python -m pytest
@@ -41,6 +43,9 @@ figures: demo
 	cp runs/emergency-stop/figures/verify.png docs/figures/emergency_stop_verify.png
 	cp runs/bend/figures/world_path.png docs/figures/bend_world_path.png
 	cp runs/bend/figures/zmp_path.png docs/figures/bend_zmp_path.png
+	cp runs/tiago-estop/figures/zmp_path.png docs/figures/tiago_estop_zmp_path.png
+	cp runs/tiago-estop/figures/zmp_time.png docs/figures/tiago_estop_zmp_time.png
+	cp runs/tiago-estop/figures/verify.png docs/figures/tiago_estop_verify.png
 
 clean:
 	rm -rf $(VENV) runs

@@ -82,6 +82,8 @@ def zmp_path(plan: Plan) -> Figure:
     ax.add_patch(_region_patch(reg.prohibitive, ls=":", lw=1.5, ec="0.3",
                                label="prohibitive boundary"))
     ax.add_patch(_region_patch(reg.stable, ls="-", lw=2.0, ec="k", label="stable region"))
+    contacts = np.asarray(plan.model.support)
+    ax.plot(contacts[:, 0], contacts[:, 1], "ks", ms=6, mfc="w", label="wheel contacts")
     ax.add_patch(_region_patch(reg.valid, ls="--", lw=1.5, ec="0.2", label="valid stable region"))
     ax.plot(*plan.zmp_free.T, color=_C_FREE, lw=1.8, label="un-corrected ZMP")
     ax.plot(*plan.zmp_target.T, color=_C_TARGET, lw=1.8, ls="--", label="corrected ZMP")
