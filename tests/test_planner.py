@@ -8,7 +8,7 @@ import pytest
 from reference import zmp_from_columns
 
 import ballast
-from ballast.io import read_plan_csv
+from ballast.io import read_plan_csv, write_plan
 
 HERE = Path(__file__).parent
 BUILTIN = ["paper", "emergency-stop", "bend"]
@@ -26,7 +26,7 @@ def _text(name_or_path) -> str:
 def planned(request, tmp_path_factory):
     sc = ballast.load_scenario(request.param)
     plan = ballast.plan(sc)
-    out = plan.write(tmp_path_factory.mktemp("plan"), figures=False)
+    out = write_plan(plan, tmp_path_factory.mktemp("plan"), figures=False)
     return sc, plan, read_plan_csv(out / "plan.csv"), _text(request.param)
 
 

@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from reference import zmp_from_columns
 
 import ballast
+from ballast.io import write_plan
 from ballast import ScenarioError
 
 REASONS = {"prohibitive", "unreachable", "joint_limit", "not_converged", "outside_valid",
@@ -89,7 +90,7 @@ def test_planner_returns_a_correct_plan_or_says_why_not(data, tmp_path_factory):
         lo = np.radians([j.limits[0] for j in sc.arm.joints])
         hi = np.radians([j.limits[1] for j in sc.arm.joints])
         assert np.all((plan.q >= lo) & (plan.q <= hi))
-        out = plan.write(tmp_path_factory.mktemp("p"), figures=False)
+        out = write_plan(plan, tmp_path_factory.mktemp("p"), figures=False)
         cols = ballast.io.read_plan_csv(out / "plan.csv")
         # the same 3-point stencil, independent kinematics: agreement to round-off
         _, zmp = zmp_from_columns(text, cols, stencil="central")

@@ -17,7 +17,7 @@ pin = pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
 
 import ballast  # noqa: E402
 from ballast import ScenarioError  # noqa: E402
-from ballast.io import read_plan_csv  # noqa: E402
+from ballast.io import read_plan_csv, write_plan  # noqa: E402
 
 from rigid_reference import zmp_from_columns, zmp_of_bodies_from_columns  # noqa: E402
 
@@ -125,7 +125,7 @@ def test_random_rigid_robot_plans_correctly_or_says_why_not(seed):
             return
         assert plan.converged and plan.residual <= sc.solver.tolerance
         assert plan.regions.valid.contains(plan.zmp, tol=sc.solver.tolerance).all()
-        out = plan.write(tmp / "plan", figures=False)
+        out = write_plan(plan, tmp / "plan", figures=False)
         cols = read_plan_csv(out / "plan.csv")
         got = np.column_stack([cols["zmp_x"], cols["zmp_y"]])
         # pinocchio's kinematics of every body, the planner's stencils: round-off apart

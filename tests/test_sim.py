@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import ballast
+from ballast.io import write_plan
 from ballast import G
 from ballast.model import build_model
 
@@ -126,7 +127,7 @@ def test_other_robots_replay_within_2_mm(path):
 
 
 def test_verify_reads_a_plan_directory(tmp_path, paper_plan):
-    out = paper_plan.write(tmp_path / "p", figures=False)
+    out = write_plan(paper_plan, tmp_path / "p", figures=False)
     ver = verify(out)
     assert ver.summary()["compensated"]["cop_rms"] <= 2e-3
     written = ver.write(out, figures=True)

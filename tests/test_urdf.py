@@ -15,9 +15,9 @@ import pytest
 pin = pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
 
 import ballast  # noqa: E402
-from ballast.io import read_plan_csv  # noqa: E402
+from ballast.io import read_plan_csv, write_plan  # noqa: E402
 from ballast.model import build_model  # noqa: E402
-from ballast.model.packages import resolve_uri  # noqa: E402
+from ballast.packages import resolve_uri  # noqa: E402
 from ballast.zmp import robot_zmp  # noqa: E402
 
 from rigid_reference import zmp_from_columns  # noqa: E402
@@ -183,7 +183,7 @@ def test_paper_urdf_plans_exactly_as_paper(paper_plan):
 def tiago(tmp_path_factory):
     sc = ballast.load_scenario("tiago-estop")
     plan = ballast.plan(sc)
-    out = plan.write(tmp_path_factory.mktemp("tiago"), figures=False)
+    out = write_plan(plan, tmp_path_factory.mktemp("tiago"), figures=False)
     return sc, plan, out
 
 
@@ -337,3 +337,29 @@ def test_a_support_that_cannot_be_derived_asks_for_contacts(tmp_path, capsys):
     assert main(["plan", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert "robot.support" in err and "contacts" in err
+
+
+# -- other robots of example-robot-data, in files written as a user would ------------------
+OTHER_ROBOTS = sorted((Path(__file__).parent / "scenarios_urdf").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", OTHER_ROBOTS, ids=lambda p: p.stem)
+def test_other_robots_plan_and_recompute_with_pinocchio(path, tmp_path):
+    """PR2 (explicit caster contacts) and TIAGo Pro (support from its wheels' geometry) plan
+    feasibly; pinocchio's recomputation from plan.csv is within 1 mm of the ZMP columns, and
+    the joints stay within their limits."""
+    data = tomllib.loads(path.read_text())
+    sc = ballast.load_scenario(path)
+    plan = ballast.plan(sc)
+    assert plan.feasible, plan.spans
+    assert not plan.regions.valid.contains(plan.zmp_free).all()  # the arm had work to do
+    out = write_plan(plan, tmp_path / "plan", figures=False)
+    cols = read_plan_csv(out / "plan.csv")
+    zmp, ee = zmp_from_columns(data, resolve_uri(data["robot"]["urdf"]), cols)
+    assert np.abs(zmp - np.column_stack([cols["zmp_x"], cols["zmp_y"]]))[2:-2].max() < 1e-3
+    lo, hi = plan.model.limits.T
+    assert np.all(plan.q >= lo) and np.all(plan.q <= hi)
+    if "support" in data["robot"]:
+        np.testing.assert_array_equal(plan.model.support, data["robot"]["support"]["contacts"])
+    else:
+        assert len(plan.model.support) >= 3

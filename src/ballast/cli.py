@@ -81,13 +81,14 @@ def _spans_table(spans: list[dict]) -> Table:
 def _plan_and_write(scenario: str, out: Path | None, figures: bool):
     """Load, plan and write a scenario; returns the plan and its directory."""
     from . import load_scenario, plan
+    from .io import write_plan
 
     sc = load_scenario(scenario)
     out_dir = out if out is not None else Path("runs") / sc.name
     if out_dir.exists() and not out_dir.is_dir():
         raise OutputError(f"--out {out_dir}: is a file; give a directory path")
     result = plan(sc)
-    result.write(out_dir, figures=figures)
+    write_plan(result, out_dir, figures=figures)
     return result, out_dir
 
 

@@ -14,14 +14,11 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .exceptions import NumericalError, OutputError
-
-if TYPE_CHECKING:
-    from .result import Plan
+from .result import Plan
 
 __all__ = ["read_plan_csv", "write_plan"]
 
@@ -38,7 +35,7 @@ def _json_ready(value):
     return value
 
 
-def write_plan(plan: Plan, directory: Path, *, figures: bool = True,
+def write_plan(plan: Plan, directory: str | Path, *, figures: bool = True,
                extra_summary: dict | None = None) -> Path:
     """Write ``plan.csv``, ``summary.json`` and (optionally) ``figures/`` into ``directory``.
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -210,12 +209,3 @@ class Plan:
             "degree_free": self.degree_free, "degree": self.degree,
         }
         return cols
-
-    def write(self, directory: str | Path, *, figures: bool = True) -> Path:
-        """Write plan.csv, summary.json and figures/ (SPEC §7) atomically.
-
-        Returns the directory.
-        """
-        from .io import write_plan
-
-        return write_plan(self, Path(directory), figures=figures)

@@ -6,7 +6,6 @@
 - :mod:`.particles`: the paper's particles (bodies without inertia);
 - :mod:`.rigid`: a URDF via pinocchio (extra ``urdf``), imported only for one;
 - :mod:`.support`: the support polygon from collision geometry;
-- :mod:`.packages`: ``package://`` resolution;
 - :mod:`.build`: a scenario's model, and the checks that it can stand.
 """
 

@@ -14,13 +14,12 @@ from __future__ import annotations
 
 import difflib
 import math
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
 from ..exceptions import MissingExtraError, ScenarioError
-from .packages import package_roots
+from ..packages import package_roots
 from .support import Shape, ground_points, support_polygon
 from .tree import RobotModel
 
@@ -108,14 +107,16 @@ def urdf_model(spec, source: str = "<scenario>") -> RobotModel:
     MissingExtraError
         Without pinocchio.
     """
-    return _cached(spec.model_dump_json(), source)
+    key = spec.model_dump_json()
+    if key not in _MODELS:
+        while len(_MODELS) >= _CACHED_MODELS:
+            _MODELS.pop(next(iter(_MODELS)))
+        _MODELS[key] = _build(spec, source)
+    return _MODELS[key]
 
 
-@lru_cache(maxsize=16)
-def _cached(spec_json: str, source: str) -> RobotModel:
-    from ..scenario.schema import RobotSpec
-
-    return _build(RobotSpec.model_validate_json(spec_json), source)
+_CACHED_MODELS = 16
+_MODELS: dict[str, RobotModel] = {}  # by the [robot] description's content
 
 
 def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, checked in order

@@ -269,7 +269,7 @@ class RobotSpec(_Section):
     @field_validator("urdf")
     @classmethod
     def _resolvable(cls, value: str, info: ValidationInfo) -> str:
-        from ..model.packages import resolve_uri  # data only: finds a file, reads nothing
+        from ..packages import resolve_uri
 
         return str(resolve_uri(value, (info.context or {}).get("base_dir")))
 
