@@ -54,10 +54,6 @@ def _rotate(rot: np.ndarray, v: np.ndarray) -> np.ndarray:
     return (rot.reshape(-1, 3) @ v).reshape(-1, 3)
 
 
-def _is_identity(r: np.ndarray) -> bool:
-    return bool(np.abs(r - np.eye(3)).max() < 1e-15)
-
-
 @dataclass(frozen=True)
 class Kinematics:
     """Forward kinematics of a joint trajectory, in O'.
@@ -173,12 +169,13 @@ class RobotModel:
         object.__setattr__(self, "_moves", moves)
         object.__setattr__(self, "_moved_mass", moves * self.body_mass[None, :])
         object.__setattr__(self, "_ancestors", ancestors)
-        object.__setattr__(self, "_plain", [_is_identity(r) for r in self.placement_rotation])
-        # Rodrigues' basis [I, K, K²] per revolute joint, flattened: R = basis · [1, sin, 1 − cos]
-        basis = np.stack([np.stack([np.eye(3).ravel(), _cross_matrix(a).ravel(),
-                                    (_cross_matrix(a) @ _cross_matrix(a)).ravel()])
-                          for a in self.axis]) if n else np.zeros((0, 3, 9))
-        object.__setattr__(self, "_basis", basis)
+        # Rodrigues' terms after each placement, [P, P K, P K²] flattened:
+        # P Rot(a, q) = [1, sin q, 1 − cos q] · rows
+        terms = [np.stack([r, r @ _cross_matrix(a), r @ _cross_matrix(a) @ _cross_matrix(a)])
+                 for r, a in zip(self.placement_rotation, self.axis, strict=True)]
+        object.__setattr__(self, "_flat_basis", [t.reshape(3, 9) for t in terms])
+        object.__setattr__(self, "_axis_in_parent",
+                           [r @ a for r, a in zip(self.placement_rotation, self.axis, strict=True)])
 
     # -- masses -------------------------------------------------------------------------
     @property
@@ -232,51 +229,54 @@ class RobotModel:
         n_samples, n = q.shape[0], self.n_joints
         particles = np.empty((n_samples, len(self.body_mass), 3))
         endpoint = np.empty((n_samples, 3))
-        origins = np.empty((n_samples, n, 3))
-        axes = np.empty((n_samples, n, 3))
-        rotations = np.empty((n_samples, n, 3, 3))
+        # joint-major storage: each joint's (N, 3, 3) block is contiguous for the gemms
+        origins = np.empty((n, n_samples, 3))
+        axes = np.empty((n, n_samples, 3))
+        rotations = np.empty((n, n_samples, 3, 3))
         # Blocks of samples keep the (B, 3, 3) temporaries in cache: on long trajectories
         # this is several times faster than one pass (a loop over blocks, not samples).
         for a in range(0, n_samples, _BLOCK):
             b = min(a + _BLOCK, n_samples)
-            self._forward_block(q[a:b], particles[a:b], endpoint[a:b], origins[a:b], axes[a:b],
-                                rotations[a:b])
-        return Kinematics(q=q, particles=particles, endpoint=endpoint, joint_origins=origins,
-                          joint_axes=axes, rotations=rotations)
+            self._forward_block(q[a:b], particles[a:b], endpoint[a:b], origins[:, a:b],
+                                axes[:, a:b], rotations[:, a:b])
+        return Kinematics(q=q, particles=particles, endpoint=endpoint,
+                          joint_origins=np.moveaxis(origins, 0, 1),
+                          joint_axes=np.moveaxis(axes, 0, 1),
+                          rotations=np.moveaxis(rotations, 0, 1))
 
     def _forward_block(self, q, particles, endpoint, origins, axes, rotations) -> None:
+        """One block of samples; ``origins``, ``axes``, ``rotations`` are joint-major."""
         n_samples = q.shape[0]
         particles[:, 0] = self.body_com[0]
         for j in self._order:  # loop over joints, vectorised over time
             p = self.parent[j]
-            if p < 0:
-                fixed = None if self._plain[j] else self.placement_rotation[j]
+            parent_rot = None if p < 0 else rotations[p]
+            if parent_rot is None:
                 origin = np.broadcast_to(self.placement_position[j], (n_samples, 3))
+                axes[j] = self._axis_in_parent[j]
             else:
-                fixed = rotations[:, p] if self._plain[j] else rotations[:, p] @ \
-                    self.placement_rotation[j]
-                origin = origins[:, p] + _rotate(rotations[:, p], self.placement_position[j])
-            axis = self.axis[j] if fixed is None else (
-                fixed @ self.axis[j] if fixed.ndim == 2 else _rotate(fixed, self.axis[j]))
-            axes[:, j] = axis
+                origin = origins[p] + _rotate(parent_rot, self.placement_position[j])
+                axes[j] = _rotate(parent_rot, self._axis_in_parent[j])
             if self.prismatic[j]:
-                origins[:, j] = origin + axis * q[:, j:j + 1]
-                rotations[:, j] = np.eye(3) if fixed is None else fixed
-            else:
-                origins[:, j] = origin
-                # Rodrigues, R = I + sin q K + (1 − cos q) K², as one (N, 3) @ (3, 9) product
-                coeff = np.stack([np.ones(n_samples), np.sin(q[:, j]), 1.0 - np.cos(q[:, j])],
-                                 axis=1)
-                r_joint = (coeff @ self._basis[j]).reshape(n_samples, 3, 3)
-                rotations[:, j] = r_joint if fixed is None else fixed @ r_joint
+                origins[j] = origin + axes[j] * q[:, j:j + 1]
+                rotations[j] = self.placement_rotation[j] if parent_rot is None else (
+                    parent_rot.reshape(-1, 3) @ self.placement_rotation[j]).reshape(-1, 3, 3)
+                continue
+            origins[j] = origin
+            # Rodrigues after the placement, P Rot(a, q) = P (I + sin q K + (1 − cos q) K²),
+            # as one (N, 3) @ (3, 9) product, then the parent's rotation
+            coeff = np.stack([np.ones(n_samples), np.sin(q[:, j]), 1.0 - np.cos(q[:, j])],
+                             axis=1)
+            local = (coeff @ self._flat_basis[j]).reshape(n_samples, 3, 3)
+            rotations[j] = local if parent_rot is None else parent_rot @ local
         for b in range(1, len(self.body_mass)):
             j = self.body_joint[b]
-            particles[:, b] = origins[:, j] + _rotate(rotations[:, j], self.body_com[b])
+            particles[:, b] = origins[j] + _rotate(rotations[j], self.body_com[b])
         if self.endpoint_joint < 0:
             endpoint[:] = self.endpoint_offset
         else:
             j = self.endpoint_joint
-            endpoint[:] = origins[:, j] + _rotate(rotations[:, j], self.endpoint_offset)
+            endpoint[:] = origins[j] + _rotate(rotations[j], self.endpoint_offset)
 
     def frozen(self, n_samples: int = 1) -> Kinematics:
         """Forward kinematics of the initial posture held for ``n_samples`` (read-only views)."""
@@ -307,7 +307,7 @@ class RobotModel:
         (N, 3, n) array
             [m/rad] or [m/m]
         """
-        moment = np.einsum("jb,nbk->njk", self._moved_mass, kin.particles)  # (N, n, 3) [kg m]
+        moment = self._moved_mass @ kin.particles  # (N, n, 3) [kg m]
         mass = self._moved_mass.sum(axis=1)[None, :, None]  # (1, n, 1) [kg]
         cols = np.where(self.prismatic[None, :, None], kin.joint_axes * mass,
                         cross(kin.joint_axes, moment - mass * kin.joint_origins))
@@ -356,24 +356,20 @@ class RobotModel:
             return None
         n_samples = kin.q.shape[0]
         qd = np.gradient(kin.q, dt, axis=0) if n_samples > 2 else np.zeros_like(kin.q)
-        revolute = ~self.prismatic
         # ω_j relative to O': Σ over the revolute joints above j (and j) of a_k q̇_k
-        rates = kin.joint_axes * (qd * revolute)[:, :, None]  # (N, n, 3)
-        omega_joint = np.einsum("jk,nkc->njc", self._ancestors.astype(float), rates)
-        z = np.zeros(3)
-        z[2] = 1.0
-        spin = yaw_rate[:, None] * z  # (N, 3)
-        # the vehicle body, in O' axes already
-        total = spin @ self.body_inertia[0].T
+        rates = kin.joint_axes * (qd * ~self.prismatic)[:, :, None]  # (N, n, 3)
+        omega_joint = self._ancestors.astype(float) @ rates  # (N, n, 3)
+        spin = np.zeros((n_samples, 3))
+        spin[:, 2] = yaw_rate
+        total = spin @ self.body_inertia[0].T  # the vehicle body, in O' axes already
         for b in range(1, len(self.body_mass)):
             inertia = self.body_inertia[b]
             if not np.any(inertia):
                 continue
-            j = self.body_joint[b]
-            rot = kin.rotations[:, j]
-            w = omega_joint[:, j] + spin
+            rot = kin.rotations[:, self.body_joint[b]]  # (N, 3, 3)
+            w = omega_joint[:, self.body_joint[b]] + spin
             w_body = np.einsum("nji,nj->ni", rot, w)  # Rᵀ ω
-            total = total + np.einsum("nij,nj->ni", rot, w_body @ inertia.T)
+            total = total + np.einsum("nij,nj->ni", rot, w_body @ inertia.T)  # R I Rᵀ ω
         return total
 
     def safety_room(self, safety_room: float | None, disturbance_accel: float | None) -> float:
