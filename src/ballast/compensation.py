@@ -48,6 +48,7 @@ import scipy.fft
 from .constants import G
 from .exceptions import NumericalError
 from .inverse_kinematics import ComIKResult, solve_arm_com
+from .task import EndpointTask
 from .motion import VehicleMotion
 from .model import RobotModel
 from .zmp import robot_zmp, rotate_to_vehicle, second_derivative
@@ -233,7 +234,17 @@ class Compensation:
 LinearStep = Callable[[np.ndarray, float, float], np.ndarray]
 
 
-def effective_heights(robot: RobotModel, zmp: np.ndarray | None = None) -> np.ndarray:
+def task_null_space(robot: RobotModel, task: EndpointTask | None) -> np.ndarray:
+    """(n, n) array: the joint motions that leave the task alone at the initial posture
+    (``I − J_t⁺ J_t``; the identity without a task)."""
+    if task is None:
+        return np.eye(robot.n_joints)
+    jac = robot.endpoint_jacobian(robot.frozen())[0, :task.dimensions]
+    return np.eye(robot.n_joints) - np.linalg.pinv(jac, rcond=1e-9) @ jac
+
+
+def effective_heights(robot: RobotModel, zmp: np.ndarray | None = None,
+                      null: np.ndarray | None = None) -> np.ndarray:
     """The heights [m] of the linear model for x̄ and ȳ, from the arm's real particles.
 
     Eqs. 9–10 lump the arm into one mass at a constant height. Linearising instead the
@@ -271,7 +282,8 @@ def effective_heights(robot: RobotModel, zmp: np.ndarray | None = None) -> np.nd
     eps = 1e-6
     jac_p = np.stack([(robot.forward(q0 + eps * np.eye(robot.n_joints)[j][None]).particles[0, 1:]
                        - p0) / eps for j in range(robot.n_joints)], axis=-1)  # (B-1, 3, n)
-    jac_c = robot.arm_com_jacobian(kin)[0]  # (3, n)
+    null = np.eye(robot.n_joints) if null is None else null
+    jac_c = robot.arm_com_jacobian(kin)[0] @ null  # (3, n), within what a task leaves free
     per_shift = np.linalg.pinv(jac_c[:2], rcond=1e-6)  # (n, 2): δq per δc
     d = jac_p @ per_shift  # (B-1, 3, 2): δp_i per δc
     m = robot.masses[1:]
@@ -283,10 +295,11 @@ def effective_heights(robot: RobotModel, zmp: np.ndarray | None = None) -> np.nd
     return np.maximum(h, 0.1 * robot.arm_com(kin)[0, 2])
 
 
-def _rise_per_shift(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+def _rise_per_shift(robot: RobotModel, null: np.ndarray | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
     """β (2,): the arm CoM's rise per horizontal shift along the IK, and the CoM (2,) [m]."""
     kin = robot.forward(robot.q0[None, :])
-    jac = robot.arm_com_jacobian(kin)[0]
+    jac = robot.arm_com_jacobian(kin)[0] @ (np.eye(robot.n_joints) if null is None else null)
     return jac[2] @ np.linalg.pinv(jac[:2], rcond=1e-6), robot.arm_com(kin)[0, :2]
 
 
@@ -350,7 +363,8 @@ def fft_step(psi: np.ndarray, height: float, dt: float) -> np.ndarray:
 def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
                tolerance: float, max_iterations: int,
                linear_step: LinearStep = fft_step,
-               active: np.ndarray | None = None) -> Compensation:
+               active: np.ndarray | None = None,
+               task: EndpointTask | None = None) -> Compensation:
     """Arm motion whose nonlinear ZMP follows ``target`` (Takanishi's iterative FFT method).
 
     Parameters
@@ -375,8 +389,9 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     """
     dt = motion.dt
     n = len(motion.t)
-    height = effective_heights(robot, None if active is None else target[active])  # (2,) [m]
-    beta, com0 = _rise_per_shift(robot)
+    null = task_null_space(robot, task)
+    height = effective_heights(robot, None if active is None else target[active], null)  # [m]
+    beta, com0 = _rise_per_shift(robot, null)
     acc = vehicle_acceleration(motion)  # (N, 2) [m/s²]
     known = _known_terms(robot, motion, beta, com0, acc)
     reference = np.array(target, dtype=float)
@@ -405,7 +420,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
             # arm at first): the braking force on the arm's rise, and the rotation of O'
             mass_target = linear_step(psi - known(mass_target), height, dt)
         clock = _tick(stages, "linear_step", clock)
-        ik = solve_arm_com(robot, mass_target, q, tol=ik_tolerance,
+        ik = solve_arm_com(robot, mass_target, q, tol=ik_tolerance, task=task,
                            max_iterations=_IK_STEPS, min_iterations=1, kinematics=kin)
         clock = _tick(stages, "inverse_kinematics", clock)
         q, kin = ik.q, ik.kinematics

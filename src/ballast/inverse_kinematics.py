@@ -18,12 +18,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .model import Kinematics, RobotModel
+from .task import EndpointTask, task_error
 
 __all__ = ["ComIKResult", "solve_arm_com"]
 
 _DAMPING = 1e-4  # [m] λ of the damped least squares; negligible away from singularities
 _MAX_STEP = 0.3  # [rad] largest joint change per Newton step, keeps the branch
 _POSTURE_GAIN = 0.2  # [1] pull toward the initial posture in the null space, per step
+_NULL_DAMPING = 0.01  # [m] λ for the mass within a task's null space, where its reach is weak
+_TASK_STEPS = 4  # task-only Newton steps at the end, to give back what the last step drifted
 _RADIUS_TOL2 = 1e-14  # [m²] on |h|² − ρ²: a radius error of ~1e-14 m on a 0.2 m arm
 
 
@@ -43,6 +46,10 @@ class ComIKResult:
         Newton steps taken.
     kinematics : Kinematics
         Forward kinematics at ``q``.
+    task_error : (N,) array or None
+        With a task: the endpoint's distance to it [m].
+    orientation_error : (N,) array or None
+        With an orientation task: the angle between the endpoint's frame and its target [rad].
     """
 
     q: np.ndarray
@@ -50,6 +57,8 @@ class ComIKResult:
     at_limit: np.ndarray
     iterations: int
     kinematics: Kinematics
+    task_error: np.ndarray | None = None
+    orientation_error: np.ndarray | None = None
 
 
 def _damped_pinv_apply(jac: np.ndarray, e: np.ndarray) -> np.ndarray:
@@ -63,7 +72,77 @@ def _damped_pinv_apply(jac: np.ndarray, e: np.ndarray) -> np.ndarray:
     return jac[:, 0] * y0[:, None] + jac[:, 1] * y1[:, None]
 
 
-def _yaw_first_terms(robot: RobotModelModel):
+def _damped_pinv(jac: np.ndarray, damping: float) -> np.ndarray:
+    """(N, n, m) array ``Jᵀ (J Jᵀ + λ² I)⁻¹`` of Jacobians (N, m, n), batched."""
+    m = jac.shape[1]
+    gram = jac @ np.swapaxes(jac, 1, 2) + damping**2 * np.eye(m)
+    return np.swapaxes(np.linalg.solve(gram, jac), 1, 2)
+
+
+def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task: EndpointTask,
+                     tol: float, max_iterations: int, min_iterations: int,
+                     kin: Kinematics) -> ComIKResult:
+    """Task-priority Newton steps (Nakamura's null-space projection), all samples at once.
+
+    With the task's Jacobian ``J_t`` and error ``e_t``, and the centre of mass's ``J_c``,
+    ``e_c``, each step is
+
+    .. math::
+
+        δq = J_t^+ e_t + (J_c N_t)^+ (e_c − J_c J_t^+ e_t) + N_2 \\, k (q_0 − q),
+        \\qquad N_t = I − J_t^+ J_t
+
+    so the centre of mass moves only in the task's null space, and the posture only in
+    what both leave free (``N_2``). The task is met to a tenth of its tolerance first.
+    """
+    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+    n = robot.n_joints
+    m = task.dimensions
+    eye = np.eye(n)
+    steps = 0
+    task_tol = 0.1 * task.tolerance
+    while True:
+        e_c = target - robot.arm_com(kin)[:, :2]
+        err = np.sqrt(e_c[:, 0] ** 2 + e_c[:, 1] ** 2)
+        orient = robot.endpoint_orientation(kin) if m == 6 else None
+        e_t = task_error(task, kin.endpoint, orient)
+        t_err = np.linalg.norm(e_t[:, :3], axis=1)
+        done = err.max() <= tol and t_err.max() <= task_tol and (
+            m == 3 or np.linalg.norm(e_t[:, 3:], axis=1).max() <= task_tol)
+        if steps == max_iterations or (steps >= min_iterations and done):
+            break
+        steps += 1
+        j_t = robot.endpoint_jacobian(kin)[:, :m]  # (N, m, n)
+        j_c = robot.arm_com_jacobian(kin)[:, :2]  # (N, 2, n)
+        jt_pinv = _damped_pinv(j_t, 1e-6)
+        dq = (jt_pinv @ e_t[:, :, None])[..., 0]
+        null_t = eye - jt_pinv @ j_t  # (N, n, n)
+        j_cn = j_c @ null_t
+        jcn_pinv = _damped_pinv(j_cn, _NULL_DAMPING)
+        dq += (jcn_pinv @ (e_c - (j_c @ dq[:, :, None])[..., 0])[:, :, None])[..., 0]
+        null_2 = null_t - jcn_pinv @ j_cn
+        dq += (null_2 @ (_POSTURE_GAIN * (robot.q0 - q))[:, :, None])[..., 0]
+        scale = np.sqrt(1.0 + np.einsum("nj,nj->n", dq, dq)[:, None] / _MAX_STEP**2)
+        q = np.clip(q + dq / scale, lo, hi)
+        kin = robot.forward(q)
+    for _ in range(_TASK_STEPS):  # the task has priority: whatever the mass left, it is met
+        if t_err.max() <= task_tol and (m == 3 or np.linalg.norm(e_t[:, 3:], axis=1).max()
+                                        <= task_tol):
+            break
+        j_t = robot.endpoint_jacobian(kin)[:, :m]
+        q = np.clip(q + (_damped_pinv(j_t, 1e-6) @ e_t[:, :, None])[..., 0], lo, hi)
+        kin = robot.forward(q)
+        e_t = task_error(task, kin.endpoint, robot.endpoint_orientation(kin) if m == 6 else None)
+        t_err = np.linalg.norm(e_t[:, :3], axis=1)
+    e_c = target - robot.arm_com(kin)[:, :2]
+    err = np.sqrt(e_c[:, 0] ** 2 + e_c[:, 1] ** 2)
+    at_limit = np.any((q <= lo + 1e-9) | (q >= hi - 1e-9), axis=1)
+    return ComIKResult(q=q, error=err, at_limit=at_limit, iterations=steps, kinematics=kin,
+                       task_error=t_err,
+                       orientation_error=None if m == 3 else np.linalg.norm(e_t[:, 3:], axis=1))
+
+
+def _yaw_first_terms(robot: RobotModel):
     """For two revolute joints, the first about the vertical: (σ, θ0, base, P, Q, S), else None.
 
     The moving mass's horizontal centre is then ``base + Rz(θ0 + σ q1) h(q2)`` with
@@ -128,7 +207,8 @@ def _solve_yaw_first(robot: RobotModel, terms, target: np.ndarray, q_start: np.n
 
 def solve_arm_com(robot: RobotModel, target: np.ndarray, q_start: np.ndarray, *,
                   tol: float = 1e-10, max_iterations: int = 30, min_iterations: int = 0,
-                  kinematics: Kinematics | None = None, fast: bool = True) -> ComIKResult:
+                  kinematics: Kinematics | None = None, fast: bool = True,
+                  task: EndpointTask | None = None) -> ComIKResult:
     """Joint angles that put the arm's centre of mass over ``target``.
 
     Parameters
@@ -151,11 +231,18 @@ def solve_arm_com(robot: RobotModel, target: np.ndarray, q_start: np.ndarray, *,
     fast : bool
         Use the closed form for two-joint arms whose first axis is vertical (the paper's,
         and most yaw–pitch arms); the other arguments then do not apply.
+    task : EndpointTask, optional
+        Level 2: the endpoint's task, met first; the centre of mass moves in its null
+        space (:func:`_solve_with_task`).
 
     Returns
     -------
     ComIKResult
     """
+    if task is not None:
+        q = np.array(q_start, dtype=float)
+        return _solve_with_task(robot, target, q, task, tol, max_iterations, min_iterations,
+                                robot.forward(q) if kinematics is None else kinematics)
     terms = _yaw_first_terms(robot) if fast else None
     if terms is not None:
         return _solve_yaw_first(robot, terms, target, np.asarray(q_start, dtype=float))

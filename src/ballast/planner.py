@@ -28,6 +28,7 @@ from .path import waypoint_path
 from .potential import Correction, correct_zmp
 from .regions import StabilityRegions
 from .result import Plan, Span, spans_of
+from .task import EndpointTask, build_task, task_error
 from .model import RobotModel, build_model
 from .scenario import Scenario, SCurveMotion, TrajectoryMotion
 from .trajectory import read_trajectory
@@ -71,26 +72,42 @@ def _regions(support, room, margin, goal) -> StabilityRegions:
 
 
 def _feasibility(t: np.ndarray, regions: StabilityRegions, correction: Correction,
-                 comp: Compensation, zmp: np.ndarray, tolerance: float) -> tuple[Span, ...]:
+                 comp: Compensation, zmp: np.ndarray, tolerance: float,
+                 task: EndpointTask | None = None,
+                 task_miss: np.ndarray | None = None) -> tuple[Span, ...]:
     spans: list[Span] = []
 
     def add(reason: str, mask: np.ndarray, detail: str) -> None:
         spans.extend(Span(reason, a, b, detail) for a, b in spans_of(mask, t))
 
+    outside = ~regions.valid.contains(zmp, tol=tolerance)
+    if task is not None:
+        # level 2: the task is met first; where its null space cannot balance, say how far
+        # outside the valid region the ZMP stays, span by span
+        depth = np.maximum(-regions.valid.signed_distance(zmp), 0.0)  # (N,) [m]
+        for a, b in spans_of(outside, np.arange(len(t))):
+            a, b = int(a), int(b)
+            spans.append(Span("task", float(t[a]), float(t[b]),
+                              "the task's null space cannot bring the ZMP into the valid region "
+                              f"(up to {depth[a:b + 1].max() * 1e3:.1f} mm outside)"))
+        add("task_error", task_miss, f"the endpoint leaves its task by more than "
+                                     f"{task.tolerance:g} m (a joint limit)")
+
     add("prohibitive", correction.prohibitive,
         "un-corrected ZMP at or beyond the prohibitive boundary: cannot be recovered")
     add("correction", ~correction.converged,
         "the potential field did not bring the ZMP into the valid region")
-    add("joint_limit", comp.at_limit, "the arm needs a posture beyond its joint limits")
-    add("unreachable", comp.unreachable,
-        "the arm cannot put its mass where the compensation needs it")
+    if task is None:
+        add("joint_limit", comp.at_limit, "the arm needs a posture beyond its joint limits")
+        add("unreachable", comp.unreachable,
+            "the arm cannot put its mass where the compensation needs it")
     err = np.linalg.norm(zmp - correction.target, axis=1)
     if not comp.converged:
         add("not_converged", err > tolerance,
             f"nonlinear loop stopped ({comp.stop_reason}) with |ZMP error| above "
             f"{tolerance:g} m")
-    add("outside_valid", ~regions.valid.contains(zmp, tol=tolerance),
-        "achieved ZMP outside the valid stable region")
+    if task is None:
+        add("outside_valid", outside, "achieved ZMP outside the valid stable region")
     return tuple(spans)
 
 
@@ -127,13 +144,24 @@ def plan(scenario: Scenario) -> Plan:
     tick("uncorrected_zmp")
     correction = correct_zmp(zmp_free, regions, scenario.stability.step)
     tick("potential_correction")
+    task = None if scenario.task is None else build_task(scenario.task, robot, motion.t,
+                                                         motion.motion_start)
     comp = compensate(robot, motion, correction.target, tolerance=scenario.solver.tolerance,
-                      max_iterations=scenario.solver.max_iterations, active=correction.moved)
+                      max_iterations=scenario.solver.max_iterations, active=correction.moved,
+                      task=task)
     tick("compensation")
     stages |= {f"compensation.{k}": v for k, v in comp.stage_seconds.items()}
-    endpoint = comp.ik.kinematics.endpoint
+    kin = comp.ik.kinematics
+    endpoint = kin.endpoint
+    task_miss = orientation_error = None
+    if task is not None:
+        e = task_error(task, endpoint, robot.endpoint_orientation(kin) if task.rotation
+                       is not None else None)
+        task_miss = np.linalg.norm(e[:, :3], axis=1) > task.tolerance
+        if task.rotation is not None:
+            orientation_error = np.linalg.norm(e[:, 3:], axis=1)
     spans = _feasibility(motion.t, regions, correction, comp, comp.zmp,
-                         scenario.solver.tolerance)
+                         scenario.solver.tolerance, task, task_miss)
     degree_free, degree = regions.degree(zmp_free), regions.degree(comp.zmp)
     tick("feasibility")
     return Plan(
@@ -149,6 +177,8 @@ def plan(scenario: Scenario) -> Plan:
         endpoint=endpoint,
         endpoint_free=frozen.endpoint[0],
         model=robot,
+        task=None if task is None else task.position,
+        task_orientation_error=orientation_error,
         zmp_free=zmp_free,
         zmp_target=correction.target,
         zmp=comp.zmp,

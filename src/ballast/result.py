@@ -74,6 +74,10 @@ class Plan:
         The frozen arm's endpoint in O' [m].
     model : RobotModel
         The robot that was planned for.
+    task : (N, 3) array or None
+        Level 2: the endpoint's task in O' [m].
+    task_orientation_error : (N,) array or None
+        With the orientation held: the endpoint frame's angle from its target [rad].
     zmp_free, zmp_target, zmp : (N, 2) arrays
         Un-corrected (arm frozen), corrected (potential method) and achieved
         (nonlinear model of the compensated motion) ZMP in O' [m].
@@ -110,6 +114,8 @@ class Plan:
     endpoint: np.ndarray
     endpoint_free: np.ndarray
     model: RobotModel
+    task: np.ndarray | None
+    task_orientation_error: np.ndarray | None
     zmp_free: np.ndarray
     zmp_target: np.ndarray
     zmp: np.ndarray
@@ -159,6 +165,13 @@ class Plan:
     def iterations(self) -> int:
         return len(self.history)
 
+    @property
+    def task_error(self) -> float | None:
+        """max |endpoint − task| [m], or None without a task."""
+        if self.task is None:
+            return None
+        return float(np.linalg.norm(self.endpoint - self.task, axis=1).max())
+
     def summary(self) -> dict[str, Any]:
         """The summary.json record (SPEC §7), JSON-ready."""
         free_peak = int(np.argmax(np.abs(self.zmp_free[:, 0])))
@@ -190,6 +203,10 @@ class Plan:
             "end_offset": float(np.linalg.norm(self.endpoint[-1] - self.endpoint_free)),
             "history": [float(h) for h in self.history],
             "spans": [s.as_dict() for s in self.spans],
+            **({} if self.task is None else {
+                "task_error": self.task_error,
+                **({} if self.task_orientation_error is None else {
+                    "task_orientation_error": float(self.task_orientation_error.max())})}),
             "robot_form": self.model.form,
             "posture": {k: float(v) for k, v in self.model.posture.items()},
             "support": np.asarray(self.model.support, dtype=float).tolist(),
@@ -203,6 +220,11 @@ class Plan:
             cols[f"q_{name}"] = self.q[:, i]
         cols |= {
             "ee_x": self.endpoint[:, 0], "ee_y": self.endpoint[:, 1], "ee_z": self.endpoint[:, 2],
+        }
+        if self.task is not None:
+            cols |= {"task_x": self.task[:, 0], "task_y": self.task[:, 1],
+                     "task_z": self.task[:, 2]}
+        cols |= {
             "zmp_free_x": self.zmp_free[:, 0], "zmp_free_y": self.zmp_free[:, 1],
             "zmp_target_x": self.zmp_target[:, 0], "zmp_target_y": self.zmp_target[:, 1],
             "zmp_x": self.zmp[:, 0], "zmp_y": self.zmp[:, 1],

@@ -19,7 +19,7 @@ from .model import RobotModel, build_model
 from .regions import ConvexRegion
 from .scenario import Scenario, parse_scenario, read_toml
 
-__all__ = ["check_can_stand", "load_scenario", "scenario_from_dict"]
+__all__ = ["check_can_stand", "check_task", "load_scenario", "scenario_from_dict"]
 
 
 def check_can_stand(scenario: Scenario, model: RobotModel, source: str) -> None:
@@ -51,6 +51,28 @@ def check_can_stand(scenario: Scenario, model: RobotModel, source: str) -> None:
         raise ScenarioError(f"{source}: stability.goal: must lie inside the valid stable region")
 
 
+def check_task(scenario: Scenario, model: RobotModel, source: str) -> None:
+    """Raise a one-line :class:`ScenarioError` if the arm has no redundancy left to balance
+    with once the task has taken its joints (SPEC §9)."""
+    task = scenario.task
+    if task is None:
+        return
+    what = "position and orientation" if task.orientation else "position"
+    if task.dimensions >= model.n_joints:
+        raise ScenarioError(
+            f"{source}: task: holding the endpoint's {what} takes {task.dimensions} joints and "
+            f"the arm has {model.n_joints} ballast joint{'s' if model.n_joints != 1 else ''}: "
+            f"none would be left to balance; give the arm at least {task.dimensions + 1} "
+            "ballast joints, or drop the task")
+    jac = model.endpoint_jacobian(model.frozen())[0, :task.dimensions]
+    rank = int(np.linalg.matrix_rank(jac, tol=1e-9))
+    if rank < task.dimensions:
+        raise ScenarioError(
+            f"{source}: task: at the initial posture the ballast joints can move the "
+            f"endpoint's {what} in only {rank} of its {task.dimensions} directions; the task "
+            "cannot be held (a singular posture, or joints that do not reach the endpoint)")
+
+
 def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>",
                        base_dir: str | Path | None = None) -> Scenario:
     """Validate a scenario given as a nested mapping (the parsed TOML).
@@ -70,7 +92,9 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>",
         One line naming ``source``, the field and what is allowed.
     """
     scenario = parse_scenario(data, source, base_dir)
-    check_can_stand(scenario, build_model(scenario, source), source)
+    model = build_model(scenario, source)
+    check_can_stand(scenario, model, source)
+    check_task(scenario, model, source)
     return scenario
 
 

@@ -323,16 +323,21 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
         names.append("payload")
 
     # -- the endpoint: a link's origin, else the payload point, else the last joint's link -
+    ep_rotation = np.eye(3)
     if spec.endpoint is not None:
         link_id("endpoint", spec.endpoint)
         frame = reduced.frames[reduced.getFrameId(spec.endpoint, pin.FrameType.BODY)]
         ep_joint, ep_offset = frame.parentJoint, np.array(frame.placement.translation)
+        ep_rotation = np.array(frame.placement.rotation)
     elif payload_joint is not None:
+        frame = reduced.frames[reduced.getFrameId(spec.payload.link, pin.FrameType.BODY)]
         ep_joint, ep_offset = payload_joint, np.array(payload_point)
+        ep_rotation = np.array(frame.placement.rotation)
     else:
         ep_joint, ep_offset = order[-1], np.zeros(3)
     if ep_joint == 0:
         ep_offset = np.array(from_root.act(ep_offset))
+        ep_rotation = from_root.rotation @ ep_rotation
     return RobotModel(
         joint_names=tuple(spec.ballast_joints),
         parent=parent,
@@ -352,4 +357,5 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
         support=support,
         form="urdf",
         posture=posture,
+        endpoint_rotation=ep_rotation,
     )

@@ -117,6 +117,8 @@ class RobotModel:
         The joint that carries the endpoint (-1: fixed to the vehicle).
     endpoint_offset : (3,) array
         The endpoint in that joint's frame [m].
+    endpoint_rotation : (3, 3) array
+        The endpoint frame's orientation in that joint's frame (a URDF link's).
     support : (K, 2) array
         Wheel contacts in O' [m]; their convex hull is the stable region.
     form : str
@@ -143,6 +145,7 @@ class RobotModel:
     support: np.ndarray
     form: str = "particles"
     posture: dict = field(default_factory=dict)
+    endpoint_rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -156,7 +159,8 @@ class RobotModel:
         object.__setattr__(self, "_order", order)
         for arr in (self.parent, self.placement_rotation, self.placement_position, self.axis,
                     self.prismatic, self.limits, self.q0, self.body_joint, self.body_mass,
-                    self.body_com, self.body_inertia, self.endpoint_offset, self.support):
+                    self.body_com, self.body_inertia, self.endpoint_offset, self.support,
+                    self.endpoint_rotation):
             arr.flags.writeable = False
         # moves[j, b]: joint j moves body b (b hangs from j or from one of its descendants)
         ancestors = np.zeros((n, n), dtype=bool)  # ancestors[j, k]: k is j or above j
@@ -169,6 +173,9 @@ class RobotModel:
         object.__setattr__(self, "_moves", moves)
         object.__setattr__(self, "_moved_mass", moves * self.body_mass[None, :])
         object.__setattr__(self, "_ancestors", ancestors)
+        # the joints that move the endpoint
+        object.__setattr__(self, "_moves_endpoint", ancestors[self.endpoint_joint].copy()
+                           if self.endpoint_joint >= 0 else np.zeros(n, dtype=bool))
         # Rodrigues' terms after each placement, [P, P K, P K²] flattened:
         # P Rot(a, q) = [1, sin q, 1 − cos q] · rows
         terms = [np.stack([r, r @ _cross_matrix(a), r @ _cross_matrix(a) @ _cross_matrix(a)])
@@ -312,6 +319,31 @@ class RobotModel:
         cols = np.where(self.prismatic[None, :, None], kin.joint_axes * mass,
                         cross(kin.joint_axes, moment - mass * kin.joint_origins))
         return np.swapaxes(cols, 1, 2) / self.arm_mass
+
+    def endpoint_jacobian(self, kin: Kinematics) -> np.ndarray:
+        """Jacobian of the endpoint's position and of its orientation (rotation vector rate)
+        with respect to the joints.
+
+        Returns
+        -------
+        (N, 6, n) array
+            Rows 0–2: ``a_k × (p − o_k)`` (revolute) or ``a_k`` (prismatic) [m/rad, m/m];
+            rows 3–5: ``a_k`` (revolute) or 0 [rad/rad]; columns of joints that do not move
+            the endpoint are 0.
+        """
+        lever = kin.endpoint[:, None, :] - kin.joint_origins  # (N, n, 3)
+        linear = np.where(self.prismatic[None, :, None], kin.joint_axes,
+                          cross(kin.joint_axes, lever))
+        angular = kin.joint_axes * (~self.prismatic)[None, :, None]
+        jac = np.concatenate([linear, angular], axis=2) * self._moves_endpoint[None, :, None]
+        return np.swapaxes(jac, 1, 2)
+
+    def endpoint_orientation(self, kin: Kinematics) -> np.ndarray:
+        """(N, 3, 3) array: the endpoint frame's orientation in O'."""
+        if self.endpoint_joint < 0:
+            return np.broadcast_to(self.endpoint_rotation, (kin.q.shape[0], 3, 3))
+        rot = kin.rotations[:, self.endpoint_joint]
+        return (rot.reshape(-1, 3) @ self.endpoint_rotation).reshape(-1, 3, 3)
 
     def angular_momentum_matrix(self, kin: Kinematics) -> np.ndarray:
         """H (N, 3, n) with ``L = H q̇``: the bodies' angular momentum about their own centres

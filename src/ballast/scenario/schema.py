@@ -41,6 +41,7 @@ __all__ = [
     "SolverSpec",
     "StabilitySpec",
     "SupportSpec",
+    "TaskSpec",
     "TrajectoryMotion",
     "VehicleSpec",
 ]
@@ -285,6 +286,44 @@ class RobotSpec(_Section):
         return self
 
 
+class TaskSpec(_Section):
+    """``[task]``: level 2, the endpoint keeps to a task while the arm balances (SPEC §9)."""
+
+    kind: Literal["hold", "trajectory"]
+    file: Annotated[str, Field(min_length=1)] | None = None  # t, x, y, z [s, m, m, m] in O'
+    orientation: bool = False  # also hold the endpoint frame's orientation
+    tolerance: Positive = 0.001  # [m] allowed |endpoint − task|
+
+    @field_validator("file")
+    @classmethod
+    def _readable(cls, value: str | None, info: ValidationInfo) -> str | None:
+        if value is None:
+            return None
+        from ..task import read_task_trajectory
+
+        base = (info.context or {}).get("base_dir")
+        path = Path(value)
+        if not path.is_absolute() and base is not None:
+            path = Path(base) / path
+        read_task_trajectory(path)  # raises with the reason
+        return str(path.resolve())
+
+    @model_validator(mode="after")
+    def _file_for_a_trajectory(self) -> TaskSpec:
+        if self.kind == "trajectory" and self.file is None:
+            raise ValueError('file: kind = "trajectory" needs file = "task.csv" (columns t, x, '
+                             "y, z [s, m, m, m] in O')")
+        if self.kind == "hold" and self.file is not None:
+            raise ValueError('file: only kind = "trajectory" reads a file; "hold" keeps the '
+                             "initial endpoint")
+        return self
+
+    @property
+    def dimensions(self) -> int:
+        """How many joint motions the task takes: 3 for a position, 6 with orientation."""
+        return 6 if self.orientation else 3
+
+
 class Scenario(_Section):
     """A validated, immutable scenario (SPEC §6)."""
 
@@ -293,6 +332,7 @@ class Scenario(_Section):
     arm: ArmSpec | None = None
     payload: PayloadSpec | None = None
     robot: RobotSpec | None = None
+    task: TaskSpec | None = None
     motion: MotionSpec
     stability: StabilitySpec = StabilitySpec()
     solver: SolverSpec = SolverSpec()

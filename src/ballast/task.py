@@ -1,0 +1,130 @@
+"""Level 2 (SPEC §9): the endpoint's task, which has priority over the balance.
+
+A task is a target for the endpoint over the whole sampled horizon, in O':
+
+- ``hold``: where the initial posture puts it (and, with ``orientation``, how it is
+  turned), constant;
+- ``trajectory``: a CSV file of ``t, x, y, z`` [s, m, m, m] in O', ``t`` from the start
+  of the vehicle's motion, resampled to the plan's step with a C² cubic spline; before
+  its first and after its last sample the endpoint holds there (through the rest
+  padding). The orientation, if held, is the initial one.
+
+The inverse kinematics (:mod:`ballast.inverse_kinematics`) meets the task first and
+moves the arm's mass toward the linear step's target only in the task's null space.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+__all__ = ["EndpointTask", "build_task", "read_task_trajectory", "task_error"]
+
+TASK_COLUMNS = ("t", "x", "y", "z")
+_MIN_SAMPLES = 4
+
+
+def read_task_trajectory(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """Read and check a task file: ``t`` (M,) [s] and the endpoint ``xyz`` (M, 3) [m] in O'.
+
+    Raises
+    ------
+    ValueError
+        One line saying what is wrong with the file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"file: {path} does not exist")
+    try:
+        with path.open(newline="") as fh:
+            header = [h.strip() for h in next(csv.reader(fh), [])]
+        missing = [c for c in TASK_COLUMNS if c not in header]
+        if missing:
+            raise ValueError(f"file: {path.name} lacks column(s) {', '.join(missing)}; its "
+                             "header must name t, x, y, z [s, m, m, m]")
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2,
+                          usecols=[header.index(c) for c in TASK_COLUMNS])
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"file: cannot read {path} ({exc})") from None
+    except ValueError as exc:
+        if str(exc).startswith("file:"):
+            raise
+        raise ValueError(f"file: {path.name} has a value that is not a number ({exc})") from None
+    if len(data) < _MIN_SAMPLES:
+        raise ValueError(f"file: {path.name} has {len(data)} samples; at least {_MIN_SAMPLES} "
+                         "are needed")
+    if not np.all(np.isfinite(data)):
+        row = int(np.flatnonzero(~np.isfinite(data).all(axis=1))[0])
+        raise ValueError(f"file: {path.name} has NaN or inf on data row {row + 1}")
+    if np.any(np.diff(data[:, 0]) <= 0.0):
+        row = int(np.flatnonzero(np.diff(data[:, 0]) <= 0.0)[0])
+        raise ValueError(f"file: {path.name}: t must increase strictly (data rows {row + 1} "
+                         f"and {row + 2})")
+    return data[:, 0], data[:, 1:]
+
+
+@dataclass(frozen=True)
+class EndpointTask:
+    """The endpoint's target over the horizon, in O'.
+
+    Attributes
+    ----------
+    position : (N, 3) array
+        [m]
+    rotation : (N, 3, 3) array or None
+        The endpoint frame's orientation, when it is held.
+    tolerance : float
+        [m] allowed |endpoint − task|.
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray | None
+    tolerance: float
+
+    @property
+    def dimensions(self) -> int:
+        return 3 if self.rotation is None else 6
+
+
+def build_task(spec, model, t: np.ndarray, motion_start: float) -> EndpointTask:
+    """The task of a ``[task]`` description over the sample times ``t`` (N,) [s].
+
+    Parameters
+    ----------
+    spec : TaskSpec
+    model : RobotModel
+    t : (N,) array
+        Sample times [s], rest included.
+    motion_start : float
+        When the vehicle starts to move [s]: the task file's ``t = 0``.
+    """
+    frozen = model.frozen()
+    n = len(t)
+    if spec.kind == "hold":
+        position = np.broadcast_to(frozen.endpoint[0], (n, 3))
+    else:
+        t_task, xyz = read_task_trajectory(spec.file)
+        spline = CubicSpline(t_task, xyz, axis=0)
+        local = np.clip(t - motion_start, t_task[0], t_task[-1])
+        position = spline(local)
+    rotation = None
+    if spec.orientation:
+        rotation = np.broadcast_to(model.endpoint_orientation(frozen)[0], (n, 3, 3))
+    return EndpointTask(position=position, rotation=rotation, tolerance=float(spec.tolerance))
+
+
+def task_error(task: EndpointTask, endpoint: np.ndarray,
+               orientation: np.ndarray | None = None) -> np.ndarray:
+    """(N, 3) or (N, 6) array: the task's error, ``target − endpoint`` [m], and with the
+    orientation held the rotation vector of ``R_target R_endpointᵀ`` [rad] (in O')."""
+    e = task.position - endpoint
+    if task.rotation is None:
+        return e
+    from scipy.spatial.transform import Rotation
+
+    r_err = task.rotation @ np.swapaxes(orientation, 1, 2)
+    return np.hstack([e, Rotation.from_matrix(r_err).as_rotvec()])
