@@ -47,7 +47,7 @@ import scipy.fft
 
 from .constants import G
 from .exceptions import NumericalError
-from .inverse_kinematics import ComIKResult, solve_arm_com
+from .inverse_kinematics import COM_HEIGHT_WEIGHT, ComIKResult, solve_arm_com
 from .task import EndpointTask
 from .motion import VehicleMotion
 from .model import RobotModel
@@ -67,6 +67,7 @@ __all__ = [
 _DIVERGENCE_FACTOR = 10.0  # stop when the error grows past this multiple of its first value
 _GROWTH_PATIENCE = 3  # or when it grows this many iterations in a row
 _IK_STEPS = 8  # Newton steps per iteration at most; the loop corrects what they leave
+_IK_STEPS_TASK = 20  # with a task: its null space may reach the mass target only slowly
 _IK_TOLERANCE = 0.1  # IK error allowed, as a fraction of its worst-case effect on the ZMP
 _ANDERSON_MEMORY = 4  # past iterates that the reference update extrapolates from
 
@@ -234,11 +235,11 @@ class Compensation:
 LinearStep = Callable[[np.ndarray, float, float], np.ndarray]
 
 
-def task_null_space(robot: RobotModel, task: EndpointTask | None) -> np.ndarray:
-    """(n, n) array: the joint motions that leave the task alone at the initial posture
-    (``I − J_t⁺ J_t``; the identity without a task)."""
+def task_null_space(robot: RobotModel, task: EndpointTask | None) -> np.ndarray | None:
+    """(n, n) array: the joint motions that leave the task alone at the initial posture,
+    ``I − J_t⁺ J_t``; None without a task."""
     if task is None:
-        return np.eye(robot.n_joints)
+        return None
     jac = robot.endpoint_jacobian(robot.frozen())[0, :task.dimensions]
     return np.eye(robot.n_joints) - np.linalg.pinv(jac, rcond=1e-9) @ jac
 
@@ -282,9 +283,7 @@ def effective_heights(robot: RobotModel, zmp: np.ndarray | None = None,
     eps = 1e-6
     jac_p = np.stack([(robot.forward(q0 + eps * np.eye(robot.n_joints)[j][None]).particles[0, 1:]
                        - p0) / eps for j in range(robot.n_joints)], axis=-1)  # (B-1, 3, n)
-    null = np.eye(robot.n_joints) if null is None else null
-    jac_c = robot.arm_com_jacobian(kin)[0] @ null  # (3, n), within what a task leaves free
-    per_shift = np.linalg.pinv(jac_c[:2], rcond=1e-6)  # (n, 2): δq per δc
+    per_shift = _shift_map(robot, kin, null)  # (n, 2): δq per δc
     d = jac_p @ per_shift  # (B-1, 3, 2): δp_i per δc
     m = robot.masses[1:]
     h = np.array([m @ (p0[:, 2] * d[:, k, k] - (p0[:, k] - r[k]) * d[:, 2, k])
@@ -299,8 +298,20 @@ def _rise_per_shift(robot: RobotModel, null: np.ndarray | None = None
                     ) -> tuple[np.ndarray, np.ndarray]:
     """β (2,): the arm CoM's rise per horizontal shift along the IK, and the CoM (2,) [m]."""
     kin = robot.forward(robot.q0[None, :])
-    jac = robot.arm_com_jacobian(kin)[0] @ (np.eye(robot.n_joints) if null is None else null)
-    return jac[2] @ np.linalg.pinv(jac[:2], rcond=1e-6), robot.arm_com(kin)[0, :2]
+    jac = robot.arm_com_jacobian(kin)[0]
+    return jac[2] @ _shift_map(robot, kin, null), robot.arm_com(kin)[0, :2]
+
+
+def _shift_map(robot: RobotModel, kin, null: np.ndarray | None) -> np.ndarray:
+    """(n, 2) array: the joint motion the inverse kinematics makes per horizontal shift of the
+    moving mass, at the initial posture: ``J_xy⁺`` without a task; with one, the same
+    least-squares step within its null space that also holds the mass's height
+    (:func:`ballast.inverse_kinematics._solve_with_task`)."""
+    jac = robot.arm_com_jacobian(kin)[0]  # (3, n)
+    if null is None:
+        return np.linalg.pinv(jac[:2], rcond=1e-6)
+    weighted = (jac * np.array([1.0, 1.0, COM_HEIGHT_WEIGHT])[:, None]) @ null
+    return null @ np.linalg.pinv(weighted, rcond=1e-6)[:, :2]
 
 
 _EXTRA_PASSES = 1  # linear solves per iteration after the first (each is one FFT)
@@ -421,7 +432,8 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
             mass_target = linear_step(psi - known(mass_target), height, dt)
         clock = _tick(stages, "linear_step", clock)
         ik = solve_arm_com(robot, mass_target, q, tol=ik_tolerance, task=task,
-                           max_iterations=_IK_STEPS, min_iterations=1, kinematics=kin)
+                           max_iterations=_IK_STEPS if task is None else _IK_STEPS_TASK,
+                           min_iterations=1, kinematics=kin)
         clock = _tick(stages, "inverse_kinematics", clock)
         q, kin = ik.q, ik.kinematics
         missed = ik.error > ik_miss

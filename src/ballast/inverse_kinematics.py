@@ -25,7 +25,8 @@ __all__ = ["ComIKResult", "solve_arm_com"]
 _DAMPING = 1e-4  # [m] λ of the damped least squares; negligible away from singularities
 _MAX_STEP = 0.3  # [rad] largest joint change per Newton step, keeps the branch
 _POSTURE_GAIN = 0.2  # [1] pull toward the initial posture in the null space, per step
-_NULL_DAMPING = 0.01  # [m] λ for the mass within a task's null space, where its reach is weak
+_NULL_DAMPING = 0.005  # [m] λ for the mass within a task's null space, where its reach is weak
+COM_HEIGHT_WEIGHT = 1.0  # [1] with a task, the mass's height is held as well as its target
 _TASK_STEPS = 4  # task-only Newton steps at the end, to give back what the last step drifted
 _RADIUS_TOL2 = 1e-14  # [m²] on |h|² − ρ²: a radius error of ~1e-14 m on a 0.2 m arm
 
@@ -93,7 +94,9 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
         \\qquad N_t = I − J_t^+ J_t
 
     so the centre of mass moves only in the task's null space, and the posture only in
-    what both leave free (``N_2``). The task is met to a tenth of its tolerance first.
+    what both leave free (``N_2``). Here ``J_c`` and ``e_c`` are the moving mass's in 3D,
+    its height held at the initial one (weight ``COM_HEIGHT_WEIGHT``). The task is met to a
+    tenth of its tolerance first.
     """
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     n = robot.n_joints
@@ -101,9 +104,14 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
     eye = np.eye(n)
     steps = 0
     task_tol = 0.1 * task.tolerance
+    height = robot.arm_com(robot.frozen())[0, 2]  # [m] held: the null space's motion is
+    # often mostly vertical (a torso lift), which shifts the mass upward, not backward
+    weights = np.array([1.0, 1.0, COM_HEIGHT_WEIGHT])
     while True:
-        e_c = target - robot.arm_com(kin)[:, :2]
+        com = robot.arm_com(kin)
+        e_c = target - com[:, :2]
         err = np.sqrt(e_c[:, 0] ** 2 + e_c[:, 1] ** 2)
+        e_s = np.column_stack([e_c, height - com[:, 2]]) * weights
         orient = robot.endpoint_orientation(kin) if m == 6 else None
         e_t = task_error(task, kin.endpoint, orient)
         t_err = np.linalg.norm(e_t[:, :3], axis=1)
@@ -113,13 +121,13 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
             break
         steps += 1
         j_t = robot.endpoint_jacobian(kin)[:, :m]  # (N, m, n)
-        j_c = robot.arm_com_jacobian(kin)[:, :2]  # (N, 2, n)
+        j_c = robot.arm_com_jacobian(kin) * weights[None, :, None]  # (N, 3, n)
         jt_pinv = _damped_pinv(j_t, 1e-6)
         dq = (jt_pinv @ e_t[:, :, None])[..., 0]
         null_t = eye - jt_pinv @ j_t  # (N, n, n)
         j_cn = j_c @ null_t
         jcn_pinv = _damped_pinv(j_cn, _NULL_DAMPING)
-        dq += (jcn_pinv @ (e_c - (j_c @ dq[:, :, None])[..., 0])[:, :, None])[..., 0]
+        dq += (jcn_pinv @ (e_s - (j_c @ dq[:, :, None])[..., 0])[:, :, None])[..., 0]
         null_2 = null_t - jcn_pinv @ j_cn
         dq += (null_2 @ (_POSTURE_GAIN * (robot.q0 - q))[:, :, None])[..., 0]
         scale = np.sqrt(1.0 + np.einsum("nj,nj->n", dq, dq)[:, None] / _MAX_STEP**2)
