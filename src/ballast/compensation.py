@@ -62,6 +62,9 @@ __all__ = [
     "vehicle_acceleration",
     "padded_length",
     "periodic_solution",
+    "reachable_direction",
+    "task_null_space",
+    "target_along",
 ]
 
 _DIVERGENCE_FACTOR = 10.0  # stop when the error grows past this multiple of its first value
@@ -235,6 +238,23 @@ class Compensation:
 LinearStep = Callable[[np.ndarray, float, float], np.ndarray]
 
 
+def target_along(direction: np.ndarray, free: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """(N, 2) array: the corrected ZMP when the arm can shift it along ``direction`` only.
+
+    Each moved sample's correction ``δ = target − free`` is replaced by the shift along
+    ``direction`` that makes the same inward progress, ``s = |δ|² / (δ · d)``: for a
+    correction normal to a straight edge of the valid region, the new target lies on the
+    same edge. Where ``d`` is (nearly) parallel to the edge, the target is left as it is
+    (the plan will say that the task's null space cannot reach it).
+    """
+    delta = target - free
+    along = delta @ direction
+    size2 = np.einsum("ij,ij->i", delta, delta)
+    ok = np.abs(along) > 0.2 * np.sqrt(size2)
+    shift = np.where(ok, size2 / np.where(ok, along, 1.0), 0.0)
+    return np.where(ok[:, None], free + shift[:, None] * direction, target)
+
+
 def task_null_space(robot: RobotModel, task: EndpointTask | None) -> np.ndarray | None:
     """(n, n) array: the joint motions that leave the task alone at the initial posture,
     ``I − J_t⁺ J_t``; None without a task."""
@@ -286,12 +306,36 @@ def effective_heights(robot: RobotModel, zmp: np.ndarray | None = None,
     per_shift = _shift_map(robot, kin, null)  # (n, 2): δq per δc
     d = jac_p @ per_shift  # (B-1, 3, 2): δp_i per δc
     m = robot.masses[1:]
+    direction = reachable_direction(robot, null)
+    if direction is not None:  # one horizontal direction only: its height, for both axes
+        du = d @ direction  # (B-1, 3): δp_i per unit shift along it
+        h_u = m @ (p0[:, 2] * (du[:, :2] @ direction) - ((p0[:, :2] - r) @ direction) * du[:, 2])
+        if robot.has_inertia:
+            spin = robot.angular_momentum_matrix(kin)[0] @ per_shift @ direction  # (3,) [kg m]
+            h_u = h_u + (spin[1] * direction[0] - spin[0] * direction[1])
+        return np.full(2, max(h_u / robot.arm_mass, 0.1 * robot.arm_com(kin)[0, 2]))
     h = np.array([m @ (p0[:, 2] * d[:, k, k] - (p0[:, k] - r[k]) * d[:, 2, k])
                   for k in range(2)]) / robot.arm_mass
     if robot.has_inertia:  # a body that turns as the mass shifts: L̇ = K δc̈ adds to the lever
         spin = robot.angular_momentum_matrix(kin)[0] @ per_shift  # (3, 2) [kg m]
         h = h + np.array([spin[1, 0], -spin[0, 1]]) / robot.arm_mass
     return np.maximum(h, 0.1 * robot.arm_com(kin)[0, 2])
+
+
+_RANK_RATIO = 0.1  # a horizontal direction with less than this share of the reach is not one
+
+
+def reachable_direction(robot: RobotModel, null: np.ndarray | None) -> np.ndarray | None:
+    """(2,) unit vector when a task's null space can shift the moving mass along one
+    horizontal direction only (its second singular value below ``_RANK_RATIO`` of the
+    first); None when it reaches both (always without a task)."""
+    if null is None:
+        return None
+    jac = robot.arm_com_jacobian(robot.frozen())[0, :2] @ null
+    u, sv, _ = np.linalg.svd(jac)
+    if sv[0] <= 0.0 or sv[1] >= _RANK_RATIO * sv[0]:
+        return None
+    return u[:, 0] * np.sign(u[np.argmax(np.abs(u[:, 0])), 0])
 
 
 def _rise_per_shift(robot: RobotModel, null: np.ndarray | None = None
@@ -405,6 +449,8 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     beta, com0 = _rise_per_shift(robot, null)
     acc = vehicle_acceleration(motion)  # (N, 2) [m/s²]
     known = _known_terms(robot, motion, beta, com0, acc)
+    direction = reachable_direction(robot, null)
+    along = None if direction is None else np.outer(direction, direction)  # (2, 2) projector
     reference = np.array(target, dtype=float)
     # A smooth error δx of the moving mass moves the ZMP by (m_a / M) δx. (A rough one
     # would be amplified by z_a / (g dt²) through its acceleration; the Newton steps below
@@ -430,6 +476,8 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
             # terms the linear step leaves out, from the last linear solution (the frozen
             # arm at first): the braking force on the arm's rise, and the rotation of O'
             mass_target = linear_step(psi - known(mass_target), height, dt)
+            if along is not None:  # a task leaves one direction: ask only for what it reaches
+                mass_target = com0 + (mass_target - com0) @ along
         clock = _tick(stages, "linear_step", clock)
         ik = solve_arm_com(robot, mass_target, q, tol=ik_tolerance, task=task,
                            max_iterations=_IK_STEPS if task is None else _IK_STEPS_TASK,

@@ -11,11 +11,18 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
 
-from .compensation import Compensation, compensate
+from .compensation import (
+    Compensation,
+    compensate,
+    reachable_direction,
+    target_along,
+    task_null_space,
+)
 from .motion import (
     VehicleMotion,
     motion_along_path,
@@ -146,6 +153,11 @@ def plan(scenario: Scenario) -> Plan:
     tick("potential_correction")
     task = None if scenario.task is None else build_task(scenario.task, robot, motion.t,
                                                          motion.motion_start)
+    if task is not None:  # a null space that shifts the ZMP one way only: correct that way
+        direction = reachable_direction(robot, task_null_space(robot, task))
+        if direction is not None:
+            correction = replace(correction, target=target_along(direction, zmp_free,
+                                                                 correction.target))
     comp = compensate(robot, motion, correction.target, tolerance=scenario.solver.tolerance,
                       max_iterations=scenario.solver.max_iterations, active=correction.moved,
                       task=task)
