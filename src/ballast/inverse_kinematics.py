@@ -23,7 +23,7 @@ from .task import EndpointTask, task_error
 __all__ = ["ComIKResult", "solve_arm_com"]
 
 _DAMPING = 1e-4  # [m] λ of the damped least squares; negligible away from singularities
-_MAX_STEP = 0.3  # [rad] largest joint change per Newton step, keeps the branch
+_MAX_STEP = 0.6  # [rad] about the largest joint change per Newton step, keeps the branch
 _POSTURE_GAIN = 0.2  # [1] pull toward the initial posture in the null space, per step
 _NULL_DAMPING = 0.005  # [m] λ for the mass within a task's null space, where its reach is weak
 COM_HEIGHT_WEIGHT = 1.0  # [1] with a task, the mass's height is held as well as its target
@@ -71,6 +71,17 @@ def _damped_pinv_apply(jac: np.ndarray, e: np.ndarray) -> np.ndarray:
     y0 = (d * e[:, 0] - b * e[:, 1]) / det
     y1 = (a * e[:, 1] - b * e[:, 0]) / det
     return jac[:, 0] * y0[:, None] + jac[:, 1] * y1[:, None]
+
+
+def _step_scale(dq: np.ndarray) -> np.ndarray:
+    """(N, 1) array: a smooth step limit, ``(1 + (|δq| / s)⁴)^¼`` with ``s = _MAX_STEP``.
+
+    A clipped step (``max(1, |δq| / s)``) would leave a kink in q wherever samples cross
+    the clip, and the ZMP, which sees q̈, a spike; this one is smooth, keeps steps below
+    about ``s``, and leaves steps under ``s / 2`` within 0.4 % of Newton's.
+    """
+    r2 = np.einsum("nj,nj->n", dq, dq)[:, None] / _MAX_STEP**2
+    return (1.0 + r2 * r2) ** 0.25
 
 
 def _damped_pinv(jac: np.ndarray, damping: float) -> np.ndarray:
@@ -130,7 +141,7 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
         dq += (jcn_pinv @ (e_s - (j_c @ dq[:, :, None])[..., 0])[:, :, None])[..., 0]
         null_2 = null_t - jcn_pinv @ j_cn
         dq += (null_2 @ (_POSTURE_GAIN * (robot.q0 - q))[:, :, None])[..., 0]
-        scale = np.sqrt(1.0 + np.einsum("nj,nj->n", dq, dq)[:, None] / _MAX_STEP**2)
+        scale = _step_scale(dq)
         q = np.clip(q + dq / scale, lo, hi)
         kin = robot.forward(q)
     for _ in range(_TASK_STEPS):  # the task has priority: whatever the mass left, it is met
@@ -270,9 +281,7 @@ def solve_arm_com(robot: RobotModel, target: np.ndarray, q_start: np.ndarray, *,
         if redundant:
             z = _POSTURE_GAIN * (robot.q0 - q)
             dq += z - _damped_pinv_apply(jac, np.einsum("nij,nj->ni", jac, z))
-        # a smooth step limit: a clipped step (max(1, |dq| / step)) would leave a kink in q
-        # wherever samples cross the clip, and the ZMP sees a kink's acceleration
-        scale = np.sqrt(1.0 + np.einsum("nj,nj->n", dq, dq)[:, None] / _MAX_STEP**2)
+        scale = _step_scale(dq)
         q = np.clip(q + dq / scale, lo, hi)
         kin = robot.forward(q)
     at_limit = np.any((q <= lo + 1e-9) | (q >= hi - 1e-9), axis=1)

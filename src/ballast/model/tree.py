@@ -387,6 +387,11 @@ class RobotModel:
         if not self.has_inertia:
             return None
         n_samples = kin.q.shape[0]
+        if kin.q.strides[0] == 0:  # a held posture (``frozen``): only the yaw rate turns it
+            one = Kinematics(*(np.array(a[:1]) for a in (kin.q, kin.particles, kin.endpoint,
+                                                kin.joint_origins, kin.joint_axes, kin.rotations)))
+            unit = self.angular_momentum(one, dt, np.ones(1))[0]  # per rad/s of yaw
+            return np.asarray(yaw_rate, dtype=float)[:, None] * unit
         qd = np.gradient(kin.q, dt, axis=0) if n_samples > 2 else np.zeros_like(kin.q)
         # ω_j relative to O': Σ over the revolute joints above j (and j) of a_k q̇_k
         rates = kin.joint_axes * (qd * ~self.prismatic)[:, :, None]  # (N, n, 3)
