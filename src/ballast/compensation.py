@@ -47,7 +47,7 @@ import scipy.fft
 
 from .constants import G
 from .exceptions import NumericalError
-from .inverse_kinematics import COM_HEIGHT_WEIGHT, ComIKResult, solve_arm_com
+from .inverse_kinematics import ComIKResult, solve_arm_com
 from .task import EndpointTask
 from .motion import VehicleMotion
 from .model import RobotModel
@@ -322,6 +322,14 @@ def effective_heights(robot: RobotModel, zmp: np.ndarray | None = None,
     return np.maximum(h, 0.1 * robot.arm_com(kin)[0, 2])
 
 
+def _pinv(a: np.ndarray) -> np.ndarray:
+    """Pseudo-inverse with relative cut-off 1e-6; zero for a (numerically) zero matrix, whose
+    singular values would overflow the inversion."""
+    if not np.abs(a).max() > 1e-12:
+        return np.zeros(a.T.shape)
+    return np.linalg.pinv(a, rcond=1e-6)
+
+
 _RANK_RATIO = 0.1  # a horizontal direction with less than this share of the reach is not one
 
 
@@ -353,9 +361,12 @@ def _shift_map(robot: RobotModel, kin, null: np.ndarray | None) -> np.ndarray:
     (:func:`ballast.inverse_kinematics._solve_with_task`)."""
     jac = robot.arm_com_jacobian(kin)[0]  # (3, n)
     if null is None:
-        return np.linalg.pinv(jac[:2], rcond=1e-6)
-    weighted = (jac * np.array([1.0, 1.0, COM_HEIGHT_WEIGHT])[:, None]) @ null
-    return null @ np.linalg.pinv(weighted, rcond=1e-6)[:, :2]
+        return _pinv(jac[:2])
+    shift = _pinv(jac[:2] @ null)  # (n, 2), within the task's null space
+    rest = null - shift @ jac[:2] @ null  # what the shift leaves free
+    j_z = jac[2:3] @ rest
+    lift = j_z.T / (j_z @ j_z.T + 0.05**2)  # (n, 1): undo the rise there, damped as the IK
+    return shift - lift @ (jac[2:3] @ shift)
 
 
 _EXTRA_PASSES = 1  # linear solves per iteration after the first (each is one FFT)

@@ -26,7 +26,8 @@ _DAMPING = 1e-4  # [m] λ of the damped least squares; negligible away from sing
 _MAX_STEP = 0.6  # [rad] about the largest joint change per Newton step, keeps the branch
 _POSTURE_GAIN = 0.2  # [1] pull toward the initial posture in the null space, per step
 _NULL_DAMPING = 0.005  # [m] λ for the mass within a task's null space, where its reach is weak
-COM_HEIGHT_WEIGHT = 1.0  # [1] with a task, the mass's height is held as well as its target
+_HEIGHT_DAMPING = 0.05  # [m] λ for holding the mass's height: only where the null space is
+# strong for it, so that it cannot undo through round-off what the levels above did
 _TASK_STEPS = 4  # task-only Newton steps at the end, to give back what the last step drifted
 _RADIUS_TOL2 = 1e-14  # [m²] on |h|² − ρ²: a radius error of ~1e-14 m on a 0.2 m arm
 
@@ -101,13 +102,13 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
 
     .. math::
 
-        δq = J_t^+ e_t + (J_c N_t)^+ (e_c − J_c J_t^+ e_t) + N_2 \\, k (q_0 − q),
+        δq = J_t^+ e_t + (J_c N_t)^+ (e_c − J_c J_t^+ e_t) + \\ldots + N \\, k (q_0 − q),
         \\qquad N_t = I − J_t^+ J_t
 
-    so the centre of mass moves only in the task's null space, and the posture only in
-    what both leave free (``N_2``). Here ``J_c`` and ``e_c`` are the moving mass's in 3D,
-    its height held at the initial one (weight ``COM_HEIGHT_WEIGHT``). The task is met to a
-    tenth of its tolerance first.
+    so the centre of mass moves only in the task's null space, and each level below only
+    in what those above leave free: the task, the mass's horizontal target, its height
+    (held at the initial one: a null space's motion is often mostly vertical), the
+    posture. The task is met to a tenth of its tolerance first.
     """
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     n = robot.n_joints
@@ -116,13 +117,11 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
     steps = 0
     task_tol = 0.1 * task.tolerance
     height = robot.arm_com(robot.frozen())[0, 2]  # [m] held: the null space's motion is
-    # often mostly vertical (a torso lift), which shifts the mass upward, not backward
-    weights = np.array([1.0, 1.0, COM_HEIGHT_WEIGHT])
+    # often mostly vertical (a torso lift), which moves the mass up, not back
     while True:
         com = robot.arm_com(kin)
         e_c = target - com[:, :2]
         err = np.sqrt(e_c[:, 0] ** 2 + e_c[:, 1] ** 2)
-        e_s = np.column_stack([e_c, height - com[:, 2]]) * weights
         orient = robot.endpoint_orientation(kin) if m == 6 else None
         e_t = task_error(task, kin.endpoint, orient)
         t_err = np.linalg.norm(e_t[:, :3], axis=1)
@@ -132,15 +131,19 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
             break
         steps += 1
         j_t = robot.endpoint_jacobian(kin)[:, :m]  # (N, m, n)
-        j_c = robot.arm_com_jacobian(kin) * weights[None, :, None]  # (N, 3, n)
+        j_c = robot.arm_com_jacobian(kin)  # (N, 3, n)
         jt_pinv = _damped_pinv(j_t, 1e-6)
         dq = (jt_pinv @ e_t[:, :, None])[..., 0]
-        null_t = eye - jt_pinv @ j_t  # (N, n, n)
-        j_cn = j_c @ null_t
-        jcn_pinv = _damped_pinv(j_cn, _NULL_DAMPING)
-        dq += (jcn_pinv @ (e_s - (j_c @ dq[:, :, None])[..., 0])[:, :, None])[..., 0]
-        null_2 = null_t - jcn_pinv @ j_cn
-        dq += (null_2 @ (_POSTURE_GAIN * (robot.q0 - q))[:, :, None])[..., 0]
+        null = eye - jt_pinv @ j_t  # (N, n, n)
+        # then the mass over its target, then its height, each in what the levels above leave
+        for rows, error, damping in ((slice(0, 2), e_c, _NULL_DAMPING),
+                                     (slice(2, 3), height - com[:, 2:3], _HEIGHT_DAMPING)):
+            j_level = j_c[:, rows] @ null
+            pinv = _damped_pinv(j_level, damping)
+            dq += (pinv @ (error - (j_c[:, rows] @ dq[:, :, None])[..., 0])[:, :, None])[..., 0]
+            null = null - pinv @ j_level
+        if n > m + 3:  # joints beyond the task, the mass and its height: keep the posture
+            dq += (null @ (_POSTURE_GAIN * (robot.q0 - q))[:, :, None])[..., 0]
         scale = _step_scale(dq)
         q = np.clip(q + dq / scale, lo, hi)
         kin = robot.forward(q)

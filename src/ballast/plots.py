@@ -146,6 +146,34 @@ def endpoint(plan: Plan) -> Figure:
     return fig
 
 
+def task(plan: Plan) -> Figure:
+    """Level 2: the endpoint against its task over time, in O', and the error between them."""
+    fig = Figure(figsize=(7.0, 5.5), layout="constrained")
+    axs = fig.subplots(2, 1, sharex=True, height_ratios=[2, 1])
+    for k, (name, colour) in enumerate(zip("xyz", ("#1f77b4", "#ff7f0e", "#2ca02c"),
+                                           strict=True)):
+        axs[0].plot(plan.t, plan.task[:, k], color=colour, lw=3.0, alpha=0.35,
+                    label=f"task {name}̄")
+        axs[0].plot(plan.t, plan.endpoint[:, k], color=colour, lw=1.2, label=f"endpoint {name}̄")
+    axs[0].set_ylabel("position in O' [m]")
+    axs[0].grid(alpha=0.3)
+    axs[0].legend(fontsize=8, ncols=3)
+    error = np.linalg.norm(plan.endpoint - plan.task, axis=1)
+    axs[1].semilogy(plan.t, np.maximum(error, 1e-12), color="k", lw=1.2,
+                    label="|endpoint − task|")
+    axs[1].axhline(plan.scenario.task.tolerance, color="#d62728", ls="--", lw=1.0,
+                   label=f"tolerance {plan.scenario.task.tolerance:g} m")
+    if plan.task_orientation_error is not None:
+        axs[1].semilogy(plan.t, np.maximum(plan.task_orientation_error, 1e-12), color="#9467bd",
+                        lw=1.0, label="orientation error [rad]")
+    axs[1].set_ylabel("error [m]")
+    axs[1].set_xlabel("time [s]")
+    axs[1].grid(alpha=0.3, which="both")
+    axs[1].legend(fontsize=8)
+    fig.suptitle(f"Endpoint task ({plan.scenario_name}): max error {error.max():.2e} m")
+    return fig
+
+
 def world_path(plan: Plan, footprints: int = 12) -> Figure:
     """The path in the world plane, the vehicle's footprint at intervals and the ZMP in the world."""
     fig = Figure(figsize=(7.5, 6.0), layout="constrained")
@@ -188,7 +216,10 @@ def save_figures(plan: Plan, directory: str | Path, dpi: int = 120) -> list[Path
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     out = []
-    for name, make in FIGURES.items():
+    figures = dict(FIGURES)
+    if plan.task is not None:
+        figures["task.png"] = task
+    for name, make in figures.items():
         path = directory / name
         make(plan).savefig(path, dpi=dpi)
         out.append(path)
