@@ -21,6 +21,8 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast plan bend --out runs/bend
 	$(BIN)/ballast plan paper-urdf --out runs/paper-urdf
 	$(BIN)/ballast verify tiago-estop --out runs/tiago-estop
+	$(BIN)/ballast verify tray --out runs/tray
+	$(BIN)/ballast plan tiago-tray --out runs/tiago-tray
 
 test: $(VENV)/.installed
 	$(BIN)/python -m pytest
@@ -46,6 +48,9 @@ figures: demo
 	cp runs/tiago-estop/figures/zmp_path.png docs/figures/tiago_estop_zmp_path.png
 	cp runs/tiago-estop/figures/zmp_time.png docs/figures/tiago_estop_zmp_time.png
 	cp runs/tiago-estop/figures/verify.png docs/figures/tiago_estop_verify.png
+	cp runs/tray/figures/zmp_time.png docs/figures/tray_zmp_time.png
+	cp runs/tray/figures/task.png docs/figures/tray_task.png
+	cp runs/tray/figures/endpoint.png docs/figures/tray_endpoint.png
 
 clean:
 	rm -rf $(VENV) runs

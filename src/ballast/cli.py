@@ -174,6 +174,10 @@ def _verify_table(summary: dict, out: Path) -> Table:
     row("lift-off time", "lift_off_time", lambda v: "—" if v is None else f"{v:.3f} s")
     row("tipped", "tipped", lambda v: "[red]yes[/]" if v else "[green]no[/]")
     row("max pitch/roll", "max_tilt", lambda v: f"{v * 180 / 3.141592653589793:.3f}°")
+    if "task_tracking" in summary:
+        tr = summary["task_tracking"]
+        table.add_row("endpoint − task, max (rms)", "—", f"{tr['max'] * 1e3:.3f} mm "
+                                                        f"({tr['rms'] * 1e3:.3f} mm)")
     if summary["push"] is not None:
         p = summary["push"]
         table.caption = (f"push: {p['accel']:.2f} m/s² peak, {p['t_start']:.3f} s + "

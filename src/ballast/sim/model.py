@@ -68,6 +68,8 @@ def _joint_body(robot: RobotModel, j: int, indent: str) -> str:
            f'{indent}  <joint name="q_{name}" type="{kind}" axis="{_v(robot.axis[j])}" '
            f'limited="false"/>\n'
            f'{indent}  {_inertial(_POINT_MASS, np.zeros(3), np.zeros((3, 3)))}\n')
+    if robot.endpoint_joint == j:
+        out += f'{indent}  <site name="endpoint" pos="{_v(robot.endpoint_offset)}" size="0.01"/>\n'
     for b in np.flatnonzero(robot.body_joint == j):
         out += (f'{indent}  <body name="body{b}_{robot.body_names[b]}">\n'
                 f'{indent}    {_inertial(robot.body_mass[b], robot.body_com[b], robot.body_inertia[b])}\n'
@@ -102,6 +104,8 @@ def mjcf(robot: RobotModel, support: np.ndarray, timestep: float, name: str = "r
         for i, (x, y) in enumerate(support))
     arm = "".join(_joint_body(robot, int(j), "      ") for j in np.flatnonzero(robot.parent < 0))
     vehicle = _inertial(robot.vehicle_mass, robot.vehicle_com, inertia)
+    if robot.endpoint_joint < 0:
+        vehicle += f'\n      <site name="endpoint" pos="{_v(robot.endpoint_offset)}" size="0.01"/>'
 
     return f"""<mujoco model="ballast-{name}">
   <compiler angle="radian" autolimits="true"/>

@@ -85,6 +85,8 @@ class Replay:
         part in O', height above the ground [m].
     q_error : (N, n) array
         Arm joint tracking error [rad].
+    endpoint : (N, 3) array
+        The endpoint as simulated, horizontal part in O', height above the ground [m].
     pose_error : (N, 3) array
         Vehicle x, y [m] and yaw [rad] tracking error.
     lift_off : bool
@@ -99,6 +101,7 @@ class Replay:
     tilt: np.ndarray
     com: np.ndarray
     q_error: np.ndarray
+    endpoint: np.ndarray
     pose_error: np.ndarray
     lift_off: bool
     lift_off_time: float | None
@@ -194,6 +197,8 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
     loads = np.zeros((n, len(support)))
     tilt = np.zeros((n, 2))
     com = np.zeros((n, 3))
+    endpoint = np.zeros((n, 3))
+    endpoint_site = model.site("endpoint").id
     vehicle_body = model.body("vehicle").id
     err = np.zeros((n, len(names)))
 
@@ -272,6 +277,10 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
                 com[k, :2] = world_to_vehicle(com_world[None, :2], state[qadr[:2]][None],
                                               state[qadr[2:3]])[0]
                 com[k, 2] = com_world[2]
+                site = data.site_xpos[endpoint_site]
+                endpoint[k, :2] = world_to_vehicle(site[None, :2], state[qadr[:2]][None],
+                                                   state[qadr[2:3]])[0]
+                endpoint[k, 2] = site[2]
                 err[k] = state[qadr] - r_all[i]
                 if np.abs(tilt[k]).max() > FALLEN_ANGLE:
                     fallen_at = k  # it is falling over: what follows is not a replay of the plan
@@ -279,7 +288,7 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
     if fallen_at is not None:
         rest = slice(fallen_at + 1, None)
         cop[rest], loads[rest], err[rest] = np.nan, 0.0, np.nan
-        tilt[rest], com[rest] = tilt[fallen_at], com[fallen_at]
+        tilt[rest], com[rest], endpoint[rest] = tilt[fallen_at], com[fallen_at], np.nan
 
     unloaded = loads < LIFT_OFF_LOAD
     lift_idx = _runs(unloaded.any(axis=1), max(1, int(round(LIFT_OFF_DURATION / dt))))
@@ -290,7 +299,7 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
     tipped = bool(np.nanmax(np.abs(tilt)) > TIP_ANGLE) or \
         _runs(pinned, max(1, int(round(PINNED_DURATION / dt)))).size > 0
     return Replay(t=np.asarray(t), cop=cop, wheel_load=loads, tilt=tilt, com=com,
-                  q_error=err[:, 3:], pose_error=err[:, :3], lift_off=lift_off,
+                  q_error=err[:, 3:], endpoint=endpoint, pose_error=err[:, :3], lift_off=lift_off,
                   lift_off_time=lift_time, tipped=tipped)
 
 

@@ -45,6 +45,8 @@ class MotionRecord:
         Compensated joint angles [rad].
     zmp_free, zmp : (N, 2) arrays
         Predicted ZMP of the frozen and of the compensated motion, in O' [m].
+    task : (N, 3) array or None
+        Level 2: the endpoint's task in O' [m].
     """
 
     scenario: Scenario
@@ -53,11 +55,12 @@ class MotionRecord:
     q: np.ndarray
     zmp_free: np.ndarray
     zmp: np.ndarray
+    task: np.ndarray | None = None
 
     @classmethod
     def from_plan(cls, plan: Plan) -> MotionRecord:
         return cls(plan.scenario, plan.t, np.column_stack([plan.position, plan.yaw]), plan.q,
-                   plan.zmp_free, plan.zmp)
+                   plan.zmp_free, plan.zmp, plan.task)
 
     @classmethod
     def from_directory(cls, directory: str | Path) -> MotionRecord:
@@ -72,9 +75,11 @@ class MotionRecord:
             raise ScenarioError(f"{directory}/summary.json: scenario_spec is missing")
         sc = scenario_from_dict(summary["scenario_spec"], f"{directory}/summary.json")
         q = np.column_stack([cols[f"q_{name}"] for name in build_model(sc).joint_names])
+        task = np.column_stack([cols["task_x"], cols["task_y"], cols["task_z"]]) \
+            if "task_x" in cols else None
         return cls(sc, cols["t"], np.column_stack([cols["x"], cols["y"], cols["yaw"]]), q,
                    np.column_stack([cols["zmp_free_x"], cols["zmp_free_y"]]),
-                   np.column_stack([cols["zmp_x"], cols["zmp_y"]]))
+                   np.column_stack([cols["zmp_x"], cols["zmp_y"]]), task)
 
 
 @dataclass(frozen=True)
@@ -92,6 +97,8 @@ class Verification:
     push : Push or None
     support : (K, 2) array
         Wheel contacts in O' [m], in the order of the replays' wheel loads.
+    task : (N, 3) array or None
+        Level 2: the endpoint's task in O' [m].
     """
 
     scenario_name: str
@@ -103,6 +110,7 @@ class Verification:
     regions: StabilityRegions
     push: Push | None
     support: np.ndarray
+    task: np.ndarray | None = None
 
     @staticmethod
     def _metrics(rep: Replay, predicted: np.ndarray) -> dict[str, Any]:
@@ -131,7 +139,14 @@ class Verification:
             "push": push,
             "frozen": self._metrics(self.frozen, self.zmp_free),
             "compensated": self._metrics(self.compensated, self.zmp),
+            **({} if self.task is None else {"task_tracking": self._tracking()}),
         }
+
+    def _tracking(self) -> dict[str, Any]:
+        """Level 2: how far the simulated endpoint of the compensated motion is from its task."""
+        e = np.linalg.norm(self.compensated.endpoint - self.task, axis=1)
+        ok = np.isfinite(e)
+        return {"max": float(e[ok].max()), "rms": float(np.sqrt(np.mean(e[ok] ** 2)))}
 
     @property
     def proven(self) -> bool:
@@ -210,4 +225,4 @@ def verify(plan: Plan | MotionRecord | str | Path, *, push: bool | Push = False)
     compensated = replay(robot, support, record.t, record.pose, record.q, push=the_push)
     return Verification(scenario_name=sc.name, t=record.t, zmp_free=record.zmp_free,
                         zmp=record.zmp, frozen=frozen, compensated=compensated,
-                        regions=regions, push=the_push, support=support)
+                        regions=regions, push=the_push, support=support, task=record.task)

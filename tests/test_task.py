@@ -1,0 +1,196 @@
+"""Level 2 (SPEC §9): the endpoint keeps to its task while the null space balances."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+from reference import particles_vehicle, zmp_from_columns
+
+import ballast
+from ballast.cli import main
+from ballast.io import read_plan_csv, write_plan
+
+
+def _builtin(name: str) -> str:
+    return resources.files("ballast.scenario").joinpath("builtin", f"{name}.toml").read_text()
+
+
+def _toml(data: dict) -> str:
+    """Enough of a TOML writer for particle scenarios with a task."""
+    def value(v):
+        if isinstance(v, str):
+            return f'"{v}"'
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, list | tuple):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return repr(v)
+
+    lines = [f"name = {value(data['name'])}"]
+    for section, body in data.items():
+        if not isinstance(body, dict):
+            continue
+        lines.append(f"\n[{section}]")
+        lines += [f"{k} = {value(v)}" for k, v in body.items() if k != "joints"]
+        for joint in body.get("joints", []):
+            lines.append("\n[[arm.joints]]")
+            lines += [f"{k} = {value(v)}" for k, v in joint.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _plan_files(tmp_path: Path, text: str, name: str = "s.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    plan = ballast.plan(ballast.load_scenario(path))
+    out = write_plan(plan, tmp_path / "out", figures=False)
+    return plan, read_plan_csv(out / "plan.csv"), json.loads((out / "summary.json").read_text())
+
+
+def _valid_rectangle_outside(zmp: np.ndarray, room: float, tol: float) -> np.ndarray:
+    """The paper's support |x̄| ≤ 0.3, |ȳ| ≤ 0.2 shrunk by ``room``, written out again."""
+    return (np.abs(zmp[:, 0]) > 0.3 - room + tol) | (np.abs(zmp[:, 1]) > 0.2 - room + tol)
+
+
+def test_tray_holds_its_endpoint_and_balances(tmp_path):
+    """From plan.csv, an independent forward kinematics puts the endpoint within the task's
+    tolerance of task_x, task_y, task_z at every sample; the ZMP recomputed by finite
+    differences stays in the valid region; the frozen arm would have left it."""
+    text = _builtin("tray")
+    sc = tomllib.loads(text)
+    plan, cols, summary = _plan_files(tmp_path, text)
+    assert plan.feasible, plan.spans
+    names = [j["name"] for j in sc["arm"]["joints"]]
+    q = np.column_stack([cols[f"q_{n}"] for n in names])
+    _, p = particles_vehicle(sc, q)
+    task = np.column_stack([cols["task_x"], cols["task_y"], cols["task_z"]])
+    tol = sc["task"]["tolerance"]
+    assert np.linalg.norm(p[:, -1] - task, axis=1).max() <= tol
+    np.testing.assert_allclose(task, np.broadcast_to(task[0], task.shape))  # held in O'
+    assert summary["task_error"] <= tol
+    _, zmp = zmp_from_columns(text, cols)
+    room = sc["stability"]["safety_room"]
+    assert not _valid_rectangle_outside(zmp[2:-2], room, 1e-3).any()
+    free = np.column_stack([cols["zmp_free_x"], cols["zmp_free_y"]])
+    assert _valid_rectangle_outside(free, room, 0.0).any()
+    header = (tmp_path / "out" / "plan.csv").read_text().splitlines()[0].split(",")
+    assert header[header.index("ee_z") + 1:header.index("ee_z") + 4] == ["task_x", "task_y",
+                                                                        "task_z"]
+
+
+def test_a_circle_task_is_followed_while_the_vehicle_brakes(tmp_path):
+    """The endpoint follows a 3 cm circle in the X'–Z' plane, traced once during the drive,
+    within its tolerance (independent forward kinematics from plan.csv)."""
+    sc = tomllib.loads(_builtin("tray"))
+    model = ballast.build_model(ballast.load_scenario("tray"))
+    centre = model.frozen().endpoint[0] - np.array([0.03, 0.0, 0.0])
+    t = np.linspace(0.0, 4.0, 401)
+    phase = 2 * np.pi * (t / 4.0 - np.sin(2 * np.pi * t / 4.0) / (2 * np.pi))  # from and to rest
+    xyz = centre + 0.03 * np.column_stack([np.cos(phase), np.zeros_like(t), np.sin(phase)])
+    np.savetxt(tmp_path / "circle.csv", np.column_stack([t, xyz]), delimiter=",",
+               header="t,x,y,z", comments="")
+    sc["task"] = {"kind": "trajectory", "file": "circle.csv", "tolerance": 0.001}
+    plan, cols, summary = _plan_files(tmp_path, _toml(sc))
+    assert plan.feasible, plan.spans
+    q = np.column_stack([cols[f"q_{j['name']}"] for j in sc["arm"]["joints"]])
+    _, p = particles_vehicle(sc, q)
+    task = np.column_stack([cols["task_x"], cols["task_y"], cols["task_z"]])
+    assert np.ptp(task[:, 0]) == pytest.approx(0.06, abs=1e-3)  # the whole circle is there
+    assert np.linalg.norm(p[:, -1] - task, axis=1).max() <= 0.001
+
+
+def test_the_paper_arm_cannot_hold_its_endpoint_and_balance(tmp_path, capsys):
+    data = tomllib.loads(_builtin("paper"))
+    data["task"] = {"kind": "hold"}
+    path = tmp_path / "paper-hold.toml"
+    path.write_text(_toml(data))
+    assert main(["plan", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "task" in err and "takes 3 joints" in err and "has 2 ballast joints" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_task_the_null_space_cannot_balance_exits_3_with_task_spans(tmp_path, capsys):
+    """A wrist too short to swing the arm while the tray is held, braking hard: the task is
+    held, the ZMP is not, and the `task` spans cover exactly the samples whose achieved ZMP
+    is outside the valid region (recomputed here from plan.csv's columns and the rectangle
+    written out)."""
+    data = tomllib.loads(_builtin("tray"))
+    wrist = data["arm"]["joints"][3]
+    wrist["link"], wrist["com"] = [0.0, 0.0, 0.05], [0.0, 0.0, 0.025]
+    data["motion"]["max_decel"] = 4.0
+    data["motion"]["max_jerk"] = 30.0
+    path = tmp_path / "small-arm.toml"
+    path.write_text(_toml(data))
+    assert main(["plan", str(path), "--out", str(tmp_path / "out"), "--no-figures"]) == 3
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    cols = read_plan_csv(tmp_path / "out" / "plan.csv")
+    zmp = np.column_stack([cols["zmp_x"], cols["zmp_y"]])
+    outside = _valid_rectangle_outside(zmp, data["stability"]["safety_room"],
+                                       data.get("solver", {}).get("tolerance", 1e-4))
+    assert outside.any()
+    covered = np.zeros_like(outside)
+    for s in summary["spans"]:
+        if s["reason"] == "task":
+            covered |= (cols["t"] >= s["t_start"] - 1e-9) & (cols["t"] <= s["t_end"] + 1e-9)
+    np.testing.assert_array_equal(covered, outside)
+    assert summary["task_error"] <= data["task"]["tolerance"]  # the task was not given up
+    assert "mm outside" in next(s["detail"] for s in summary["spans"] if s["reason"] == "task")
+
+
+def test_a_task_file_that_is_not_there_is_named(tmp_path, capsys):
+    data = tomllib.loads(_builtin("tray"))
+    data["task"] = {"kind": "trajectory", "file": "nope.csv"}
+    path = tmp_path / "bad.toml"
+    path.write_text(_toml(data))
+    assert main(["plan", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "task.file" in err and "nope.csv" in err
+
+
+@pytest.mark.urdf
+def test_tiago_tray_holds_the_tool_position_and_orientation(tmp_path):
+    """pinocchio's forward kinematics of plan.csv's joints: the tool link stays within the
+    tolerance of its initial position and within 1 mrad of its initial orientation."""
+    pin = pytest.importorskip("pinocchio")
+    from rigid_reference import configuration
+
+    from ballast.packages import resolve_uri
+
+    text = _builtin("tiago-tray")
+    sc = tomllib.loads(text)
+    plan = ballast.plan(ballast.load_scenario("tiago-tray"))
+    assert plan.feasible, plan.spans
+    assert not plan.regions.valid.contains(plan.zmp_free).all()
+    out = write_plan(plan, tmp_path / "out", figures=False)
+    cols = read_plan_csv(out / "plan.csv")
+    model = pin.buildModelFromUrdf(str(resolve_uri(sc["robot"]["urdf"])))
+    data = model.createData()
+    frame = model.getFrameId("arm_tool_link")
+    names = sc["robot"]["ballast_joints"]
+    poses = []
+    for k in range(0, len(cols["t"]), 10):
+        q = configuration(model, sc["robot"], {n: cols[f"q_{n}"][k] for n in names})
+        pin.framesForwardKinematics(model, data, q)
+        poses.append(data.oMf[frame].copy())
+    r0, p0 = poses[0].rotation, poses[0].translation
+    angle = max(np.linalg.norm(pin.log3(r0.T @ m.rotation)) for m in poses)
+    shift = max(np.linalg.norm(m.translation - p0) for m in poses)
+    assert angle < 1e-3
+    assert shift <= sc["task"]["tolerance"]
+
+
+@pytest.mark.sim
+def test_verify_reports_the_endpoint_tracking_in_mujoco():
+    pytest.importorskip("mujoco")
+    from ballast.sim import verify
+
+    plan = ballast.plan(ballast.load_scenario("tray"))
+    summary = verify(plan).summary()
+    assert summary["task_tracking"]["max"] < 1e-3
+    assert not summary["compensated"]["lift_off"]
