@@ -10,7 +10,7 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(PIP) -e '.[sim,test,urdf]'
+	$(PIP) -e '.[sim,test,urdf,fastest]'
 	touch $@
 
 demo: $(VENV)/.installed
@@ -23,6 +23,7 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast verify tiago-estop --out runs/tiago-estop
 	$(BIN)/ballast verify tray --out runs/tray
 	$(BIN)/ballast plan tiago-tray --out runs/tiago-tray
+	$(BIN)/ballast verify paper-fast --out runs/paper-fast
 
 test: $(VENV)/.installed
 	$(BIN)/python -m pytest
@@ -33,7 +34,7 @@ lint: $(VENV)/.installed
 
 # Benchmarks (not part of make test): writes benchmarks/results.{json,md} and time_vs_n.png.
 bench: $(VENV)/.installed
-	$(PIP) -e '.[sim,test,urdf,bench]'
+	$(PIP) -e '.[sim,test,urdf,fastest,bench]'
 	$(BIN)/python benchmarks/run.py
 
 # Regenerate the figures embedded in the README (committed under docs/).
@@ -51,6 +52,7 @@ figures: demo
 	cp runs/tray/figures/zmp_time.png docs/figures/tray_zmp_time.png
 	cp runs/tray/figures/task.png docs/figures/tray_task.png
 	cp runs/tray/figures/endpoint.png docs/figures/tray_endpoint.png
+	cp runs/paper-fast/figures/speed.png docs/figures/paper_fast_speed.png
 
 clean:
 	rm -rf $(VENV) runs

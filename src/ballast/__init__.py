@@ -9,7 +9,7 @@ not imported here.
 from .batch import plan_many
 from .constants import G
 from .exceptions import BallastError, MissingExtraError, NumericalError, OutputError, ScenarioError
-from .planner import plan
+from .levels import plan
 from .model import RobotModel, build_model
 from .result import Plan, Span
 from .scenario import Scenario, builtin_scenarios

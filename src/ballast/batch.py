@@ -6,7 +6,7 @@ import os
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 
-from .planner import plan
+from .levels import plan
 from .result import Plan
 from .scenario import Scenario
 

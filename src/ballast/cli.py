@@ -69,6 +69,23 @@ def _summary_table(summary: dict, out: Path) -> Table:
     return table
 
 
+def _drive_table(summary: dict) -> Table:
+    table = Table(title="level 3: the fastest drive (motion time, rest excluded)")
+    for col in ("drive", "duration [s]", "÷ frozen-arm optimum"):
+        table.add_column(col)
+    best = summary["duration_frozen_toppra"]
+    for label, key in (("the limits' own profile", "duration_limits"),
+                       ("fastest, ballast arm", "duration"),
+                       ("fastest, arm frozen", "duration_frozen"),
+                       ("time-optimal, arm frozen (toppra, jerk unlimited)",
+                        "duration_frozen_toppra")):
+        table.add_row(label, f"{summary[key]:.3f}", f"{summary[key] / best:.3f}")
+    f = summary["fastest"]
+    table.caption = (f"{f['plans']} plans in {f['outer_iterations']} rounds; limits "
+                     + ", ".join(f"{k} {v:.3g} m/s²" for k, v in f["limits"].items()))
+    return table
+
+
 def _spans_table(spans: list[dict]) -> Table:
     table = Table(title="where the plan falls short")
     for col in ("reason", "from [s]", "to [s]", "detail"):
@@ -103,6 +120,8 @@ def plan_command(scenario: ScenarioArg = "paper", out: OutOpt = None,
         _fail(exc, debug)
     summary = result.summary()
     console.print(_summary_table(summary, out_dir))
+    if result.drive is not None:
+        console.print(_drive_table(summary))
     if not result.feasible:
         console.print(_spans_table(summary["spans"]))
         raise typer.Exit(EXIT_INFEASIBLE)

@@ -207,4 +207,5 @@ def plan(scenario: Scenario) -> Plan:
         spans=spans,
         seconds=time.perf_counter() - started,
         stage_seconds=stages,
+        motion_time=float(motion.motion_end - motion.motion_start),
     )

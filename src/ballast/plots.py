@@ -174,6 +174,31 @@ def task(plan: Plan) -> Figure:
     return fig
 
 
+def speed(plan: Plan) -> Figure:
+    """Level 3: the speed profiles against arc length, the stretches where stability binds
+    shaded."""
+    drive = plan.drive
+    fig = Figure(figsize=_FIGSIZE, layout="constrained")
+    ax = fig.subplots()
+    styles = {"limits": ("0.5", "--"), "fastest (ballast arm)": (_C_ZMP, "-"),
+              "frozen arm": (_C_FREE, "-"), "frozen arm, toppra (jerk unlimited)": (_C_FREE, ":")}
+    durations = {"limits": drive.duration_limits, "fastest (ballast arm)": drive.duration,
+                 "frozen arm": drive.duration_frozen,
+                 "frozen arm, toppra (jerk unlimited)": drive.duration_frozen_toppra}
+    for name, (s_arc, v) in drive.profiles.items():
+        colour, ls = styles.get(name, ("k", "-"))
+        ax.plot(s_arc, v, color=colour, ls=ls, lw=1.8, label=f"{name}: {durations[name]:.3f} s")
+    for k, (a, b) in enumerate(drive.binding):
+        ax.axvspan(a, b, color="#ffbb78", alpha=0.35, label="stability binds" if k == 0 else None)
+    ax.set_xlabel("arc length [m]")
+    ax.set_ylabel("speed [m/s]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower center")
+    fig.suptitle(f"Fastest drive ({plan.scenario_name}): {drive.duration:.3f} s, "
+                 f"{drive.duration / drive.duration_frozen_toppra:.2f} × the frozen arm's optimum")
+    return fig
+
+
 def world_path(plan: Plan, footprints: int = 12) -> Figure:
     """The path in the world plane, the vehicle's footprint at intervals and the ZMP in the world."""
     fig = Figure(figsize=(7.5, 6.0), layout="constrained")
@@ -219,6 +244,8 @@ def save_figures(plan: Plan, directory: str | Path, dpi: int = 120) -> list[Path
     figures = dict(FIGURES)
     if plan.task is not None:
         figures["task.png"] = task
+    if plan.drive is not None:
+        figures["speed.png"] = speed
     for name, make in figures.items():
         path = directory / name
         make(plan).savefig(path, dpi=dpi)

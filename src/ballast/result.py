@@ -100,6 +100,10 @@ class Plan:
         Planning wall time [s].
     stage_seconds : dict
         Wall time [s] of each stage of the planner.
+    motion_time : float
+        The vehicle's motion time, rest excluded [s].
+    drive : ballast.fastest.Drive or None
+        Level 3: how the fastest drive was found, and its baselines.
     """
 
     scenario: Scenario
@@ -131,6 +135,8 @@ class Plan:
     spans: tuple[Span, ...] = field(default_factory=tuple)
     seconds: float = 0.0
     stage_seconds: dict = field(default_factory=dict)
+    motion_time: float = float("nan")
+    drive: Any = None
 
     # -- derived -------------------------------------------------------------------------
     @property
@@ -196,7 +202,8 @@ class Plan:
             "zmp_max_abs_y": float(np.abs(self.zmp[:, 1]).max()),
             "safety_room": self.regions.safety_room,
             "prohibitive_margin": self.regions.prohibitive_margin,
-            "duration": float(self.t[-1]),
+            "duration": self.motion_time,
+            "horizon": float(self.t[-1]),
             # The solution is non-causal and periodic: with finite rest the arm is not
             # exactly at its initial posture at the first and last sample.
             "start_offset": float(np.linalg.norm(self.endpoint[0] - self.endpoint_free)),
@@ -211,6 +218,7 @@ class Plan:
             "posture": {k: float(v) for k, v in self.model.posture.items()},
             "support": np.asarray(self.model.support, dtype=float).tolist(),
             "scenario_spec": self.scenario.model_dump(mode="json", exclude_none=True),
+            **({} if self.drive is None else self.drive.summary()),
         }
 
     def columns(self) -> dict[str, np.ndarray]:

@@ -137,6 +137,7 @@ class _Limits(_Section):
     max_decel: Positive | None = None  # [m/s²], default max_accel
     yaw: Real | None = None  # [deg] fixed heading (holonomic base); default along the path
     yaw_end: Real | None = None  # [deg] with yaw: turn from yaw to yaw_end in step with the path
+    fastest: bool = False  # level 3: the fastest profile the compensated plan can stabilise
 
     @model_validator(mode="after")
     def _yaw_pair(self) -> _Limits:

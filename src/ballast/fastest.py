@@ -1,0 +1,370 @@
+"""Level 3 (SPEC §10): the fastest drive the arm can stabilise, and its frozen-arm baselines.
+
+With ``[motion] fastest = true`` the speed profile along the path is no longer the
+limits' own but the fastest jerk-limited one whose compensated plan is feasible. The
+profile family is the planner's own rest-to-rest, jerk-limited profile
+(:func:`ballast.motion.s_curve`, :func:`ballast.motion.path_profile`), parameterised by
+its acceleration, braking and, on a path, lateral-acceleration limits, each at most the
+scenario's. Each limit shapes its own stretch of the drive (speeding up, braking,
+corners), so the search tightens them one at a time, locally: a bisection per limit with
+the planner as the oracle, the others held at their current best, repeated until no limit
+moves (the outer iterations). It stops when each limit is known to 0.5 %, so a drive
+whose binding stretch is 2 % shorter (its accelerations 4 % higher) is infeasible.
+
+Baselines, in the same run:
+
+- ``duration_limits``: the limits' own profile;
+- ``duration_frozen``: the same search with the arm frozen and its ZMP kept in the valid
+  region;
+- ``duration_frozen_toppra``: toppra's time-optimal parameterisation of the same path with
+  the arm frozen, the ZMP constraint written in TOPP-RA's canonical form
+  ``v = a(s) s̈ + b(s) ṡ² + c(s)``, ``F v ≤ g`` (the ZMP of a frozen robot is affine in
+  ``(s̈, ṡ²)``), with the speed, acceleration, braking and lateral limits, jerk unlimited:
+  a lower bound for any frozen-arm drive.
+
+The time-optimal jerk-limited state-to-state problem that ruckig solves is the one the
+planner's own profile already solves in closed form for rest-to-rest drives with speed
+caps, so the profile family is that one.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .constants import G
+from .exceptions import MissingExtraError
+from .model import RobotModel, build_model
+from .path import PlanarPath, waypoint_path
+from .planner import build_motion, build_regions, plan
+from .result import Plan
+from .scenario import PathMotion, Scenario
+from .zmp import robot_zmp
+
+__all__ = ["Drive", "frozen_toppra", "plan_fastest"]
+
+_PRECISION = 0.005  # relative bisection width on each limit
+_OUTER = 4  # rounds over the limits at most
+_TOPPRA_GRID = 400  # path gridpoints of the toppra baseline
+
+
+@dataclass(frozen=True)
+class Drive:
+    """How the fastest drive was found, and its baselines (SPEC §10).
+
+    Attributes
+    ----------
+    duration, duration_limits, duration_frozen, duration_frozen_toppra : float
+        The motion's time, rest excluded [s].
+    limits, limits_frozen : dict
+        The acceleration, braking and lateral limits [m/s²] of the fastest profile, with
+        the arm compensating and frozen.
+    outer_iterations, plans : int
+        Rounds over the limits, and compensated plans tried.
+    profiles : dict
+        ``name -> (s, v)``: arc length [m] and speed [m/s] of each drive, for the figure.
+    binding : list of (float, float)
+        Arc-length spans [m] where stability, not the drive, binds (the fastest drive is
+        slower than the limits' own).
+    seconds : float
+        Wall time of the search [s].
+    """
+
+    duration: float
+    duration_limits: float
+    duration_frozen: float
+    duration_frozen_toppra: float
+    limits: dict
+    limits_frozen: dict
+    outer_iterations: int
+    plans: int
+    profiles: dict
+    binding: list
+    seconds: float
+
+    def summary(self) -> dict:
+        return {"duration": self.duration, "duration_limits": self.duration_limits,
+                "duration_frozen": self.duration_frozen,
+                "duration_frozen_toppra": self.duration_frozen_toppra,
+                "fastest": {"limits": self.limits, "limits_frozen": self.limits_frozen,
+                            "outer_iterations": self.outer_iterations, "plans": self.plans,
+                            "binding": [list(b) for b in self.binding],
+                            "seconds": self.seconds}}
+
+
+def _own_limits(scenario: Scenario) -> dict:
+    m = scenario.motion
+    out = {"accel": m.max_accel, "decel": m.decel}
+    if isinstance(m, PathMotion):
+        out["lateral"] = m.lateral_limit
+    return out
+
+
+def _with_limits(scenario: Scenario, limits: dict) -> Scenario:
+    """The scenario driven with these limits, as an ordinary (level 1 or 2) plan."""
+    update = {"max_accel": limits["accel"], "max_decel": limits["decel"], "fastest": False}
+    if "lateral" in limits:
+        update["max_lateral_accel"] = limits["lateral"]
+    return scenario.model_copy(update={"motion": scenario.motion.model_copy(update=update)})
+
+
+def _motion_time(scenario: Scenario) -> float:
+    motion = build_motion(scenario)
+    return float(motion.motion_end - motion.motion_start)
+
+
+def _speed_profile(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    motion = build_motion(scenario)
+    ds = motion.speed[1:] * motion.dt
+    return np.concatenate([[0.0], np.cumsum(ds)]), motion.speed
+
+
+class _Search:
+    """Coordinate-wise bisection of the drive's limits against a feasibility oracle."""
+
+    def __init__(self, scenario: Scenario, feasible):
+        self.scenario = scenario
+        self.feasible = feasible
+        self.calls = 0
+
+    def ok(self, limits: dict) -> bool:
+        self.calls += 1
+        return self.feasible(_with_limits(self.scenario, limits))
+
+    def run(self) -> tuple[dict, int]:
+        own = _own_limits(self.scenario)
+        if self.ok(own):
+            return own, 0
+        best = dict(own)
+        scale = 1.0
+        while True:  # a feasible start: every limit scaled down together
+            scale *= 0.5
+            best = {k: v * scale for k, v in own.items()}
+            if self.ok(best) or scale < 1e-3:
+                break
+        rounds = 0
+        for rounds in range(1, _OUTER + 1):
+            moved = False
+            for name in own:
+                lo, hi = best[name], own[name]
+                if hi - lo <= _PRECISION * lo:
+                    continue
+                if self.ok({**best, name: hi}):
+                    best[name] = hi
+                    moved = True
+                    continue
+                while hi - lo > _PRECISION * lo:  # lo feasible, hi not
+                    mid = 0.5 * (lo + hi)
+                    if self.ok({**best, name: mid}):
+                        lo = mid
+                    else:
+                        hi = mid
+                moved |= lo > best[name] * (1 + _PRECISION)
+                best[name] = lo
+            if not moved:
+                break
+        return best, rounds
+
+
+def _frozen_feasible(scenario: Scenario) -> bool:
+    """The frozen arm's ZMP stays in the valid region along the whole drive."""
+    model = build_model(scenario)
+    motion = build_motion(scenario)
+    zmp = robot_zmp(model, model.frozen(len(motion.t)), motion.position, motion.yaw, motion.dt)
+    regions = build_regions(scenario, model)
+    return bool(regions.valid.contains(zmp, tol=scenario.solver.tolerance).all())
+
+
+def plan_fastest(scenario: Scenario) -> Plan:
+    """Level 3: plan the fastest drive the compensated arm can stabilise (SPEC §10).
+
+    Returns
+    -------
+    Plan
+        The plan of the fastest feasible profile, with ``plan.drive`` (a :class:`Drive`)
+        recording the search and the baselines. If not even a slow drive is feasible, the
+        plan of the slowest one tried, with its spans.
+    """
+    started = time.perf_counter()
+    last: dict = {}
+
+    def arm_ok(sc: Scenario) -> bool:
+        p = plan(sc)
+        if p.feasible:
+            last["plan"] = p
+        last["any"] = p
+        return p.feasible
+
+    search = _Search(scenario, arm_ok)
+    limits, rounds = search.run()
+    best = _with_limits(scenario, limits)
+    result = plan(best)
+    frozen_limits, _ = _Search(scenario, _frozen_feasible).run()
+    frozen_sc = _with_limits(scenario, frozen_limits)
+    own_sc = _with_limits(scenario, _own_limits(scenario))
+    t_toppra, _, s_toppra, v_toppra, _ = frozen_toppra(scenario)
+    s_fast, v_fast = _speed_profile(best)
+    s_own, v_own = _speed_profile(own_sc)
+    drive = Drive(
+        duration=_motion_time(best), duration_limits=_motion_time(own_sc),
+        duration_frozen=_motion_time(frozen_sc), duration_frozen_toppra=t_toppra,
+        limits={k: float(v) for k, v in limits.items()},
+        limits_frozen={k: float(v) for k, v in frozen_limits.items()},
+        outer_iterations=rounds, plans=search.calls + 1,
+        profiles={"limits": (s_own, v_own), "fastest (ballast arm)": (s_fast, v_fast),
+                  "frozen arm": _speed_profile(frozen_sc),
+                  "frozen arm, toppra (jerk unlimited)": (s_toppra, v_toppra)},
+        binding=_binding_spans(s_own, v_own, s_fast, v_fast),
+        seconds=time.perf_counter() - started)
+    return replace(result, drive=drive)
+
+
+def _binding_spans(s_own, v_own, s_fast, v_fast) -> list[tuple[float, float]]:
+    """Arc-length spans where the fastest drive is slower than the limits' own [m]."""
+    grid = np.linspace(0.0, min(s_own[-1], s_fast[-1]), 500)
+    slower = np.interp(grid, s_fast, v_fast) < np.interp(grid, s_own, v_own) - 1e-3
+    m = np.concatenate([[False], slower, [False]])
+    edges = np.flatnonzero(np.diff(m.astype(np.int8)))
+    return [(float(grid[a]), float(grid[b - 1])) for a, b in zip(edges[::2], edges[1::2],
+                                                                 strict=True)]
+
+
+# -- the toppra baseline ---------------------------------------------------------------------
+def require_toppra():
+    try:
+        import toppra
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise MissingExtraError("the frozen-arm time-optimal baseline needs toppra: "
+                                "pip install 'ballast[fastest]'") from None
+    return toppra
+
+
+def _geometry(scenario: Scenario) -> tuple[PlanarPath | None, float]:
+    m = scenario.motion
+    if isinstance(m, PathMotion):
+        path = waypoint_path(m.waypoints, m.corner_radius)
+        return path, path.length
+    return None, math.dist(m.start, m.goal)
+
+
+def zmp_coefficients(model: RobotModel, scenario: Scenario, s: np.ndarray):
+    """The frozen robot's ZMP in O' along the path, affine in ``(s̈, ṡ²)``.
+
+    With the vehicle's tangent ``T(s)``, normal ``N``, path curvature ``κ``, heading
+    ``ψ(s)`` (the tangent's, or a holonomic base's fixed or profiled yaw), each particle
+    ``r̄`` of the frozen robot accelerates in O' by
+    ``R(ψ)ᵀ (T s̈ + κ N ṡ²) + α ẑ × r̄ − ω² r̄_xy`` with ``ω² = ψ'² ṡ²`` and
+    ``α = ψ' s̈ + ψ'' ṡ²``; the bodies' spin adds ``L̇ = I ẑ α + ω² ẑ × I ẑ``.
+
+    Returns
+    -------
+    a, b, c : (G, 2) arrays
+        ``zmp = a s̈ + b ṡ² + c`` [m per m/s², m per m²/s², m].
+    """
+    path, length = _geometry(scenario)
+    m = scenario.motion
+    if path is None:
+        theta = math.atan2(m.goal[1] - m.start[1], m.goal[0] - m.start[0])
+        tangent_dir = np.full(len(s), theta)
+        kappa = np.zeros(len(s))
+    else:
+        _, tangent_dir, kappa = path.evaluate(s)
+    if m.yaw is None:  # facing along the path
+        psi, dpsi, ddpsi = tangent_dir, kappa, np.gradient(kappa, s)
+    else:
+        y0 = math.radians(m.yaw)
+        y1 = y0 if m.yaw_end is None else math.radians(m.yaw_end)
+        psi = y0 + (y1 - y0) * s / length
+        dpsi, ddpsi = np.full(len(s), (y1 - y0) / length), np.zeros(len(s))
+    rel = tangent_dir - psi  # the tangent in O'
+    t_bar = np.column_stack([np.cos(rel), np.sin(rel)])
+    n_bar = np.column_stack([-np.sin(rel), np.cos(rel)])
+    frozen = model.frozen()
+    p = frozen.particles[0]  # (B, 3) in O'
+    mass, total = model.masses, model.total_mass
+    mz = mass @ p[:, 2]
+    moment = (mass * p[:, 2]) @ p[:, :2]  # Σ m z r̄_xy (2,)
+    inertia = np.zeros((3, 3))
+    inertia += model.body_inertia[0]
+    for k in range(1, len(mass)):
+        r = frozen.rotations[0, model.body_joint[k]]
+        inertia += r @ model.body_inertia[k] @ r.T
+    iz = inertia[:, 2]  # I ẑ
+    z_cross_iz = np.array([-iz[1], iz[0], 0.0])  # ẑ × I ẑ
+    static = (mass @ p[:, :2]) / total
+    c = np.broadcast_to(static, (len(s), 2)).copy()
+
+    def zmp_of(acc_bar: np.ndarray, alpha: np.ndarray, omega2: np.ndarray) -> np.ndarray:
+        """ZMP change for a vehicle acceleration (G, 2), yaw acceleration and rate² (G,)."""
+        # Σ m z a_i,x = mz a_x − α Σ m z y − ω² Σ m z x ; likewise in y
+        ax = mz * acc_bar[:, 0] - alpha * moment[1] - omega2 * moment[0]
+        ay = mz * acc_bar[:, 1] + alpha * moment[0] - omega2 * moment[1]
+        ldot = np.outer(alpha, iz) + np.outer(omega2, z_cross_iz)
+        return np.column_stack([-ax - ldot[:, 1], -ay + ldot[:, 0]]) / (total * G)
+
+    a = zmp_of(t_bar, dpsi, np.zeros(len(s)))
+    b = zmp_of(kappa[:, None] * n_bar, ddpsi, dpsi**2)
+    return a, b, c
+
+
+def frozen_toppra(scenario: Scenario) -> tuple[float, np.ndarray, np.ndarray, np.ndarray,
+                                                np.ndarray]:
+    """toppra's time-optimal drive along the scenario's path with the arm frozen, its ZMP
+    in the valid region, and the speed, acceleration, braking and lateral limits.
+
+    Returns
+    -------
+    duration : float
+        [s]
+    t, s, v, a : (K,) arrays
+        Time [s], arc length [m], speed [m/s] and acceleration [m/s²] of its profile.
+    """
+    toppra = require_toppra()
+    import toppra.constraint as constraint
+
+    model = build_model(scenario)
+    regions = build_regions(scenario, model)
+    path, length = _geometry(scenario)
+    m = scenario.motion
+    grid = np.linspace(0.0, length, _TOPPRA_GRID + 1)
+    a, b, c = zmp_coefficients(model, scenario, grid)
+    kappa = np.zeros_like(grid) if path is None else path.evaluate(grid)[2]
+    lateral = m.lateral_limit if isinstance(m, PathMotion) else math.inf
+    normals, offsets = regions.valid.normals, regions.valid.offsets
+
+    class _ZmpAndLateral(constraint.LinearConstraint):
+        """v = [zmp_x, zmp_y, κ ṡ²]: the ZMP in the valid region, |κ| ṡ² ≤ a_lat."""
+
+        def __init__(self):
+            super().__init__()
+            self.identical = True
+
+        def compute_constraint_params(self, path_, gridpoints, *args, **kwargs):
+            aa = np.column_stack([np.interp(gridpoints, grid, a[:, 0]),
+                                  np.interp(gridpoints, grid, a[:, 1]), 0 * gridpoints])
+            bb = np.column_stack([np.interp(gridpoints, grid, b[:, 0]),
+                                  np.interp(gridpoints, grid, b[:, 1]),
+                                  np.abs(np.interp(gridpoints, grid, kappa))])
+            cc = np.column_stack([np.interp(gridpoints, grid, c[:, 0]),
+                                  np.interp(gridpoints, grid, c[:, 1]), 0 * gridpoints])
+            f = np.zeros((len(normals) + 1, 3))
+            f[:len(normals), :2] = normals
+            f[-1, 2] = 1.0
+            g = np.concatenate([offsets, [lateral if math.isfinite(lateral) else 1e9]])
+            return aa, bb, cc, f, g, None, None
+
+    geometric = toppra.SplineInterpolator(grid, grid[:, None])  # s itself, unit speed
+    limits = [constraint.JointVelocityConstraint(np.array([[-m.max_speed, m.max_speed]])),
+              constraint.JointAccelerationConstraint(np.array([[-m.decel, m.max_accel]])),
+              _ZmpAndLateral()]
+    algo = toppra.algorithm.TOPPRA(limits, geometric, gridpoints=grid,
+                                   parametrizer="ParametrizeConstAccel")
+    traj = algo.compute_trajectory(0.0, 0.0)
+    if traj is None:
+        zero = np.zeros_like(grid)
+        return math.inf, zero, grid, zero, zero
+    t = np.linspace(0.0, traj.duration, 2001)
+    return float(traj.duration), t, traj(t)[:, 0], traj(t, 1)[:, 0], traj(t, 2)[:, 0]
