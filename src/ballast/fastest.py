@@ -170,12 +170,13 @@ class _Search:
 
 
 def _frozen_feasible(scenario: Scenario) -> bool:
-    """The frozen arm's ZMP stays in the valid region along the whole drive."""
+    """The frozen arm's ZMP stays in the valid region along the whole drive (no tolerance:
+    the same constraint as toppra's, so that its optimum bounds this search's)."""
     model = build_model(scenario)
     motion = build_motion(scenario)
     zmp = robot_zmp(model, model.frozen(len(motion.t)), motion.position, motion.yaw, motion.dt)
     regions = build_regions(scenario, model)
-    return bool(regions.valid.contains(zmp, tol=scenario.solver.tolerance).all())
+    return bool(regions.valid.contains(zmp, tol=0.0).all())
 
 
 def plan_fastest(scenario: Scenario) -> Plan:

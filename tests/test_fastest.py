@@ -1,0 +1,117 @@
+"""Level 3 (SPEC §10): the fastest drive the arm can stabilise, and its baselines."""
+
+from __future__ import annotations
+
+import tomllib
+from importlib import resources
+
+import numpy as np
+import pytest
+from reference import G, particles_vehicle, zmp_from_columns
+
+pytest.importorskip("toppra", reason="needs the 'fastest' extra")
+
+import ballast  # noqa: E402
+from ballast.fastest import _with_limits, frozen_toppra  # noqa: E402
+from ballast.io import read_plan_csv, write_plan  # noqa: E402
+
+
+def _text(name: str) -> str:
+    return resources.files("ballast.scenario").joinpath("builtin", f"{name}.toml").read_text()
+
+
+@pytest.fixture(scope="module")
+def fast(tmp_path_factory):
+    sc = ballast.load_scenario("paper-fast")
+    plan = ballast.plan(sc)
+    out = write_plan(plan, tmp_path_factory.mktemp("fast"), figures=False)
+    return sc, plan, read_plan_csv(out / "plan.csv")
+
+
+def test_the_fastest_plan_is_feasible_and_recomputes(fast):
+    """Feasible; the ZMP recomputed from plan.csv by finite differences is within 1 mm of
+    the columns and inside the valid region."""
+    sc, plan, cols = fast
+    assert plan.feasible, plan.spans
+    _, zmp = zmp_from_columns(_text("paper-fast"), cols)
+    got = np.column_stack([cols["zmp_x"], cols["zmp_y"]])
+    assert np.abs(zmp - got)[2:-2].max() < 1e-3
+    assert np.abs(zmp[2:-2, 0]).max() <= 0.2 + 1e-3 and np.abs(zmp[2:-2, 1]).max() <= 0.1 + 1e-3
+
+
+def test_the_fastest_drive_keeps_to_the_drive_limits(fast):
+    """Speed, acceleration, braking and jerk, by finite differences of the x column."""
+    sc, plan, cols = fast
+    m = sc.motion
+    dt = cols["t"][1] - cols["t"][0]
+    x = cols["x"]
+    v = np.diff(x) / dt
+    a = np.diff(x, 2) / dt**2
+    j = np.diff(x, 3) / dt**3
+    assert v.max() <= m.max_speed * (1 + 1e-6)
+    assert a.max() <= m.max_accel * (1 + 1e-3) and -a.min() <= m.decel * (1 + 1e-3)
+    assert np.abs(j).max() <= m.max_jerk * (1 + 1e-2)
+
+
+def test_the_fastest_drive_beats_the_frozen_arms_time_optimum(fast):
+    _, plan, _ = fast
+    d = plan.drive
+    assert d.duration <= 0.8 * d.duration_frozen_toppra
+    assert d.duration_limits <= d.duration <= d.duration_frozen
+    assert d.duration_frozen_toppra <= d.duration_frozen  # toppra is the frozen lower bound
+    summary = plan.summary()
+    for key in ("duration", "duration_limits", "duration_frozen", "duration_frozen_toppra"):
+        assert summary[key] == pytest.approx(getattr(d, key))
+    assert summary["fastest"]["plans"] > 4 and summary["fastest"]["outer_iterations"] >= 1
+
+
+def test_a_drive_two_percent_faster_where_stability_binds_is_infeasible(fast):
+    """Scaling the binding stretch's time by 0.98 scales its accelerations by 1 / 0.98²:
+    with the binding limit raised so (and within the drive's own), the plan fails."""
+    sc, plan, _ = fast
+    limits = dict(plan.drive.limits)
+    own = {"accel": sc.motion.max_accel, "decel": sc.motion.decel}
+    binding = [k for k in limits if limits[k] < own[k] * (1 - 1e-6)]
+    assert binding == ["decel"]  # braking binds on paper-fast
+    faster = {**limits, "decel": limits["decel"] / 0.98**2}
+    assert faster["decel"] <= own["decel"]
+    assert not ballast.plan(_with_limits(sc, faster)).feasible
+
+
+def test_the_toppra_baseline_keeps_the_frozen_zmp_valid_and_touches_its_edge():
+    """Recomputed independently: the particles of the frozen robot, driven by toppra's own
+    profile s(t) along the line, give a ZMP (eqs. 1–2 written out) inside the valid region,
+    on its front edge while braking."""
+    sc = ballast.load_scenario("paper-fast")
+    data = tomllib.loads(_text("paper-fast"))
+    _, t, s, v, a = frozen_toppra(sc)
+    masses, p = particles_vehicle(data, np.radians([[0.0, 45.0]]))
+    p = p[0]
+    zmp_x = ((masses * G) @ p[:, 0] - (masses @ p[:, 2]) * a) / (masses.sum() * G)
+    assert zmp_x.max() <= 0.2 + 1e-6 and zmp_x.min() >= -0.2 - 1e-6
+    assert zmp_x.max() == pytest.approx(0.2, abs=1e-3)  # it binds on braking
+    assert v.max() <= sc.motion.max_speed + 1e-6
+    assert s[-1] == pytest.approx(3.0, abs=1e-6)
+
+
+def test_when_stability_does_not_bind_the_limits_profile_stands():
+    data = tomllib.loads(_text("paper-fast"))
+    data["payload"]["mass"] = 0.0
+    data["motion"] |= {"max_accel": 1.0, "max_decel": 1.0, "max_jerk": 5.0, "max_speed": 1.0}
+    plan = ballast.plan(ballast.scenario_from_dict(data))
+    assert plan.feasible
+    assert plan.drive.duration == plan.drive.duration_limits
+    assert plan.drive.binding == []
+
+
+def test_a_path_with_a_corner_plans_fastest_and_beats_the_frozen_optimum():
+    """`bend` driven fastest: feasible, within the drive's limits, and at least as fast as
+    toppra's time-optimal frozen-arm drive of the same path."""
+    data = tomllib.loads(_text("bend"))
+    data["motion"]["fastest"] = True
+    plan = ballast.plan(ballast.scenario_from_dict(data))
+    assert plan.feasible, plan.spans
+    d = plan.drive
+    assert d.duration <= d.duration_frozen_toppra <= d.duration_frozen
+    assert set(d.limits) == {"accel", "decel", "lateral"}
+    assert np.abs(plan.lateral_accel).max() <= data["motion"]["max_lateral_accel"] * (1 + 1e-3)
