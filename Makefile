@@ -10,7 +10,7 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(PIP) -e '.[sim,test,urdf,fastest]'
+	$(PIP) -e '.[sim,test,urdf,fastest,sweep]'
 	touch $@
 
 demo: $(VENV)/.installed
@@ -34,7 +34,7 @@ lint: $(VENV)/.installed
 
 # Benchmarks (not part of make test): writes benchmarks/results.{json,md} and time_vs_n.png.
 bench: $(VENV)/.installed
-	$(PIP) -e '.[sim,test,urdf,fastest,bench]'
+	$(PIP) -e '.[sim,test,urdf,fastest,sweep,bench]'
 	$(BIN)/python benchmarks/run.py
 
 # Regenerate the figures embedded in the README (committed under docs/).

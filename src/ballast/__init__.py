@@ -13,6 +13,7 @@ from .levels import plan
 from .model import RobotModel, build_model
 from .result import Plan, Span
 from .scenario import Scenario, builtin_scenarios
+from .sweeps import sweep
 from .validation import load_scenario, scenario_from_dict
 
 __all__ = [
@@ -32,6 +33,7 @@ __all__ = [
     "plan",
     "plan_many",
     "scenario_from_dict",
+    "sweep",
 ]
 
 __version__ = "0.1.0"

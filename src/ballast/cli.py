@@ -206,6 +206,53 @@ def _verify_table(summary: dict, out: Path) -> Table:
     return table
 
 
+@app.command("sweep")
+def sweep_command(
+    sweep: Annotated[str | None, typer.Argument(
+        help="A built-in sweep's name or a sweep file (SPEC §11); none: list the built-ins.")
+    ] = None,
+    out: OutOpt = None,
+    scheduler: Annotated[str | None, typer.Option(
+        "--scheduler", help="A Dask scheduler's address, tcp://host:8786 [default: the "
+                            "sweep's [run] scheduler, else a local cluster].")] = None,
+    workers: Annotated[int | None, typer.Option(
+        "--workers", min=1, help="Local cluster: worker processes [default: [run] workers].")
+    ] = None,
+    force: Annotated[bool, typer.Option(
+        "--force", help="Replace another sweep's results in --out; allow grids over 10⁷.")
+    ] = False,
+    debug: DebugOpt = False,
+) -> None:
+    """Plan every combination of a grid of scenario values on Dask; write results.parquet
+    and figures/envelope.png. Run again with the same --out: plans only what is missing."""
+    from .sweeps import builtin_sweeps
+
+    if sweep is None:
+        for name, description in builtin_sweeps().items():
+            console.print(f"[bold]{name:<16}[/] {description}", highlight=False, soft_wrap=True)
+        return
+    try:
+        from .sweeps import read_sweep
+        from .sweeps.run import read_results, run_sweep
+
+        spec = read_sweep(sweep, force=force)
+        out_dir = out if out is not None else Path("runs") / spec.name
+        stats = run_sweep(spec, out_dir, scheduler=scheduler, workers=workers, force=force)
+        table = read_results(out_dir)
+        from .sweeps.envelope import envelope
+
+        (out_dir / "figures").mkdir(exist_ok=True)
+        envelope(table, spec.fields, f"{spec.name}: {len(table)} plans").savefig(
+            out_dir / "figures" / "envelope.png", dpi=120)
+    except (BallastError, OSError) as exc:
+        _fail(exc, debug)
+    feasible = int(table["feasible"].sum())
+    console.print(f"sweep {spec.name}: {stats['combinations']} combinations, planned "
+                  f"{stats['planned']} now ({stats['already']} already there) in "
+                  f"{stats['seconds']:.1f} s; {feasible} feasible; written to {out_dir}",
+                  highlight=False, soft_wrap=True)
+
+
 @app.command("scenarios")
 def scenarios_command() -> None:
     """List the built-in scenarios, one line each."""

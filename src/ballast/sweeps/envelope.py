@@ -1,0 +1,61 @@
+"""The stability envelope of a sweep: its first two varied fields as axes (SPEC §11)."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.colors import TwoSlopeNorm
+from matplotlib.figure import Figure
+
+__all__ = ["envelope"]
+
+
+def envelope(table, fields: tuple[str, ...], title: str = "") -> Figure:
+    """Two panels over the first two varied fields: the compensated plans' minimum stability
+    degree with their feasibility boundary, and the frozen arm's (``min_degree_free``) with
+    the boundary of its ZMP staying in the valid region (degree ≥ the valid region's).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The sweep's rows.
+    fields : tuple of str
+        The varied fields; the first two are the axes (one field: a single row of cells).
+    """
+    fx = fields[0]
+    fy = fields[1] if len(fields) > 1 else None
+    xs = np.sort(table[fx].unique())
+    ys = np.sort(table[fy].unique()) if fy else np.array([0.0])
+    grid = {}
+    for name in ("min_degree", "min_degree_free", "feasible"):
+        g = np.full((len(ys), len(xs)), np.nan)
+        for _, row in table.iterrows():  # a few thousand rows at most: a figure, not a kernel
+            i = int(np.searchsorted(ys, row[fy])) if fy else 0
+            j = int(np.searchsorted(xs, row[fx]))
+            g[i, j] = float(row[name])
+        grid[name] = g
+    fig = Figure(figsize=(11.0, 4.6), layout="constrained")
+    axs = fig.subplots(1, 2, sharey=True)
+    norm = TwoSlopeNorm(vmin=min(-0.5, np.nanmin(grid["min_degree_free"])), vcenter=0.0,
+                        vmax=1.0)
+    panels = ((axs[0], "min_degree", "ballast arm: min stability degree",
+               grid["feasible"] > 0.5),
+              (axs[1], "min_degree_free", "frozen arm: min stability degree", None))
+    valid_level = np.nanmax(grid["min_degree"]) if np.isfinite(grid["min_degree"]).any() else 0.5
+    for ax, key, label, feasible in panels:
+        mesh = ax.pcolormesh(xs, ys, grid[key], cmap="RdYlGn", norm=norm, shading="nearest")
+        if fy and len(xs) > 1 and len(ys) > 1:
+            if feasible is not None:
+                ax.contour(xs, ys, feasible.astype(float), levels=[0.5], colors="k",
+                           linewidths=2.0)
+                ax.plot([], [], color="k", lw=2.0, label="feasible | infeasible")
+            else:  # where the frozen ZMP leaves the valid region
+                ax.contour(xs, ys, grid[key], levels=[min(valid_level, 0.5) - 1e-3],
+                           colors="k", linewidths=2.0, linestyles="--")
+                ax.plot([], [], color="k", lw=2.0, ls="--", label="frozen ZMP leaves the valid region")
+            ax.legend(loc="upper right", fontsize=8)
+        ax.set_title(label, fontsize=10)
+        ax.set_xlabel(fx)
+        fig.colorbar(mesh, ax=ax, shrink=0.9)
+    axs[0].set_ylabel(fy or "")
+    fig.suptitle(title or "stability envelope")
+    return fig
