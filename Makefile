@@ -24,6 +24,7 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast verify tray --out runs/tray
 	$(BIN)/ballast plan tiago-tray --out runs/tiago-tray
 	$(BIN)/ballast verify paper-fast --out runs/paper-fast
+	$(BIN)/ballast sweep paper-envelope --out runs/paper-envelope
 
 test: $(VENV)/.installed
 	$(BIN)/python -m pytest
@@ -53,6 +54,7 @@ figures: demo
 	cp runs/tray/figures/task.png docs/figures/tray_task.png
 	cp runs/tray/figures/endpoint.png docs/figures/tray_endpoint.png
 	cp runs/paper-fast/figures/speed.png docs/figures/paper_fast_speed.png
+	cp runs/paper-envelope/figures/envelope.png docs/figures/paper_envelope.png
 
 clean:
 	rm -rf $(VENV) runs

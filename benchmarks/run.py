@@ -215,6 +215,41 @@ def bench_batch(count, log) -> dict:
     return out
 
 
+def bench_sweep(log) -> dict:
+    """The built-in paper-envelope sweep (420 plans) on a local Dask cluster of 1 and of 2
+    workers (cluster start-up excluded), and plan_many on the same scenarios."""
+    import tempfile
+
+    from distributed import Client, LocalCluster
+
+    from ballast.sweeps import read_sweep
+    from ballast.sweeps.run import run_sweep
+
+    spec = read_sweep("paper-envelope")
+    out = {"plans": spec.size}
+    for n in (1, 2):
+        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          dashboard_address=None) as cluster, Client(cluster) as client, \
+                tempfile.TemporaryDirectory() as tmp:
+            client.run(lambda: __import__("ballast").plan(__import__("ballast").load_scenario(
+                "paper")))  # warm the workers' imports
+            stats = run_sweep(spec, tmp, client=client, progress=False)
+        out[f"seconds_{n}_workers"] = stats["seconds"]
+        log(f"sweep paper-envelope, {n} worker(s): {spec.size} plans in {stats['seconds']:.2f} s"
+            f" = {spec.size / stats['seconds']:.1f} plans/s")
+    from ballast.validation import scenario_from_dict
+
+    scenarios = [scenario_from_dict(spec.scenario_data(c), spec.base_source, spec.base_dir)
+                 for c in spec.combinations()]
+    ballast.plan_many(scenarios[:8], workers=1)
+    t0 = time.perf_counter()
+    ballast.plan_many(scenarios, workers=2, progress=False)
+    out["plan_many_seconds"] = time.perf_counter() - t0
+    log(f"plan_many on the same {spec.size} scenarios, 2 processes: "
+        f"{out['plan_many_seconds']:.2f} s")
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="few sizes and runs (smoke test)")
@@ -251,6 +286,7 @@ def main(argv=None) -> int:
     results["python_calls_per_plan"] = calls
     log(f"Python calls per plan: {calls}")
     results["batch"] = bench_batch(80 if args.quick else 400, log)
+    results["sweep"] = bench_sweep(log)
     results["targets"] = targets(results)
     results["seconds"] = time.perf_counter() - started
     (HERE / "results.json").write_text(json.dumps(results, indent=2) + "\n")
@@ -321,6 +357,16 @@ def targets(results) -> list[dict]:
     out.append({"target": "no per-sample Python loop: 10x the samples, < 2x the Python calls",
                 "measured": " vs ".join(str(c) for c in calls) + " calls per plan(paper)",
                 "pass": calls[1] < 2 * calls[0]})
+    sw = results["sweep"]
+    speedup = sw["seconds_1_workers"] / sw["seconds_2_workers"]
+    out.append({"target": f"sweep of {sw['plans']} plans: 2 local workers >= 1.7x faster than 1",
+                "measured": f"{sw['seconds_1_workers']:.2f} s vs {sw['seconds_2_workers']:.2f} s "
+                            f"= {speedup:.2f}x", "pass": speedup >= 1.7})
+    share = sw["plan_many_seconds"] / sw["seconds_2_workers"]
+    out.append({"target": "sweep throughput >= 80 % of plan_many's on the same cores and plans",
+                "measured": f"{100 * share:.0f} % ({sw['plans'] / sw['seconds_2_workers']:.0f} "
+                            f"vs {sw['plans'] / sw['plan_many_seconds']:.0f} plans/s)",
+                "pass": share >= 0.8})
     b = results["batch"]["plans_per_second"]
     out.append({"target": ">= 200 paper-sized plans per second (plan_many, 2 cores)",
                 "measured": f"{b:.0f} plans/s", "pass": b >= 200})
