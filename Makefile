@@ -10,20 +10,23 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(PIP) -e '.[sim,test,urdf,fastest,sweep]'
+	$(PIP) -e '.[sim,test,urdf,fastest,sweep,report,browser-test]'
 	touch $@
 
 demo: $(VENV)/.installed
 	$(BIN)/ballast scenarios
-	$(BIN)/ballast plan paper --out runs/paper
-	$(BIN)/ballast plan emergency-stop --out runs/emergency-stop
+	$(BIN)/ballast plan paper --out runs/paper --report
 	$(BIN)/ballast verify emergency-stop --out runs/emergency-stop
-	$(BIN)/ballast plan bend --out runs/bend
-	$(BIN)/ballast plan paper-urdf --out runs/paper-urdf
+	$(BIN)/ballast report runs/emergency-stop
+	$(BIN)/ballast plan bend --out runs/bend --report
+	$(BIN)/ballast plan paper-urdf --out runs/paper-urdf --report
 	$(BIN)/ballast verify tiago-estop --out runs/tiago-estop
+	$(BIN)/ballast report runs/tiago-estop
 	$(BIN)/ballast verify tray --out runs/tray
-	$(BIN)/ballast plan tiago-tray --out runs/tiago-tray
+	$(BIN)/ballast report runs/tray
+	$(BIN)/ballast plan tiago-tray --out runs/tiago-tray --report
 	$(BIN)/ballast verify paper-fast --out runs/paper-fast
+	$(BIN)/ballast report runs/paper-fast
 	$(BIN)/ballast sweep paper-envelope --out runs/paper-envelope
 
 test: $(VENV)/.installed
@@ -35,7 +38,7 @@ lint: $(VENV)/.installed
 
 # Benchmarks (not part of make test): writes benchmarks/results.{json,md} and time_vs_n.png.
 bench: $(VENV)/.installed
-	$(PIP) -e '.[sim,test,urdf,fastest,sweep,bench]'
+	$(PIP) -e '.[sim,test,urdf,fastest,sweep,report,browser-test,bench]'
 	$(BIN)/python benchmarks/run.py
 
 # Regenerate the figures embedded in the README (committed under docs/).

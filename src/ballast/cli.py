@@ -112,10 +112,16 @@ def _plan_and_write(scenario: str, out: Path | None, figures: bool):
 @app.command("plan")
 def plan_command(scenario: ScenarioArg = "paper", out: OutOpt = None,
                  figures: Annotated[bool, typer.Option(help="Write the figures.")] = True,
+                 report: Annotated[bool, typer.Option(
+                     "--report", help="Also write report.html (extra 'report').")] = False,
                  debug: DebugOpt = False) -> None:
     """Plan a scenario and write plan.csv, summary.json and figures/."""
     try:
         result, out_dir = _plan_and_write(scenario, out, figures)
+        if report:
+            from .report import write_report
+
+            write_report(out_dir)
     except (BallastError, OSError) as exc:
         _fail(exc, debug)
     summary = result.summary()
@@ -250,6 +256,25 @@ def sweep_command(
     console.print(f"sweep {spec.name}: {stats['combinations']} combinations, planned "
                   f"{stats['planned']} now ({stats['already']} already there) in "
                   f"{stats['seconds']:.1f} s; {feasible} feasible; written to {out_dir}",
+                  highlight=False, soft_wrap=True)
+
+
+@app.command("report")
+def report_command(
+    run_dir: Annotated[Path, typer.Argument(help="A plan directory written by `ballast plan`.")],
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="The page [default: "
+                                                               "RUN_DIR/report.html].")] = None,
+    debug: DebugOpt = False,
+) -> None:
+    """Write one self-contained HTML page of a plan: summary, spans, the robot animated in
+    3D, the ZMP plots, and MuJoCo's results when verify.json is there."""
+    try:
+        from .report import write_report
+
+        path = write_report(run_dir, out)
+    except (BallastError, OSError) as exc:
+        _fail(exc, debug)
+    console.print(f"report written to {path} ({path.stat().st_size / 1e6:.1f} MB)",
                   highlight=False, soft_wrap=True)
 
 

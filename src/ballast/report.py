@@ -1,0 +1,281 @@
+"""``ballast report``: one self-contained HTML page per plan (extra ``report``: plotly).
+
+The page works from ``file://`` with no network: plotly.js (the copy bundled with the
+plotly package) and every style are inlined. It shows the scenario's summary as a table,
+the infeasible spans, an animated 3D view of the robot (the model's bodies as sticks
+between its joints, the support polygon and the valid region on the ground, the ZMP and
+the centre of mass projected on it; the frozen arm and the compensated motion side by
+side; play/pause and a time slider), the ZMP against time as interactive plots (full
+resolution; a marker follows the slider's time), and MuJoCo's results when
+``verify.json`` is there. The animation is decimated to at most ``MAX_FRAMES`` frames;
+the plots are not.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .exceptions import MissingExtraError, OutputError, ScenarioError
+
+__all__ = ["MAX_FRAMES", "build_report", "write_report"]
+
+MAX_FRAMES = 120  # animation frames at most
+
+
+def require_plotly():
+    try:
+        import plotly
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise MissingExtraError("ballast report needs plotly: pip install 'ballast[report]'") \
+            from None
+    return plotly
+
+
+def _read(run_dir: Path):
+    from .io import read_plan_csv
+    from .model import build_model
+    from .validation import scenario_from_dict
+
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text())
+        cols = read_plan_csv(run_dir / "plan.csv")
+    except (OSError, ValueError) as exc:
+        raise ScenarioError(f"{run_dir}: not a readable plan directory ({exc})") from None
+    if "scenario_spec" not in summary:
+        raise ScenarioError(f"{run_dir}/summary.json: scenario_spec is missing")
+    scenario = scenario_from_dict(summary["scenario_spec"], f"{run_dir}/summary.json")
+    verify = None
+    if (run_dir / "verify.json").is_file():
+        verify = json.loads((run_dir / "verify.json").read_text())
+    return summary, cols, build_model(scenario), verify
+
+
+def _sticks(model, q: np.ndarray) -> np.ndarray:
+    """(F, K, 3) polylines in O' through the joints to the endpoint, NaN between branches,
+    plus each body's centre of mass joined to its joint (the bodies as sticks)."""
+    kin = model.forward(q)
+    n = model.n_joints
+    segments = []
+    for j in range(n):  # each joint to its parent (or to the ground under the base)
+        p = model.parent[j]
+        start = kin.joint_origins[:, p] if p >= 0 else kin.joint_origins[:, j] * [1, 1, 0]
+        segments.append((start, kin.joint_origins[:, j]))
+    segments.append((kin.joint_origins[:, model.endpoint_joint], kin.endpoint))
+    for b in range(1, len(model.body_mass)):
+        segments.append((kin.joint_origins[:, model.body_joint[b]], kin.particles[:, b]))
+    nan = np.full_like(kin.endpoint, np.nan)
+    return np.stack([x for a, b in segments for x in (a, b, nan)], axis=1)
+
+
+def _polygon_xy(points: np.ndarray) -> np.ndarray:
+    from .regions import ConvexRegion
+
+    region = ConvexRegion.from_points(points)
+    v = np.asarray(region.vertices)
+    return np.vstack([v, v[:1]])
+
+
+def _scene(fig, go, model, cols, frames_idx, summary):
+    """The 3D view: static ground regions, the robot's two motions, ZMP and CoM markers."""
+    from .planner import build_regions
+    from .validation import scenario_from_dict
+
+    scenario = scenario_from_dict(summary["scenario_spec"], "summary.json")
+    regions = build_regions(scenario, model)
+    q = np.column_stack([cols[f"q_{n}"] for n in model.joint_names])
+    frozen = _sticks(model, np.broadcast_to(model.q0, (1, model.n_joints)))[0]
+    moving = _sticks(model, q[frames_idx])
+    offset = np.array([0.0, 0.0, 0.0])
+    shift = np.array([0.0, 1.2 * float(np.ptp(model.support[:, 1]) + 0.6), 0.0])  # side by side
+    com = model.com(q[frames_idx])
+    zmp = np.column_stack([cols["zmp_x"], cols["zmp_y"]])[frames_idx]
+    zmp_free = np.column_stack([cols["zmp_free_x"], cols["zmp_free_y"]])[frames_idx]
+    com0 = model.com(model.q0[None])[0]
+
+    def line(p, name, color, width=6, dash=None, legend=True):
+        return go.Scatter3d(x=p[:, 0], y=p[:, 1], z=p[:, 2], mode="lines", name=name,
+                            line={"color": color, "width": width, **({"dash": dash} if dash
+                                                                     else {})},
+                            showlegend=legend)
+
+    def ground(poly, name, color, dash=None, at=offset, legend=True):
+        p = np.column_stack([poly, np.zeros(len(poly))]) + at
+        return line(p, name, color, 3, dash, legend)
+
+    def point(xy, z, name, color, symbol="circle", at=offset):
+        return go.Scatter3d(x=[xy[0] + at[0]], y=[xy[1] + at[1]], z=[z], mode="markers",
+                            name=name, marker={"color": color, "size": 5, "symbol": symbol})
+
+    support = _polygon_xy(model.support)
+    valid = np.vstack([regions.valid.vertices, regions.valid.vertices[:1]])
+    static = [ground(support, "support polygon", "black"),
+              ground(valid, "valid region", "green", "dash"),
+              ground(support, "support polygon (frozen arm)", "black", at=shift, legend=False),
+              ground(valid, "valid region (frozen arm)", "green", "dash", at=shift,
+                     legend=False),
+              line(frozen + shift, "frozen arm", "#d62728")]
+    dynamic = lambda k: [  # noqa: E731
+        line(moving[k], "compensated arm", "#1f77b4"),
+        point(zmp[k], 0.0, "ZMP (compensated)", "#1f77b4", "diamond"),
+        point(com[k, :2], 0.0, "CoM projection", "#2ca02c", "x"),
+        point(zmp_free[k], 0.0, "ZMP (frozen arm)", "#d62728", "diamond", at=shift),
+        point(com0[:2], 0.0, "CoM projection (frozen)", "#2ca02c", "x", at=shift),
+    ]
+    for trace in static + dynamic(0):
+        fig.add_trace(trace)
+    first_dynamic = len(static)
+    t = cols["t"][frames_idx]
+    fig.frames = [go.Frame(data=dynamic(k), name=f"{t[k]:.3f}",
+                           traces=list(range(first_dynamic, first_dynamic + 5)))
+                  for k in range(len(frames_idx))]
+    steps = [{"method": "animate", "label": f"{t[k]:.2f}",
+              "args": [[f"{t[k]:.3f}"], {"mode": "immediate", "frame": {"duration": 0,
+                                                                          "redraw": True},
+                                           "transition": {"duration": 0}}]}
+             for k in range(len(frames_idx))]
+    reach = float(np.nanmax(np.abs(np.concatenate([moving.reshape(-1, 3), frozen + shift]))))
+    fig.update_layout(
+        scene={"aspectmode": "data", "xaxis_title": "x̄ [m]", "yaxis_title": "ȳ [m]",
+               "zaxis_title": "z̄ [m]", "camera": {"eye": {"x": 1.6, "y": -1.6, "z": 0.9}}},
+        height=620, margin={"l": 0, "r": 0, "t": 40, "b": 0},
+        title="the robot in O': compensated (left) and frozen arm (right)",
+        updatemenus=[{"type": "buttons", "showactive": False, "x": 0.02, "y": 0.02,
+                      "buttons": [
+                          {"label": "play", "method": "animate",
+                           "args": [None, {"frame": {"duration": 40, "redraw": True},
+                                           "fromcurrent": True, "transition": {"duration": 0}}]},
+                          {"label": "pause", "method": "animate",
+                           "args": [[None], {"mode": "immediate", "frame": {"duration": 0,
+                                                                              "redraw": False}}]}]}],
+        sliders=[{"active": 0, "steps": steps, "x": 0.12, "len": 0.86, "y": 0.02,
+                  "currentvalue": {"prefix": "t = ", "suffix": " s"}}])
+    del reach
+    return t
+
+
+def _zmp_plots(go, make_subplots, cols, summary):
+    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08,
+                        subplot_titles=("x̄ of the ZMP [m]", "ȳ of the ZMP [m]"))
+    t = cols["t"]
+    for row, axis in ((1, "x"), (2, "y")):
+        for key, name, color, dash in ((f"zmp_free_{axis}", "frozen arm", "#d62728", None),
+                                       (f"zmp_target_{axis}", "corrected target", "#7f7f7f",
+                                        "dash"),
+                                       (f"zmp_{axis}", "compensated", "#1f77b4", None)):
+            fig.add_trace(go.Scatter(x=t, y=cols[key], name=name, mode="lines",
+                                     line={"color": color, "dash": dash},
+                                     legendgroup=name, showlegend=row == 1,
+                                     hovertemplate="t = %{x:.3f} s<br>%{y:.4f} m"), row=row,
+                          col=1)
+    fig.update_xaxes(title_text="time [s]", row=2, col=1)
+    fig.update_layout(height=520, margin={"l": 60, "r": 20, "t": 40, "b": 40},
+                      hovermode="x unified",
+                      shapes=[{"type": "line", "xref": "x", "yref": "paper", "x0": t[0],
+                               "x1": t[0], "y0": 0, "y1": 1, "line": {"color": "#ff7f0e"}}])
+    return fig
+
+
+def _format(v) -> str:
+    if isinstance(v, bool) or v is None:
+        return html.escape(str(v))
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else "—"
+    return html.escape(str(v))
+
+
+def _table(rows: dict, table_id: str) -> str:
+    body = "".join(f'<tr><th>{html.escape(k)}</th><td data-key="{html.escape(k)}">'
+                   f"{_format(v)}</td></tr>" for k, v in rows.items())
+    return f'<table id="{table_id}">{body}</table>'
+
+
+_STYLE = """body{font-family:system-ui,sans-serif;margin:1.5em;max-width:1200px;color:#222}
+table{border-collapse:collapse;margin:0.5em 0 1.5em}th,td{border:1px solid #ccc;padding:3px 8px;
+text-align:left;font-size:13px}th{background:#f4f4f4}h1{font-size:1.5em}h2{font-size:1.2em;
+margin-top:1.5em}.ok{color:#2ca02c}.bad{color:#d62728}"""
+
+_LINK_JS = """(function(){var s=document.getElementById('robot-view'),z=document.getElementById('zmp-plots');
+if(!s||!z){return;}function at(t){Plotly.relayout(z,{'shapes[0].x0':t,'shapes[0].x1':t});}
+s.on('plotly_sliderchange',function(e){at(parseFloat(e.step.label));});
+s.on('plotly_animatingframe',function(e){at(parseFloat(e.name));});})();"""
+
+
+def build_report(run_dir: str | Path) -> str:
+    """The HTML page of a plan directory (``plan.csv``, ``summary.json``, ``verify.json``)."""
+    plotly = require_plotly()
+    import plotly.graph_objects as go
+    import plotly.io as pio
+    from plotly.subplots import make_subplots
+
+    run_dir = Path(run_dir)
+    summary, cols, model, verify = _read(run_dir)
+    n = len(cols["t"])
+    frames_idx = np.unique(np.linspace(0, n - 1, min(MAX_FRAMES, n)).round().astype(int))
+    scene = go.Figure()
+    _scene(scene, go, model, cols, frames_idx, summary)
+    zmp = _zmp_plots(go, make_subplots, cols, summary)
+    config = {"displaylogo": False, "responsive": True}
+    scene_html = pio.to_html(scene, include_plotlyjs=False, full_html=False, div_id="robot-view",
+                             config=config, auto_play=False)
+    zmp_html = pio.to_html(zmp, include_plotlyjs=False, full_html=False, div_id="zmp-plots",
+                           config=config)
+    scalars = {k: v for k, v in summary.items()
+               if isinstance(v, int | float | str | bool) or v is None}
+    spans = summary.get("spans", [])
+    spans_html = ("<p class='ok'>feasible: no infeasible span.</p>" if not spans else
+                  "<table id='spans'><tr><th>reason</th><th>from [s]</th><th>to [s]</th>"
+                  "<th>detail</th></tr>" + "".join(
+                      f"<tr><td>{html.escape(s['reason'])}</td><td>{s['t_start']:.3f}</td>"
+                      f"<td>{s['t_end']:.3f}</td><td>{html.escape(s['detail'])}</td></tr>"
+                      for s in spans) + "</table>")
+    verify_html = ""
+    if verify is not None:
+        rows = {f"{side}.{k}": v for side in ("frozen", "compensated")
+                for k, v in verify[side].items()}
+        if "task_tracking" in verify:
+            rows |= {f"task_tracking.{k}": v for k, v in verify["task_tracking"].items()}
+        verify_html = "<h2>MuJoCo (verify.json)</h2>" + _table(rows, "verify")
+    title = html.escape(str(summary["scenario"]))
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>ballast: {title}</title>
+<style>{_STYLE}</style>
+<script>{plotly.offline.get_plotlyjs()}</script></head>
+<body>
+<h1>ballast plan: {title}</h1>
+<p>{'<span class="ok">feasible</span>' if summary['feasible'] else
+    '<span class="bad">infeasible</span>'}; {summary['samples']} samples at
+{summary['dt'] * 1e3:g} ms; {len(frames_idx)} animation frames.</p>
+<h2>The robot</h2>{scene_html}
+<h2>ZMP against time</h2>{zmp_html}
+<h2>Where the plan falls short</h2>{spans_html}
+<h2>Summary (summary.json)</h2>{_table(scalars, "summary")}
+{verify_html}
+<script>{_LINK_JS}</script>
+</body></html>
+"""
+
+
+def write_report(run_dir: str | Path, out: str | Path | None = None) -> Path:
+    """Write the report of a plan directory, atomically; returns its path
+    (default ``RUN_DIR/report.html``)."""
+    run_dir = Path(run_dir)
+    target = Path(out) if out is not None else run_dir / "report.html"
+    if target.exists() and target.is_dir():
+        raise OutputError(f"--out {target}: is a directory; give a file path")
+    page = build_report(run_dir)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".report.", suffix=".html", dir=target.parent)
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        fh.write(page)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would keep a page to be shared private
+    os.replace(tmp, target)
+    return target
