@@ -19,10 +19,10 @@ from importlib import resources
 import numpy as np
 
 import ballast
+from ballast.model import RobotModel, build_model
 from ballast.motion import VehicleMotion
 from ballast.planner import build_motion, build_regions
 from ballast.potential import correct_zmp
-from ballast.model import RobotModel, build_model
 from ballast.zmp import zmp_vehicle_frame
 
 __all__ = ["Problem", "make_problem"]

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from importlib import resources
-
 import os
+from importlib import resources
 
 import pytest
 from hypothesis import settings
@@ -19,7 +18,7 @@ if os.environ.get("CI"):
 
 import ballast  # noqa: E402
 
-PAPER_TOML = resources.files("ballast.scenario").joinpath("builtin", 
+PAPER_TOML = resources.files("ballast.scenario").joinpath("builtin",
     "paper.toml").read_text(encoding="utf-8")
 
 

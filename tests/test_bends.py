@@ -1,15 +1,15 @@
 """Bends, rotation and recorded trajectories (eq. 3 with a turning vehicle frame)."""
 
-from importlib import resources
 import tomllib
+from importlib import resources
 
 import numpy as np
 import pytest
 
 import ballast
 from ballast import G, ScenarioError
-from ballast.planner import build_motion
 from ballast.model import build_model
+from ballast.planner import build_motion
 from ballast.zmp import zmp_vehicle_frame
 
 
@@ -107,7 +107,7 @@ def test_trajectory_file_gives_the_same_plan_as_the_path(tmp_path):
                             np.interp(t100, m.t, m.position[:, 1]),
                             np.interp(t100, m.t, m.yaw)])
     _write_csv(tmp_path / "bend.csv", t100, pose)
-    data = tomllib.loads(resources.files("ballast.scenario").joinpath("builtin", 
+    data = tomllib.loads(resources.files("ballast.scenario").joinpath("builtin",
         "bend.toml").read_text())
     data["motion"] = {"kind": "trajectory", "file": "bend.csv"}
     (tmp_path / "bend-traj.toml").write_text("")  # the scenario file's folder is the base
@@ -128,7 +128,7 @@ def test_recorded_holonomic_trajectory_with_heading_changes_at_100_hz(tmp_path):
     s = 0.5 - 0.5 * np.cos(np.pi * t / 4.0)  # smooth rest to rest
     pose = np.column_stack([2.5 * s, 0.3 * np.sin(np.pi * s) ** 2, np.pi / 2 * s])
     _write_csv(tmp_path / "rec.csv", t, pose)
-    data = tomllib.loads(resources.files("ballast.scenario").joinpath("builtin", 
+    data = tomllib.loads(resources.files("ballast.scenario").joinpath("builtin",
         "paper.toml").read_text())
     data["motion"] = {"kind": "trajectory", "file": str(tmp_path / "rec.csv")}
     data["solver"]["dt"] = 0.002

@@ -18,7 +18,7 @@ OTHERS = sorted((HERE / "scenarios").glob("*.toml"))
 def _text(name_or_path) -> str:
     if isinstance(name_or_path, Path):
         return name_or_path.read_text()
-    return resources.files("ballast.scenario").joinpath("builtin", 
+    return resources.files("ballast.scenario").joinpath("builtin",
         f"{name_or_path}.toml").read_text()
 
 

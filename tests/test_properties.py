@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 from reference import zmp_from_columns
 
 import ballast
-from ballast.io import write_plan
 from ballast import ScenarioError
+from ballast.io import write_plan
 
 REASONS = {"prohibitive", "unreachable", "joint_limit", "not_converged", "outside_valid",
            "correction"}

@@ -63,9 +63,9 @@ def test_rotations_preserve_link_lengths(case):
     robot, q = case
     kin = robot.forward(q)
     o = np.concatenate([kin.joint_origins, kin.endpoint[:, None]], axis=1)
+    links = np.vstack([robot.placement_position[1:], robot.endpoint_offset[None]])
     np.testing.assert_allclose(np.linalg.norm(np.diff(o, axis=1), axis=2),
-                               np.tile(np.linalg.norm(np.vstack([robot.placement_position[1:], robot.endpoint_offset[None]]), axis=1), (len(q), 1)),
-                               atol=1e-12)
+                               np.tile(np.linalg.norm(links, axis=1), (len(q), 1)), atol=1e-12)
 
 
 def test_closed_form_ik_of_the_paper_arm_agrees_with_newton():

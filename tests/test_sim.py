@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import ballast
-from ballast.io import write_plan
 from ballast import G
+from ballast.io import write_plan
 from ballast.model import build_model
 
 pytest.importorskip("mujoco")

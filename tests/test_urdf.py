@@ -14,13 +14,13 @@ import pytest
 
 pin = pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
 
+from rigid_reference import zmp_from_columns  # noqa: E402
+
 import ballast  # noqa: E402
 from ballast.io import read_plan_csv, write_plan  # noqa: E402
 from ballast.model import build_model  # noqa: E402
 from ballast.packages import resolve_uri  # noqa: E402
 from ballast.zmp import robot_zmp  # noqa: E402
-
-from rigid_reference import zmp_from_columns  # noqa: E402
 
 pytestmark = pytest.mark.urdf
 G = 9.80665

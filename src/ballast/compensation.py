@@ -48,9 +48,9 @@ import scipy.fft
 from .constants import G
 from .exceptions import NumericalError
 from .inverse_kinematics import ComIKResult, solve_arm_com
-from .task import EndpointTask
-from .motion import VehicleMotion
 from .model import RobotModel
+from .motion import VehicleMotion
+from .task import EndpointTask
 from .zmp import robot_zmp, rotate_to_vehicle, second_derivative
 
 __all__ = [
@@ -278,8 +278,9 @@ def effective_heights(robot: RobotModel, zmp: np.ndarray | None = None,
 
     (likewise h_y): particles that move more count more, and a mass that rises as it
     moves toward the ZMP acts taller. Rigid bodies that turn as the mass shifts add their
-    angular momentum, ``L̇ = H J⁺ δc̈``: ``+K_{yx} / m_a`` to h_x and ``−K_{xy} / m_a`` to h_y. ``r`` is where the compensation works: the mean of
-    the target samples given (those the potential field moved), else the static ZMP.
+    angular momentum, ``L̇ = H J⁺ δc̈``: ``+K_{yx} / m_a`` to h_x and ``−K_{xy} / m_a`` to
+    h_y. ``r`` is where the compensation works: the mean of the target samples given
+    (those the potential field moved), else the static ZMP.
     For the paper's arm, braking with the ZMP held at 0.2 m: h_x = 0.77 m, against
     0.60 m for the arm's centre-of-mass height.
 

@@ -146,7 +146,8 @@ class _Search:
             if self.ok(best) or scale < 1e-3:
                 break
         rounds = 0
-        for rounds in range(1, _OUTER + 1):
+        while rounds < _OUTER:
+            rounds += 1
             moved = False
             for name in own:
                 lo, hi = best[name], own[name]

@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .exceptions import NumericalError, OutputError
+from .exceptions import NumericalError, OutputError, ScenarioError
 from .result import Plan
 
-__all__ = ["read_plan_csv", "write_plan"]
+__all__ = ["read_plan_csv", "read_plan_directory", "write_plan"]
 
 _CSV_FORMAT = "%.15g"  # enough digits that finite differences of the columns stay exact
 
@@ -105,3 +105,23 @@ def read_plan_csv(path: str | Path) -> dict[str, np.ndarray]:
         names = fh.readline().strip().split(",")
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     return {name: data[:, i] for i, name in enumerate(names)}
+
+
+def read_plan_directory(directory: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
+    """``summary.json`` and ``plan.csv``'s columns of a plan directory.
+
+    Raises
+    ------
+    ScenarioError
+        One line: the directory, and what cannot be read (or that the summary has no
+        ``scenario_spec``).
+    """
+    directory = Path(directory)
+    try:
+        summary = json.loads((directory / "summary.json").read_text())
+        cols = read_plan_csv(directory / "plan.csv")
+    except (OSError, ValueError) as exc:
+        raise ScenarioError(f"{directory}: not a readable plan directory ({exc})") from None
+    if "scenario_spec" not in summary:
+        raise ScenarioError(f"{directory}/summary.json: scenario_spec is missing")
+    return summary, cols

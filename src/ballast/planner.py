@@ -23,6 +23,7 @@ from .compensation import (
     target_along,
     task_null_space,
 )
+from .model import RobotModel, build_model
 from .motion import (
     VehicleMotion,
     motion_along_path,
@@ -35,9 +36,8 @@ from .path import waypoint_path
 from .potential import Correction, correct_zmp
 from .regions import StabilityRegions
 from .result import Plan, Span, spans_of
-from .task import EndpointTask, build_task, task_error
-from .model import RobotModel, build_model
 from .scenario import Scenario, SCurveMotion, TrajectoryMotion
+from .task import EndpointTask, build_task, task_error
 from .trajectory import read_trajectory
 from .zmp import robot_zmp
 

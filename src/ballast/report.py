@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .exceptions import MissingExtraError, OutputError, ScenarioError
+from .exceptions import MissingExtraError, OutputError
 
 __all__ = ["MAX_FRAMES", "build_report", "write_report"]
 
@@ -39,17 +39,11 @@ def require_plotly():
 
 
 def _read(run_dir: Path):
-    from .io import read_plan_csv
+    from .io import read_plan_directory
     from .model import build_model
     from .validation import scenario_from_dict
 
-    try:
-        summary = json.loads((run_dir / "summary.json").read_text())
-        cols = read_plan_csv(run_dir / "plan.csv")
-    except (OSError, ValueError) as exc:
-        raise ScenarioError(f"{run_dir}: not a readable plan directory ({exc})") from None
-    if "scenario_spec" not in summary:
-        raise ScenarioError(f"{run_dir}/summary.json: scenario_spec is missing")
+    summary, cols = read_plan_directory(run_dir)
     scenario = scenario_from_dict(summary["scenario_spec"], f"{run_dir}/summary.json")
     verify = None
     if (run_dir / "verify.json").is_file():

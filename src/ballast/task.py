@@ -15,17 +15,17 @@ moves the arm's mass toward the linear step's target only in the task's null spa
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from .trajectory import read_time_series
+
 __all__ = ["EndpointTask", "build_task", "read_task_trajectory", "task_error"]
 
 TASK_COLUMNS = ("t", "x", "y", "z")
-_MIN_SAMPLES = 4
 
 
 def read_task_trajectory(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
@@ -36,34 +36,7 @@ def read_task_trajectory(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     ValueError
         One line saying what is wrong with the file.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"file: {path} does not exist")
-    try:
-        with path.open(newline="") as fh:
-            header = [h.strip() for h in next(csv.reader(fh), [])]
-        missing = [c for c in TASK_COLUMNS if c not in header]
-        if missing:
-            raise ValueError(f"file: {path.name} lacks column(s) {', '.join(missing)}; its "
-                             "header must name t, x, y, z [s, m, m, m]")
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2,
-                          usecols=[header.index(c) for c in TASK_COLUMNS])
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"file: cannot read {path} ({exc})") from None
-    except ValueError as exc:
-        if str(exc).startswith("file:"):
-            raise
-        raise ValueError(f"file: {path.name} has a value that is not a number ({exc})") from None
-    if len(data) < _MIN_SAMPLES:
-        raise ValueError(f"file: {path.name} has {len(data)} samples; at least {_MIN_SAMPLES} "
-                         "are needed")
-    if not np.all(np.isfinite(data)):
-        row = int(np.flatnonzero(~np.isfinite(data).all(axis=1))[0])
-        raise ValueError(f"file: {path.name} has NaN or inf on data row {row + 1}")
-    if np.any(np.diff(data[:, 0]) <= 0.0):
-        row = int(np.flatnonzero(np.diff(data[:, 0]) <= 0.0)[0])
-        raise ValueError(f"file: {path.name}: t must increase strictly (data rows {row + 1} "
-                         f"and {row + 2})")
+    data = read_time_series(path, TASK_COLUMNS, "s, m, m, m")
     return data[:, 0], data[:, 1:]
 
 

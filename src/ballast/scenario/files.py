@@ -19,7 +19,7 @@ from pydantic import ValidationError
 from ..exceptions import ScenarioError
 from .schema import Scenario
 
-__all__ = ["builtin_scenarios", "parse_scenario", "read_scenario", "read_toml"]
+__all__ = ["builtin_scenarios", "describe_builtins", "parse_scenario", "read_scenario", "read_toml"]
 
 
 def _builtin_dir():
@@ -97,14 +97,19 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>",
         raise ScenarioError(_format_error(source, err)) from None
 
 
-def builtin_scenarios() -> dict[str, str]:
-    """The built-in scenarios: ``{name: one-line description}``."""
+def describe_builtins(folder) -> dict[str, str]:
+    """``{name: first comment line}`` of the TOML files in a folder of built-ins."""
     out = {}
-    for entry in sorted(_builtin_dir().iterdir(), key=lambda p: p.name):
+    for entry in sorted(folder.iterdir(), key=lambda p: p.name):
         if entry.name.endswith(".toml"):
             first = entry.read_text(encoding="utf-8").splitlines()[0]
             out[entry.name.removesuffix(".toml")] = first.lstrip("# ").strip()
     return out
+
+
+def builtin_scenarios() -> dict[str, str]:
+    """The built-in scenarios: ``{name: one-line description}``."""
+    return describe_builtins(_builtin_dir())
 
 
 def read_toml(name_or_path: str | Path) -> tuple[dict[str, Any], str, Path | None]:

@@ -16,12 +16,12 @@ from typing import Any
 import numpy as np
 
 from ..constants import G
-from ..exceptions import OutputError, ScenarioError
-from ..io import read_plan_csv
+from ..exceptions import OutputError
+from ..io import read_plan_directory
+from ..model import RobotModel, build_model
 from ..planner import build_regions
 from ..regions import StabilityRegions
 from ..result import Plan
-from ..model import RobotModel, build_model
 from ..scenario import Scenario
 from ..validation import scenario_from_dict
 from .replay import Push, Replay, replay
@@ -66,13 +66,7 @@ class MotionRecord:
     def from_directory(cls, directory: str | Path) -> MotionRecord:
         """Read ``plan.csv`` and the scenario embedded in ``summary.json``."""
         directory = Path(directory)
-        try:
-            summary = json.loads((directory / "summary.json").read_text())
-            cols = read_plan_csv(directory / "plan.csv")
-        except (OSError, ValueError) as exc:
-            raise ScenarioError(f"{directory}: not a readable plan directory ({exc})") from None
-        if "scenario_spec" not in summary:
-            raise ScenarioError(f"{directory}/summary.json: scenario_spec is missing")
+        summary, cols = read_plan_directory(directory)
         sc = scenario_from_dict(summary["scenario_spec"], f"{directory}/summary.json")
         q = np.column_stack([cols[f"q_{name}"] for name in build_model(sc).joint_names])
         task = np.column_stack([cols["task_x"], cols["task_y"], cols["task_z"]]) \

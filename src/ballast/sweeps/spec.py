@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import ScenarioError
-from ..scenario import read_toml
+from ..scenario.files import describe_builtins, read_toml
 
 __all__ = ["MAX_COMBINATIONS", "SweepSpec", "builtin_sweeps", "read_sweep"]
 
@@ -43,12 +43,7 @@ def _builtin_dir():
 
 def builtin_sweeps() -> dict[str, str]:
     """The built-in sweeps: ``{name: one-line description}``."""
-    out = {}
-    for entry in sorted(_builtin_dir().iterdir(), key=lambda p: p.name):
-        if entry.name.endswith(".toml"):
-            first = entry.read_text(encoding="utf-8").splitlines()[0]
-            out[entry.name.removesuffix(".toml")] = first.lstrip("# ").strip()
-    return out
+    return describe_builtins(_builtin_dir())
 
 
 @dataclass(frozen=True)
