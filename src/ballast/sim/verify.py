@@ -157,6 +157,9 @@ class Verification:
         with os.fdopen(fd, "w") as fh:
             json.dump(self.summary(), fh, indent=2)
             fh.write("\n")
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # not mkstemp's 0600: a result to share
         os.replace(tmp, directory / "verify.json")
         if figures:
             from ..plots import verification
