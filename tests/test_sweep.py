@@ -104,8 +104,8 @@ def test_a_sweep_on_a_real_cluster_gives_the_in_process_rows(tmp_path, cluster):
 
 def test_a_worker_killed_mid_sweep_loses_and_duplicates_no_combination(tmp_path, cluster):
     client, workers = cluster
-    spec = read_sweep(_sweep_file(tmp_path, payloads=tuple(np.linspace(0, 80, 8)),
-                                  decels="{ start = 1.0, stop = 7.0, num = 5 }"))
+    spec = read_sweep(_sweep_file(tmp_path, payloads=tuple(np.linspace(0, 80, 10)),
+                                  decels="{ start = 1.0, stop = 7.0, num = 8 }"))
     out = tmp_path / "out"
     done = {}
     thread = threading.Thread(target=lambda: done.update(run_sweep(
@@ -115,8 +115,10 @@ def test_a_worker_killed_mid_sweep_loses_and_duplicates_no_combination(tmp_path,
     while time.time() < deadline and len(list((out / RESULTS).glob("part-*"))) < 3:
         time.sleep(0.05)
     workers[0].send_signal(signal.SIGKILL)  # by its pid
+    written_when_killed = len(list((out / RESULTS).glob("part-*")))
     thread.join(timeout=300)
-    assert done["planned"] == spec.size == 40
+    assert written_when_killed < spec.size  # it died mid-sweep
+    assert done["planned"] == spec.size == 80
     import pandas as pd
 
     raw = pd.concat([pd.read_parquet(p) for p in (out / RESULTS).glob("part-*.parquet")])
@@ -125,25 +127,26 @@ def test_a_worker_killed_mid_sweep_loses_and_duplicates_no_combination(tmp_path,
 
 
 def test_an_interrupted_sweep_resumes_and_plans_only_what_is_missing(tmp_path):
-    path = _sweep_file(tmp_path, payloads=tuple(np.linspace(0, 80, 9)),
-                       decels="{ start = 1.0, stop = 7.0, num = 6 }")
+    path = _sweep_file(tmp_path, payloads=tuple(np.linspace(0, 80, 12)),
+                       decels="{ start = 1.0, stop = 7.0, num = 20 }")
+    total = 240
     out = tmp_path / "out"
     cmd = [str(BIN / "ballast"), "sweep", str(path), "--out", str(out), "--workers", "1"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
-    while time.time() < deadline and len(list((out / RESULTS).glob("part-*"))) < 2:
-        time.sleep(0.05)
+    while time.time() < deadline and not list((out / RESULTS).glob("part-*")):
+        time.sleep(0.02)
     proc.send_signal(signal.SIGINT)
     proc.wait(timeout=120)
     partial = read_results(out)
-    assert partial is not None and 0 < len(partial) < 54
+    assert partial is not None and 0 < len(partial) < total
     resumed = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr
-    assert f"planned {54 - len(partial)} now ({len(partial)} already there)" in resumed.stdout
+    assert f"planned {total - len(partial)} now ({len(partial)} already there)" in resumed.stdout
     final = read_results(out).set_index("key").sort_index()
     spec = read_sweep(path)
     expected = _in_process(spec)
-    assert len(final) == 54
+    assert len(final) == total
     for key, row in final.iterrows():
         for name in VALUES:
             got, want = row[name], expected[key][name]
