@@ -76,10 +76,12 @@ def cluster():
     try:
         yield client, procs[1:]
     finally:
-        client.close()
-        for p in procs:
-            p.kill()
-            p.wait(timeout=30)
+        try:
+            client.close(timeout=10)
+        finally:
+            for p in procs:
+                p.kill()
+                p.wait(timeout=60)
 
 
 def _in_process(spec) -> dict:
