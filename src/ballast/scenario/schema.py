@@ -65,6 +65,17 @@ def _check_polygon(points, key: str) -> None:
         raise ValueError(f"{key}: the wheel contacts are collinear; they must span an area")
 
 
+def _checked_file(value: str, info: ValidationInfo, reader) -> str:
+    """A data file named in a scenario: relative to the scenario's folder, read once by
+    ``reader`` (which raises with the reason); its absolute path."""
+    base = (info.context or {}).get("base_dir")
+    path = Path(value)
+    if not path.is_absolute() and base is not None:
+        path = Path(base) / path
+    reader(path)
+    return str(path.resolve())
+
+
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
@@ -197,12 +208,7 @@ class TrajectoryMotion(_Section):
     def _readable(cls, value: str, info: ValidationInfo) -> str:
         from ..trajectory import read_trajectory
 
-        base = (info.context or {}).get("base_dir")
-        path = Path(value)
-        if not path.is_absolute() and base is not None:
-            path = Path(base) / path
-        read_trajectory(path)  # raises with the reason
-        return str(path.resolve())
+        return _checked_file(value, info, read_trajectory)
 
 
 MotionSpec = Annotated[SCurveMotion | PathMotion | TrajectoryMotion, Field(discriminator="kind")]
@@ -302,12 +308,7 @@ class TaskSpec(_Section):
             return None
         from ..task import read_task_trajectory
 
-        base = (info.context or {}).get("base_dir")
-        path = Path(value)
-        if not path.is_absolute() and base is not None:
-            path = Path(base) / path
-        read_task_trajectory(path)  # raises with the reason
-        return str(path.resolve())
+        return _checked_file(value, info, read_task_trajectory)
 
     @model_validator(mode="after")
     def _file_for_a_trajectory(self) -> TaskSpec:
