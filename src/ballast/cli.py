@@ -231,8 +231,13 @@ def sweep_command(
 ) -> None:
     """Plan every combination of a grid of scenario values on Dask; write results.parquet
     and figures/envelope.png. Run again with the same --out: plans only what is missing."""
+    import signal
+
     from .sweeps import builtin_sweeps
 
+    # An interrupt stops the sweep (what is written stays, a rerun resumes), even when this
+    # process was started with SIGINT ignored, as background jobs of a script are.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     if sweep is None:
         for name, description in builtin_sweeps().items():
             console.print(f"[bold]{name:<16}[/] {description}", highlight=False, soft_wrap=True)
