@@ -12,7 +12,6 @@ The ZMP is where the ground reaction's horizontal moment vanishes:
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -197,9 +196,3 @@ def zmp_of_bodies_from_columns(scenario: dict, urdf: Path, cols: dict[str, np.nd
     c, s = np.cos(yaw), np.sin(yaw)
     d = np.column_stack([px - cols["x"], py - cols["y"]])
     return np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
-
-
-def load_scenario_toml(path_or_text: str | Path) -> dict:
-    if isinstance(path_or_text, Path):
-        return tomllib.loads(path_or_text.read_text())
-    return tomllib.loads(path_or_text)

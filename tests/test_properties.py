@@ -6,6 +6,7 @@ import numpy as np
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 from reference import zmp_from_columns
+from toml_writer import dumps
 
 import ballast
 from ballast import ScenarioError
@@ -14,29 +15,6 @@ from ballast.io import write_plan
 REASONS = {"prohibitive", "unreachable", "joint_limit", "not_converged", "outside_valid",
            "correction"}
 AXES = {"x": [1, 0, 0], "y": [0, 1, 0], "z": [0, 0, 1]}
-
-
-def _toml_value(v):
-    if isinstance(v, str):
-        return f'"{v}"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    return repr(float(v)) if isinstance(v, float) else repr(v)
-
-
-def _to_toml(data: dict) -> str:
-    """Enough of a TOML writer for scenarios (tables, arrays of tables, scalars, arrays)."""
-    lines = [f"name = {_toml_value(data['name'])}"]
-    for section in ("vehicle", "arm", "payload", "motion", "stability", "solver"):
-        body = data[section]
-        lines.append(f"\n[{section}]")
-        for k, v in body.items():
-            if k != "joints":
-                lines.append(f"{k} = {_toml_value(v)}")
-        for joint in body.get("joints", []):
-            lines.append("\n[[arm.joints]]")
-            lines += [f"{k} = {_toml_value(v)}" for k, v in joint.items()]
-    return "\n".join(lines) + "\n"
 
 
 @st.composite
@@ -75,7 +53,7 @@ def scenarios(draw):
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=scenarios())
 def test_planner_returns_a_correct_plan_or_says_why_not(data, tmp_path_factory):
-    text = _to_toml(data)
+    text = dumps(data)
     try:
         sc = ballast.scenario_from_dict(tomllib.loads(text))
     except ScenarioError:

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from reference import particles_vehicle, zmp_from_columns
+from toml_writer import dumps
 
 import ballast
 from ballast.cli import main
@@ -18,29 +19,6 @@ from ballast.io import read_plan_csv, write_plan
 
 def _builtin(name: str) -> str:
     return resources.files("ballast.scenario").joinpath("builtin", f"{name}.toml").read_text()
-
-
-def _toml(data: dict) -> str:
-    """Enough of a TOML writer for particle scenarios with a task."""
-    def value(v):
-        if isinstance(v, str):
-            return f'"{v}"'
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, list | tuple):
-            return "[" + ", ".join(value(x) for x in v) + "]"
-        return repr(v)
-
-    lines = [f"name = {value(data['name'])}"]
-    for section, body in data.items():
-        if not isinstance(body, dict):
-            continue
-        lines.append(f"\n[{section}]")
-        lines += [f"{k} = {value(v)}" for k, v in body.items() if k != "joints"]
-        for joint in body.get("joints", []):
-            lines.append("\n[[arm.joints]]")
-            lines += [f"{k} = {value(v)}" for k, v in joint.items()]
-    return "\n".join(lines) + "\n"
 
 
 def _plan_files(tmp_path: Path, text: str, name: str = "s.toml"):
@@ -94,7 +72,7 @@ def test_a_circle_task_is_followed_while_the_vehicle_brakes(tmp_path):
     np.savetxt(tmp_path / "circle.csv", np.column_stack([t, xyz]), delimiter=",",
                header="t,x,y,z", comments="")
     sc["task"] = {"kind": "trajectory", "file": "circle.csv", "tolerance": 0.001}
-    plan, cols, summary = _plan_files(tmp_path, _toml(sc))
+    plan, cols, summary = _plan_files(tmp_path, dumps(sc))
     assert plan.feasible, plan.spans
     q = np.column_stack([cols[f"q_{j['name']}"] for j in sc["arm"]["joints"]])
     _, p = particles_vehicle(sc, q)
@@ -107,7 +85,7 @@ def test_the_paper_arm_cannot_hold_its_endpoint_and_balance(tmp_path, capsys):
     data = tomllib.loads(_builtin("paper"))
     data["task"] = {"kind": "hold"}
     path = tmp_path / "paper-hold.toml"
-    path.write_text(_toml(data))
+    path.write_text(dumps(data))
     assert main(["plan", str(path), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
@@ -126,7 +104,7 @@ def test_a_task_the_null_space_cannot_balance_exits_3_with_task_spans(tmp_path, 
     data["motion"]["max_decel"] = 4.0
     data["motion"]["max_jerk"] = 30.0
     path = tmp_path / "small-arm.toml"
-    path.write_text(_toml(data))
+    path.write_text(dumps(data))
     assert main(["plan", str(path), "--out", str(tmp_path / "out"), "--no-figures"]) == 3
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     cols = read_plan_csv(tmp_path / "out" / "plan.csv")
@@ -147,7 +125,7 @@ def test_a_task_file_that_is_not_there_is_named(tmp_path, capsys):
     data = tomllib.loads(_builtin("tray"))
     data["task"] = {"kind": "trajectory", "file": "nope.csv"}
     path = tmp_path / "bad.toml"
-    path.write_text(_toml(data))
+    path.write_text(dumps(data))
     assert main(["plan", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert "task.file" in err and "nope.csv" in err

@@ -15,6 +15,7 @@ import pytest
 pin = pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
 
 from rigid_reference import zmp_from_columns  # noqa: E402
+from toml_writer import dumps  # noqa: E402
 
 import ballast  # noqa: E402
 from ballast.io import read_plan_csv, write_plan  # noqa: E402
@@ -235,30 +236,8 @@ def test_verify_tiago_estop_cop_follows_the_zmp_and_every_wheel_stays_loaded(tia
 
 # -- bad input: exit 2, one line naming the key -------------------------------------------
 def _write(tmp_path: Path, data: dict) -> Path:
-    def fmt(v):
-        if isinstance(v, str):
-            return f'"{v}"'
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, list | tuple):
-            return "[" + ", ".join(fmt(x) for x in v) + "]"
-        return repr(v)
-
-    lines = []
-
-    def emit(prefix, table):
-        scalars = {k: v for k, v in table.items() if not isinstance(v, dict)}
-        if prefix:
-            lines.append(f"[{prefix}]")
-        lines.extend(f'"{k}" = {fmt(v)}' if not k.isidentifier() else f"{k} = {fmt(v)}"
-                     for k, v in scalars.items())
-        for k, v in table.items():
-            if isinstance(v, dict):
-                emit(f"{prefix}.{k}" if prefix else k, v)
-
-    emit("", data)
     path = tmp_path / "robot.toml"
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text(dumps(data))
     return path
 
 

@@ -111,28 +111,32 @@ def _with_limits(scenario: Scenario, limits: dict) -> Scenario:
     return scenario.model_copy(update={"motion": scenario.motion.model_copy(update=update)})
 
 
-def _motion_time(scenario: Scenario) -> float:
+def _drive(scenario: Scenario) -> tuple[float, np.ndarray, np.ndarray]:
+    """The motion's time, rest excluded [s], and its speed [m/s] against arc length [m]."""
     motion = build_motion(scenario)
-    return float(motion.motion_end - motion.motion_start)
-
-
-def _speed_profile(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    motion = build_motion(scenario)
-    ds = motion.speed[1:] * motion.dt
-    return np.concatenate([[0.0], np.cumsum(ds)]), motion.speed
+    s = np.concatenate([[0.0], np.cumsum(motion.speed[1:] * motion.dt)])
+    return float(motion.motion_end - motion.motion_start), s, motion.speed
 
 
 class _Search:
-    """Coordinate-wise bisection of the drive's limits against a feasibility oracle."""
+    """Coordinate-wise bisection of the drive's limits against a feasibility oracle.
 
-    def __init__(self, scenario: Scenario, feasible):
+    ``oracle(scenario) -> (feasible, result)``; the result of every feasible limits tried
+    is kept (``found``), so that the answer need not be computed again.
+    """
+
+    def __init__(self, scenario: Scenario, oracle):
         self.scenario = scenario
-        self.feasible = feasible
+        self.oracle = oracle
         self.calls = 0
+        self.found: dict[tuple, object] = {}
 
     def ok(self, limits: dict) -> bool:
         self.calls += 1
-        return self.feasible(_with_limits(self.scenario, limits))
+        feasible, result = self.oracle(_with_limits(self.scenario, limits))
+        if feasible:
+            self.found[tuple(sorted(limits.items()))] = result
+        return feasible
 
     def run(self) -> tuple[dict, int]:
         own = _own_limits(self.scenario)
@@ -170,14 +174,20 @@ class _Search:
         return best, rounds
 
 
-def _frozen_feasible(scenario: Scenario) -> bool:
+def _frozen_feasible(scenario: Scenario) -> tuple[bool, None]:
     """The frozen arm's ZMP stays in the valid region along the whole drive (no tolerance:
     the same constraint as toppra's, so that its optimum bounds this search's)."""
     model = build_model(scenario)
     motion = build_motion(scenario)
     zmp = robot_zmp(model, model.frozen(len(motion.t)), motion.position, motion.yaw, motion.dt)
     regions = build_regions(scenario, model)
-    return bool(regions.valid.contains(zmp, tol=0.0).all())
+    return bool(regions.valid.contains(zmp, tol=0.0).all()), None
+
+
+def _arm_feasible(scenario: Scenario) -> tuple[bool, Plan]:
+    """The compensated plan of the drive, and whether it is feasible."""
+    p = plan(scenario)
+    return p.feasible, p
 
 
 def plan_fastest(scenario: Scenario) -> Plan:
@@ -191,33 +201,24 @@ def plan_fastest(scenario: Scenario) -> Plan:
         plan of the slowest one tried, with its spans.
     """
     started = time.perf_counter()
-    last: dict = {}
-
-    def arm_ok(sc: Scenario) -> bool:
-        p = plan(sc)
-        if p.feasible:
-            last["plan"] = p
-        last["any"] = p
-        return p.feasible
-
-    search = _Search(scenario, arm_ok)
+    search = _Search(scenario, _arm_feasible)
     limits, rounds = search.run()
     best = _with_limits(scenario, limits)
-    result = plan(best)
+    cached = search.found.get(tuple(sorted(limits.items())))  # the search planned it already
+    result = cached if cached is not None else plan(best)
     frozen_limits, _ = _Search(scenario, _frozen_feasible).run()
-    frozen_sc = _with_limits(scenario, frozen_limits)
-    own_sc = _with_limits(scenario, _own_limits(scenario))
     t_toppra, _, s_toppra, v_toppra, _ = frozen_toppra(scenario)
-    s_fast, v_fast = _speed_profile(best)
-    s_own, v_own = _speed_profile(own_sc)
+    t_fast, s_fast, v_fast = _drive(best)
+    t_own, s_own, v_own = _drive(_with_limits(scenario, _own_limits(scenario)))
+    t_frozen, s_frozen, v_frozen = _drive(_with_limits(scenario, frozen_limits))
     drive = Drive(
-        duration=_motion_time(best), duration_limits=_motion_time(own_sc),
-        duration_frozen=_motion_time(frozen_sc), duration_frozen_toppra=t_toppra,
+        duration=t_fast, duration_limits=t_own, duration_frozen=t_frozen,
+        duration_frozen_toppra=t_toppra,
         limits={k: float(v) for k, v in limits.items()},
         limits_frozen={k: float(v) for k, v in frozen_limits.items()},
-        outer_iterations=rounds, plans=search.calls + 1,
+        outer_iterations=rounds, plans=search.calls + (cached is None),
         profiles={"limits": (s_own, v_own), "fastest (ballast arm)": (s_fast, v_fast),
-                  "frozen arm": _speed_profile(frozen_sc),
+                  "frozen arm": (s_frozen, v_frozen),
                   "frozen arm, toppra (jerk unlimited)": (s_toppra, v_toppra)},
         binding=_binding_spans(s_own, v_own, s_fast, v_fast),
         seconds=time.perf_counter() - started)

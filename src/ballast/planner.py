@@ -119,17 +119,11 @@ def _feasibility(t: np.ndarray, regions: StabilityRegions, correction: Correctio
 
 
 def plan(scenario: Scenario) -> Plan:
-    """Plan the arm motion that keeps the robot stable while the vehicle drives.
+    """One plan of the scenario's own drive: levels 1 and 2 (``fastest`` is not looked at).
 
-    Parameters
-    ----------
-    scenario : Scenario
-        From :func:`ballast.load_scenario`.
-
-    Returns
-    -------
-    Plan
-        Always a plan; where it falls short, ``plan.spans`` says when and why.
+    :func:`ballast.plan` (:mod:`ballast.levels`) is the entry point, which also does
+    level 3 by searching around this function. Always a plan; where it falls short,
+    ``plan.spans`` says when and why.
     """
     started = clock = time.perf_counter()
     stages: dict[str, float] = {}

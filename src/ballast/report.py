@@ -48,7 +48,7 @@ def _read(run_dir: Path):
     verify = None
     if (run_dir / "verify.json").is_file():
         verify = json.loads((run_dir / "verify.json").read_text())
-    return summary, cols, build_model(scenario), verify
+    return summary, cols, scenario, build_model(scenario), verify
 
 
 def _sticks(model, q: np.ndarray) -> np.ndarray:
@@ -68,25 +68,19 @@ def _sticks(model, q: np.ndarray) -> np.ndarray:
     return np.stack([x for a, b in segments for x in (a, b, nan)], axis=1)
 
 
-def _polygon_xy(points: np.ndarray) -> np.ndarray:
-    from .regions import ConvexRegion
-
-    region = ConvexRegion.from_points(points)
-    v = np.asarray(region.vertices)
-    return np.vstack([v, v[:1]])
+def _closed(vertices: np.ndarray) -> np.ndarray:
+    return np.vstack([vertices, vertices[:1]])
 
 
-def _scene(fig, go, model, cols, frames_idx, summary):
+def _scene(fig, go, scenario, model, cols, frames_idx):
     """The 3D view: static ground regions, the robot's two motions, ZMP and CoM markers."""
     from .planner import build_regions
-    from .validation import scenario_from_dict
 
-    scenario = scenario_from_dict(summary["scenario_spec"], "summary.json")
     regions = build_regions(scenario, model)
     q = np.column_stack([cols[f"q_{n}"] for n in model.joint_names])
     frozen = _sticks(model, np.broadcast_to(model.q0, (1, model.n_joints)))[0]
     moving = _sticks(model, q[frames_idx])
-    offset = np.array([0.0, 0.0, 0.0])
+    here = np.zeros(3)
     shift = np.array([0.0, 1.2 * float(np.ptp(model.support[:, 1]) + 0.6), 0.0])  # side by side
     com = model.com(q[frames_idx])
     zmp = np.column_stack([cols["zmp_x"], cols["zmp_y"]])[frames_idx]
@@ -99,16 +93,15 @@ def _scene(fig, go, model, cols, frames_idx, summary):
                                                                      else {})},
                             showlegend=legend)
 
-    def ground(poly, name, color, dash=None, at=offset, legend=True):
+    def ground(poly, name, color, dash=None, at=here, legend=True):
         p = np.column_stack([poly, np.zeros(len(poly))]) + at
         return line(p, name, color, 3, dash, legend)
 
-    def point(xy, z, name, color, symbol="circle", at=offset):
+    def point(xy, z, name, color, symbol="circle", at=here):
         return go.Scatter3d(x=[xy[0] + at[0]], y=[xy[1] + at[1]], z=[z], mode="markers",
                             name=name, marker={"color": color, "size": 5, "symbol": symbol})
 
-    support = _polygon_xy(model.support)
-    valid = np.vstack([regions.valid.vertices, regions.valid.vertices[:1]])
+    support, valid = _closed(regions.stable.vertices), _closed(regions.valid.vertices)
     static = [ground(support, "support polygon", "black"),
               ground(valid, "valid region", "green", "dash"),
               ground(support, "support polygon (frozen arm)", "black", at=shift, legend=False),
@@ -134,7 +127,6 @@ def _scene(fig, go, model, cols, frames_idx, summary):
                                                                           "redraw": True},
                                            "transition": {"duration": 0}}]}
              for k in range(len(frames_idx))]
-    reach = float(np.nanmax(np.abs(np.concatenate([moving.reshape(-1, 3), frozen + shift]))))
     fig.update_layout(
         scene={"aspectmode": "data", "xaxis_title": "x̄ [m]", "yaxis_title": "ȳ [m]",
                "zaxis_title": "z̄ [m]", "camera": {"eye": {"x": 1.6, "y": -1.6, "z": 0.9}}},
@@ -150,11 +142,9 @@ def _scene(fig, go, model, cols, frames_idx, summary):
                                                                               "redraw": False}}]}]}],
         sliders=[{"active": 0, "steps": steps, "x": 0.12, "len": 0.86, "y": 0.02,
                   "currentvalue": {"prefix": "t = ", "suffix": " s"}}])
-    del reach
-    return t
 
 
-def _zmp_plots(go, make_subplots, cols, summary):
+def _zmp_plots(go, make_subplots, cols):
     fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08,
                         subplot_titles=("x̄ of the ZMP [m]", "ȳ of the ZMP [m]"))
     t = cols["t"]
@@ -209,12 +199,12 @@ def build_report(run_dir: str | Path) -> str:
     from plotly.subplots import make_subplots
 
     run_dir = Path(run_dir)
-    summary, cols, model, verify = _read(run_dir)
+    summary, cols, scenario, model, verify = _read(run_dir)
     n = len(cols["t"])
     frames_idx = np.unique(np.linspace(0, n - 1, min(MAX_FRAMES, n)).round().astype(int))
     scene = go.Figure()
-    _scene(scene, go, model, cols, frames_idx, summary)
-    zmp = _zmp_plots(go, make_subplots, cols, summary)
+    _scene(scene, go, scenario, model, cols, frames_idx)
+    zmp = _zmp_plots(go, make_subplots, cols)
     config = {"displaylogo": False, "responsive": True}
     scene_html = pio.to_html(scene, include_plotlyjs=False, full_html=False, div_id="robot-view",
                              config=config, auto_play=False)

@@ -75,16 +75,9 @@ def check_task(scenario: Scenario, model: RobotModel, source: str) -> None:
 
 def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>",
                        base_dir: str | Path | None = None) -> Scenario:
-    """Validate a scenario given as a nested mapping (the parsed TOML).
-
-    Parameters
-    ----------
-    data : dict
-        The scenario's keys, exactly as in the TOML file.
-    source : str
-        Where it came from, used in error messages.
-    base_dir : path, optional
-        What relative file names (a trajectory's ``file``, a ``urdf``) are relative to.
+    """:func:`ballast.scenario.parse_scenario` (same arguments), then the robot model built
+    and checked: it can stand (:func:`check_can_stand`) and has joints left to balance with
+    beside its task (:func:`check_task`).
 
     Raises
     ------

@@ -289,18 +289,14 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
     q0 = np.array([posture[nm] for nm in spec.ballast_joints], dtype=float)
 
     # -- bodies: the vehicle (root), one per ballast joint, the payload ------------------
-    def inertia_in(inertia, placement):
-        return placement.act(inertia)
-
-    vehicle = inertia_in(reduced.inertias[0], from_root)
+    vehicle = from_root.act(reduced.inertias[0])
     body_joint, masses, coms, inertias, names = [-1], [], [], [], ["vehicle"]
     payload_joint, payload_point = None, None
     if spec.payload is not None:
-        fid = link_id("payload.link", spec.payload.link)
+        link_id("payload.link", spec.payload.link)  # names the key if the link is not there
         frame = reduced.frames[reduced.getFrameId(spec.payload.link, pin.FrameType.BODY)]
         payload_point = frame.placement.act(np.asarray(spec.payload.offset, dtype=float))
         payload_joint = frame.parentJoint
-        del fid
         if payload_joint == 0:  # on the vehicle: part of its body
             vehicle = vehicle + pin.Inertia(spec.payload.mass, from_root.act(payload_point),
                                             np.zeros((3, 3)))

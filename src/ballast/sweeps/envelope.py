@@ -25,13 +25,12 @@ def envelope(table, fields: tuple[str, ...], title: str = "") -> Figure:
     fy = fields[1] if len(fields) > 1 else None
     xs = np.sort(table[fx].unique())
     ys = np.sort(table[fy].unique()) if fy else np.array([0.0])
+    rows = np.searchsorted(ys, table[fy].to_numpy()) if fy else np.zeros(len(table), dtype=int)
+    cols = np.searchsorted(xs, table[fx].to_numpy())
     grid = {}
     for name in ("min_degree", "min_degree_free", "feasible"):
         g = np.full((len(ys), len(xs)), np.nan)
-        for _, row in table.iterrows():  # a few thousand rows at most: a figure, not a kernel
-            i = int(np.searchsorted(ys, row[fy])) if fy else 0
-            j = int(np.searchsorted(xs, row[fx]))
-            g[i, j] = float(row[name])
+        g[rows, cols] = table[name].to_numpy(dtype=float)  # a third field: its last value
         grid[name] = g
     fig = Figure(figsize=(11.0, 4.6), layout="constrained")
     axs = fig.subplots(1, 2, sharey=True)
