@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .model import Kinematics, RobotModel
 from .task import EndpointTask, task_error
@@ -199,32 +200,51 @@ def _solve_yaw_first(robot: RobotModel, terms, target: np.ndarray, q_start: np.n
     solution, which keeps the branch), then q1 turns ``h`` onto the target's bearing.
     """
     sigma, theta0, base, p, qv, sv = terms
-    t = target - base
-    rho2 = t[:, 0] ** 2 + t[:, 1] ** 2
-    q2 = np.array(q_start[:, 1], dtype=float)
-    steps = 0
-    while steps < max_steps:  # scalar Newton steps on q2, vectorised over samples
-        steps += 1
-        c, s = np.cos(q2), np.sin(q2)
-        hx, hy = p[0] + qv[0] * c + sv[0] * s, p[1] + qv[1] * c + sv[1] * s
-        f = hx * hx + hy * hy - rho2  # [m²]
-        if np.abs(f).max() < _RADIUS_TOL2:
-            break
-        dhx, dhy = -qv[0] * s + sv[0] * c, -qv[1] * s + sv[1] * c
-        df = 2.0 * (hx * dhx + hy * dhy)
-        safe = np.where(np.abs(df) > 1e-12, df, np.copysign(1e-12, df + 1e-300))
-        q2 = q2 - np.clip(f / safe, -_MAX_STEP, _MAX_STEP)
-    c, s = np.cos(q2), np.sin(q2)
-    hx, hy = p[0] + qv[0] * c + sv[0] * s, p[1] + qv[1] * c + sv[1] * s
-    q1 = sigma * (np.arctan2(t[:, 1], t[:, 0]) - theta0 - np.arctan2(hy, hx))
-    q1 = q_start[:, 0] + (q1 - q_start[:, 0] + np.pi) % (2.0 * np.pi) - np.pi  # no wrap jumps
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
-    q = np.clip(np.column_stack([q1, q2]), lo, hi)
+    q, steps = _yaw_first_kernel(np.ascontiguousarray(target, dtype=float),
+                                 np.ascontiguousarray(q_start, dtype=float), sigma, theta0,
+                                 base, p, qv, sv, lo, hi, max_steps)
     kin = robot.forward(q)
     e = target - robot.arm_com(kin)[:, :2]
     at_limit = np.any((q <= lo + 1e-9) | (q >= hi - 1e-9), axis=1)
     return ComIKResult(q=q, error=np.sqrt(e[:, 0] ** 2 + e[:, 1] ** 2), at_limit=at_limit,
                        iterations=steps, kinematics=kin)
+
+
+@njit(cache=True)
+def _yaw_first_kernel(target, q_start, sigma, theta0, base, p, qv, sv, lo, hi,
+                      max_steps):  # pragma: no cover (jit)
+    """Per sample: Newton on ``f(q2) = |h(q2)|² − ρ²`` from the previous q2 (steps clipped to
+    ``_MAX_STEP``) until ``|f| < _RADIUS_TOL2``, then ``q1 = σ (atan2(t) − θ0 − atan2(h))``
+    unwrapped next to the previous q1, both clipped to the limits. Returns q (N, 2) and the
+    most Newton steps any sample took."""
+    n = target.shape[0]
+    q = np.empty((n, 2))
+    most = 0
+    for i in range(n):
+        tx, ty = target[i, 0] - base[0], target[i, 1] - base[1]
+        rho2 = tx * tx + ty * ty
+        q2 = q_start[i, 1]
+        steps = 0
+        while steps < max_steps:
+            steps += 1
+            c, s = np.cos(q2), np.sin(q2)
+            hx, hy = p[0] + qv[0] * c + sv[0] * s, p[1] + qv[1] * c + sv[1] * s
+            f = hx * hx + hy * hy - rho2  # [m²]
+            if abs(f) < _RADIUS_TOL2:
+                break
+            df = 2.0 * (hx * (-qv[0] * s + sv[0] * c) + hy * (-qv[1] * s + sv[1] * c))
+            if abs(df) <= 1e-12:
+                df = 1e-12 if df + 1e-300 >= 0.0 else -1e-12
+            q2 -= min(max(f / df, -_MAX_STEP), _MAX_STEP)
+        most = max(most, steps)
+        c, s = np.cos(q2), np.sin(q2)
+        hx, hy = p[0] + qv[0] * c + sv[0] * s, p[1] + qv[1] * c + sv[1] * s
+        q1 = sigma * (np.arctan2(ty, tx) - theta0 - np.arctan2(hy, hx))
+        q1 = q_start[i, 0] + (q1 - q_start[i, 0] + np.pi) % (2.0 * np.pi) - np.pi  # no wrap
+        q[i, 0] = min(max(q1, lo[0]), hi[0])
+        q[i, 1] = min(max(q2, lo[1]), hi[1])
+    return q, most
 
 
 def solve_arm_com(robot: RobotModel, target: np.ndarray, q_start: np.ndarray, *,

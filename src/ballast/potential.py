@@ -27,6 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .regions import StabilityRegions
 
@@ -95,25 +96,71 @@ class Correction:
     path: np.ndarray
 
 
-def _stop_at_boundary(p: np.ndarray, p_next: np.ndarray,
-                      regions: StabilityRegions) -> tuple[np.ndarray, np.ndarray]:
-    """Shorten the steps that enter the valid region so that they end on its boundary.
+@njit(cache=True, error_model="numpy")
+def _descend_kernel(p, moved, outward, pro_normals, pro_offsets, valid_normals, valid_offsets,
+                    goal, delta0, k_r, step, budget, path_index, path):  # pragma: no cover (jit)
+    """Eq. 4 for every moved sample, each until it enters the valid region (``budget`` steps
+    at most); ``p`` (N, 2) is updated in place.
 
-    Without this, the corrected ZMP of neighbouring samples would differ by up to ΔS
-    (a saw-tooth), which the arm could only follow with needless jerks. With it the
-    corrected trajectory is continuous.
+    Outside the prohibitive boundary the step follows ``outward`` (the nearest edge's
+    inward normal at the start) instead of ``∇Φ``. A step that enters the valid region
+    is shortened to end on its boundary: at the fraction ``d0 / (d0 − d1)`` of the step
+    where the last violated half-plane (distance ``d0`` before, ``d1`` after) becomes
+    satisfied; so neighbouring samples do not differ by up to ΔS (a saw-tooth the arm
+    could only follow with needless jerks).
 
-    Returns the new points (N, 2) and which of them are now inside (N,) bool.
+    Returns the steps of each sample (N,), whether it entered (N,), and how many points of
+    ``path`` (the moves of sample ``path_index``) were written.
     """
-    d0 = regions.valid.edge_distances(p)  # (N, E), negative where violated
-    d1 = regions.valid.edge_distances(p_next)
-    entered = d1.min(axis=1) >= -_ON_BOUNDARY
-    # fraction of the step at which each violated half-plane becomes satisfied
-    with np.errstate(divide="ignore", invalid="ignore"):
-        frac = np.where(d0 < 0.0, d0 / (d0 - d1), 0.0)
-    lam = np.clip(frac.max(axis=1), 0.0, 1.0)[:, None]
-    out = np.where(entered[:, None], p + lam * (p_next - p), p_next)
-    return out, entered
+    n, n_pro, n_val = p.shape[0], pro_offsets.shape[0], valid_offsets.shape[0]
+    steps = np.zeros(n, dtype=np.int64)
+    entered = ~moved
+    written = 0
+    for i in range(n):
+        if not moved[i]:
+            continue
+        x, y = p[i, 0], p[i, 1]
+        if i == path_index:
+            path[0, 0], path[0, 1] = x, y
+            written = 1
+        for _ in range(budget):
+            gx, gy = K_ATTRACT * (x - goal[0]), K_ATTRACT * (y - goal[1])
+            outside = False
+            for e in range(n_pro):
+                d = pro_offsets[e] - (x * pro_normals[e, 0] + y * pro_normals[e, 1])
+                if d <= 0.0:
+                    outside = True
+                d = max(d, 1e-12)
+                if d < delta0:  # ∂δ_e/∂p = −n_e: the repulsion pushes along −n_e
+                    w = k_r * (1.0 / d - 1.0 / delta0) / (d * d)
+                    gx += w * pro_normals[e, 0]
+                    gy += w * pro_normals[e, 1]
+            if outside:
+                gx, gy = outward[i, 0], outward[i, 1]
+            size = np.sqrt(gx * gx + gy * gy)
+            nx, ny = x - step * gx / size, y - step * gy / size
+            inside = True
+            lam = 0.0
+            for e in range(n_val):
+                d1 = valid_offsets[e] - (nx * valid_normals[e, 0] + ny * valid_normals[e, 1])
+                if d1 < -_ON_BOUNDARY:
+                    inside = False
+                d0 = valid_offsets[e] - (x * valid_normals[e, 0] + y * valid_normals[e, 1])
+                if d0 < 0.0:
+                    lam = max(lam, d0 / (d0 - d1))
+            if inside:
+                lam = min(lam, 1.0)
+                nx, ny = x + lam * (nx - x), y + lam * (ny - y)
+            x, y = nx, ny
+            steps[i] += 1
+            if i == path_index:
+                path[written, 0], path[written, 1] = x, y
+                written += 1
+            if inside:
+                entered[i] = True
+                break
+        p[i, 0], p[i, 1] = x, y
+    return steps, entered, written
 
 
 def correct_zmp(zmp: np.ndarray, regions: StabilityRegions, step: float) -> Correction:
@@ -134,37 +181,25 @@ def correct_zmp(zmp: np.ndarray, regions: StabilityRegions, step: float) -> Corr
     moved_idx = np.flatnonzero(moved)
     path_index = int(moved_idx[np.argmin(regions.degree(p[moved_idx]))]) if moved_idx.size \
         else -1
-    path = [p[path_index].copy()] if path_index >= 0 else []
 
     # Outside the prohibitive boundary the field is undefined: take the nearest edge's
     # inward normal until the sample is back inside, then follow the field.
-    outward = regions.prohibitive.normals[np.argmin(d, axis=1)]
-    steps = np.zeros(len(p), dtype=int)
-    active = moved.copy()
+    outward = np.ascontiguousarray(regions.prohibitive.normals[np.argmin(d, axis=1)])
     diameter = np.ptp(regions.prohibitive.vertices, axis=0).max()
     budget = int(np.ceil(_MAX_STEP_FACTOR * diameter / step))
-    for _ in range(budget):  # loop over steps, vectorised over samples
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        q = p[idx]
-        dq = regions.prohibitive.edge_distances(q)
-        outside_prohibitive = dq.min(axis=1) <= 0.0
-        g = potential_gradient(q, regions, dq)
-        g = np.where(outside_prohibitive[:, None], outward[idx], g)
-        q_next = q - step * g / np.linalg.norm(g, axis=1, keepdims=True)
-        q_next, entered = _stop_at_boundary(q, q_next, regions)
-        p[idx] = q_next
-        steps[idx] += 1
-        if path_index >= 0 and active[path_index]:
-            path.append(p[path_index].copy())
-        active[idx] = ~entered
+    delta0 = regions.safety_room + regions.prohibitive_margin
+    path = np.empty((budget + 1, 2))
+    steps, entered, written = _descend_kernel(
+        p, moved, outward, *(np.ascontiguousarray(a, dtype=float) for a in (
+            regions.prohibitive.normals, regions.prohibitive.offsets, regions.valid.normals,
+            regions.valid.offsets, regions.goal)),
+        float(delta0), float(_repulsion_gain(delta0)), float(step), budget, path_index, path)
     return Correction(
         target=p,
         moved=moved,
         steps=steps,
         prohibitive=prohibitive,
-        converged=~active,
+        converged=entered,
         path_index=path_index,
-        path=np.array(path).reshape(-1, 2),
+        path=path[:written].copy(),
     )

@@ -28,6 +28,7 @@ reaction vanishes.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from .constants import G
 from .exceptions import NumericalError
@@ -154,29 +155,74 @@ def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position:
     (N, 2) array
         ZMP in O' [m].
     """
-    # eqs. 1-3 component by component: the same arithmetic as zmp_of_particles on
-    # vehicle_to_world's output, without stacking (N, P, 3) arrays (this is the loop's
-    # hot path)
-    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-    xb, yb, z = particles_vehicle[..., 0], particles_vehicle[..., 1], particles_vehicle[..., 2]
-    x = position[:, 0:1] + c * xb - s * yb  # (N, P) world [m]
-    y = position[:, 1:2] + s * xb + c * yb
-    fz = mass * (second_derivative(z, dt) + G)  # (N, P) [N]
-    den = fz.sum(axis=1)
-    if not np.all(den > 0.0):
-        k = int(np.argmin(den))
-        raise NumericalError(f"total vertical force {den[k]:.3g} N <= 0 at sample {k}: no ZMP")
-    mz = mass * z
-    num_x = (fz * x - mz * second_derivative(x, dt)).sum(axis=1)
-    num_y = (fz * y - mz * second_derivative(y, dt)).sum(axis=1)
-    if angular_momentum is not None:
-        c1, s1 = c[:, 0], s[:, 0]
-        lx = c1 * angular_momentum[:, 0] - s1 * angular_momentum[:, 1]  # world axes
-        ly = s1 * angular_momentum[:, 0] + c1 * angular_momentum[:, 1]
-        num_x -= np.gradient(ly, dt)
-        num_y += np.gradient(lx, dt)
-    zmp_world = np.stack([num_x / den, num_y / den], axis=1)
-    return world_to_vehicle(zmp_world, position, yaw)
+    if angular_momentum is None:
+        rate_x = rate_y = np.zeros(0)
+    else:  # L̇ in world axes: central differences (one-sided at the ends), as np.gradient
+        c1, s1 = np.cos(yaw), np.sin(yaw)
+        rate_x = np.gradient(c1 * angular_momentum[:, 0] - s1 * angular_momentum[:, 1], dt)
+        rate_y = np.gradient(s1 * angular_momentum[:, 0] + c1 * angular_momentum[:, 1], dt)
+    zmp, den, k = _zmp_kernel(np.ascontiguousarray(mass, dtype=float), particles_vehicle,
+                              np.ascontiguousarray(position, dtype=float),
+                              np.ascontiguousarray(yaw, dtype=float), float(dt), rate_x, rate_y)
+    if not den > 0.0:
+        raise NumericalError(f"total vertical force {den:.3g} N <= 0 at sample {k}: no ZMP")
+    return zmp
+
+
+@njit(cache=True, error_model="numpy")
+def _zmp_kernel(mass, particles, position, yaw, dt, rate_x, rate_y):  # pragma: no cover (jit)
+    """Eqs. 1–3 sample by sample: world positions (eq. 3), their second differences
+    (:func:`second_derivative`), the ZMP in the world, back to O'. ``rate_x``, ``rate_y``
+    (N,) are L̇ in world axes, or empty for particles. Returns the ZMP (N, 2) and the
+    smallest total vertical force [N] with its sample (the first one
+    that is not positive, if any)."""
+    n, n_p = particles.shape[0], particles.shape[1]
+    c, s = np.cos(yaw), np.sin(yaw)
+    x = np.empty((n, n_p))
+    y = np.empty((n, n_p))
+    for i in range(n):
+        for k in range(n_p):
+            xb, yb = particles[i, k, 0], particles[i, k, 1]
+            x[i, k] = position[i, 0] + c[i] * xb - s[i] * yb
+            y[i, k] = position[i, 1] + s[i] * xb + c[i] * yb
+    inv = 1.0 / dt**2
+    zmp = np.empty((n, 2))
+    den_min, k_min = np.inf, 0
+    for i in range(n):
+        if i == 0:
+            a, w = 0, 1.0
+        elif i == n - 1:
+            a, w = n - 1, -1.0
+        else:
+            a, w = i, 0.0
+        den = num_x = num_y = 0.0
+        for k in range(n_p):
+            if w == 0.0:  # central inside, second-order one-sided at both ends
+                zdd = (particles[i + 1, k, 2] - 2.0 * particles[i, k, 2] + particles[i - 1, k, 2])
+                xdd = x[i + 1, k] - 2.0 * x[i, k] + x[i - 1, k]
+                ydd = y[i + 1, k] - 2.0 * y[i, k] + y[i - 1, k]
+            else:
+                j1, j2, j3 = a + int(w), a + 2 * int(w), a + 3 * int(w)
+                zdd = (2.0 * particles[a, k, 2] - 5.0 * particles[j1, k, 2]
+                       + 4.0 * particles[j2, k, 2] - particles[j3, k, 2])
+                xdd = 2.0 * x[a, k] - 5.0 * x[j1, k] + 4.0 * x[j2, k] - x[j3, k]
+                ydd = 2.0 * y[a, k] - 5.0 * y[j1, k] + 4.0 * y[j2, k] - y[j3, k]
+            fz = mass[k] * (zdd * inv + G)
+            mz = mass[k] * particles[i, k, 2]
+            den += fz
+            num_x += fz * x[i, k] - mz * (xdd * inv)
+            num_y += fz * y[i, k] - mz * (ydd * inv)
+        if rate_x.shape[0] > 0:
+            num_x -= rate_y[i]
+            num_y += rate_x[i]
+        if not den > 0.0 and den_min > 0.0:  # the first sample without a ZMP (or NaN)
+            den_min, k_min = den, i
+        elif den < den_min:
+            den_min, k_min = den, i
+        wx, wy = num_x / den - position[i, 0], num_y / den - position[i, 1]
+        zmp[i, 0] = c[i] * wx + s[i] * wy
+        zmp[i, 1] = -s[i] * wx + c[i] * wy
+    return zmp, den_min, k_min
 
 
 def robot_zmp(model, kin, position: np.ndarray, yaw: np.ndarray, dt: float) -> np.ndarray:

@@ -28,12 +28,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from ..constants import G
 
 __all__ = ["Kinematics", "RobotModel", "cross"]
 
-_BLOCK = 8192  # samples per block of the forward kinematics (keeps temporaries in cache)
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -49,9 +49,75 @@ def _cross_matrix(axis: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
-def _rotate(rot: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """(N, 3) array ``rot[n] @ v`` for rotations (N, 3, 3) and one vector (3,), as one gemv."""
-    return (rot.reshape(-1, 3) @ v).reshape(-1, 3)
+@njit(cache=True)
+def _forward_kernel(q, order, parent, placement_position, placement_rotation, axis_in_parent,
+                    basis, prismatic, body_joint, body_com, endpoint_joint, endpoint_offset,
+                    particles, endpoint, origins, axes, rotations):  # pragma: no cover (jit)
+    """The module's frame equations, sample by sample, into preallocated sample-major arrays.
+
+    Revolute: ``R_j = R_parent P_j (I + sin q K_j + (1 − cos q) K_j²)`` (Rodrigues, with
+    ``basis[j] = [P, P K, P K²]``), ``o_j = o_parent + R_parent p_j``. Prismatic:
+    ``R_j = R_parent P_j``, ``o_j = o_parent + R_parent p_j + (R_parent P_j a_j) q_j``.
+    Bodies: ``c_b = o_j + R_j c_b^{(j)}``; body 0, the vehicle, is at its own centre of mass.
+    """
+    n_samples, n = q.shape
+    for i in range(n_samples):
+        for k in range(n):
+            j = order[k]
+            p = parent[j]
+            for r in range(3):
+                if p < 0:
+                    origins[i, j, r] = placement_position[j, r]
+                    axes[i, j, r] = axis_in_parent[j, r]
+                else:
+                    o = origins[i, p, r]
+                    a = 0.0
+                    for c in range(3):
+                        o += rotations[i, p, r, c] * placement_position[j, c]
+                        a += rotations[i, p, r, c] * axis_in_parent[j, c]
+                    origins[i, j, r] = o
+                    axes[i, j, r] = a
+            if prismatic[j]:
+                for r in range(3):
+                    origins[i, j, r] += axes[i, j, r] * q[i, j]
+                    for c in range(3):
+                        if p < 0:
+                            rotations[i, j, r, c] = placement_rotation[j, r, c]
+                        else:
+                            v = 0.0
+                            for m in range(3):
+                                v += rotations[i, p, r, m] * placement_rotation[j, m, c]
+                            rotations[i, j, r, c] = v
+                continue
+            sq, vq = np.sin(q[i, j]), 1.0 - np.cos(q[i, j])
+            for r in range(3):
+                for c in range(3):
+                    if p < 0:
+                        rotations[i, j, r, c] = (basis[j, 0, r, c] + sq * basis[j, 1, r, c]
+                                                 + vq * basis[j, 2, r, c])
+                    else:
+                        v = 0.0
+                        for m in range(3):
+                            v += rotations[i, p, r, m] * (basis[j, 0, m, c] + sq * basis[j, 1, m, c]
+                                                          + vq * basis[j, 2, m, c])
+                        rotations[i, j, r, c] = v
+        for r in range(3):
+            particles[i, 0, r] = body_com[0, r]
+        for b in range(1, body_joint.shape[0]):
+            j = body_joint[b]
+            for r in range(3):
+                v = origins[i, j, r]
+                for c in range(3):
+                    v += rotations[i, j, r, c] * body_com[b, c]
+                particles[i, b, r] = v
+        for r in range(3):
+            if endpoint_joint < 0:
+                endpoint[i, r] = endpoint_offset[r]
+            else:
+                v = origins[i, endpoint_joint, r]
+                for c in range(3):
+                    v += rotations[i, endpoint_joint, r, c] * endpoint_offset[c]
+                endpoint[i, r] = v
 
 
 @dataclass(frozen=True)
@@ -183,6 +249,15 @@ class RobotModel:
         object.__setattr__(self, "_flat_basis", [t.reshape(3, 9) for t in terms])
         object.__setattr__(self, "_axis_in_parent",
                            [r @ a for r, a in zip(self.placement_rotation, self.axis, strict=True)])
+        object.__setattr__(self, "_kernel_model", (
+            np.array(order, dtype=np.int64), self.parent.astype(np.int64),
+            np.ascontiguousarray(self.placement_position, dtype=float),
+            np.ascontiguousarray(self.placement_rotation, dtype=float),
+            np.array(self._axis_in_parent, dtype=float).reshape(n, 3),
+            np.array([t.reshape(3, 3, 3) for t in self._flat_basis], dtype=float).reshape(n, 3, 3, 3),
+            self.prismatic.astype(np.bool_), self.body_joint.astype(np.int64),
+            np.ascontiguousarray(self.body_com, dtype=float), int(self.endpoint_joint),
+            np.ascontiguousarray(self.endpoint_offset, dtype=float)))
 
     # -- masses -------------------------------------------------------------------------
     @property
@@ -221,7 +296,7 @@ class RobotModel:
 
     # -- kinematics ---------------------------------------------------------------------
     def forward(self, q: np.ndarray) -> Kinematics:
-        """Forward kinematics of a whole trajectory at once.
+        """Forward kinematics of a whole trajectory at once (:func:`_forward_kernel`).
 
         Parameters
         ----------
@@ -232,58 +307,16 @@ class RobotModel:
         -------
         Kinematics
         """
-        q = np.asarray(q, dtype=float)
+        q = np.ascontiguousarray(q, dtype=float)
         n_samples, n = q.shape[0], self.n_joints
         particles = np.empty((n_samples, len(self.body_mass), 3))
         endpoint = np.empty((n_samples, 3))
-        # joint-major storage: each joint's (N, 3, 3) block is contiguous for the gemms
-        origins = np.empty((n, n_samples, 3))
-        axes = np.empty((n, n_samples, 3))
-        rotations = np.empty((n, n_samples, 3, 3))
-        # Blocks of samples keep the (B, 3, 3) temporaries in cache: on long trajectories
-        # this is several times faster than one pass (a loop over blocks, not samples).
-        for a in range(0, n_samples, _BLOCK):
-            b = min(a + _BLOCK, n_samples)
-            self._forward_block(q[a:b], particles[a:b], endpoint[a:b], origins[:, a:b],
-                                axes[:, a:b], rotations[:, a:b])
-        return Kinematics(q=q, particles=particles, endpoint=endpoint,
-                          joint_origins=np.moveaxis(origins, 0, 1),
-                          joint_axes=np.moveaxis(axes, 0, 1),
-                          rotations=np.moveaxis(rotations, 0, 1))
-
-    def _forward_block(self, q, particles, endpoint, origins, axes, rotations) -> None:
-        """One block of samples; ``origins``, ``axes``, ``rotations`` are joint-major."""
-        n_samples = q.shape[0]
-        particles[:, 0] = self.body_com[0]
-        for j in self._order:  # loop over joints, vectorised over time
-            p = self.parent[j]
-            parent_rot = None if p < 0 else rotations[p]
-            if parent_rot is None:
-                origin = np.broadcast_to(self.placement_position[j], (n_samples, 3))
-                axes[j] = self._axis_in_parent[j]
-            else:
-                origin = origins[p] + _rotate(parent_rot, self.placement_position[j])
-                axes[j] = _rotate(parent_rot, self._axis_in_parent[j])
-            if self.prismatic[j]:
-                origins[j] = origin + axes[j] * q[:, j:j + 1]
-                rotations[j] = self.placement_rotation[j] if parent_rot is None else (
-                    parent_rot.reshape(-1, 3) @ self.placement_rotation[j]).reshape(-1, 3, 3)
-                continue
-            origins[j] = origin
-            # Rodrigues after the placement, P Rot(a, q) = P (I + sin q K + (1 − cos q) K²),
-            # as one (N, 3) @ (3, 9) product, then the parent's rotation
-            coeff = np.stack([np.ones(n_samples), np.sin(q[:, j]), 1.0 - np.cos(q[:, j])],
-                             axis=1)
-            local = (coeff @ self._flat_basis[j]).reshape(n_samples, 3, 3)
-            rotations[j] = local if parent_rot is None else parent_rot @ local
-        for b in range(1, len(self.body_mass)):
-            j = self.body_joint[b]
-            particles[:, b] = origins[j] + _rotate(rotations[j], self.body_com[b])
-        if self.endpoint_joint < 0:
-            endpoint[:] = self.endpoint_offset
-        else:
-            j = self.endpoint_joint
-            endpoint[:] = origins[j] + _rotate(rotations[j], self.endpoint_offset)
+        origins = np.empty((n_samples, n, 3))
+        axes = np.empty((n_samples, n, 3))
+        rotations = np.empty((n_samples, n, 3, 3))
+        _forward_kernel(q, *self._kernel_model, particles, endpoint, origins, axes, rotations)
+        return Kinematics(q=q, particles=particles, endpoint=endpoint, joint_origins=origins,
+                          joint_axes=axes, rotations=rotations)
 
     def frozen(self, n_samples: int = 1) -> Kinematics:
         """Forward kinematics of the initial posture held for ``n_samples`` (read-only views)."""
