@@ -40,16 +40,15 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
-import scipy.fft
 
 from .constants import G
 from .exceptions import NumericalError
 from .inverse_kinematics import ComIKResult, solve_arm_com
 from .model import RobotModel
 from .motion import VehicleMotion
+from .periodic import fft_step, padded_length, periodic_solution, recursive_step
 from .task import EndpointTask
 from .zmp import robot_zmp, rotate_to_vehicle, second_derivative
 
@@ -62,6 +61,7 @@ __all__ = [
     "vehicle_acceleration",
     "padded_length",
     "periodic_solution",
+    "recursive_step",
     "reachable_direction",
     "task_null_space",
     "target_along",
@@ -104,56 +104,6 @@ class _Anderson:
             gamma = np.linalg.lstsq(d_err, error.ravel(), rcond=None)[0]
             step = step - (d_ref + d_err) @ gamma
         return step.reshape(reference.shape)
-
-
-def periodic_solution(psi: np.ndarray, height: float, dt: float, *,
-                      discrete: bool = False) -> np.ndarray:
-    """Periodic solution of ``z ẍ − g x = ψ(t)`` over the sampled horizon (eqs. 11–13).
-
-    Parameters
-    ----------
-    psi : (N,) or (N, k) array
-        Forcing ψ [m], one period sampled at step ``dt``; axis 0 is time.
-    height : float or (k,) array
-        z_a [m], the constant height of the moving mass; one per column of ``psi``
-        if an array.
-    dt : float
-        [s]
-    discrete : bool
-        False: the paper's eq. 13, ``X_k = −Ψ_k / (g + z ω_k²)``, the sampled solution
-        of the continuous equation. True: ``ω_k²`` becomes ``(2 sin(ω_k dt / 2) / dt)²``,
-        the Fourier symbol of the central second difference, so that the solution
-        satisfies ``z (x[i+1] − 2 x[i] + x[i−1]) / dt² − g x[i] = ψ[i]`` exactly: the
-        same equation the nonlinear loop evaluates, also across steps in ψ, where the
-        continuous symbol rings. For smooth ψ the two differ by ``(ω dt)² / 12``.
-
-    Returns
-    -------
-    array, same shape as ``psi``
-        x [m].
-    """
-    n = psi.shape[0]
-    heights = tuple(float(h) for h in np.atleast_1d(height))
-    gain = _gain(n, heights, float(dt), discrete)  # (n//2 + 1, len(heights))
-    if psi.ndim == 1:
-        gain = gain[:, 0]
-    return scipy.fft.irfft(scipy.fft.rfft(psi, axis=0) * gain, n=n, axis=0)
-
-
-@lru_cache(maxsize=32)
-def _gain(n: int, heights: tuple[float, ...], dt: float, discrete: bool) -> np.ndarray:
-    """(n//2 + 1, k) array: −1 / (g + z ω_k²) of eq. 13 per height (cached for the loop)."""
-    omega = 2.0 * np.pi * scipy.fft.rfftfreq(n, dt)  # [rad/s]
-    if discrete:
-        omega = 2.0 * np.sin(omega * dt / 2.0) / dt
-    gain = -1.0 / (G + np.asarray(heights)[None, :] * omega[:, None] ** 2)
-    gain.flags.writeable = False
-    return gain
-
-
-def padded_length(n: int) -> int:
-    """The smallest FFT-friendly period >= ``n`` samples (extra samples are rest)."""
-    return scipy.fft.next_fast_len(n, real=True)
 
 
 def vehicle_acceleration(motion: VehicleMotion) -> np.ndarray:
@@ -417,19 +367,9 @@ def _tick(stages: dict, name: str, since: float) -> float:
     return now
 
 
-def fft_step(psi: np.ndarray, height: float, dt: float) -> np.ndarray:
-    """ballast's linear step: the periodic solution with the discrete symbol, over a period
-    padded with rest to an FFT-friendly length. ψ (N, k) [m] → x (N, k) [m]."""
-    n = psi.shape[0]
-    period = padded_length(n)
-    if period > n:  # ψ is at its rest value at both ends: padding with it is exact
-        psi = np.pad(psi, ((0, period - n),) + ((0, 0),) * (psi.ndim - 1), mode="edge")
-    return periodic_solution(psi, height, dt, discrete=True)[:n]
-
-
 def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
                tolerance: float, max_iterations: int,
-               linear_step: LinearStep = fft_step,
+               linear_step: LinearStep = recursive_step,
                active: np.ndarray | None = None,
                task: EndpointTask | None = None) -> Compensation:
     """Arm motion whose nonlinear ZMP follows ``target`` (Takanishi's iterative FFT method).
@@ -445,7 +385,8 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     max_iterations : int
     linear_step : callable, optional
         ``(ψ (N, 2), z_a, dt) -> x (N, 2)``: the solver of the linearised eqs. 9–10.
-        Default :func:`fft_step`; the benchmarks plug in their peers here.
+        Default :func:`ballast.periodic.recursive_step`; the benchmarks plug in their
+        peers here.
     active : (N,) bool array, optional
         The samples whose target was moved (where the arm has to work); they set the
         lever arm of :func:`effective_heights`.
