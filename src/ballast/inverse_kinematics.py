@@ -215,36 +215,59 @@ def _solve_yaw_first(robot: RobotModel, terms, target: np.ndarray, q_start: np.n
 def _yaw_first_kernel(target, q_start, sigma, theta0, base, p, qv, sv, lo, hi,
                       max_steps):  # pragma: no cover (jit)
     """Per sample: Newton on ``f(q2) = |h(q2)|² − ρ²`` from the previous q2 (steps clipped to
-    ``_MAX_STEP``) until ``|f| < _RADIUS_TOL2``, then ``q1 = σ (atan2(t) − θ0 − atan2(h))``
-    unwrapped next to the previous q1, both clipped to the limits. Returns q (N, 2) and the
-    most Newton steps any sample took."""
+    ``_MAX_STEP``) until ``|f| < _RADIUS_TOL2``, then ``q1 = σ (atan2(h × t, h · t) − θ0)``
+    (the angle from ``h`` to the target's bearing) unwrapped next to the previous q1, both
+    clipped to the limits. Returns q (N, 2) and the Newton sweeps taken (the most steps
+    any sample needed).
+
+    Each sweep steps every sample still above the tolerance (independent iterations, which
+    the processor overlaps). cos and sin of q2 are evaluated once; a step turns them by its
+    δ (the angle-sum formulas, with δ's own cos and sin by their series below 1e-3 rad,
+    exact to rounding), so it costs no trigonometric call once the warm start is close.
+    """
     n = target.shape[0]
-    q = np.empty((n, 2))
-    most = 0
-    for i in range(n):
-        tx, ty = target[i, 0] - base[0], target[i, 1] - base[1]
-        rho2 = tx * tx + ty * ty
-        q2 = q_start[i, 1]
-        steps = 0
-        while steps < max_steps:
-            steps += 1
-            c, s = np.cos(q2), np.sin(q2)
-            hx, hy = p[0] + qv[0] * c + sv[0] * s, p[1] + qv[1] * c + sv[1] * s
-            f = hx * hx + hy * hy - rho2  # [m²]
-            if abs(f) < _RADIUS_TOL2:
-                break
-            df = 2.0 * (hx * (-qv[0] * s + sv[0] * c) + hy * (-qv[1] * s + sv[1] * c))
+    tx, ty = target[:, 0] - base[0], target[:, 1] - base[1]
+    rho2 = tx * tx + ty * ty
+    q2 = q_start[:, 1].copy()
+    c, s = np.cos(q2), np.sin(q2)
+    active = np.ones(n, dtype=np.bool_)
+    sweeps = 0
+    for _ in range(max_steps + 1):
+        stepped = False
+        for i in range(n):
+            if not active[i]:
+                continue
+            hx = p[0] + qv[0] * c[i] + sv[0] * s[i]
+            hy = p[1] + qv[1] * c[i] + sv[1] * s[i]
+            f = hx * hx + hy * hy - rho2[i]  # [m²]
+            if abs(f) < _RADIUS_TOL2 or sweeps == max_steps:
+                active[i] = False
+                continue
+            stepped = True
+            df = 2.0 * (hx * (-qv[0] * s[i] + sv[0] * c[i]) + hy * (-qv[1] * s[i] + sv[1] * c[i]))
             if abs(df) <= 1e-12:
                 df = 1e-12 if df + 1e-300 >= 0.0 else -1e-12
-            q2 -= min(max(f / df, -_MAX_STEP), _MAX_STEP)
-        most = max(most, steps)
-        c, s = np.cos(q2), np.sin(q2)
-        hx, hy = p[0] + qv[0] * c + sv[0] * s, p[1] + qv[1] * c + sv[1] * s
-        q1 = sigma * (np.arctan2(ty, tx) - theta0 - np.arctan2(hy, hx))
+            d = min(max(f / df, -_MAX_STEP), _MAX_STEP)
+            q2[i] -= d
+            if abs(d) < 1e-3:  # cos(q2 − d), sin(q2 − d) by the angle-sum formulas
+                d2 = d * d
+                cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0))
+                sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0))
+                c[i], s[i] = c[i] * cd + s[i] * sd, s[i] * cd - c[i] * sd
+            else:
+                c[i], s[i] = np.cos(q2[i]), np.sin(q2[i])
+        if not stepped:
+            break
+        sweeps += 1
+    q = np.empty((n, 2))
+    for i in range(n):
+        hx = p[0] + qv[0] * c[i] + sv[0] * s[i]
+        hy = p[1] + qv[1] * c[i] + sv[1] * s[i]
+        q1 = sigma * (np.arctan2(hx * ty[i] - hy * tx[i], hx * tx[i] + hy * ty[i]) - theta0)
         q1 = q_start[i, 0] + (q1 - q_start[i, 0] + np.pi) % (2.0 * np.pi) - np.pi  # no wrap
         q[i, 0] = min(max(q1, lo[0]), hi[0])
-        q[i, 1] = min(max(q2, lo[1]), hi[1])
-    return q, most
+        q[i, 1] = min(max(q2[i], lo[1]), hi[1])
+    return q, sweeps
 
 
 def solve_arm_com(robot: RobotModel, target: np.ndarray, q_start: np.ndarray, *,

@@ -128,10 +128,11 @@ def waypoint_path(waypoints, corner_radius: float) -> PlanarPath:
     # curvature as a function of arc length: straight, blend, straight, ...
     pieces_s, pieces_k, corners = [], [], []
     s0 = 0.0
+    curved = any(b[0] > 0.0 for b in blend)  # else a straight line: its two ends are exact
     for i in range(len(lengths)):
         straight = max(room[i], 0.0)
         if straight > 0.0:
-            n = max(2, int(math.ceil(straight / _GRID_STEP)) + 1)
+            n = max(2, int(math.ceil(straight / _GRID_STEP)) + 1) if curved else 2
             pieces_s.append(s0 + np.linspace(0.0, straight, n))
             pieces_k.append(np.zeros(n))
             s0 += straight

@@ -97,13 +97,13 @@ class Correction:
 
 
 @njit(cache=True, error_model="numpy")
-def _descend_kernel(p, moved, outward, pro_normals, pro_offsets, valid_normals, valid_offsets,
-                    goal, delta0, k_r, step, budget, path_index, path):  # pragma: no cover (jit)
+def _descend_kernel(p, moved, pro_normals, pro_offsets, valid_normals, valid_offsets, goal,
+                    delta0, k_r, step, budget, path_index, path):  # pragma: no cover (jit)
     """Eq. 4 for every moved sample, each until it enters the valid region (``budget`` steps
     at most); ``p`` (N, 2) is updated in place.
 
-    Outside the prohibitive boundary the step follows ``outward`` (the nearest edge's
-    inward normal at the start) instead of ``∇Φ``. A step that enters the valid region
+    Outside the prohibitive boundary the step follows the inward normal of the edge
+    nearest at the start instead of ``∇Φ``. A step that enters the valid region
     is shortened to end on its boundary: at the fraction ``d0 / (d0 − d1)`` of the step
     where the last violated half-plane (distance ``d0`` before, ``d1`` after) becomes
     satisfied; so neighbouring samples do not differ by up to ΔS (a saw-tooth the arm
@@ -120,6 +120,11 @@ def _descend_kernel(p, moved, outward, pro_normals, pro_offsets, valid_normals, 
         if not moved[i]:
             continue
         x, y = p[i, 0], p[i, 1]
+        nearest, d_min = 0, np.inf
+        for e in range(n_pro):
+            d = pro_offsets[e] - (x * pro_normals[e, 0] + y * pro_normals[e, 1])
+            if d < d_min:
+                nearest, d_min = e, d
         if i == path_index:
             path[0, 0], path[0, 1] = x, y
             written = 1
@@ -136,7 +141,7 @@ def _descend_kernel(p, moved, outward, pro_normals, pro_offsets, valid_normals, 
                     gx += w * pro_normals[e, 0]
                     gy += w * pro_normals[e, 1]
             if outside:
-                gx, gy = outward[i, 0], outward[i, 1]
+                gx, gy = pro_normals[nearest, 0], pro_normals[nearest, 1]
             size = np.sqrt(gx * gx + gy * gy)
             nx, ny = x - step * gx / size, y - step * gy / size
             inside = True
@@ -176,21 +181,19 @@ def correct_zmp(zmp: np.ndarray, regions: StabilityRegions, step: float) -> Corr
     """
     p = np.array(zmp, dtype=float)
     moved = ~regions.valid.contains(p, tol=_ON_BOUNDARY)
-    d = regions.prohibitive.edge_distances(p)
-    prohibitive = d.min(axis=1) <= 0.0
+    prohibitive = regions.prohibitive.inside_distance(p) <= 0.0
     moved_idx = np.flatnonzero(moved)
     path_index = int(moved_idx[np.argmin(regions.degree(p[moved_idx]))]) if moved_idx.size \
         else -1
 
-    # Outside the prohibitive boundary the field is undefined: take the nearest edge's
-    # inward normal until the sample is back inside, then follow the field.
-    outward = np.ascontiguousarray(regions.prohibitive.normals[np.argmin(d, axis=1)])
+    # Outside the prohibitive boundary the field is undefined: the kernel takes the nearest
+    # edge's inward normal until the sample is back inside, then follows the field.
     diameter = np.ptp(regions.prohibitive.vertices, axis=0).max()
     budget = int(np.ceil(_MAX_STEP_FACTOR * diameter / step))
     delta0 = regions.safety_room + regions.prohibitive_margin
     path = np.empty((budget + 1, 2))
     steps, entered, written = _descend_kernel(
-        p, moved, outward, *(np.ascontiguousarray(a, dtype=float) for a in (
+        p, moved, *(np.ascontiguousarray(a, dtype=float) for a in (
             regions.prohibitive.normals, regions.prohibitive.offsets, regions.valid.normals,
             regions.valid.offsets, regions.goal)),
         float(delta0), float(_repulsion_gain(delta0)), float(step), budget, path_index, path)

@@ -14,10 +14,23 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from numba import njit
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection
 
 __all__ = ["ConvexRegion", "StabilityRegions"]
+
+
+@njit(cache=True)
+def _min_edge_distance(p, normals, offsets):  # pragma: no cover (jit)
+    """(N,) array: ``min_e (offsets[e] − normals[e] · p)`` for points (N, 2)."""
+    out = np.empty(p.shape[0])
+    for i in range(p.shape[0]):
+        d = np.inf
+        for e in range(offsets.shape[0]):
+            d = min(d, offsets[e] - (normals[e, 0] * p[i, 0] + normals[e, 1] * p[i, 1]))
+        out[i] = d
+    return out
 
 
 @dataclass(frozen=True)
@@ -96,9 +109,15 @@ class ConvexRegion:
         """(N, E) array: signed distance of points (N, 2) to each edge line [m], positive inside."""
         return self.offsets[None, :] - np.asarray(p) @ self.normals.T
 
+    def inside_distance(self, p: np.ndarray) -> np.ndarray:
+        """(N,) array: ``min_e`` of :meth:`edge_distances` [m], positive inside (the distance
+        to the boundary for points inside)."""
+        return _min_edge_distance(np.ascontiguousarray(p, dtype=float), self.normals,
+                                  self.offsets)
+
     def contains(self, p: np.ndarray, tol: float = 0.0) -> np.ndarray:
         """(N,) bool array: points (N, 2) inside or within ``tol`` [m] of the region."""
-        return self.edge_distances(p).min(axis=1) >= -tol
+        return self.inside_distance(p) >= -tol
 
     def signed_distance(self, p: np.ndarray) -> np.ndarray:
         """Signed Euclidean distance to the boundary [m], positive inside.
@@ -113,7 +132,7 @@ class ConvexRegion:
         (N,) array
         """
         p = np.asarray(p, dtype=float)
-        out = self.edge_distances(p).min(axis=1)
+        out = self.inside_distance(p)
         outside_idx = np.flatnonzero(out < 0.0)
         if outside_idx.size:
             out[outside_idx] = -self._distance_outside(p[outside_idx])
