@@ -412,7 +412,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     ik_tolerance = _IK_TOLERANCE * tolerance * robot.total_mass / robot.arm_mass
     ik_miss = ik_tolerance / _IK_TOLERANCE  # a miss this large alone breaks the tolerance
     q = np.broadcast_to(robot.q0, (n, robot.n_joints)).copy()
-    kin = robot.forward(q)
+    kin = robot.frozen(n)
     history: list[float] = []
     best = None
     growth = 0

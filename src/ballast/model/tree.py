@@ -53,7 +53,8 @@ def _cross_matrix(axis: np.ndarray) -> np.ndarray:
 def _forward_kernel(q, order, parent, placement_position, placement_rotation, axis_in_parent,
                     basis, prismatic, body_joint, body_com, endpoint_joint, endpoint_offset,
                     particles, endpoint, origins, axes, rotations):  # pragma: no cover (jit)
-    """The module's frame equations, sample by sample, into preallocated sample-major arrays.
+    """The module's frame equations into preallocated sample-major arrays, joint by joint
+    (parents first), each over every sample.
 
     Revolute: ``R_j = R_parent P_j (I + sin q K_j + (1 − cos q) K_j²)`` (Rodrigues, with
     ``basis[j] = [P, P K, P K²]``), ``o_j = o_parent + R_parent p_j``. Prismatic:
@@ -61,64 +62,58 @@ def _forward_kernel(q, order, parent, placement_position, placement_rotation, ax
     Bodies: ``c_b = o_j + R_j c_b^{(j)}``; body 0, the vehicle, is at its own centre of mass.
     """
     n_samples, n = q.shape
-    for i in range(n_samples):
-        for k in range(n):
-            j = order[k]
-            p = parent[j]
-            for r in range(3):
-                if p < 0:
+    local = np.empty((3, 3))
+    for k in range(n):  # no array views inside the loops: each would cost a reference count
+        j = order[k]
+        p = parent[j]
+        for i in range(n_samples):
+            if prismatic[j]:
+                for r in range(3):
+                    for c in range(3):
+                        local[r, c] = placement_rotation[j, r, c]
+            else:
+                sq, vq = np.sin(q[i, j]), 1.0 - np.cos(q[i, j])
+                for r in range(3):
+                    for c in range(3):
+                        local[r, c] = basis[j, 0, r, c] + sq * basis[j, 1, r, c] + vq * basis[j, 2, r, c]
+            if p < 0:
+                for r in range(3):
                     origins[i, j, r] = placement_position[j, r]
                     axes[i, j, r] = axis_in_parent[j, r]
-                else:
+                    for c in range(3):
+                        rotations[i, j, r, c] = local[r, c]
+            else:
+                for r in range(3):
                     o = origins[i, p, r]
                     a = 0.0
                     for c in range(3):
                         o += rotations[i, p, r, c] * placement_position[j, c]
                         a += rotations[i, p, r, c] * axis_in_parent[j, c]
+                        rotations[i, j, r, c] = (rotations[i, p, r, 0] * local[0, c]
+                                                 + rotations[i, p, r, 1] * local[1, c]
+                                                 + rotations[i, p, r, 2] * local[2, c])
                     origins[i, j, r] = o
                     axes[i, j, r] = a
             if prismatic[j]:
                 for r in range(3):
                     origins[i, j, r] += axes[i, j, r] * q[i, j]
-                    for c in range(3):
-                        if p < 0:
-                            rotations[i, j, r, c] = placement_rotation[j, r, c]
-                        else:
-                            v = 0.0
-                            for m in range(3):
-                                v += rotations[i, p, r, m] * placement_rotation[j, m, c]
-                            rotations[i, j, r, c] = v
-                continue
-            sq, vq = np.sin(q[i, j]), 1.0 - np.cos(q[i, j])
-            for r in range(3):
-                for c in range(3):
-                    if p < 0:
-                        rotations[i, j, r, c] = (basis[j, 0, r, c] + sq * basis[j, 1, r, c]
-                                                 + vq * basis[j, 2, r, c])
-                    else:
-                        v = 0.0
-                        for m in range(3):
-                            v += rotations[i, p, r, m] * (basis[j, 0, m, c] + sq * basis[j, 1, m, c]
-                                                          + vq * basis[j, 2, m, c])
-                        rotations[i, j, r, c] = v
+    for i in range(n_samples):
         for r in range(3):
             particles[i, 0, r] = body_com[0, r]
         for b in range(1, body_joint.shape[0]):
             j = body_joint[b]
             for r in range(3):
-                v = origins[i, j, r]
-                for c in range(3):
-                    v += rotations[i, j, r, c] * body_com[b, c]
-                particles[i, b, r] = v
+                particles[i, b, r] = (origins[i, j, r] + rotations[i, j, r, 0] * body_com[b, 0]
+                                      + rotations[i, j, r, 1] * body_com[b, 1]
+                                      + rotations[i, j, r, 2] * body_com[b, 2])
         for r in range(3):
             if endpoint_joint < 0:
                 endpoint[i, r] = endpoint_offset[r]
             else:
-                v = origins[i, endpoint_joint, r]
-                for c in range(3):
-                    v += rotations[i, endpoint_joint, r, c] * endpoint_offset[c]
-                endpoint[i, r] = v
-
+                j = endpoint_joint
+                endpoint[i, r] = (origins[i, j, r] + rotations[i, j, r, 0] * endpoint_offset[0]
+                                  + rotations[i, j, r, 1] * endpoint_offset[1]
+                                  + rotations[i, j, r, 2] * endpoint_offset[2])
 
 @dataclass(frozen=True)
 class Kinematics:
