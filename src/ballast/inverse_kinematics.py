@@ -64,6 +64,17 @@ class ComIKResult:
     orientation_error: np.ndarray | None = None
 
 
+@njit(cache=True)
+def _at_limit(q, lo, hi):  # pragma: no cover (jit)
+    """(N,) bool array: some joint of ``q`` (N, n) within 1e-9 of its limit ``lo``/``hi`` (n,)."""
+    out = np.zeros(q.shape[0], dtype=np.bool_)
+    for i in range(q.shape[0]):
+        for j in range(q.shape[1]):
+            if q[i, j] <= lo[j] + 1e-9 or q[i, j] >= hi[j] - 1e-9:
+                out[i] = True
+    return out
+
+
 def _damped_pinv_apply(jac: np.ndarray, e: np.ndarray) -> np.ndarray:
     """``Jᵀ (J Jᵀ + λ² I)⁻¹ e`` for Jacobians (N, 2, n) and errors (N, 2), closed-form 2×2."""
     a = np.einsum("nj,nj->n", jac[:, 0], jac[:, 0]) + _DAMPING**2
@@ -159,7 +170,7 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
         t_err = np.linalg.norm(e_t[:, :3], axis=1)
     e_c = target - robot.arm_com(kin)[:, :2]
     err = np.sqrt(e_c[:, 0] ** 2 + e_c[:, 1] ** 2)
-    at_limit = np.any((q <= lo + 1e-9) | (q >= hi - 1e-9), axis=1)
+    at_limit = _at_limit(q, lo, hi)
     return ComIKResult(q=q, error=err, at_limit=at_limit, iterations=steps, kinematics=kin,
                        task_error=t_err,
                        orientation_error=None if m == 3 else np.linalg.norm(e_t[:, 3:], axis=1))
@@ -204,9 +215,9 @@ def _solve_yaw_first(robot: RobotModel, terms, target: np.ndarray, q_start: np.n
     q, steps = _yaw_first_kernel(np.ascontiguousarray(target, dtype=float),
                                  np.ascontiguousarray(q_start, dtype=float), sigma, theta0,
                                  base, p, qv, sv, lo, hi, max_steps)
-    kin = robot.forward(q)
+    kin = robot.forward(q, frames=robot.has_inertia)  # particles need no joint frames for the ZMP
     e = target - robot.arm_com(kin)[:, :2]
-    at_limit = np.any((q <= lo + 1e-9) | (q >= hi - 1e-9), axis=1)
+    at_limit = _at_limit(q, lo, hi)
     return ComIKResult(q=q, error=np.sqrt(e[:, 0] ** 2 + e[:, 1] ** 2), at_limit=at_limit,
                        iterations=steps, kinematics=kin)
 
@@ -330,5 +341,5 @@ def solve_arm_com(robot: RobotModel, target: np.ndarray, q_start: np.ndarray, *,
         scale = _step_scale(dq)
         q = np.clip(q + dq / scale, lo, hi)
         kin = robot.forward(q)
-    at_limit = np.any((q <= lo + 1e-9) | (q >= hi - 1e-9), axis=1)
+    at_limit = _at_limit(q, lo, hi)
     return ComIKResult(q=q, error=err, at_limit=at_limit, iterations=steps, kinematics=kin)

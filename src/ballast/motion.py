@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
@@ -65,15 +66,31 @@ class JerkProfile:
             [m], [m/s], [m/s²], [m/s³]
         """
         starts, states = self._knots()
-        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
-        k = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(starts) - 1)
-        tau = t - starts[k]
-        s0, v0, a0 = states[k].T
-        j = self.jerks[k]
-        s = s0 + v0 * tau + a0 * tau**2 / 2 + j * tau**3 / 6
-        sd = v0 + a0 * tau + j * tau**2 / 2
-        sdd = a0 + j * tau
-        return s, sd, sdd, j
+        return _evaluate_kernel(np.ascontiguousarray(t, dtype=float), starts, states,
+                                np.ascontiguousarray(self.jerks, dtype=float), self.duration)
+
+
+@njit(cache=True)
+def _evaluate_kernel(t, starts, states, jerks, duration):  # pragma: no cover (jit)
+    """Per sample, in segment ``k`` (the last start <= t, t clamped to [0, duration]) with
+    ``τ = t − start_k`` and state (s0, v0, a0): ``s = s0 + v0 τ + a0 τ²/2 + j τ³/6``,
+    ``ṡ = v0 + a0 τ + j τ²/2``, ``s̈ = a0 + j τ``, ``s⃛ = j``."""
+    n, k_max = t.shape[0], starts.shape[0] - 1
+    s, sd, sdd, sddd = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    k = 0
+    for i in range(n):
+        ti = min(max(t[i], 0.0), duration)
+        if ti < starts[k]:  # times out of order: search again from the start
+            k = 0
+        while k < k_max and starts[k + 1] <= ti:
+            k += 1
+        tau = ti - starts[k]
+        s0, v0, a0, j = states[k, 0], states[k, 1], states[k, 2], jerks[k]
+        s[i] = s0 + v0 * tau + a0 * tau**2 / 2 + j * tau**3 / 6
+        sd[i] = v0 + a0 * tau + j * tau**2 / 2
+        sdd[i] = a0 + j * tau
+        sddd[i] = j
+    return s, sd, sdd, sddd
 
 
 def _ramp(v: float, a_max: float, j_max: float) -> tuple[list[float], list[float]]:

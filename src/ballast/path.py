@@ -125,14 +125,18 @@ def waypoint_path(waypoints, corner_radius: float) -> PlanarPath:
         raise ValueError(f"corner_radius: {corner_radius} m is too large for waypoints {i} and "
                          f"{i + 1}, {lengths[i]:.3f} m apart (the blends need "
                          f"{tangent[i] + tangent[i + 1]:.3f} m)")
+    heading0 = math.atan2(u[0, 1], u[0, 0])
+    if not any(b[0] > 0.0 for b in blend):  # a straight line: its two ends say it all
+        s = np.array([0.0, lengths.sum()])
+        return PlanarPath(s=s, xy=p[0] + s[:, None] * u[0], heading=np.full(2, heading0),
+                          curvature=np.zeros(2), corners=())
     # curvature as a function of arc length: straight, blend, straight, ...
     pieces_s, pieces_k, corners = [], [], []
     s0 = 0.0
-    curved = any(b[0] > 0.0 for b in blend)  # else a straight line: its two ends are exact
     for i in range(len(lengths)):
         straight = max(room[i], 0.0)
         if straight > 0.0:
-            n = max(2, int(math.ceil(straight / _GRID_STEP)) + 1) if curved else 2
+            n = max(2, int(math.ceil(straight / _GRID_STEP)) + 1)
             pieces_s.append(s0 + np.linspace(0.0, straight, n))
             pieces_k.append(np.zeros(n))
             s0 += straight
@@ -149,7 +153,6 @@ def waypoint_path(waypoints, corner_radius: float) -> PlanarPath:
     kappa = np.concatenate(pieces_k)
     s, first = np.unique(s, return_index=True)
     kappa = kappa[first]
-    heading0 = math.atan2(u[0, 1], u[0, 0])
     heading = heading0 + cumulative_trapezoid(kappa, s, initial=0.0)
     xy = p[0] + np.column_stack([cumulative_trapezoid(np.cos(heading), s, initial=0.0),
                                  cumulative_trapezoid(np.sin(heading), s, initial=0.0)])

@@ -34,6 +34,8 @@ from ..constants import G
 
 __all__ = ["Kinematics", "RobotModel", "cross"]
 
+_FRAME_BLOCK = 512  # samples whose joint frames a light forward pass keeps at a time
+
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -53,69 +55,95 @@ def _cross_matrix(axis: np.ndarray) -> np.ndarray:
 def _forward_kernel(q, order, parent, placement_position, placement_rotation, axis_in_parent,
                     basis, prismatic, body_joint, body_com, endpoint_joint, endpoint_offset,
                     particles, endpoint, origins, axes, rotations):  # pragma: no cover (jit)
-    """The module's frame equations into preallocated sample-major arrays, joint by joint
-    (parents first), each over every sample.
+    """The module's frame equations into preallocated sample-major arrays.
 
     Revolute: ``R_j = R_parent P_j (I + sin q K_j + (1 − cos q) K_j²)`` (Rodrigues, with
     ``basis[j] = [P, P K, P K²]``), ``o_j = o_parent + R_parent p_j``. Prismatic:
     ``R_j = R_parent P_j``, ``o_j = o_parent + R_parent p_j + (R_parent P_j a_j) q_j``.
     Bodies: ``c_b = o_j + R_j c_b^{(j)}``; body 0, the vehicle, is at its own centre of mass.
+
+    ``origins``, ``axes``, ``rotations`` are (N, n, ...) to keep every joint frame, or
+    (0, n, ...) to keep only the bodies and the endpoint (the frames then live in a
+    small block of samples at a time, in cache, not in memory fresh from the system).
     """
     n_samples, n = q.shape
+    keep = origins.shape[0] == n_samples
+    size = max(n_samples if keep else _FRAME_BLOCK, 1)
+    if keep:
+        o_buf, a_buf, r_buf = origins, axes, rotations
+    else:
+        o_buf, a_buf, r_buf = np.empty((size, n, 3)), np.empty((size, n, 3)), np.empty((size, n, 3, 3))
     local = np.empty((3, 3))
-    for k in range(n):  # no array views inside the loops: each would cost a reference count
-        j = order[k]
-        p = parent[j]
-        for i in range(n_samples):
-            if prismatic[j]:
-                for r in range(3):
-                    for c in range(3):
-                        local[r, c] = placement_rotation[j, r, c]
-            else:
-                sq, vq = np.sin(q[i, j]), 1.0 - np.cos(q[i, j])
-                for r in range(3):
-                    for c in range(3):
-                        local[r, c] = basis[j, 0, r, c] + sq * basis[j, 1, r, c] + vq * basis[j, 2, r, c]
-            if p < 0:
-                for r in range(3):
-                    origins[i, j, r] = placement_position[j, r]
-                    axes[i, j, r] = axis_in_parent[j, r]
-                    for c in range(3):
-                        rotations[i, j, r, c] = local[r, c]
-            else:
-                for r in range(3):
-                    o = origins[i, p, r]
-                    a = 0.0
-                    for c in range(3):
-                        o += rotations[i, p, r, c] * placement_position[j, c]
-                        a += rotations[i, p, r, c] * axis_in_parent[j, c]
-                        rotations[i, j, r, c] = (rotations[i, p, r, 0] * local[0, c]
-                                                 + rotations[i, p, r, 1] * local[1, c]
-                                                 + rotations[i, p, r, 2] * local[2, c])
-                    origins[i, j, r] = o
-                    axes[i, j, r] = a
-            if prismatic[j]:
-                for r in range(3):
-                    origins[i, j, r] += axes[i, j, r] * q[i, j]
-    for i in range(n_samples):
-        for r in range(3):
-            particles[i, 0, r] = body_com[0, r]
-        for b in range(1, body_joint.shape[0]):
-            j = body_joint[b]
+    for start in range(0, n_samples, size):
+        stop = min(start + size, n_samples)
+        for k in range(n):  # joints outer; no array views in the loops (each is a refcount)
+            j = order[k]
+            p = parent[j]
+            for i in range(start, stop):
+                f = i - start if not keep else i  # the sample's row in the frame buffers
+                if prismatic[j]:
+                    for r in range(3):
+                        for c in range(3):
+                            local[r, c] = placement_rotation[j, r, c]
+                else:
+                    sq, vq = np.sin(q[i, j]), 1.0 - np.cos(q[i, j])
+                    for r in range(3):
+                        for c in range(3):
+                            local[r, c] = (basis[j, 0, r, c] + sq * basis[j, 1, r, c]
+                                           + vq * basis[j, 2, r, c])
+                if p < 0:
+                    for r in range(3):
+                        o_buf[f, j, r] = placement_position[j, r]
+                        a_buf[f, j, r] = axis_in_parent[j, r]
+                        for c in range(3):
+                            r_buf[f, j, r, c] = local[r, c]
+                else:
+                    for r in range(3):
+                        o = o_buf[f, p, r]
+                        a = 0.0
+                        for c in range(3):
+                            o += r_buf[f, p, r, c] * placement_position[j, c]
+                            a += r_buf[f, p, r, c] * axis_in_parent[j, c]
+                            r_buf[f, j, r, c] = (r_buf[f, p, r, 0] * local[0, c]
+                                                 + r_buf[f, p, r, 1] * local[1, c]
+                                                 + r_buf[f, p, r, 2] * local[2, c])
+                        o_buf[f, j, r] = o
+                        a_buf[f, j, r] = a
+                if prismatic[j]:
+                    for r in range(3):
+                        o_buf[f, j, r] += a_buf[f, j, r] * q[i, j]
+        for i in range(start, stop):
+            f = i - start if not keep else i
             for r in range(3):
-                particles[i, b, r] = (origins[i, j, r] + rotations[i, j, r, 0] * body_com[b, 0]
-                                      + rotations[i, j, r, 1] * body_com[b, 1]
-                                      + rotations[i, j, r, 2] * body_com[b, 2])
-        for r in range(3):
-            if endpoint_joint < 0:
-                endpoint[i, r] = endpoint_offset[r]
-            else:
-                j = endpoint_joint
-                endpoint[i, r] = (origins[i, j, r] + rotations[i, j, r, 0] * endpoint_offset[0]
-                                  + rotations[i, j, r, 1] * endpoint_offset[1]
-                                  + rotations[i, j, r, 2] * endpoint_offset[2])
+                particles[i, 0, r] = body_com[0, r]
+            for b in range(1, body_joint.shape[0]):
+                j = body_joint[b]
+                for r in range(3):
+                    particles[i, b, r] = (o_buf[f, j, r] + r_buf[f, j, r, 0] * body_com[b, 0]
+                                          + r_buf[f, j, r, 1] * body_com[b, 1]
+                                          + r_buf[f, j, r, 2] * body_com[b, 2])
+            for r in range(3):
+                if endpoint_joint < 0:
+                    endpoint[i, r] = endpoint_offset[r]
+                else:
+                    j = endpoint_joint
+                    endpoint[i, r] = (o_buf[f, j, r] + r_buf[f, j, r, 0] * endpoint_offset[0]
+                                      + r_buf[f, j, r, 1] * endpoint_offset[1]
+                                      + r_buf[f, j, r, 2] * endpoint_offset[2])
 
-@dataclass(frozen=True)
+@njit(cache=True)
+def _weighted_mean(points, weights):  # pragma: no cover (jit)
+    """(N, 3) array ``Σ_b w_b p_b`` of points (N, B, 3) with weights (B,)."""
+    n, n_b = points.shape[0], points.shape[1]
+    out = np.zeros((n, 3))
+    for i in range(n):
+        for b in range(n_b):
+            for r in range(3):
+                out[i, r] += weights[b] * points[i, b, r]
+    return out
+
+
+@dataclass(frozen=True, eq=False)
 class Kinematics:
     """Forward kinematics of a joint trajectory, in O'.
 
@@ -127,20 +155,39 @@ class Kinematics:
         Every body's centre of mass [m]; body 0 is the vehicle.
     endpoint : (N, 3) array
         The endpoint [m].
-    joint_origins : (N, n, 3) array
-        A point on each joint's axis [m].
-    joint_axes : (N, n, 3) array
-        Each joint's unit axis.
-    rotations : (N, n, 3, 3) array
-        Each joint frame's orientation in O'.
+    frames : tuple of three arrays, or None
+        ``(joint_origins, joint_axes, rotations)``; None after a light pass
+        (``RobotModel.forward(q, frames=False)``), which the properties below then
+        complete with a full pass of ``model`` on first use.
+    model : RobotModel or None
+        Only for a light pass.
     """
 
     q: np.ndarray
     particles: np.ndarray
     endpoint: np.ndarray
-    joint_origins: np.ndarray
-    joint_axes: np.ndarray
-    rotations: np.ndarray
+    frames: tuple | None = field(default=None, repr=False)
+    model: RobotModel | None = field(default=None, repr=False)
+
+    def _frames(self) -> tuple:
+        if self.frames is None:
+            object.__setattr__(self, "frames", self.model.forward(self.q).frames)
+        return self.frames
+
+    @property
+    def joint_origins(self) -> np.ndarray:
+        """(N, n, 3) array: a point on each joint's axis [m]."""
+        return self._frames()[0]
+
+    @property
+    def joint_axes(self) -> np.ndarray:
+        """(N, n, 3) array: each joint's unit axis."""
+        return self._frames()[1]
+
+    @property
+    def rotations(self) -> np.ndarray:
+        """(N, n, 3, 3) array: each joint frame's orientation in O'."""
+        return self._frames()[2]
 
 
 @dataclass(frozen=True, eq=False)
@@ -244,6 +291,9 @@ class RobotModel:
         object.__setattr__(self, "_flat_basis", [t.reshape(3, 9) for t in terms])
         object.__setattr__(self, "_axis_in_parent",
                            [r @ a for r, a in zip(self.placement_rotation, self.axis, strict=True)])
+        weights = self.body_mass / self.body_mass[1:].sum()
+        weights[0] = 0.0  # the vehicle is not part of the moving mass
+        object.__setattr__(self, "_arm_weights", weights)
         object.__setattr__(self, "_kernel_model", (
             np.array(order, dtype=np.int64), self.parent.astype(np.int64),
             np.ascontiguousarray(self.placement_position, dtype=float),
@@ -290,13 +340,16 @@ class RobotModel:
         return bool(np.abs(self.body_inertia).max() > 0.0)
 
     # -- kinematics ---------------------------------------------------------------------
-    def forward(self, q: np.ndarray) -> Kinematics:
+    def forward(self, q: np.ndarray, frames: bool = True) -> Kinematics:
         """Forward kinematics of a whole trajectory at once (:func:`_forward_kernel`).
 
         Parameters
         ----------
         q : (N, n) array
             Joint values [rad] or [m].
+        frames : bool
+            False: a light pass that keeps only the bodies and the endpoint (the joint
+            frames are computed again if asked for): for callers that need the ZMP only.
 
         Returns
         -------
@@ -306,20 +359,24 @@ class RobotModel:
         n_samples, n = q.shape[0], self.n_joints
         particles = np.empty((n_samples, len(self.body_mass), 3))
         endpoint = np.empty((n_samples, 3))
-        origins = np.empty((n_samples, n, 3))
-        axes = np.empty((n_samples, n, 3))
-        rotations = np.empty((n_samples, n, 3, 3))
-        _forward_kernel(q, *self._kernel_model, particles, endpoint, origins, axes, rotations)
-        return Kinematics(q=q, particles=particles, endpoint=endpoint, joint_origins=origins,
-                          joint_axes=axes, rotations=rotations)
+        rows = n_samples if frames else 0
+        kept = (np.empty((rows, n, 3)), np.empty((rows, n, 3)), np.empty((rows, n, 3, 3)))
+        _forward_kernel(q, *self._kernel_model, particles, endpoint, *kept)
+        if frames:
+            return Kinematics(q, particles, endpoint, kept)
+        return Kinematics(q, particles, endpoint, None, self)
 
     def frozen(self, n_samples: int = 1) -> Kinematics:
         """Forward kinematics of the initial posture held for ``n_samples`` (read-only views)."""
         one = self.forward(self.q0[None, :])
         if n_samples == 1:
             return one
-        return Kinematics(*(np.broadcast_to(a, (n_samples, *a.shape[1:])) for a in (
-            one.q, one.particles, one.endpoint, one.joint_origins, one.joint_axes, one.rotations)))
+
+        def held(a: np.ndarray) -> np.ndarray:
+            return np.broadcast_to(a, (n_samples, *a.shape[1:]))
+
+        return Kinematics(held(one.q), held(one.particles), held(one.endpoint),
+                          tuple(held(a) for a in one.frames))
 
     def com(self, q: np.ndarray) -> np.ndarray:
         """(N, 3) array: the whole robot's centre of mass in O' [m] for joint values (N, n)."""
@@ -328,7 +385,7 @@ class RobotModel:
 
     def arm_com(self, kin: Kinematics) -> np.ndarray:
         """(N, 3) array: centre of mass of the moving bodies [m]."""
-        return np.einsum("p,npk->nk", self.body_mass[1:], kin.particles[:, 1:]) / self.arm_mass
+        return _weighted_mean(kin.particles, self._arm_weights)
 
     def arm_com_jacobian(self, kin: Kinematics) -> np.ndarray:
         """Jacobian of the moving bodies' centre of mass with respect to the joints.
@@ -416,8 +473,9 @@ class RobotModel:
             return None
         n_samples = kin.q.shape[0]
         if kin.q.strides[0] == 0:  # a held posture (``frozen``): only the yaw rate turns it
-            one = Kinematics(*(np.array(a[:1]) for a in (kin.q, kin.particles, kin.endpoint,
-                                                kin.joint_origins, kin.joint_axes, kin.rotations)))
+            one = Kinematics(np.array(kin.q[:1]), np.array(kin.particles[:1]),
+                             np.array(kin.endpoint[:1]),
+                             tuple(np.array(a[:1]) for a in kin._frames()))
             unit = self.angular_momentum(one, dt, np.ones(1))[0]  # per rad/s of yaw
             return np.asarray(yaw_rate, dtype=float)[:, None] * unit
         qd = np.gradient(kin.q, dt, axis=0) if n_samples > 2 else np.zeros_like(kin.q)
