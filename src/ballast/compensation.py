@@ -345,8 +345,10 @@ def _known_terms(robot: RobotModel, motion: VehicleMotion, beta: np.ndarray, com
     m_v, pv = robot.vehicle_mass, robot.vehicle_com
     m_a = robot.arm_mass
 
+    rise0 = float(com0 @ beta)
+
     def terms(c: np.ndarray) -> np.ndarray:
-        out = acc * ((c - com0) @ beta)[:, None]
+        out = acc * (c @ beta - rise0)[:, None]
         if turning:
             cd = np.gradient(c, dt, axis=0)
             w, a = omega[:, None], alpha[:, None]
@@ -421,9 +423,11 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     at_limit = np.zeros(n, dtype=bool)
     unreachable = np.zeros(n, dtype=bool)
     stages = {"linear_step": 0.0, "inverse_kinematics": 0.0, "nonlinear_zmp": 0.0}
+    psi_rest = linear_forcing(robot, motion, np.zeros_like(reference), acc)
+    per_reference = robot.total_mass * G / robot.arm_mass  # ψ is affine in the reference
     for _ in range(max_iterations):
         clock = time.perf_counter()
-        psi = linear_forcing(robot, motion, reference, acc)
+        psi = psi_rest - per_reference * reference
         mass_target = np.broadcast_to(com0, (n, 2))
         for _ in range(1 + _EXTRA_PASSES):
             # terms the linear step leaves out, from the last linear solution (the frozen
@@ -447,7 +451,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
             break
         _tick(stages, "nonlinear_zmp", clock)
         error = target - zmp
-        residual = float(np.linalg.norm(error, axis=1).max())
+        residual = float(np.hypot(error[:, 0], error[:, 1]).max())
         if not np.isfinite(residual):  # the arm's solution blew up: keep the best so far
             stop = "diverging"
             break
