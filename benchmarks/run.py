@@ -29,20 +29,24 @@ sys.path.insert(0, str(HERE))
 
 from peers import banded_exact, osqp_mpc, preview_control  # noqa: E402
 from problems import make_problem  # noqa: E402
+from scenarios import measure_builtins  # noqa: E402
 
 import ballast  # noqa: E402
 from ballast.compensation import (  # noqa: E402
     compensate,
     effective_heights,
-    fft_step,
     linear_forcing,
 )
+from ballast.periodic import fft_step, recursive_step  # noqa: E402
 from ballast.inverse_kinematics import solve_arm_com  # noqa: E402
 from ballast.zmp import zmp_vehicle_frame  # noqa: E402
 
 TOLERANCE = 1e-4  # [m]
-LINEAR_PEERS = {"ballast FFT": fft_step, "exact banded": banded_exact,
+BALLAST = "ballast (recursive)"  # the shipped linear step, ballast.periodic.recursive_step
+LINEAR_PEERS = {BALLAST: recursive_step, "ballast FFT": fft_step, "exact banded": banded_exact,
                 "preview control": preview_control}
+LOOP = "ballast (nonlinear loop)"  # the shipped solver, compensate with its default step
+BEFORE_COMMIT = "e2ef14d"  # the last commit before the speed work (issue 13)
 
 
 def median_time(fn, runs: int, warmup: int = 1) -> tuple[float, object]:
@@ -140,12 +144,12 @@ def bench_solvers(cases, runs, log, with_mpc_up_to: int) -> list[dict]:
     for ref, n in cases:
         p = make_problem(ref, n)
         solvers = {
-            "ballast (FFT, nonlinear loop)": in_loop(fft_step),
+            LOOP: in_loop(recursive_step),
             "preview control, one-shot": one_shot(preview_control),
             "preview control, nonlinear loop": in_loop(preview_control),
             "exact banded, one-shot": one_shot(banded_exact),
             "exact banded, nonlinear loop": in_loop(banded_exact),
-            "ballast FFT, one-shot": one_shot(fft_step),
+            "ballast, one-shot": one_shot(recursive_step),
         }
         if p.samples <= with_mpc_up_to:
             solvers["QP MPC (OSQP), one-shot"] = one_shot(mpc_step(p))
@@ -202,17 +206,71 @@ def python_calls(dt: float) -> int:
     return int(pstats.Stats(prof).total_calls)
 
 
-def bench_batch(count, log) -> dict:
+def bench_batch(count, log, repeats: int = 3) -> dict:
+    """plan_many of ``count`` paper plans on every core: the median of ``repeats`` batches
+    (each with its process pool's start)."""
     sc = ballast.load_scenario("paper")
     items = [sc] * count
     ballast.plan_many(items[:8], workers=1)
-    t0 = time.perf_counter()
-    ballast.plan_many(items, progress=False)
-    t = time.perf_counter() - t0
-    out = {"plans": count, "seconds": t, "plans_per_second": count / t,
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        ballast.plan_many(items, progress=False)
+        times.append(time.perf_counter() - t0)
+    t = float(np.median(times))
+    out = {"plans": count, "seconds": t, "plans_per_second": count / t, "repeats": repeats,
            "workers": os.cpu_count()}
     log(f"plan_many: {count} paper plans in {t:.2f} s = {count / t:.1f} plans/s")
     return out
+
+
+def profile_plan(runs: int, log, top: int = 12) -> list[dict]:
+    """cProfile of ``runs`` plan(paper) calls: the ``top`` functions by own time, per plan."""
+    sc = ballast.load_scenario("paper")
+    ballast.plan(sc)
+    prof = cProfile.Profile()
+    prof.enable()
+    for _ in range(runs):
+        ballast.plan(sc)
+    prof.disable()
+    stats = pstats.Stats(prof).stats  # {(file, line, name): (cc, nc, tt, ct, callers)}
+    rows = []
+    for (path, line, name), (_, calls, own, cum, _) in sorted(
+            stats.items(), key=lambda kv: -kv[1][2])[:top]:
+        where = Path(path).name if path != "~" else ""
+        rows.append({"function": f"{where}:{line}({name})" if where else name,
+                     "calls": calls / runs, "own_ms": own / runs * 1e3,
+                     "cumulative_ms": cum / runs * 1e3})
+        log(f"profile {rows[-1]['function']:60s} {rows[-1]['calls']:6.1f} calls "
+            f"{rows[-1]['own_ms']:7.3f} ms own")
+    return rows
+
+
+def measure_before(log) -> dict | None:
+    """The commit before the speed work, measured now on this machine: its built-in
+    scenarios by ``baseline.py`` in a subprocess over a temporary git worktree (so both
+    sides share the machine's state); its own last ``make bench`` from git. None without
+    git history (then ``before.json``, committed, is used)."""
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = Path(tmp) / "before"
+        made = subprocess.run(["git", "worktree", "add", "--detach", str(tree), BEFORE_COMMIT],
+                              cwd=HERE, capture_output=True, text=True)
+        if made.returncode != 0:
+            log(f"before: no worktree of {BEFORE_COMMIT} ({made.stderr.strip()}); "
+                "using benchmarks/before.json")
+            return None
+        try:
+            out = Path(tmp) / "before.json"
+            subprocess.run([sys.executable, str(HERE / "baseline.py"), "--out", str(out)],
+                           cwd=HERE, check=True,
+                           env={**os.environ, "PYTHONPATH": str(tree / "src")})
+            return json.loads(out.read_text())
+        finally:
+            subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=HERE,
+                           capture_output=True)
 
 
 def bench_sweep(log) -> dict:
@@ -264,8 +322,21 @@ def main(argv=None) -> int:
         "runs": runs,
         "tolerance": TOLERANCE,
     }
+    before = None if args.quick else measure_before(log)
+    if before is None:
+        before = json.loads((HERE / "before.json").read_text())
+        results["before_note"] = (f"commit {before['commit']}, from the committed "
+                                  "benchmarks/before.json")
+    else:
+        results["before_note"] = (f"commit {before['commit']}: its built-in scenarios "
+                                  "measured in this run, its other numbers from its own last "
+                                  "`make bench`")
+    results["before_builtins"] = before["builtins"]
+    results["before_headline"] = headline(before["bench"])
+    results["builtins"] = measure_builtins(runs, log)
     results["plan_paper"] = bench_plan(runs, log)
     results["plan_tiago"] = bench_plan(runs, log, "tiago-estop")
+    results["profile"] = profile_plan(runs, log)
     results["linear_step"] = bench_linear_steps(sizes, runs, log)
     cases = [("paper", 4751), ("paper", 1_000), ("step", 10_000), ("random", 10_000)]
     if not args.quick:
@@ -274,9 +345,9 @@ def main(argv=None) -> int:
     big = 1_000_000 if not args.quick else 20_000
     p = make_problem("random", big)
     k = 3 if not args.quick else 2
-    t_big, (particles, it) = median_time(lambda: in_loop(fft_step)(p), k, warmup=0)
-    t_small, (particles_s, it_s) = median_time(lambda: in_loop(fft_step)(make_problem(
-        "random", 10_000)), runs)
+    t_big, (particles, it) = median_time(lambda: in_loop(recursive_step)(p), k, warmup=0)
+    small = make_problem("random", 10_000)
+    t_small, (particles_s, it_s) = median_time(lambda: in_loop(recursive_step)(small), runs)
     results["solver_scaling"] = {"samples": [10_000, big], "seconds": [t_small, t_big],
                                  "runs": [runs, k], "iterations": [it_s, it],
                                  **{f"big_{k2}": v for k2, v in evaluate_q(p, particles).items()}}
@@ -312,72 +383,117 @@ def _solve(results, ref, n, peer):
 def _versus_ballast(results, peer: str, key: str) -> dict:
     """{(reference, N): peer's ``key`` / ballast's ``key``} over every case the peer ran."""
     return {(r["reference"], r["samples"]): r[key] / _solve(
-                results, r["reference"], r["samples"], "ballast (FFT, nonlinear loop)")[key]
+                results, r["reference"], r["samples"], LOOP)[key]
             for r in results["solvers"] if r["peer"] == peer}
 
 
+def headline(results) -> dict:
+    """The issue's five measures, from one bench's results (today's, or the committed
+    results of the commit before, whose names differ)."""
+    lin = results["linear_step"]
+    ours = BALLAST if any(r["peer"] == BALLAST for r in lin) else "ballast FFT"
+    sizes = sorted({r["samples"] for r in lin})
+    speed = {n: _lin(results, "preview control", n) / _lin(results, ours, n) for n in sizes}
+    sc = results["solver_scaling"]
+    paper, tiago = results["plan_paper"], results["plan_tiago"]
+    return {
+        "plan_paper_ms": paper["median_seconds"] * 1e3,
+        "plans_per_second": results["batch"]["plans_per_second"],
+        "linear_vs_preview": speed,
+        "linear_growth": _lin(results, ours, 1_000_000) / _lin(results, ours, 10_000)
+        if {10_000, 1_000_000} <= set(sizes) else float("nan"),
+        "solve_growth": sc["seconds"][1] / sc["seconds"][0] * 1e6 / sc["samples"][1],
+        "tiago_per_sample": tiago["seconds_per_sample"] / paper["seconds_per_sample"],
+    }
+
+
+TARGETS = (  # (key, what, bound, True for "at least")
+    ("plan_paper_ms", "plan(paper) at dt = 1 ms, median [ms]", 5.0, False),
+    ("plans_per_second", "plan_many, paper plans per second on 2 cores", 300.0, True),
+    ("linear_vs_preview", "linear step: preview control's time / ours, every N", 10.0, True),
+    ("linear_growth", "linear step: time(N = 1e6) / time(N = 1e4)", 150.0, False),
+    ("solve_growth", "full solve: time(N = 1e6) / time(N = 1e4)", 150.0, False),
+    ("tiago_per_sample", "plan(tiago-estop) per sample / plan(paper)'s", 3.0, False),
+)
+
+
+def _meets(value, bound, at_least) -> bool:
+    values = value.values() if isinstance(value, dict) else [value]
+    return all((v >= bound) if at_least else (v <= bound) for v in values)
+
+
+def _show(value) -> str:
+    if isinstance(value, dict):
+        return ", ".join(f"{v:.1f}× at N={n:g}" for n, v in value.items())
+    return f"{value:.1f}" if value >= 10 else f"{value:.2f}"
+
+
 def targets(results) -> list[dict]:
+    now = headline(results)
+    before = results.get("before_headline")
     out = []
-    t_plan = results["plan_paper"]["median_seconds"]
-    out.append({"target": "plan(paper) at dt = 1 ms: median <= 10 ms",
-                "measured": f"{t_plan * 1e3:.1f} ms", "pass": t_plan <= 0.010})
-    tiago = results["plan_tiago"]
-    per_sample = tiago["seconds_per_sample"] / results["plan_paper"]["seconds_per_sample"]
-    out.append({"target": "plan(tiago-estop) (URDF, rigid bodies, 4 ballast joints) per sample "
-                          "<= 5x plan(paper)'s",
-                "measured": f"{tiago['median_seconds'] * 1e3:.1f} ms for {tiago['samples']} "
-                            f"samples, {per_sample:.1f}x per sample ({tiago['iterations']} "
-                            "iterations)", "pass": per_sample <= 5.0})
-    sizes = sorted({r["samples"] for r in results["linear_step"]})
-    speed = {n: _lin(results, "preview control", n) / _lin(results, "ballast FFT", n)
-             for n in sizes}
-    out.append({"target": "linear step >= 10x faster than preview control at the same N",
-                "measured": ", ".join(f"N={n:g}: {s:.1f}x" for n, s in speed.items()),
-                "pass": all(s >= 10 for s in speed.values())})
+    for key, what, bound, at_least in TARGETS:
+        out.append({"target": f"{what} {'>=' if at_least else '<='} {bound:g}",
+                    "before": _show(before[key]) if before else "—",
+                    "measured": _show(now[key]), "pass": _meets(now[key], bound, at_least)})
     ratios = _versus_ballast(results, "preview control, one-shot", "max_error")
     out.append({"target": "max nonlinear ZMP error >= 10x smaller than preview control's",
+                "before": "—",
                 "measured": ", ".join(f"{a} N={b}: {v:.0f}x" for (a, b), v in ratios.items()),
                 "pass": all(v >= 10 for v in ratios.values())})
-    loop = _versus_ballast(results, "preview control, nonlinear loop", "seconds")
-    out.append({"target": "(context) full solve to tolerance vs preview control in the same "
-                          "nonlinear loop", "measured": ", ".join(
-                              f"{a} N={b}: {v:.2f}x" for (a, b), v in loop.items()),
-                "pass": None})
-    if 1_000_000 in sizes and 10_000 in sizes:
-        ratio = _lin(results, "ballast FFT", 1_000_000) / _lin(results, "ballast FFT", 10_000)
-        out.append({"target": "linear step time(N=1e6) / time(N=1e4) <= 150",
-                    "measured": f"{ratio:.0f}", "pass": ratio <= 150})
-    sc = results["solver_scaling"]
-    full = sc["seconds"][1] / sc["seconds"][0]
-    out.append({"target": f"full solver time(N={sc['samples'][1]:g}) / time(N=1e4) <= 150",
-                "measured": f"{full:.0f}", "pass": full <= 150 * sc["samples"][1] / 1e6})
     calls = list(results["python_calls_per_plan"].values())
-    # a loop over samples would multiply the calls by 10; the blocked kinematics (one block
-    # per 8192 samples) and the iteration count add a few hundred
     out.append({"target": "no per-sample Python loop: 10x the samples, < 2x the Python calls",
+                "before": "—",
                 "measured": " vs ".join(str(c) for c in calls) + " calls per plan(paper)",
                 "pass": calls[1] < 2 * calls[0]})
     sw = results["sweep"]
     speedup = sw["seconds_1_workers"] / sw["seconds_2_workers"]
     out.append({"target": f"sweep of {sw['plans']} plans: 2 local workers >= 1.7x faster than 1",
+                "before": "—",
                 "measured": f"{sw['seconds_1_workers']:.2f} s vs {sw['seconds_2_workers']:.2f} s "
                             f"= {speedup:.2f}x", "pass": speedup >= 1.7})
     share = sw["plan_many_seconds"] / sw["seconds_2_workers"]
     out.append({"target": "sweep throughput >= 80 % of plan_many's on the same cores and plans",
+                "before": "—",
                 "measured": f"{100 * share:.0f} % ({sw['plans'] / sw['seconds_2_workers']:.0f} "
                             f"vs {sw['plans'] / sw['plan_many_seconds']:.0f} plans/s)",
                 "pass": share >= 0.8})
-    b = results["batch"]["plans_per_second"]
-    out.append({"target": ">= 200 paper-sized plans per second (plan_many, 2 cores)",
-                "measured": f"{b:.0f} plans/s", "pass": b >= 200})
     return out
 
 
 def markdown(results) -> str:
-    lines = ["| target | measured | result |", "|---|---|---|"]
+    before_note = results.get("before_note", "")
+    lines = [f"Targets of issue 13; *before* is {before_note}.", "",
+             "| target | before | now | result |", "|---|---|---|---|"]
     for t in results["targets"]:
         verdict = "—" if t["pass"] is None else ("PASS" if t["pass"] else "FAIL")
-        lines.append(f"| {t['target']} | {t['measured']} | {verdict} |")
+        lines.append(f"| {t['target']} | {t['before']} | {t['measured']} | {verdict} |")
+    old = {r["scenario"]: r for r in results.get("before_builtins", [])}
+    lines += ["", "Every built-in scenario, `ballast.plan` median, before and now in this run "
+              "(iterations and residual must stay the same or get better):", "",
+              "| scenario | samples | before [ms] | now [ms] | speed-up | iterations before → now "
+              "| residual before → now [m] | min degree now |",
+              "|---|---|---|---|---|---|---|---|"]
+    for r in results["builtins"]:
+        b = old.get(r["scenario"])
+        lines.append(
+            f"| {r['scenario']} | {r['samples']} | "
+            + (f"{b['seconds'] * 1e3:.1f} | " if b else "— | ") + f"{r['seconds'] * 1e3:.1f} | "
+            + (f"{b['seconds'] / r['seconds']:.1f}× | {b['iterations']} → " if b else "— | ")
+            + f"{r['iterations']} | " + (f"{b['residual']:.3e} → " if b else "")
+            + f"{r['residual']:.3e} | {r['min_degree']:.4f} |")
+    st, tg = results["plan_paper"], results["plan_tiago"]
+    lines += ["", f"`plan(paper)`: median {st['median_seconds'] * 1e3:.2f} ms over "
+              f"{st['runs']} runs ({st['samples']} samples); `plan(tiago-estop)`: "
+              f"{tg['median_seconds'] * 1e3:.1f} ms ({tg['samples']} samples); by stage "
+              "(medians):", "", "| stage | paper [ms] | tiago-estop [ms] |", "|---|---|---|"]
+    lines += [f"| {k} | {v * 1e3:.2f} | {tg['stages'].get(k, float('nan')) * 1e3:.2f} |"
+              for k, v in st["stages"].items()]
+    lines += ["", "Profile of `plan(paper)` (cProfile, per plan; its own overhead inflates "
+              "the times), the functions with the most own time:", "",
+              "| function | calls | own [ms] | cumulative [ms] |", "|---|---|---|---|"]
+    lines += [f"| `{r['function']}` | {r['calls']:.0f} | {r['own_ms']:.3f} | "
+              f"{r['cumulative_ms']:.3f} |" for r in results["profile"]]
     lines += ["", "| reference | N | peer | time [ms] | iterations | max error [m] | "
               "rms error [m] |", "|---|---|---|---|---|---|---|"]
     for r in results["solvers"]:
@@ -391,13 +507,6 @@ def markdown(results) -> str:
         cells = [f"{r['seconds'] * 1e3:.3f} ms" for r in results["linear_step"]
                  if r["peer"] == peer]
         lines.append(f"| {peer} | " + " | ".join(cells) + " |")
-    st, tg = results["plan_paper"], results["plan_tiago"]
-    lines += ["", f"`plan(paper)`: median {st['median_seconds'] * 1e3:.1f} ms over "
-              f"{st['runs']} runs ({st['samples']} samples); `plan(tiago-estop)`: "
-              f"{tg['median_seconds'] * 1e3:.1f} ms ({tg['samples']} samples); by stage "
-              "(medians):", "", "| stage | paper [ms] | tiago-estop [ms] |", "|---|---|---|"]
-    lines += [f"| {k} | {v * 1e3:.2f} | {tg['stages'].get(k, float('nan')) * 1e3:.2f} |"
-              for k, v in st["stages"].items()]
     m = results["machine"]
     lines += ["", f"Machine: {m['cpus']} CPUs, Python {m['python']}, numpy {m['numpy']}; "
               f"medians of {results['runs']} runs after a warm-up; the suite took "
@@ -423,7 +532,7 @@ def plot(results, path: Path) -> None:
         rows = [r for r in results["linear_step"] if r["peer"] == peer]
         ax.loglog([r["samples"] for r in rows], [r["seconds"] for r in rows], "o-",
                   label=f"{peer} (linear step)")
-    rows = [r for r in results["solvers"] if r["peer"] == "ballast (FFT, nonlinear loop)"
+    rows = [r for r in results["solvers"] if r["peer"] == LOOP
             and r["reference"] == "random"]
     sc = results["solver_scaling"]
     pts = sorted({(r["samples"], r["seconds"]) for r in rows} | {(sc["samples"][1],

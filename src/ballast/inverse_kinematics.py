@@ -14,6 +14,7 @@ reported, never silently clipped.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -176,6 +177,7 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
                        orientation_error=None if m == 3 else np.linalg.norm(e_t[:, 3:], axis=1))
 
 
+@lru_cache(maxsize=32)  # per model (read-only, hashed by identity): the loop asks every iteration
 def _yaw_first_terms(robot: RobotModel):
     """For two revolute joints, the first about the vertical: (σ, θ0, base, P, Q, S), else None.
 

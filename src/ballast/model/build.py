@@ -7,6 +7,9 @@ from .tree import RobotModel
 
 __all__ = ["build_model"]
 
+_CACHED_MODELS = 16
+_PARTICLE_MODELS: dict[tuple[str, str, str], RobotModel] = {}  # by the sections' content
+
 
 def build_model(scenario, source: str | None = None) -> RobotModel:
     """The :class:`RobotModel` of a scenario's robot.
@@ -25,8 +28,15 @@ def build_model(scenario, source: str | None = None) -> RobotModel:
     MissingExtraError
         A URDF robot without the ``urdf`` extra.
     """
-    if scenario.robot is None:
-        return particle_model(scenario.vehicle, scenario.arm, scenario.payload)
+    if scenario.robot is None:  # cached by content, like URDF models: a batch builds it once
+        key = tuple(part.model_dump_json() for part in (scenario.vehicle, scenario.arm,
+                                                        scenario.payload))
+        if key not in _PARTICLE_MODELS:
+            while len(_PARTICLE_MODELS) >= _CACHED_MODELS:
+                _PARTICLE_MODELS.pop(next(iter(_PARTICLE_MODELS)))
+            _PARTICLE_MODELS[key] = particle_model(scenario.vehicle, scenario.arm,
+                                                   scenario.payload)
+        return _PARTICLE_MODELS[key]
     from .rigid import urdf_model
 
     return urdf_model(scenario.robot, source or scenario.name)

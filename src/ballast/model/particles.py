@@ -18,27 +18,13 @@ __all__ = ["particle_model"]
 
 def particle_model(vehicle, arm, payload) -> RobotModel:
     """Build the particle model from the ``[vehicle]``, ``[arm]`` and ``[payload]``
-    descriptions (degrees become radians); cached by their content (a batch of plans of
-    one robot builds it once; the model is read-only).
+    descriptions (degrees become radians).
 
     Parameters
     ----------
     vehicle, arm, payload
         The scenario's sections (:mod:`ballast.scenario.schema`).
     """
-    key = (vehicle.model_dump_json(), arm.model_dump_json(), payload.model_dump_json())
-    if key not in _MODELS:
-        while len(_MODELS) >= _CACHED_MODELS:
-            _MODELS.pop(next(iter(_MODELS)))
-        _MODELS[key] = _build(vehicle, arm, payload)
-    return _MODELS[key]
-
-
-_CACHED_MODELS = 16
-_MODELS: dict[tuple[str, str, str], RobotModel] = {}  # by the descriptions' content
-
-
-def _build(vehicle, arm, payload) -> RobotModel:
     joints = arm.joints
     n = len(joints)
     axes = np.array([j.axis for j in joints], dtype=float)

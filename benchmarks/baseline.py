@@ -1,0 +1,50 @@
+"""The "before" side of the bench's before/after table: ``benchmarks/before.json``.
+
+Run against the commit before the speed work (issue 13), with that commit's package on
+the path, on the machine that runs ``make bench``::
+
+    git worktree add /tmp/ballast-before e2ef14d
+    PYTHONPATH=/tmp/ballast-before/src .venv/bin/python benchmarks/baseline.py
+
+It keeps that commit's own ``make bench`` results (its ``benchmarks/results.json``) and
+adds every built-in scenario measured by :func:`scenarios.measure_builtins`. ``make
+bench`` runs it itself, in a temporary worktree, so that both sides are measured in one
+run; the committed ``before.json`` is the fallback without git history.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).parent
+sys.path.insert(0, str(HERE))
+
+from scenarios import measure_builtins  # noqa: E402
+
+COMMIT = "e2ef14d"
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    import ballast
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=HERE / "before.json")
+    args = ap.parse_args(argv)
+
+    source = Path(ballast.__file__).resolve()
+    old = json.loads(subprocess.run(["git", "show", f"{COMMIT}:benchmarks/results.json"],
+                                    cwd=HERE, check=True, capture_output=True,
+                                    text=True).stdout)
+    out = {"commit": COMMIT, "package": str(source), "bench": old,
+           "builtins": measure_builtins(21)}
+    args.out.write_text(json.dumps(out, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,40 @@
+"""Every built-in scenario planned: median time, iterations, residual, stability.
+
+Uses only ``ballast``'s public API (``load_scenario``, ``plan``), so that the same code
+measures the commit before the speed work (:mod:`baseline`) and today's.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+BUILTINS = ("paper", "emergency-stop", "bend", "paper-urdf", "tiago-estop", "tray",
+            "tiago-tray", "paper-fast")
+
+
+def measure_builtins(runs: int, log=print) -> list[dict]:
+    """One row per built-in: median wall time [s] of ``ballast.plan`` over ``runs`` calls
+    (after one warm-up; a third of them for the slow ones), its iterations and residual."""
+    import ballast
+
+    rows = []
+    for name in BUILTINS:
+        sc = ballast.load_scenario(name)
+        plan = ballast.plan(sc)
+        k = runs if plan.seconds < 0.1 else max(3, runs // 7)
+        times = []
+        for _ in range(k):
+            t0 = time.perf_counter()
+            plan = ballast.plan(sc)
+            times.append(time.perf_counter() - t0)
+        summary = plan.summary()
+        rows.append({"scenario": name, "samples": int(plan.samples), "runs": k,
+                     "seconds": float(np.median(times)), "iterations": int(plan.iterations),
+                     "residual": float(plan.residual), "feasible": bool(plan.feasible),
+                     "min_degree": float(summary["min_degree"])})
+        log(f"builtin {name:15s} {rows[-1]['seconds'] * 1e3:9.2f} ms  "
+            f"{plan.iterations} it  residual {plan.residual:.3e} m  "
+            f"min degree {summary['min_degree']:.4f}")
+    return rows
