@@ -40,6 +40,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -245,17 +246,11 @@ def effective_heights(robot: RobotModel, zmp: np.ndarray | None = None,
     (2,) array
         [m], never below a tenth of the arm's centre-of-mass height.
     """
-    q0 = robot.q0[None, :]
-    kin = robot.forward(q0)
+    kin, per_shift, d = _lever_terms(robot, null)
     p_all = kin.particles[0]
     static = (robot.masses @ p_all)[:2] / robot.total_mass
     r = static if zmp is None or len(zmp) == 0 else np.asarray(zmp).reshape(-1, 2).mean(axis=0)
     p0 = p_all[1:]  # (B − 1, 3): the moving bodies
-    eps = 1e-6
-    jac_p = np.stack([(robot.forward(q0 + eps * np.eye(robot.n_joints)[j][None]).particles[0, 1:]
-                       - p0) / eps for j in range(robot.n_joints)], axis=-1)  # (B-1, 3, n)
-    per_shift = _shift_map(robot, kin, null)  # (n, 2): δq per δc
-    d = jac_p @ per_shift  # (B-1, 3, 2): δp_i per δc
     m = robot.masses[1:]
     direction = reachable_direction(robot, null)
     if direction is not None:  # one horizontal direction only: its height, for both axes
@@ -271,6 +266,29 @@ def effective_heights(robot: RobotModel, zmp: np.ndarray | None = None,
         spin = robot.angular_momentum_matrix(kin)[0] @ per_shift  # (3, 2) [kg m]
         h = h + np.array([spin[1, 0], -spin[0, 1]]) / robot.arm_mass
     return np.maximum(h, 0.1 * robot.arm_com(kin)[0, 2])
+
+
+def _lever_terms(robot: RobotModel, null: np.ndarray | None):
+    """:func:`_levers`, computed once per model without a task."""
+    return _levers_at_rest(robot) if null is None else _levers(robot, null)
+
+
+@lru_cache(maxsize=32)  # per model (read-only, hashed by identity)
+def _levers_at_rest(robot: RobotModel):
+    return _levers(robot, None)
+
+
+def _levers(robot: RobotModel, null: np.ndarray | None):
+    """At the initial posture: its kinematics, the IK's δq per δc (:func:`_shift_map`,
+    (n, 2)) and each moving body's δp per δc ((B − 1, 3, 2), by forward differences)."""
+    q0 = robot.q0[None, :]
+    kin = robot.forward(q0)
+    p0 = kin.particles[0, 1:]
+    eps = 1e-6
+    jac_p = np.stack([(robot.forward(q0 + eps * np.eye(robot.n_joints)[j][None]).particles[0, 1:]
+                       - p0) / eps for j in range(robot.n_joints)], axis=-1)  # (B-1, 3, n)
+    per_shift = _shift_map(robot, kin, null)  # (n, 2): δq per δc
+    return kin, per_shift, jac_p @ per_shift
 
 
 def _pinv(a: np.ndarray) -> np.ndarray:
@@ -300,9 +318,8 @@ def reachable_direction(robot: RobotModel, null: np.ndarray | None) -> np.ndarra
 def _rise_per_shift(robot: RobotModel, null: np.ndarray | None = None
                     ) -> tuple[np.ndarray, np.ndarray]:
     """β (2,): the arm CoM's rise per horizontal shift along the IK, and the CoM (2,) [m]."""
-    kin = robot.forward(robot.q0[None, :])
-    jac = robot.arm_com_jacobian(kin)[0]
-    return jac[2] @ _shift_map(robot, kin, null), robot.arm_com(kin)[0, :2]
+    kin, per_shift, _ = _lever_terms(robot, null)
+    return robot.arm_com_jacobian(kin)[0, 2] @ per_shift, robot.arm_com(kin)[0, :2]
 
 
 def _shift_map(robot: RobotModel, kin, null: np.ndarray | None) -> np.ndarray:
