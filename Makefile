@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 PIP    := $(BIN)/python -m pip install --quiet --disable-pip-version-check
 
-.PHONY: demo test lint figures bench clean
+.PHONY: demo test lint figures readme bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -15,10 +15,14 @@ $(VENV)/.installed: pyproject.toml | $(BIN)/python
 
 demo: $(VENV)/.installed
 	$(BIN)/ballast scenarios
-	$(BIN)/ballast plan paper --out runs/paper --report
+	$(BIN)/ballast verify paper --out runs/paper
+	$(BIN)/ballast report runs/paper
 	$(BIN)/ballast verify emergency-stop --out runs/emergency-stop
 	$(BIN)/ballast report runs/emergency-stop
-	$(BIN)/ballast plan bend --out runs/bend --report
+	$(BIN)/ballast verify emergency-stop --push-accel 1.5 --out runs/emergency-stop-push
+	# bend: one wheel unloads in the replay (exit 3, a finding the README explains)
+	$(BIN)/ballast verify bend --out runs/bend || [ $$? -eq 3 ]
+	$(BIN)/ballast report runs/bend
 	$(BIN)/ballast plan paper-urdf --out runs/paper-urdf --report
 	$(BIN)/ballast verify tiago-estop --out runs/tiago-estop
 	$(BIN)/ballast report runs/tiago-estop
@@ -41,8 +45,13 @@ bench: $(VENV)/.installed
 	$(PIP) -e '.[sim,test,urdf,fastest,sweep,report,browser-test,bench]'
 	$(BIN)/python benchmarks/run.py
 
-# Regenerate the figures embedded in the README (committed under docs/).
-figures: demo
+# The README's run-produced numbers, read again from the runs of `make demo` (and the
+# bench's results); `make bench` writes its own block.
+readme: $(VENV)/.installed
+	$(BIN)/python docs/readme_numbers.py
+
+# Regenerate the figures embedded in the README (committed under docs/) and its numbers.
+figures: demo readme
 	mkdir -p docs/figures
 	cp runs/paper/figures/*.png docs/figures/
 	cp runs/emergency-stop/figures/zmp_path.png docs/figures/emergency_stop_zmp_path.png

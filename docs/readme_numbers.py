@@ -1,0 +1,170 @@
+"""Fill the README's run-produced numbers from the runs that produce them.
+
+Every such number in ``README.md`` sits between two markers, ``<!--v SOURCE KEY
+FORMAT-->0.347<!--/v-->``; this script replaces the text between them with the value
+read now (``make readme``, after ``make demo``; ``make bench`` writes its own block).
+
+SOURCE
+    ``NAME`` for ``runs/NAME/summary.json``, ``NAME/verify`` for ``runs/NAME/verify.json``,
+    ``NAME/envelope`` for the sweep ``runs/NAME/results.parquet`` (see KEY), ``bench`` for
+    ``benchmarks/results.json``, ``NAME/plan`` for ``runs/NAME/plan.csv`` (see KEY),
+    ``derived`` for a ratio of two of a run's numbers (``DERIVED``),
+    ``NAME/model`` for the built-in scenario's robot model (``total_mass``, ``arm_mass``)
+    and regions (``valid.xmax``, ``stable.xmax``: the region's largest x̄).
+KEY
+    A dotted path into the JSON (``compensated.cop_rms``, ``fastest.limits.decel``); a
+    segment ``field=value`` picks the element of a list of objects whose ``field`` is
+    ``value`` (``builtins.scenario=paper.seconds``). For a plan: ``ee_x.min``, ``ee_z.max``,
+    ``ee_x.start`` (a column's minimum, maximum, first value). For an envelope:
+    ``PAYLOAD.feasible`` (the largest ``motion.max_decel`` of a feasible ballast plan at that
+    payload) or ``PAYLOAD.frozen`` (the largest whose frozen-arm ZMP stays valid; "below
+    LOWEST" if none).
+FORMAT
+    A format spec, optionally after a scale: ``.3f``, ``1e3*.1f`` (m → mm), ``-1*.3f``.
+
+Usage: ``python docs/readme_numbers.py [--check]``; ``--check`` exits 1 if a number
+would change (the README is stale), naming each.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from functools import cache
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+MARKER = re.compile(r"<!--v (\S+) (\S+) (\S+)-->(.*?)<!--/v-->", re.S)
+
+
+@cache
+def _json(path: Path):
+    return json.loads(path.read_text())
+
+
+@cache
+def _columns(path: Path) -> dict:
+    import numpy as np
+
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    return {name: data[name] for name in data.dtype.names}
+
+
+@cache
+def _envelope(run: Path):
+    import pandas as pd
+
+    return pd.read_parquet(run / "results.parquet")
+
+
+def _walk(data, key: str):
+    for part in key.split("."):
+        if isinstance(data, list) and "=" in part:
+            field, value = part.split("=", 1)
+            data = next(row for row in data if str(row.get(field)) == value)
+        elif isinstance(data, list):
+            data = data[int(part)]
+        else:
+            data = data[part]
+    return data
+
+
+def value(source: str, key: str):
+    """The number ``key`` of ``source`` (see the module's docstring)."""
+    if source == "derived":
+        return DERIVED[key]()
+    if source == "bench":
+        return _walk(_json(ROOT / "benchmarks" / "results.json"), key)
+    name, _, kind = source.partition("/")
+    run = ROOT / "runs" / name
+    if kind == "":
+        return _walk(_json(run / "summary.json"), key)
+    if kind == "verify":
+        return _walk(_json(run / "verify.json"), key)
+    if kind == "plan":
+        column, stat = key.rsplit(".", 1)
+        data = _columns(run / "plan.csv")[column]
+        return {"min": data.min(), "max": data.max(), "start": data[0]}[stat]
+    if kind == "model":  # the scenario's robot and regions, as the planner builds them
+        import ballast
+        from ballast.model import build_model
+        from ballast.planner import build_regions
+
+        scenario = ballast.load_scenario(name)
+        robot = build_model(scenario)
+        if key.startswith(("stable.", "valid.")):
+            region, stat = key.split(".")
+            return float(getattr(build_regions(scenario, robot), region).vertices[:, 0].max()) \
+                if stat == "xmax" else None
+        return float(getattr(robot, key))
+    if kind == "envelope":
+        payload, which = key.split(".")
+        rows = _envelope(run)
+        rows = rows[abs(rows["payload.mass"] - float(payload)) < 1e-9]
+        # the frozen arm's ZMP in the valid region: degree >= the valid edge's (0.5 here)
+        ok = rows["feasible"] if which == "feasible" else rows["min_degree_free"] >= 0.5 - 1e-3
+        if not ok.any():
+            return f"below {rows['motion.max_decel'].min():g}"
+        return float(rows.loc[ok, "motion.max_decel"].max())
+    raise ValueError(f"unknown source {source!r}")
+
+
+def _ratio(run: str, a: str, b: str) -> float:
+    return float(value(run, a)) / float(value(run, b))
+
+
+DERIVED = {  # numbers a run produces as a ratio of two of its own
+    "paper-fast.limits_over_toppra":
+        lambda: _ratio("paper-fast", "duration_limits", "duration_frozen_toppra"),
+    "paper-fast.fastest_over_toppra":
+        lambda: _ratio("paper-fast", "duration", "duration_frozen_toppra"),
+    "paper-fast.frozen_over_toppra":
+        lambda: _ratio("paper-fast", "duration_frozen", "duration_frozen_toppra"),
+    "paper-fast.decel_ratio":
+        lambda: _ratio("paper-fast", "fastest.limits.decel", "fastest.limits_frozen.decel"),
+}
+
+
+def render(source: str, key: str, fmt: str) -> str:
+    scale, _, spec = fmt.rpartition("*")
+    v = value(source, key)
+    if isinstance(v, str):
+        return v
+    if isinstance(v, bool) or v is None:
+        return str(v).lower()
+    return format(float(v) * (float(scale) if scale else 1.0), spec)
+
+
+def fill(text: str) -> tuple[str, list[str]]:
+    """The README with every marked number read again, and what changed."""
+    changes: list[str] = []
+
+    def one(m: re.Match) -> str:
+        source, key, fmt, old = m.groups()
+        new = render(source, key, fmt)
+        if new != old:
+            changes.append(f"{source} {key}: {old} -> {new}")
+        return f"<!--v {source} {key} {fmt}-->{new}<!--/v-->"
+
+    return MARKER.sub(one, text), changes
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="only say what would change")
+    args = ap.parse_args(argv)
+    readme = ROOT / "README.md"
+    text, changes = fill(readme.read_text())
+    for line in changes:
+        print(line)
+    if args.check:
+        return 1 if changes else 0
+    readme.write_text(text)
+    print(f"README.md: {len(MARKER.findall(text))} numbers, {len(changes)} changed")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
