@@ -23,7 +23,8 @@ FORMAT
     A format spec, optionally after a scale: ``.3f``, ``1e3*.1f`` (m → mm), ``-1*.3f``.
 
 Usage: ``python docs/readme_numbers.py [--check]``; ``--check`` exits 1 if a number
-would change (the README is stale), naming each.
+would change (the README is stale), naming each. A number whose source is missing is
+left as it is and named; the exit status is then 1.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from functools import cache
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-MARKER = re.compile(r"<!--v (\S+) (\S+) (\S+)-->(.*?)<!--/v-->", re.S)
+MARKER = re.compile(r"<!--v (\S+) (\S+) (\S+?)-->(.*?)<!--/v-->", re.S)
 
 
 @cache
@@ -134,21 +135,28 @@ def render(source: str, key: str, fmt: str) -> str:
         return v
     if isinstance(v, bool) or v is None:
         return str(v).lower()
-    return format(float(v) * (float(scale) if scale else 1.0), spec)
+    x = float(v) * (float(scale) if scale else 1.0)
+    return format(int(round(x)), spec) if spec.endswith("d") else format(x, spec)
 
 
-def fill(text: str) -> tuple[str, list[str]]:
-    """The README with every marked number read again, and what changed."""
+def fill(text: str) -> tuple[str, list[str], list[str]]:
+    """The README with every marked number read again, what changed, and what could not be
+    read (left as it was)."""
     changes: list[str] = []
+    missing: list[str] = []
 
     def one(m: re.Match) -> str:
         source, key, fmt, old = m.groups()
-        new = render(source, key, fmt)
+        try:
+            new = render(source, key, fmt)
+        except (OSError, KeyError, StopIteration, ValueError) as exc:
+            missing.append(f"{source} {key}: {type(exc).__name__}: {exc}")
+            new = old
         if new != old:
             changes.append(f"{source} {key}: {old} -> {new}")
         return f"<!--v {source} {key} {fmt}-->{new}<!--/v-->"
 
-    return MARKER.sub(one, text), changes
+    return MARKER.sub(one, text), changes, missing
 
 
 def main(argv=None) -> int:
@@ -156,14 +164,17 @@ def main(argv=None) -> int:
     ap.add_argument("--check", action="store_true", help="only say what would change")
     args = ap.parse_args(argv)
     readme = ROOT / "README.md"
-    text, changes = fill(readme.read_text())
+    text, changes, missing = fill(readme.read_text())
     for line in changes:
         print(line)
+    for line in missing:
+        print(f"not read (run make demo / make bench first?): {line}", file=sys.stderr)
     if args.check:
-        return 1 if changes else 0
+        return 1 if changes or missing else 0
     readme.write_text(text)
-    print(f"README.md: {len(MARKER.findall(text))} numbers, {len(changes)} changed")
-    return 0
+    print(f"README.md: {len(MARKER.findall(text))} numbers, {len(changes)} changed, "
+          f"{len(missing)} not read")
+    return 1 if missing else 0
 
 
 if __name__ == "__main__":
