@@ -76,15 +76,48 @@ def _at_limit(q, lo, hi):  # pragma: no cover (jit)
     return out
 
 
-def _damped_pinv_apply(jac: np.ndarray, e: np.ndarray) -> np.ndarray:
-    """``Jᵀ (J Jᵀ + λ² I)⁻¹ e`` for Jacobians (N, 2, n) and errors (N, 2), closed-form 2×2."""
-    a = np.einsum("nj,nj->n", jac[:, 0], jac[:, 0]) + _DAMPING**2
-    b = np.einsum("nj,nj->n", jac[:, 0], jac[:, 1])
-    d = np.einsum("nj,nj->n", jac[:, 1], jac[:, 1]) + _DAMPING**2
-    det = a * d - b * b
-    y0 = (d * e[:, 0] - b * e[:, 1]) / det
-    y1 = (a * e[:, 1] - b * e[:, 0]) / det
-    return jac[:, 0] * y0[:, None] + jac[:, 1] * y1[:, None]
+@njit(cache=True)
+def _newton_step(jac, e, q, q0, lo, hi, redundant):  # pragma: no cover (jit)
+    """One damped Newton step on the horizontal centre of mass, per sample.
+
+    ``δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e`` with ``J`` the first two rows of ``jac`` (N, 3, n) (the
+    2×2 system in closed form); a redundant arm adds the pull toward ``q0`` projected on
+    what the mass does not see, ``z − Jᵀ (J Jᵀ + λ² I)⁻¹ J z``, ``z = k (q0 − q)``; the step
+    is scaled by :func:`_step_scale`'s smooth limit, and the result clipped to ``lo``,
+    ``hi``. Returns the new q (N, n).
+    """
+    n_samples, n = q.shape
+    out = np.empty((n_samples, n))
+    dq = np.empty(n)
+    lam2 = _DAMPING**2
+    for i in range(n_samples):
+        a = lam2
+        b = 0.0
+        d = lam2
+        for j in range(n):
+            a += jac[i, 0, j] * jac[i, 0, j]
+            b += jac[i, 0, j] * jac[i, 1, j]
+            d += jac[i, 1, j] * jac[i, 1, j]
+        det = a * d - b * b
+        ex, ey = e[i, 0], e[i, 1]
+        if redundant:  # e − J z: the posture's pull, less what the mass would see of it
+            for j in range(n):
+                z = _POSTURE_GAIN * (q0[j] - q[i, j])
+                ex -= jac[i, 0, j] * z
+                ey -= jac[i, 1, j] * z
+        y0 = (d * ex - b * ey) / det
+        y1 = (a * ey - b * ex) / det
+        size2 = 0.0
+        for j in range(n):
+            dq[j] = jac[i, 0, j] * y0 + jac[i, 1, j] * y1
+            if redundant:
+                dq[j] += _POSTURE_GAIN * (q0[j] - q[i, j])
+            size2 += dq[j] * dq[j]
+        r2 = size2 / _MAX_STEP**2
+        scale = (1.0 + r2 * r2) ** 0.25
+        for j in range(n):
+            out[i, j] = min(max(q[i, j] + dq[j] / scale, lo[j]), hi[j])
+    return out
 
 
 def _step_scale(dq: np.ndarray) -> np.ndarray:
@@ -335,13 +368,7 @@ def solve_arm_com(robot: RobotModel, target: np.ndarray, q_start: np.ndarray, *,
         if steps == max_iterations or (steps >= min_iterations and err.max() <= tol):
             break
         steps += 1
-        jac = robot.arm_com_jacobian(kin)[:, :2, :]  # (N, 2, n)
-        dq = _damped_pinv_apply(jac, e)
-        if redundant:
-            z = _POSTURE_GAIN * (robot.q0 - q)
-            dq += z - _damped_pinv_apply(jac, np.einsum("nij,nj->ni", jac, z))
-        scale = _step_scale(dq)
-        q = np.clip(q + dq / scale, lo, hi)
+        q = _newton_step(robot.arm_com_jacobian(kin), e, q, robot.q0, lo, hi, redundant)
         kin = robot.forward(q)
     at_limit = _at_limit(q, lo, hi)
     return ComIKResult(q=q, error=err, at_limit=at_limit, iterations=steps, kinematics=kin)

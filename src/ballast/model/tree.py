@@ -143,6 +143,71 @@ def _weighted_mean(points, weights):  # pragma: no cover (jit)
     return out
 
 
+@njit(cache=True)
+def _com_jacobian_kernel(weights, prismatic, particles, axes, origins):  # pragma: no cover (jit)
+    """(N, 3, n) array: per sample and joint ``j``, with ``w[j, b]`` the mass of body ``b``
+    over the arm's if joint ``j`` moves it (else 0), ``W_j = Σ_b w[j, b]``:
+    ``a_j × (Σ_b w[j, b] c_b − W_j o_j)`` (revolute) or ``W_j a_j`` (prismatic)."""
+    n_samples, n, n_b = particles.shape[0], weights.shape[0], weights.shape[1]
+    out = np.empty((n_samples, 3, n))
+    for i in range(n_samples):
+        for j in range(n):
+            total = mx = my = mz = 0.0
+            for b in range(n_b):
+                w = weights[j, b]
+                if w != 0.0:
+                    total += w
+                    mx += w * particles[i, b, 0]
+                    my += w * particles[i, b, 1]
+                    mz += w * particles[i, b, 2]
+            ax, ay, az = axes[i, j, 0], axes[i, j, 1], axes[i, j, 2]
+            if prismatic[j]:
+                out[i, 0, j], out[i, 1, j], out[i, 2, j] = total * ax, total * ay, total * az
+                continue
+            rx = mx - total * origins[i, j, 0]
+            ry = my - total * origins[i, j, 1]
+            rz = mz - total * origins[i, j, 2]
+            out[i, 0, j] = ay * rz - az * ry
+            out[i, 1, j] = az * rx - ax * rz
+            out[i, 2, j] = ax * ry - ay * rx
+    return out
+
+
+@njit(cache=True)
+def _angular_momentum_kernel(qd, axes, rotations, ancestors, prismatic, body_joint,
+                             inertia, yaw_rate):  # pragma: no cover (jit)
+    """(N, 3) array ``Σ_b R_b I_b R_bᵀ (ω_b + ψ̇ ẑ)`` in O' axes: ``ω_b``, body ``b``'s rate
+    relative to O', is ``Σ a_k q̇_k`` over the revolute joints ``k`` at or above its joint
+    (``ancestors[j, k]``); body 0, the vehicle, has ``R = I`` and only the yaw rate."""
+    n_samples, n = qd.shape
+    out = np.zeros((n_samples, 3))
+    w = np.empty(3)
+    v = np.empty(3)
+    for i in range(n_samples):
+        for r in range(3):
+            out[i, r] = inertia[0, r, 2] * yaw_rate[i]
+        for b in range(1, body_joint.shape[0]):
+            if inertia[b, 0, 0] == 0.0 and inertia[b, 1, 1] == 0.0 and inertia[b, 2, 2] == 0.0:
+                continue  # a particle (a non-zero inertia has a non-zero diagonal)
+            j = body_joint[b]
+            w[0], w[1], w[2] = 0.0, 0.0, yaw_rate[i]
+            for k in range(n):
+                if ancestors[j, k] and not prismatic[k]:
+                    for r in range(3):
+                        w[r] += axes[i, k, r] * qd[i, k]
+            for c in range(3):  # v = I Rᵀ ω
+                v[c] = 0.0
+            for m in range(3):
+                t = rotations[i, j, 0, m] * w[0] + rotations[i, j, 1, m] * w[1] \
+                    + rotations[i, j, 2, m] * w[2]  # (Rᵀ ω)_m
+                for c in range(3):
+                    v[c] += inertia[b, c, m] * t
+            for r in range(3):  # R v
+                out[i, r] += (rotations[i, j, r, 0] * v[0] + rotations[i, j, r, 1] * v[1]
+                              + rotations[i, j, r, 2] * v[2])
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class Kinematics:
     """Forward kinematics of a joint trajectory, in O'.
@@ -399,11 +464,8 @@ class RobotModel:
         (N, 3, n) array
             [m/rad] or [m/m]
         """
-        moment = self._moved_mass @ kin.particles  # (N, n, 3) [kg m]
-        mass = self._moved_mass.sum(axis=1)[None, :, None]  # (1, n, 1) [kg]
-        cols = np.where(self.prismatic[None, :, None], kin.joint_axes * mass,
-                        cross(kin.joint_axes, moment - mass * kin.joint_origins))
-        return np.swapaxes(cols, 1, 2) / self.arm_mass
+        return _com_jacobian_kernel(self._moved_mass / self.arm_mass, self.prismatic,
+                                    kin.particles, kin.joint_axes, kin.joint_origins)
 
     def endpoint_jacobian(self, kin: Kinematics) -> np.ndarray:
         """Jacobian of the endpoint's position and of its orientation (rotation vector rate)
@@ -479,21 +541,9 @@ class RobotModel:
             unit = self.angular_momentum(one, dt, np.ones(1))[0]  # per rad/s of yaw
             return np.asarray(yaw_rate, dtype=float)[:, None] * unit
         qd = np.gradient(kin.q, dt, axis=0) if n_samples > 2 else np.zeros_like(kin.q)
-        # ω_j relative to O': Σ over the revolute joints above j (and j) of a_k q̇_k
-        rates = kin.joint_axes * (qd * ~self.prismatic)[:, :, None]  # (N, n, 3)
-        omega_joint = self._ancestors.astype(float) @ rates  # (N, n, 3)
-        spin = np.zeros((n_samples, 3))
-        spin[:, 2] = yaw_rate
-        total = spin @ self.body_inertia[0].T  # the vehicle body, in O' axes already
-        for b in range(1, len(self.body_mass)):
-            inertia = self.body_inertia[b]
-            if not np.any(inertia):
-                continue
-            rot = kin.rotations[:, self.body_joint[b]]  # (N, 3, 3)
-            w = omega_joint[:, self.body_joint[b]] + spin
-            w_body = np.einsum("nji,nj->ni", rot, w)  # Rᵀ ω
-            total = total + np.einsum("nij,nj->ni", rot, w_body @ inertia.T)  # R I Rᵀ ω
-        return total
+        return _angular_momentum_kernel(qd, kin.joint_axes, kin.rotations, self._ancestors,
+                                        self.prismatic, self.body_joint, self.body_inertia,
+                                        np.ascontiguousarray(yaw_rate, dtype=float))
 
     def safety_room(self, safety_room: float | None, disturbance_accel: float | None) -> float:
         """Safety room r [m] (SPEC §4).
