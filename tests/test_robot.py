@@ -81,3 +81,19 @@ def test_closed_form_ik_of_the_paper_arm_agrees_with_newton():
     assert fast.error.max() < 1e-12 and newton.error.max() < 1e-12
     np.testing.assert_allclose(fast.q, q_true, atol=1e-9)
     np.testing.assert_allclose(newton.q, q_true, atol=1e-9)
+
+
+@settings(max_examples=20, deadline=None)
+@given(random_robot(), st.integers(1, 1300))
+def test_a_light_forward_pass_gives_the_same_bodies_and_its_frames_on_demand(case, n):
+    """The light pass keeps the joint frames a block of samples at a time (512): across
+    block boundaries its bodies and endpoint are the full pass's, bit for bit, and the
+    frames it computes when asked are the full pass's too."""
+    robot, q7 = case
+    q = np.resize(q7, (n, robot.n_joints)) * np.linspace(0.1, 1.0, n)[:, None]
+    full, light = robot.forward(q), robot.forward(q, frames=False)
+    assert light.frames is None
+    np.testing.assert_array_equal(light.particles, full.particles)
+    np.testing.assert_array_equal(light.endpoint, full.endpoint)
+    np.testing.assert_array_equal(light.rotations, full.rotations)
+    np.testing.assert_array_equal(light.joint_origins, full.joint_origins)

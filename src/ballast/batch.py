@@ -1,10 +1,16 @@
-"""Many plans at once: :func:`plan_many`, over processes, with a progress bar."""
+"""Many plans at once: :func:`plan_many`, on threads, with a progress bar.
+
+Threads, not processes: the planner's kernels (numba, ``nogil``) and numpy's loops run
+without the GIL, and a thread hands its Plan back without pickling it (0.77 MB of arrays
+for a paper plan: through a process pool, pickling, the pipe and unpickling cost about a
+third of a plan each).
+"""
 
 from __future__ import annotations
 
 import os
 from collections.abc import Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 
 from .levels import plan
 from .result import Plan
@@ -23,7 +29,7 @@ def plan_many(scenarios: Iterable[Scenario], *, workers: int | None = None,
     ----------
     scenarios : iterable of Scenario
     workers : int, optional
-        Processes to use; default: the number of CPUs. 1 plans in this process.
+        Threads to use; default: the number of CPUs. 1 plans in the calling thread.
     progress : bool, optional
         Show a progress bar; default: for more than 50 scenarios.
 
@@ -38,9 +44,8 @@ def plan_many(scenarios: Iterable[Scenario], *, workers: int | None = None,
     if workers == 1 or len(items) < _SERIAL_BELOW * workers:
         iterator = map(plan, items)
         return list(_track(iterator, len(items)) if show else iterator)
-    chunk = max(1, len(items) // (8 * workers))
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        iterator = pool.map(plan, items, chunksize=chunk)
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        iterator = pool.map(plan, items)
         return list(_track(iterator, len(items)) if show else iterator)
 
 

@@ -65,7 +65,7 @@ class ComIKResult:
     orientation_error: np.ndarray | None = None
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _at_limit(q, lo, hi):  # pragma: no cover (jit)
     """(N,) bool array: some joint of ``q`` (N, n) within 1e-9 of its limit ``lo``/``hi`` (n,)."""
     out = np.zeros(q.shape[0], dtype=np.bool_)
@@ -76,7 +76,7 @@ def _at_limit(q, lo, hi):  # pragma: no cover (jit)
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _newton_step(jac, e, q, q0, lo, hi, redundant):  # pragma: no cover (jit)
     """One damped Newton step on the horizontal centre of mass, per sample.
 
@@ -257,7 +257,7 @@ def _solve_yaw_first(robot: RobotModel, terms, target: np.ndarray, q_start: np.n
                        iterations=steps, kinematics=kin)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _yaw_first_kernel(target, q_start, sigma, theta0, base, p, qv, sv, lo, hi,
                       max_steps):  # pragma: no cover (jit)
     """Per sample: Newton on ``f(q2) = |h(q2)|² − ρ²`` from the previous q2 (steps clipped to

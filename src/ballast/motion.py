@@ -70,7 +70,7 @@ class JerkProfile:
                                 np.ascontiguousarray(self.jerks, dtype=float), self.duration)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _evaluate_kernel(t, starts, states, jerks, duration):  # pragma: no cover (jit)
     """Per sample, in segment ``k`` (the last start <= t, t clamped to [0, duration]) with
     ``τ = t − start_k`` and state (s0, v0, a0): ``s = s0 + v0 τ + a0 τ²/2 + j τ³/6``,

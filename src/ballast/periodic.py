@@ -138,7 +138,7 @@ def recursive_step(psi: np.ndarray, height, dt: float) -> np.ndarray:
     return x.reshape(psi.shape)
 
 
-@njit(cache=True, fastmath={"contract"})
+@njit(cache=True, nogil=True, fastmath={"contract"})
 def _recursive_kernel(psi, r0, r1, b0, b1, out):  # pragma: no cover (jit)
     """The periodic ``x`` of :func:`recursive_step` for the two columns of ``psi`` (N, 2)
     (roots ``r``, gains ``b = −r dt² / z``), into ``out`` (P, 2), the whole period (its
@@ -166,7 +166,7 @@ def _recursive_kernel(psi, r0, r1, b0, b1, out):  # pragma: no cover (jit)
     _add_periodic_part(out, a0 * w0, a1 * w1, r0, r1, s0, s1, False)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _add_periodic_part(u, c0, c1, r0, r1, s0, s1, backward):  # pragma: no cover (jit)
     """... plus the periodic part: ``r^(k+1) c`` at ``k`` samples from the pass's start,
     where ``c`` is the periodic solution's value at its end; stops once below every

@@ -96,7 +96,7 @@ class Correction:
     path: np.ndarray
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _descend_kernel(p, moved, pro_normals, pro_offsets, valid_normals, valid_offsets, goal,
                     delta0, k_r, step, budget, path_index, path):  # pragma: no cover (jit)
     """Eq. 4 for every moved sample, each until it enters the valid region (``budget`` steps

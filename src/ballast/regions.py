@@ -21,7 +21,7 @@ from scipy.spatial import ConvexHull, HalfspaceIntersection
 __all__ = ["ConvexRegion", "StabilityRegions"]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _min_edge_distance(p, normals, offsets):  # pragma: no cover (jit)
     """(N,) array: ``min_e (offsets[e] − normals[e] · p)`` for points (N, 2)."""
     out = np.empty(p.shape[0])

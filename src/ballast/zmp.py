@@ -169,7 +169,7 @@ def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position:
     return zmp
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _zmp_kernel(mass, particles, position, yaw, dt, rate_x, rate_y):  # pragma: no cover (jit)
     """Eqs. 1–3 sample by sample: world positions (eq. 3), their second differences
     (:func:`second_derivative`), the ZMP in the world, back to O'. ``rate_x``, ``rate_y``

@@ -51,7 +51,7 @@ def _cross_matrix(axis: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _forward_kernel(q, order, parent, placement_position, placement_rotation, axis_in_parent,
                     basis, prismatic, body_joint, body_com, endpoint_joint, endpoint_offset,
                     particles, endpoint, origins, axes, rotations):  # pragma: no cover (jit)
@@ -131,7 +131,7 @@ def _forward_kernel(q, order, parent, placement_position, placement_rotation, ax
                                       + r_buf[f, j, r, 1] * endpoint_offset[1]
                                       + r_buf[f, j, r, 2] * endpoint_offset[2])
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _weighted_mean(points, weights):  # pragma: no cover (jit)
     """(N, 3) array ``Σ_b w_b p_b`` of points (N, B, 3) with weights (B,)."""
     n, n_b = points.shape[0], points.shape[1]
@@ -143,7 +143,7 @@ def _weighted_mean(points, weights):  # pragma: no cover (jit)
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _com_jacobian_kernel(weights, prismatic, particles, axes, origins):  # pragma: no cover (jit)
     """(N, 3, n) array: per sample and joint ``j``, with ``w[j, b]`` the mass of body ``b``
     over the arm's if joint ``j`` moves it (else 0), ``W_j = Σ_b w[j, b]``:
@@ -173,7 +173,7 @@ def _com_jacobian_kernel(weights, prismatic, particles, axes, origins):  # pragm
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _angular_momentum_kernel(qd, axes, rotations, ancestors, prismatic, body_joint,
                              inertia, yaw_rate):  # pragma: no cover (jit)
     """(N, 3) array ``Σ_b R_b I_b R_bᵀ (ω_b + ψ̇ ẑ)`` in O' axes: ``ω_b``, body ``b``'s rate
