@@ -37,8 +37,8 @@ from ballast.compensation import (  # noqa: E402
     effective_heights,
     linear_forcing,
 )
-from ballast.periodic import fft_step, recursive_step  # noqa: E402
 from ballast.inverse_kinematics import solve_arm_com  # noqa: E402
+from ballast.periodic import fft_step, recursive_step  # noqa: E402
 from ballast.zmp import zmp_vehicle_frame  # noqa: E402
 
 TOLERANCE = 1e-4  # [m]
@@ -218,9 +218,13 @@ def bench_batch(count, log, repeats: int = 3) -> dict:
         ballast.plan_many(items, progress=False)
         times.append(time.perf_counter() - t0)
     t = float(np.median(times))
+    t0 = time.perf_counter()
+    ballast.plan_many(items, workers=1, progress=False)
+    serial = time.perf_counter() - t0
     out = {"plans": count, "seconds": t, "plans_per_second": count / t, "repeats": repeats,
-           "workers": os.cpu_count()}
-    log(f"plan_many: {count} paper plans in {t:.2f} s = {count / t:.1f} plans/s")
+           "workers": os.cpu_count(), "serial_plans_per_second": count / serial}
+    log(f"plan_many: {count} paper plans in {t:.2f} s = {count / t:.1f} plans/s "
+        f"({count / serial:.1f} plans/s on one thread)")
     return out
 
 

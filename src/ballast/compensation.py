@@ -17,6 +17,9 @@ independently (eqs. 11–13, with the paper's misprint of ``a_0, b_0`` for
 
     X_k = -\\frac{\\Psi_k}{g + z_a \\omega_k^2}, \\qquad \\omega_k = 2\\pi k / T
 
+(:mod:`ballast.periodic`: by the FFT, and, the planner's linear step, by the two
+first-order recursions that the same periodic solution factors into.)
+
 The nonlinear loop (Takanishi's iterative method, the paper's ref. [9]) maps
 the mass position to joint angles, recomputes the true ZMP of every particle
 with eqs. 1–3, adds the error to the reference and solves again until the
@@ -27,7 +30,7 @@ The moving mass is every particle the arm carries (links and payload), so the
 method applies unchanged to any serial arm; particles that the joints cannot
 move (the paper's link 1) only add a constant to its centre of mass.
 
-Two refinements keep the paper's form and its FFT but start the loop closer:
+Two refinements keep the paper's form and its eq. 13 but start the loop closer:
 the constant height is the one the real particles give, linearised about the
 ZMP (:func:`effective_heights`), and a second solve per iteration adds what the
 first left out (:func:`_known_terms`): the braking force on the rise of the
@@ -391,7 +394,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
                linear_step: LinearStep = recursive_step,
                active: np.ndarray | None = None,
                task: EndpointTask | None = None) -> Compensation:
-    """Arm motion whose nonlinear ZMP follows ``target`` (Takanishi's iterative FFT method).
+    """Arm motion whose nonlinear ZMP follows ``target`` (Takanishi's iterative method).
 
     Parameters
     ----------
