@@ -22,7 +22,7 @@ from pathlib import Path
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
 
-from scenarios import measure_builtins  # noqa: E402
+from scenarios import BUILTINS, measure_builtins  # noqa: E402
 
 COMMIT = "e2ef14d"
 
@@ -34,6 +34,7 @@ def main(argv=None) -> int:
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=HERE / "before.json")
+    ap.add_argument("--only", action="append", help="these built-ins only (repeatable)")
     args = ap.parse_args(argv)
 
     source = Path(ballast.__file__).resolve()
@@ -41,7 +42,7 @@ def main(argv=None) -> int:
                                     cwd=HERE, check=True, capture_output=True,
                                     text=True).stdout)
     out = {"commit": COMMIT, "package": str(source), "bench": old,
-           "builtins": measure_builtins(21)}
+           "builtins": measure_builtins(21, names=args.only or BUILTINS)}
     args.out.write_text(json.dumps(out, indent=2) + "\n")
     return 0
 

@@ -29,7 +29,7 @@ sys.path.insert(0, str(HERE))
 
 from peers import banded_exact, osqp_mpc, preview_control  # noqa: E402
 from problems import make_problem  # noqa: E402
-from scenarios import measure_builtins  # noqa: E402
+from scenarios import BUILTINS, measure_builtins  # noqa: E402
 
 import ballast  # noqa: E402
 from ballast.compensation import (  # noqa: E402
@@ -250,11 +250,12 @@ def profile_plan(runs: int, log, top: int = 12) -> list[dict]:
     return rows
 
 
-def measure_before(log) -> dict | None:
-    """The commit before the speed work, measured now on this machine: its built-in
-    scenarios by ``baseline.py`` in a subprocess over a temporary git worktree (so both
-    sides share the machine's state); its own last ``make bench`` from git. None without
-    git history (then ``before.json``, committed, is used)."""
+def measure_paired(runs: int, log) -> tuple[dict | None, list[dict]]:
+    """Every built-in scenario planned by the commit before the speed work and by today's,
+    one scenario at a time, the two back to back (this shared machine's speed drifts over
+    minutes): the old one by ``baseline.py`` in a subprocess over a temporary git worktree,
+    the new one here. Returns the before side (with that commit's own last ``make bench``
+    from git), or None without git history, and today's rows."""
     import subprocess
     import tempfile
 
@@ -265,13 +266,21 @@ def measure_before(log) -> dict | None:
         if made.returncode != 0:
             log(f"before: no worktree of {BEFORE_COMMIT} ({made.stderr.strip()}); "
                 "using benchmarks/before.json")
-            return None
+            return None, measure_builtins(runs, log)
         try:
-            out = Path(tmp) / "before.json"
-            subprocess.run([sys.executable, str(HERE / "baseline.py"), "--out", str(out)],
-                           cwd=HERE, check=True,
-                           env={**os.environ, "PYTHONPATH": str(tree / "src")})
-            return json.loads(out.read_text())
+            before, now = None, []
+            for name in BUILTINS:
+                out = Path(tmp) / f"{name}.json"
+                subprocess.run([sys.executable, str(HERE / "baseline.py"), "--out", str(out),
+                                "--only", name], cwd=HERE, check=True,
+                               env={**os.environ, "PYTHONPATH": str(tree / "src")})
+                one = json.loads(out.read_text())
+                if before is None:
+                    before = one
+                else:
+                    before["builtins"] += one["builtins"]
+                now += measure_builtins(runs, log, names=(name,))
+            return before, now
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=HERE,
                            capture_output=True)
@@ -326,18 +335,18 @@ def main(argv=None) -> int:
         "runs": runs,
         "tolerance": TOLERANCE,
     }
-    before = None if args.quick else measure_before(log)
+    before, results["builtins"] = (None, measure_builtins(runs, log)) if args.quick \
+        else measure_paired(runs, log)
     if before is None:
         before = json.loads((HERE / "before.json").read_text())
         results["before_note"] = (f"commit {before['commit']}, from the committed "
                                   "benchmarks/before.json")
     else:
         results["before_note"] = (f"commit {before['commit']}: its built-in scenarios "
-                                  "measured in this run, its other numbers from its own last "
-                                  "`make bench`")
+                                  "measured in this run, each just before today's, its other "
+                                  "numbers from its own last `make bench`")
     results["before_builtins"] = before["builtins"]
     results["before_headline"] = headline(before["bench"])
-    results["builtins"] = measure_builtins(runs, log)
     results["plan_paper"] = bench_plan(runs, log)
     results["plan_tiago"] = bench_plan(runs, log, "tiago-estop")
     results["profile"] = profile_plan(runs, log)

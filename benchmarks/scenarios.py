@@ -14,13 +14,14 @@ BUILTINS = ("paper", "emergency-stop", "bend", "paper-urdf", "tiago-estop", "tra
             "tiago-tray", "paper-fast")
 
 
-def measure_builtins(runs: int, log=print) -> list[dict]:
+def measure_builtins(runs: int, log=print, names=BUILTINS) -> list[dict]:
     """One row per built-in: median wall time [s] of ``ballast.plan`` over ``runs`` calls
-    (after one warm-up; a third of them for the slow ones), its iterations and residual."""
+    (after one warm-up; a seventh of them, at least 3, for the slow ones), its iterations
+    and residual."""
     import ballast
 
     rows = []
-    for name in BUILTINS:
+    for name in names:
         sc = ballast.load_scenario(name)
         plan = ballast.plan(sc)
         k = runs if plan.seconds < 0.1 else max(3, runs // 7)
