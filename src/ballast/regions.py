@@ -11,7 +11,7 @@ exactly the set of points at least 0.1 m inside, D ≥ 0.5.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 from numba import njit
@@ -51,9 +51,18 @@ class ConvexRegion:
     offsets: np.ndarray
     vertices: np.ndarray
 
+    def __post_init__(self) -> None:
+        for a in (self.normals, self.offsets, self.vertices):  # shared through the caches
+            a.flags.writeable = False
+
     @classmethod
     def from_points(cls, points) -> ConvexRegion:
-        """The convex hull of points (N, 2) [m]."""
+        """The convex hull of points (N, 2) [m] (cached by their values: a batch of plans of
+        one robot builds its support polygon, and solves its inscribed-circle LP, once)."""
+        return _hull(tuple(map(tuple, np.asarray(points, dtype=float).tolist())))
+
+    @classmethod
+    def _from_points(cls, points) -> ConvexRegion:
         pts = np.asarray(points, dtype=float)
         hull = ConvexHull(pts)
         eq = hull.equations  # a x + b y + c <= 0, (a, b) unit outward
@@ -91,6 +100,9 @@ class ConvexRegion:
         ValueError
             If an inward offset leaves nothing.
         """
+        known = self.__dict__.setdefault("_offsets", {})  # read-only regions: one per distance
+        if distance in known:
+            return known[distance]
         offsets = self.offsets + distance
         if distance < 0.0 and -distance >= self.inradius:
             raise ValueError(f"an inward offset of {-distance} m leaves an empty region")
@@ -102,6 +114,7 @@ class ConvexRegion:
         # nor the inside distance (their lines lie outside the polygon).
         region = ConvexRegion(self.normals, offsets, pts[ConvexHull(pts).vertices])
         region.__dict__["chebyshev"] = (centre, radius + distance)  # seed the cached property
+        known[distance] = region
         return region
 
     # -- queries, vectorised over points -------------------------------------------------------
@@ -190,3 +203,8 @@ class StabilityRegions:
     def degree(self, p: np.ndarray) -> np.ndarray:
         """Stability degree ``D = s / s_max`` of points (N, 2) [m]: 1 at the centre, 0 on the edge."""
         return self.stable.signed_distance(p) / self.stable.inradius
+
+
+@lru_cache(maxsize=64)
+def _hull(points: tuple) -> ConvexRegion:
+    return ConvexRegion._from_points(points)
