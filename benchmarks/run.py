@@ -372,6 +372,7 @@ def main(argv=None) -> int:
     results["batch"] = bench_batch(80 if args.quick else 400, log)
     results["sweep"] = bench_sweep(log)
     results["targets"] = targets(results)
+    results["headline"] = headline(results)
     results["seconds"] = time.perf_counter() - started
     (HERE / "results.json").write_text(json.dumps(results, indent=2) + "\n")
     (HERE / "results.md").write_text(markdown(results))
