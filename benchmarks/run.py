@@ -228,6 +228,34 @@ def bench_batch(count, log, repeats: int = 3) -> dict:
     return out
 
 
+_SOLO = """
+import sys, time, ballast
+sc = ballast.load_scenario("paper")
+for _ in range(5):
+    ballast.plan(sc)
+t = time.perf_counter()
+for _ in range(int(sys.argv[1])):
+    ballast.plan(sc)
+print(int(sys.argv[1]) / (time.perf_counter() - t))
+"""
+
+
+def machine_parallelism(log, plans: int = 150) -> dict:
+    """The machine's own ceiling for two-way parallel planning: paper plans per second of
+    one process alone, and of two independent processes at once (no shared state)."""
+    import subprocess
+
+    def run(k: int) -> list[float]:
+        procs = [subprocess.Popen([sys.executable, "-c", _SOLO, str(plans)],
+                                  stdout=subprocess.PIPE, text=True) for _ in range(k)]
+        return [float(p.communicate()[0]) for p in procs]
+
+    alone, both = run(1)[0], sum(run(2))
+    log(f"two independent planning processes: {both:.0f} plans/s together, "
+        f"{alone:.0f} alone = {both / alone:.2f}x")
+    return {"alone": alone, "two": both, "ratio": both / alone}
+
+
 def profile_plan(runs: int, log, top: int = 12) -> list[dict]:
     """cProfile of ``runs`` plan(paper) calls: the ``top`` functions by own time, per plan."""
     sc = ballast.load_scenario("paper")
@@ -370,6 +398,7 @@ def main(argv=None) -> int:
     results["python_calls_per_plan"] = calls
     log(f"Python calls per plan: {calls}")
     results["batch"] = bench_batch(80 if args.quick else 400, log)
+    results["parallelism"] = machine_parallelism(log)
     results["sweep"] = bench_sweep(log)
     results["targets"] = targets(results)
     results["headline"] = headline(results)
