@@ -125,6 +125,8 @@ DERIVED = {  # numbers a run produces as a ratio of two of its own
         lambda: _ratio("paper-fast", "duration_frozen", "duration_frozen_toppra"),
     "bench.plan_ms_for_300":  # one core's plan time that 300 plans/s would take
         lambda: 1e3 * float(value("bench", "parallelism.ratio")) / 300.0,
+    "bench.sweep_speedup": lambda: _ratio("bench", "sweep.seconds_1_workers",
+                                          "sweep.seconds_2_workers"),
     "paper-fast.decel_ratio":
         lambda: _ratio("paper-fast", "fastest.limits.decel", "fastest.limits_frozen.decel"),
 }
