@@ -37,7 +37,6 @@ __all__ = ["Kinematics", "RobotModel", "cross"]
 _FRAME_BLOCK = 512  # samples whose joint frames a light forward pass keeps at a time
 
 
-
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``a × b`` along the last axis (faster than np.cross on small trailing axes)."""
     ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
@@ -130,6 +129,7 @@ def _forward_kernel(q, order, parent, placement_position, placement_rotation, ax
                     endpoint[i, r] = (o_buf[f, j, r] + r_buf[f, j, r, 0] * endpoint_offset[0]
                                       + r_buf[f, j, r, 1] * endpoint_offset[1]
                                       + r_buf[f, j, r, 2] * endpoint_offset[2])
+
 
 @njit(cache=True, nogil=True)
 def _weighted_mean(points, weights):  # pragma: no cover (jit)
@@ -329,7 +329,6 @@ class RobotModel:
                      and (self.parent[j] < 0 or self.parent[j] in order)]
             assert ready, "the joints form a tree"
             order += ready
-        object.__setattr__(self, "_order", order)
         for arr in (self.parent, self.placement_rotation, self.placement_position, self.axis,
                     self.prismatic, self.limits, self.q0, self.body_joint, self.body_mass,
                     self.body_com, self.body_inertia, self.endpoint_offset, self.support,
@@ -344,27 +343,24 @@ class RobotModel:
         moves = np.zeros((n, len(self.body_mass)), dtype=bool)
         moves[:, 1:] = ancestors[self.body_joint[1:]].T
         object.__setattr__(self, "_moves", moves)
-        object.__setattr__(self, "_moved_mass", moves * self.body_mass[None, :])
         object.__setattr__(self, "_ancestors", ancestors)
         # the joints that move the endpoint
         object.__setattr__(self, "_moves_endpoint", ancestors[self.endpoint_joint].copy()
                            if self.endpoint_joint >= 0 else np.zeros(n, dtype=bool))
-        # Rodrigues' terms after each placement, [P, P K, P K²] flattened:
-        # P Rot(a, q) = [1, sin q, 1 − cos q] · rows
-        terms = [np.stack([r, r @ _cross_matrix(a), r @ _cross_matrix(a) @ _cross_matrix(a)])
-                 for r, a in zip(self.placement_rotation, self.axis, strict=True)]
-        object.__setattr__(self, "_flat_basis", [t.reshape(3, 9) for t in terms])
-        object.__setattr__(self, "_axis_in_parent",
-                           [r @ a for r, a in zip(self.placement_rotation, self.axis, strict=True)])
-        weights = self.body_mass / self.body_mass[1:].sum()
+        # per joint, the arm's mass fraction of each body it moves; per body, of the arm
+        arm = self.body_mass[1:].sum()
+        object.__setattr__(self, "_moved_weights", moves * self.body_mass[None, :] / arm)
+        weights = self.body_mass / arm
         weights[0] = 0.0  # the vehicle is not part of the moving mass
         object.__setattr__(self, "_arm_weights", weights)
-        object.__setattr__(self, "_kernel_model", (
+        # Rodrigues' terms after each placement, P Rot(a, q) = P + sin q P K + (1 − cos q) P K²
+        kx = np.array([_cross_matrix(a) for a in self.axis]).reshape(n, 3, 3)
+        rot = np.ascontiguousarray(self.placement_rotation, dtype=float)
+        basis = np.stack([rot, rot @ kx, rot @ kx @ kx], axis=1)  # (n, 3, 3, 3)
+        object.__setattr__(self, "_kernel_model", (  # _forward_kernel's model arguments
             np.array(order, dtype=np.int64), self.parent.astype(np.int64),
-            np.ascontiguousarray(self.placement_position, dtype=float),
-            np.ascontiguousarray(self.placement_rotation, dtype=float),
-            np.array(self._axis_in_parent, dtype=float).reshape(n, 3),
-            np.array([t.reshape(3, 3, 3) for t in self._flat_basis], dtype=float).reshape(n, 3, 3, 3),
+            np.ascontiguousarray(self.placement_position, dtype=float), rot,
+            np.einsum("jrc,jc->jr", rot, self.axis).reshape(n, 3), basis,
             self.prismatic.astype(np.bool_), self.body_joint.astype(np.int64),
             np.ascontiguousarray(self.body_com, dtype=float), int(self.endpoint_joint),
             np.ascontiguousarray(self.endpoint_offset, dtype=float)))
@@ -464,7 +460,7 @@ class RobotModel:
         (N, 3, n) array
             [m/rad] or [m/m]
         """
-        return _com_jacobian_kernel(self._moved_mass / self.arm_mass, self.prismatic,
+        return _com_jacobian_kernel(self._moved_weights, self.prismatic,
                                     kin.particles, kin.joint_axes, kin.joint_origins)
 
     def endpoint_jacobian(self, kin: Kinematics) -> np.ndarray:
