@@ -82,13 +82,11 @@ def _newton_step(jac, e, q, q0, lo, hi, redundant):  # pragma: no cover (jit)
 
     ``δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e`` with ``J`` the first two rows of ``jac`` (N, 3, n) (the
     2×2 system in closed form); a redundant arm adds the pull toward ``q0`` projected on
-    what the mass does not see, ``z − Jᵀ (J Jᵀ + λ² I)⁻¹ J z``, ``z = k (q0 − q)``; the step
-    is scaled by :func:`_step_scale`'s smooth limit, and the result clipped to ``lo``,
-    ``hi``. Returns the new q (N, n).
+    what the mass does not see, ``z − Jᵀ (J Jᵀ + λ² I)⁻¹ J z``, ``z = k (q0 − q)``; then
+    :func:`_take_step`. Returns the new q (N, n).
     """
     n_samples, n = q.shape
-    out = np.empty((n_samples, n))
-    dq = np.empty(n)
+    dq = np.empty((n_samples, n))
     lam2 = _DAMPING**2
     for i in range(n_samples):
         a = lam2
@@ -107,28 +105,33 @@ def _newton_step(jac, e, q, q0, lo, hi, redundant):  # pragma: no cover (jit)
                 ey -= jac[i, 1, j] * z
         y0 = (d * ex - b * ey) / det
         y1 = (a * ey - b * ex) / det
-        size2 = 0.0
         for j in range(n):
-            dq[j] = jac[i, 0, j] * y0 + jac[i, 1, j] * y1
+            dq[i, j] = jac[i, 0, j] * y0 + jac[i, 1, j] * y1
             if redundant:
-                dq[j] += _POSTURE_GAIN * (q0[j] - q[i, j])
-            size2 += dq[j] * dq[j]
-        r2 = size2 / _MAX_STEP**2
-        scale = (1.0 + r2 * r2) ** 0.25
-        for j in range(n):
-            out[i, j] = min(max(q[i, j] + dq[j] / scale, lo[j]), hi[j])
-    return out
+                dq[i, j] += _POSTURE_GAIN * (q0[j] - q[i, j])
+    return _take_step(q, dq, lo, hi)
 
 
-def _step_scale(dq: np.ndarray) -> np.ndarray:
-    """(N, 1) array: a smooth step limit, ``(1 + (|δq| / s)⁴)^¼`` with ``s = _MAX_STEP``.
+@njit(cache=True, nogil=True)
+def _take_step(q, dq, lo, hi):  # pragma: no cover (jit)
+    """``clip(q + δq / (1 + (|δq| / s)⁴)^¼, lo, hi)`` per sample, ``s = _MAX_STEP``: a
+    smooth step limit.
 
     A clipped step (``max(1, |δq| / s)``) would leave a kink in q wherever samples cross
     the clip, and the ZMP, which sees q̈, a spike; this one is smooth, keeps steps below
     about ``s``, and leaves steps under ``s / 2`` within 0.4 % of Newton's.
     """
-    r2 = np.einsum("nj,nj->n", dq, dq)[:, None] / _MAX_STEP**2
-    return (1.0 + r2 * r2) ** 0.25
+    n_samples, n = q.shape
+    out = np.empty((n_samples, n))
+    for i in range(n_samples):
+        size2 = 0.0
+        for j in range(n):
+            size2 += dq[i, j] * dq[i, j]
+        r2 = size2 / _MAX_STEP**2
+        scale = (1.0 + r2 * r2) ** 0.25
+        for j in range(n):
+            out[i, j] = min(max(q[i, j] + dq[i, j] / scale, lo[j]), hi[j])
+    return out
 
 
 def _damped_pinv(jac: np.ndarray, damping: float) -> np.ndarray:
@@ -190,8 +193,7 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
             null = null - pinv @ j_level
         if n > m + 3:  # joints beyond the task, the mass and its height: keep the posture
             dq += (null @ (_POSTURE_GAIN * (robot.q0 - q))[:, :, None])[..., 0]
-        scale = _step_scale(dq)
-        q = np.clip(q + dq / scale, lo, hi)
+        q = _take_step(q, dq, lo, hi)
         kin = robot.forward(q)
     for _ in range(_TASK_STEPS):  # the task has priority: whatever the mass left, it is met
         if t_err.max() <= task_tol and (m == 3 or np.linalg.norm(e_t[:, 3:], axis=1).max()
