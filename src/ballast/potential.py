@@ -47,22 +47,49 @@ def _repulsion_gain(delta0: float) -> float:
     return K_ATTRACT * delta0**4
 
 
-def potential_gradient(p: np.ndarray, regions: StabilityRegions,
-                       distances: np.ndarray | None = None) -> np.ndarray:
-    """∇Φ at points (N, 2) [m]; returns (N, 2) [m].
+def potential_gradient(p: np.ndarray, regions: StabilityRegions) -> np.ndarray:
+    """∇Φ at points (N, 2) [m]; returns (N, 2) [m] (:func:`_gradient_at` per point)."""
+    normals, offsets, goal, delta0, k_r = _field(regions)
+    return _gradient_kernel(np.ascontiguousarray(p, dtype=float), normals, offsets, goal,
+                            delta0, k_r)
 
-    ``distances`` (N, E): the points' distances to the prohibitive edges, if known.
-    """
-    delta0 = regions.safety_room + regions.prohibitive_margin
-    k_r = _repulsion_gain(delta0)
-    grad = K_ATTRACT * (p - regions.goal)
-    if distances is None:
-        distances = regions.prohibitive.edge_distances(p)
-    d = np.maximum(distances, 1e-12)  # (N, E) [m]
-    active = d < delta0
-    w = np.where(active, (1.0 / d - 1.0 / delta0) / d**2, 0.0)  # (N, E)
-    # ∂δ_e/∂p = −n_e (outward normal); the repulsive gradient is −k_r Σ w_e ∇δ_e
-    return grad + k_r * (w @ regions.prohibitive.normals)
+
+def _field(regions: StabilityRegions):
+    """The field's constants: prohibitive normals (E, 2) and offsets (E,), goal (2,), δ_0 [m],
+    k_r [m⁴]."""
+    delta0 = float(regions.safety_room + regions.prohibitive_margin)
+    return (*(np.ascontiguousarray(a, dtype=float) for a in (
+        regions.prohibitive.normals, regions.prohibitive.offsets, regions.goal)),
+        delta0, float(_repulsion_gain(delta0)))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _gradient_at(x, y, normals, offsets, goal, delta0, k_r):  # pragma: no cover (jit)
+    """∇Φ at (x, y): ``k_a (p − c) + k_r Σ_e w_e n_e`` with ``w_e = (1/δ_e − 1/δ_0) / δ_e²``
+    where ``δ_e < δ_0`` (``δ_e`` the distance to prohibitive edge ``e``, at least 1e-12 m;
+    ``∂δ_e/∂p = −n_e``, the outward normal). Returns (gx, gy, whether the point is at or
+    beyond the prohibitive boundary)."""
+    gx, gy = K_ATTRACT * (x - goal[0]), K_ATTRACT * (y - goal[1])
+    outside = False
+    for e in range(offsets.shape[0]):
+        d = offsets[e] - (x * normals[e, 0] + y * normals[e, 1])
+        if d <= 0.0:
+            outside = True
+        d = max(d, 1e-12)
+        if d < delta0:
+            w = k_r * (1.0 / d - 1.0 / delta0) / (d * d)
+            gx += w * normals[e, 0]
+            gy += w * normals[e, 1]
+    return gx, gy, outside
+
+
+@njit(cache=True, nogil=True)
+def _gradient_kernel(p, normals, offsets, goal, delta0, k_r):  # pragma: no cover (jit)
+    out = np.empty((p.shape[0], 2))
+    for i in range(p.shape[0]):
+        out[i, 0], out[i, 1], _ = _gradient_at(p[i, 0], p[i, 1], normals, offsets, goal,
+                                                delta0, k_r)
+    return out
 
 
 @dataclass(frozen=True)
@@ -102,8 +129,8 @@ def _descend_kernel(p, moved, pro_normals, pro_offsets, valid_normals, valid_off
     """Eq. 4 for every moved sample, each until it enters the valid region (``budget`` steps
     at most); ``p`` (N, 2) is updated in place.
 
-    Outside the prohibitive boundary the step follows the inward normal of the edge
-    nearest at the start instead of ``∇Φ``. A step that enters the valid region
+    Each step is ``−ΔS ∇Φ / |∇Φ|`` (:func:`_gradient_at`); outside the prohibitive boundary
+    it follows the inward normal of the edge nearest at the start instead. A step that enters the valid region
     is shortened to end on its boundary: at the fraction ``d0 / (d0 − d1)`` of the step
     where the last violated half-plane (distance ``d0`` before, ``d1`` after) becomes
     satisfied; so neighbouring samples do not differ by up to ΔS (a saw-tooth the arm
@@ -129,17 +156,7 @@ def _descend_kernel(p, moved, pro_normals, pro_offsets, valid_normals, valid_off
             path[0, 0], path[0, 1] = x, y
             written = 1
         for _ in range(budget):
-            gx, gy = K_ATTRACT * (x - goal[0]), K_ATTRACT * (y - goal[1])
-            outside = False
-            for e in range(n_pro):
-                d = pro_offsets[e] - (x * pro_normals[e, 0] + y * pro_normals[e, 1])
-                if d <= 0.0:
-                    outside = True
-                d = max(d, 1e-12)
-                if d < delta0:  # ∂δ_e/∂p = −n_e: the repulsion pushes along −n_e
-                    w = k_r * (1.0 / d - 1.0 / delta0) / (d * d)
-                    gx += w * pro_normals[e, 0]
-                    gy += w * pro_normals[e, 1]
+            gx, gy, outside = _gradient_at(x, y, pro_normals, pro_offsets, goal, delta0, k_r)
             if outside:
                 gx, gy = pro_normals[nearest, 0], pro_normals[nearest, 1]
             size = np.sqrt(gx * gx + gy * gy)
@@ -190,13 +207,11 @@ def correct_zmp(zmp: np.ndarray, regions: StabilityRegions, step: float) -> Corr
     # edge's inward normal until the sample is back inside, then follows the field.
     diameter = np.ptp(regions.prohibitive.vertices, axis=0).max()
     budget = int(np.ceil(_MAX_STEP_FACTOR * diameter / step))
-    delta0 = regions.safety_room + regions.prohibitive_margin
+    normals, offsets, goal, delta0, k_r = _field(regions)
     path = np.empty((budget + 1, 2))
     steps, entered, written = _descend_kernel(
-        p, moved, *(np.ascontiguousarray(a, dtype=float) for a in (
-            regions.prohibitive.normals, regions.prohibitive.offsets, regions.valid.normals,
-            regions.valid.offsets, regions.goal)),
-        float(delta0), float(_repulsion_gain(delta0)), float(step), budget, path_index, path)
+        p, moved, normals, offsets, regions.valid.normals, regions.valid.offsets, goal,
+        delta0, k_r, float(step), budget, path_index, path)
     return Correction(
         target=p,
         moved=moved,
