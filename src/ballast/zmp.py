@@ -169,6 +169,18 @@ def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position:
     return zmp
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _second_difference(v, i, k):  # pragma: no cover (jit)
+    """:func:`second_derivative`'s stencil times dt², at sample ``i`` of column ``k`` of
+    ``v`` (N, P): central inside, second-order one-sided at both ends."""
+    n = v.shape[0]
+    if i == 0:
+        return 2.0 * v[0, k] - 5.0 * v[1, k] + 4.0 * v[2, k] - v[3, k]
+    if i == n - 1:
+        return 2.0 * v[n - 1, k] - 5.0 * v[n - 2, k] + 4.0 * v[n - 3, k] - v[n - 4, k]
+    return v[i + 1, k] - 2.0 * v[i, k] + v[i - 1, k]
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _zmp_kernel(mass, particles, position, yaw, dt, rate_x, rate_y):  # pragma: no cover (jit)
     """Eqs. 1–3 sample by sample: world positions (eq. 3), their second differences
@@ -178,35 +190,24 @@ def _zmp_kernel(mass, particles, position, yaw, dt, rate_x, rate_y):  # pragma: 
     that is not positive, if any)."""
     n, n_p = particles.shape[0], particles.shape[1]
     c, s = np.cos(yaw), np.sin(yaw)
-    x = np.empty((n, n_p))
+    x = np.empty((n, n_p))  # world positions (eq. 3) [m]
     y = np.empty((n, n_p))
+    z = np.empty((n, n_p))
     for i in range(n):
         for k in range(n_p):
             xb, yb = particles[i, k, 0], particles[i, k, 1]
             x[i, k] = position[i, 0] + c[i] * xb - s[i] * yb
             y[i, k] = position[i, 1] + s[i] * xb + c[i] * yb
+            z[i, k] = particles[i, k, 2]
     inv = 1.0 / dt**2
     zmp = np.empty((n, 2))
     den_min, k_min = np.inf, 0
     for i in range(n):
-        if i == 0:
-            a, w = 0, 1.0
-        elif i == n - 1:
-            a, w = n - 1, -1.0
-        else:
-            a, w = i, 0.0
         den = num_x = num_y = 0.0
         for k in range(n_p):
-            if w == 0.0:  # central inside, second-order one-sided at both ends
-                zdd = (particles[i + 1, k, 2] - 2.0 * particles[i, k, 2] + particles[i - 1, k, 2])
-                xdd = x[i + 1, k] - 2.0 * x[i, k] + x[i - 1, k]
-                ydd = y[i + 1, k] - 2.0 * y[i, k] + y[i - 1, k]
-            else:
-                j1, j2, j3 = a + int(w), a + 2 * int(w), a + 3 * int(w)
-                zdd = (2.0 * particles[a, k, 2] - 5.0 * particles[j1, k, 2]
-                       + 4.0 * particles[j2, k, 2] - particles[j3, k, 2])
-                xdd = 2.0 * x[a, k] - 5.0 * x[j1, k] + 4.0 * x[j2, k] - x[j3, k]
-                ydd = 2.0 * y[a, k] - 5.0 * y[j1, k] + 4.0 * y[j2, k] - y[j3, k]
+            zdd = _second_difference(z, i, k)
+            xdd = _second_difference(x, i, k)
+            ydd = _second_difference(y, i, k)
             fz = mass[k] * (zdd * inv + G)
             mz = mass[k] * particles[i, k, 2]
             den += fz
