@@ -52,7 +52,7 @@ from .exceptions import NumericalError
 from .inverse_kinematics import ComIKResult, solve_arm_com
 from .model import RobotModel
 from .motion import VehicleMotion
-from .periodic import fft_step, padded_length, periodic_solution, recursive_step
+from .periodic import periodic_solution, recursive_step
 from .task import EndpointTask
 from .zmp import robot_zmp, rotate_to_vehicle, second_derivative
 
@@ -60,12 +60,9 @@ __all__ = [
     "Compensation",
     "LinearStep",
     "compensate",
-    "fft_step",
     "linear_forcing",
     "vehicle_acceleration",
-    "padded_length",
     "periodic_solution",
-    "recursive_step",
     "reachable_direction",
     "task_null_space",
     "target_along",

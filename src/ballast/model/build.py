@@ -8,7 +8,7 @@ from .tree import RobotModel
 __all__ = ["build_model"]
 
 _CACHED_MODELS = 16
-_PARTICLE_MODELS: dict[tuple[str, str, str], RobotModel] = {}  # by the sections' content
+_MODELS: dict[tuple[str, ...], RobotModel] = {}  # by the robot description's content
 
 
 def build_model(scenario, source: str | None = None) -> RobotModel:
@@ -28,15 +28,23 @@ def build_model(scenario, source: str | None = None) -> RobotModel:
     MissingExtraError
         A URDF robot without the ``urdf`` extra.
     """
-    if scenario.robot is None:  # cached by content, like URDF models: a batch builds it once
-        key = tuple(part.model_dump_json() for part in (scenario.vehicle, scenario.arm,
-                                                        scenario.payload))
-        if key not in _PARTICLE_MODELS:
-            while len(_PARTICLE_MODELS) >= _CACHED_MODELS:
-                _PARTICLE_MODELS.pop(next(iter(_PARTICLE_MODELS)))
-            _PARTICLE_MODELS[key] = particle_model(scenario.vehicle, scenario.arm,
-                                                   scenario.payload)
-        return _PARTICLE_MODELS[key]
+    # Read-only models, cached by the description's content: a batch of plans of one robot
+    # (a sweep over its payload, say) builds each model once.
+    if scenario.robot is None:
+        parts = (scenario.vehicle, scenario.arm, scenario.payload)
+        key = ("particles", *(part.model_dump_json() for part in parts))
+    else:
+        key = ("urdf", scenario.robot.model_dump_json())
+    if key not in _MODELS:
+        while len(_MODELS) >= _CACHED_MODELS:
+            _MODELS.pop(next(iter(_MODELS)))
+        _MODELS[key] = _build(scenario, source)
+    return _MODELS[key]
+
+
+def _build(scenario, source: str | None) -> RobotModel:
+    if scenario.robot is None:
+        return particle_model(scenario.vehicle, scenario.arm, scenario.payload)
     from .rigid import urdf_model
 
     return urdf_model(scenario.robot, source or scenario.name)

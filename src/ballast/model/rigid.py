@@ -91,7 +91,8 @@ def _axis(pin, joint) -> np.ndarray:
 
 
 def urdf_model(spec, source: str = "<scenario>") -> RobotModel:
-    """Build the rigid-body model of a ``[robot]`` description (cached by its content).
+    """Build the rigid-body model of a ``[robot]`` description
+    (:func:`ballast.model.build_model` caches it by its content).
 
     Parameters
     ----------
@@ -107,16 +108,7 @@ def urdf_model(spec, source: str = "<scenario>") -> RobotModel:
     MissingExtraError
         Without pinocchio.
     """
-    key = spec.model_dump_json()
-    if key not in _MODELS:
-        while len(_MODELS) >= _CACHED_MODELS:
-            _MODELS.pop(next(iter(_MODELS)))
-        _MODELS[key] = _build(spec, source)
-    return _MODELS[key]
-
-
-_CACHED_MODELS = 16
-_MODELS: dict[str, RobotModel] = {}  # by the [robot] description's content
+    return _build(spec, source)
 
 
 def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, checked in order
