@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import replace
-from functools import lru_cache
 
 import numpy as np
 
@@ -65,17 +64,11 @@ def build_motion(scenario: Scenario) -> VehicleMotion:
 
 
 def build_regions(scenario: Scenario, robot: RobotModel) -> StabilityRegions:
-    """Stable, valid and prohibitive regions and the goal state (SPEC §4)."""
+    """Stable, valid and prohibitive regions and the goal state (SPEC §4); the polygons are
+    cached by :class:`~ballast.regions.ConvexRegion` (one inscribed-circle LP per support)."""
     s = scenario.stability
     room = robot.safety_room(s.safety_room, s.disturbance_accel)
-    support = tuple(map(tuple, np.asarray(robot.support, dtype=float).tolist()))
-    return _regions(support, room, s.prohibitive_margin, s.goal)
-
-
-@lru_cache(maxsize=64)
-def _regions(support, room, margin, goal) -> StabilityRegions:
-    # cached: batches of plans of one robot solve the inscribed-circle LP once
-    return StabilityRegions.build(support, room, margin, goal)
+    return StabilityRegions.build(robot.support, room, s.prohibitive_margin, s.goal)
 
 
 def _feasibility(t: np.ndarray, regions: StabilityRegions, correction: Correction,
