@@ -59,8 +59,17 @@ def zmp_from_columns(scenario_toml: str, cols: dict[str, np.ndarray], stencil: s
         acc[1:-1] = (p[2:] - 2 * p[1:-1] + p[:-2]) / np.diff(t)[:-1, None, None] ** 2
         acc[0], acc[-1] = acc[1], acc[-2]
     fz = masses * (acc[..., 2] + G)
-    zx = (fz * p[..., 0] - masses * acc[..., 0] * p[..., 2]).sum(1) / fz.sum(1)
-    zy = (fz * p[..., 1] - masses * acc[..., 1] * p[..., 2]).sum(1) / fz.sum(1)
+    num_x = (fz * p[..., 0] - masses * acc[..., 0] * p[..., 2]).sum(1)
+    num_y = (fz * p[..., 1] - masses * acc[..., 1] * p[..., 2]).sum(1)
+    den = fz.sum(1)
+    if "f_x" in cols:  # an endpoint force f, moment τ (world) at the endpoint, SPEC §3
+        e = p[:, -1]
+        f = np.column_stack([cols["f_x"], cols["f_y"], cols["f_z"]])
+        tau = np.column_stack([cols["tau_x"], cols["tau_y"], cols["tau_z"]])
+        num_x = num_x - e[:, 0] * f[:, 2] + e[:, 2] * f[:, 0] + tau[:, 1]
+        num_y = num_y - e[:, 1] * f[:, 2] + e[:, 2] * f[:, 1] - tau[:, 0]
+        den = den - f[:, 2]
+    zx, zy = num_x / den, num_y / den
     d = np.column_stack([zx - cols["x"], zy - cols["y"], np.zeros(n)])
     zmp_bar = world_rot.inv().apply(d)[:, :2]
     return p_bar[:, -1], zmp_bar

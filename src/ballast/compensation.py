@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -54,7 +54,7 @@ from .model import RobotModel
 from .motion import VehicleMotion
 from .periodic import periodic_solution, recursive_step
 from .task import EndpointTask
-from .zmp import robot_zmp, rotate_to_vehicle, second_derivative
+from .zmp import external_terms, robot_zmp, rotate_to_vehicle, second_derivative
 
 __all__ = [
     "Compensation",
@@ -114,8 +114,20 @@ def vehicle_acceleration(motion: VehicleMotion) -> np.ndarray:
 
 
 def linear_forcing(robot: RobotModel, motion: VehicleMotion, reference: np.ndarray,
-                   acceleration: np.ndarray | None = None) -> np.ndarray:
-    """ψ(t) of eqs. 9–10 for a ZMP reference, in O'.
+                   acceleration: np.ndarray | None = None,
+                   external: tuple | None = None) -> np.ndarray:
+    r"""ψ(t) of eqs. 9–10 for a ZMP reference, in O'.
+
+    With an endpoint force (SPEC §3's general form) the moment balance about the ZMP
+    gains the force's moment and its vertical part carries weight:
+
+    .. math::
+
+        \psi_x = \frac{g \sum_{fixed} m_i \bar x_i - \ddot x_q \sum m_i z_i
+                  - (M g - f_z) \bar x^* - \bar x_e f_z + z_e \bar f_x + \bar\tau_y}{m_a}
+
+    and likewise in ȳ (``−ȳ_e f_z + z_e f̄_y − τ̄_x``): the force's terms of
+    :func:`ballast.force.zmp_terms` in O' axes.
 
     Parameters
     ----------
@@ -125,6 +137,9 @@ def linear_forcing(robot: RobotModel, motion: VehicleMotion, reference: np.ndarr
         ZMP reference x̄*, ȳ* in O' [m].
     acceleration : (N, 2) array, optional
         :func:`vehicle_acceleration` of ``motion``, if the caller has it.
+    external : tuple of three (N,) arrays, optional
+        The endpoint force's terms in the world frame (:func:`ballast.zmp.external_terms`)
+        at the endpoint's expected place.
 
     Returns
     -------
@@ -135,7 +150,22 @@ def linear_forcing(robot: RobotModel, motion: VehicleMotion, reference: np.ndarr
     sum_mz = robot.masses @ p0[:, 2]  # [kg m], z held constant
     fixed = robot.vehicle_mass * robot.vehicle_com[:2]  # [kg m]
     acc = vehicle_acceleration(motion) if acceleration is None else acceleration
-    return (G * fixed - acc * sum_mz - robot.total_mass * G * reference) / robot.arm_mass
+    psi = G * fixed - acc * sum_mz - robot.total_mass * G * reference
+    if external is not None:
+        psi = psi + _external_in_vehicle(external, motion, reference)
+    return psi / robot.arm_mass
+
+
+def _external_in_vehicle(external: tuple, motion: VehicleMotion, reference: np.ndarray
+                         ) -> np.ndarray:
+    """(N, 2) array [N m]: an external force's moment terms about the reference ZMP, in O'.
+
+    In the world, ``n − p_zmp (−f_z)`` with ``n`` the terms' numerators; the position of O'
+    cancels against the ZMP's, and a rotation about z commutes with the terms' form.
+    """
+    num_x, num_y, den = external
+    world = np.column_stack([num_x, num_y]) - den[:, None] * motion.position
+    return rotate_to_vehicle(world, motion.yaw) - den[:, None] * reference
 
 
 @dataclass(frozen=True)
@@ -390,7 +420,8 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
                tolerance: float, max_iterations: int,
                linear_step: LinearStep = recursive_step,
                active: np.ndarray | None = None,
-               task: EndpointTask | None = None) -> Compensation:
+               task: EndpointTask | None = None,
+               force=None, q_start: np.ndarray | None = None) -> Compensation:
     """Arm motion whose nonlinear ZMP follows ``target`` (Takanishi's iterative method).
 
     Parameters
@@ -409,6 +440,13 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     active : (N,) bool array, optional
         The samples whose target was moved (where the arm has to work); they set the
         lever arm of :func:`effective_heights`.
+    task : EndpointTask, optional
+        Level 2: the endpoint's task in O', which the inverse kinematics meets first.
+    force : EndpointForce, optional
+        The endpoint's force (:mod:`ballast.force`): in ψ, at the task's place (else the
+        initial posture's), and in the nonlinear ZMP.
+    q_start : (N, n) array, optional
+        The joint trajectory the loop starts from [rad]; default the initial posture held.
 
     Returns
     -------
@@ -430,8 +468,12 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     # they leave is smooth.)
     ik_tolerance = _IK_TOLERANCE * tolerance * robot.total_mass / robot.arm_mass
     ik_miss = ik_tolerance / _IK_TOLERANCE  # a miss this large alone breaks the tolerance
-    q = np.broadcast_to(robot.q0, (n, robot.n_joints)).copy()
-    kin = robot.frozen(n)
+    if q_start is None:
+        q = np.broadcast_to(robot.q0, (n, robot.n_joints)).copy()
+        kin = robot.frozen(n)
+    else:
+        q = np.array(q_start, dtype=float)
+        kin = robot.forward(q)
     history: list[float] = []
     best = None
     growth = 0
@@ -440,8 +482,16 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     at_limit = np.zeros(n, dtype=bool)
     unreachable = np.zeros(n, dtype=bool)
     stages = {"linear_step": 0.0, "inverse_kinematics": 0.0, "nonlinear_zmp": 0.0}
-    psi_rest = linear_forcing(robot, motion, np.zeros_like(reference), acc)
+    external = None
+    if force is not None:  # the force's moment where the endpoint is expected to be
+        expected = robot.frozen(n)
+        if task is not None:
+            expected = replace(expected, endpoint=task.position)
+        external = external_terms(robot, expected, motion.position, motion.yaw, force)
+    psi_rest = linear_forcing(robot, motion, np.zeros_like(reference), acc, external)
     per_reference = robot.total_mass * G / robot.arm_mass  # ψ is affine in the reference
+    if external is not None:  # the force's vertical part carries weight too
+        per_reference = (robot.total_mass * G + external[2])[:, None] / robot.arm_mass
     for _ in range(max_iterations):
         clock = time.perf_counter()
         psi = psi_rest - per_reference * reference
@@ -462,7 +512,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         at_limit |= missed & ik.at_limit
         unreachable |= missed & ~ik.at_limit
         try:
-            zmp = robot_zmp(robot, kin, motion.position, motion.yaw, dt)
+            zmp = robot_zmp(robot, kin, motion.position, motion.yaw, dt, force)
         except NumericalError:  # the arm's motion lifts the robot off the ground: no ZMP
             stop = "diverging"
             break
@@ -485,10 +535,12 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         if len(history) > 1 and residual >= history[-2]:
             accelerator.reset()  # the extrapolation stalled: restart from the plain update
         reference = accelerator.update(reference, error)
-    if best is None:  # not one finite iteration: report the frozen arm
-        zmp0 = robot_zmp(robot, robot.frozen(n), motion.position, motion.yaw, dt)
-        ik0 = solve_arm_com(robot, robot.arm_com(robot.forward(robot.q0[None]))[:, :2].repeat(
-            n, axis=0), np.broadcast_to(robot.q0, (n, robot.n_joints)), max_iterations=0)
+    if best is None:  # not one finite iteration: report the motion it started from
+        q_first = np.broadcast_to(robot.q0, (n, robot.n_joints)) if q_start is None else q_start
+        kin_first = robot.forward(q_first)
+        zmp0 = robot_zmp(robot, kin_first, motion.position, motion.yaw, dt, force)
+        ik0 = solve_arm_com(robot, robot.arm_com(kin_first)[:, :2], q_first, max_iterations=0,
+                            fast=False, kinematics=kin_first)
         best = (np.inf, ik0.q, zmp0, np.zeros((n, 2)), ik0)
         history.append(float(np.linalg.norm(target - zmp0, axis=1).max()))
     _, q_best, zmp_best, mass_best, ik_best = best

@@ -37,6 +37,7 @@ import numpy as np
 
 from .constants import G
 from .exceptions import MissingExtraError
+from .force import build_force
 from .model import RobotModel, build_model
 from .path import PlanarPath, waypoint_path
 from .planner import build_motion, build_regions, plan
@@ -179,7 +180,9 @@ def _frozen_feasible(scenario: Scenario) -> tuple[bool, None]:
     the same constraint as toppra's, so that its optimum bounds this search's)."""
     model = build_model(scenario)
     motion = build_motion(scenario)
-    zmp = robot_zmp(model, model.frozen(len(motion.t)), motion.position, motion.yaw, motion.dt)
+    force = build_force(scenario.force, motion.t, motion.motion_start)
+    zmp = robot_zmp(model, model.frozen(len(motion.t)), motion.position, motion.yaw, motion.dt,
+                    force)
     regions = build_regions(scenario, model)
     return bool(regions.valid.contains(zmp, tol=0.0).all()), None
 

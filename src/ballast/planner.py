@@ -22,6 +22,8 @@ from .compensation import (
     target_along,
     task_null_space,
 )
+from .exceptions import NumericalError, ScenarioError
+from .force import build_force
 from .model import RobotModel, build_model
 from .motion import (
     VehicleMotion,
@@ -40,7 +42,7 @@ from .task import EndpointTask, build_task, task_error
 from .trajectory import read_trajectory
 from .zmp import robot_zmp
 
-__all__ = ["build_motion", "build_regions", "plan"]
+__all__ = ["build_motion", "build_regions", "free_zmp", "plan", "plan_motion"]
 
 
 def build_motion(scenario: Scenario) -> VehicleMotion:
@@ -114,11 +116,65 @@ def _feasibility(t: np.ndarray, regions: StabilityRegions, correction: Correctio
 def plan(scenario: Scenario) -> Plan:
     """One plan of the scenario's own drive: levels 1 and 2 (``fastest`` is not looked at).
 
-    :func:`ballast.plan` (:mod:`ballast.levels`) is the entry point, which also does
-    level 3 by searching around this function. Always a plan; where it falls short,
-    ``plan.spans`` says when and why.
+    :func:`ballast.plan` (:mod:`ballast.levels`) is the entry point, which also does the
+    fastest drive by searching around this function, and level 3 (a world task). Always a
+    plan; where it falls short, ``plan.spans`` says when and why.
+
+    Raises
+    ------
+    ScenarioError
+        A force that lifts the robot (no ZMP).
     """
-    started = clock = time.perf_counter()
+    started = time.perf_counter()
+    robot = build_model(scenario)
+    regions = build_regions(scenario, robot)
+    motion = build_motion(scenario)
+    task = None if scenario.task is None else build_task(scenario.task, robot, motion.t,
+                                                         motion.motion_start)
+    force = build_force(scenario.force, motion.t, motion.motion_start)
+    return plan_motion(scenario, robot, regions, motion, task, force, started=started)
+
+
+def free_zmp(scenario: Scenario, robot: RobotModel, kin, motion: VehicleMotion,
+             force) -> np.ndarray:
+    """The ZMP (N, 2) of a motion, as :func:`ballast.zmp.robot_zmp`; a force that lifts the
+    robot off the ground is the scenario's error (it has no ZMP)."""
+    try:
+        return robot_zmp(robot, kin, motion.position, motion.yaw, motion.dt, force)
+    except NumericalError as exc:
+        if force is None:
+            raise
+        raise ScenarioError(f"{scenario.name}: force: the endpoint's force lifts the robot "
+                            f"({exc}); Σ m (z̈ + g) − f_z must stay positive") from None
+
+
+def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions,
+                motion: VehicleMotion, task: EndpointTask | None, force, *,
+                started: float | None = None, free=None, q_start: np.ndarray | None = None,
+                **extra) -> Plan:
+    """Steps 1–4 of the paper for one vehicle motion (the planner's core).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    robot : RobotModel
+    regions : StabilityRegions
+    motion : VehicleMotion
+    task : EndpointTask or None
+        The endpoint's task in O'.
+    force : EndpointForce or None
+    started : float, optional
+        ``time.perf_counter()`` when planning began.
+    free : (zmp_free (N, 2), kinematics), optional
+        The un-corrected motion's ZMP and the kinematics of the arm in it; default the
+        frozen arm on ``motion``.
+    q_start : (N, n) array, optional
+        Where the nonlinear loop starts [rad]; default the initial posture.
+    **extra
+        More fields of the :class:`Plan` (level 3's).
+    """
+    started = time.perf_counter() if started is None else started
+    clock = time.perf_counter()
     stages: dict[str, float] = {}
 
     def tick(name: str) -> None:
@@ -127,19 +183,17 @@ def plan(scenario: Scenario) -> Plan:
         stages[name] = now - clock
         clock = now
 
-    robot = build_model(scenario)
-    regions = build_regions(scenario, robot)
-    tick("robot_and_regions")
-    motion = build_motion(scenario)
     n = len(motion.t)
-    tick("vehicle_motion")
-    frozen = robot.frozen(n)
-    zmp_free = robot_zmp(robot, frozen, motion.position, motion.yaw, motion.dt)
+    if free is None:
+        frozen = robot.frozen(n)
+        zmp_free = free_zmp(scenario, robot, frozen, motion, force)
+        endpoint_free = frozen.endpoint[0]
+    else:
+        zmp_free, kin_free = free
+        endpoint_free = kin_free.endpoint[0]
     tick("uncorrected_zmp")
     correction = correct_zmp(zmp_free, regions, scenario.stability.step)
     tick("potential_correction")
-    task = None if scenario.task is None else build_task(scenario.task, robot, motion.t,
-                                                         motion.motion_start)
     if task is not None:  # a null space that shifts the ZMP one way only: correct that way
         direction = reachable_direction(robot, task_null_space(robot, task))
         if direction is not None:
@@ -147,7 +201,7 @@ def plan(scenario: Scenario) -> Plan:
                                                                  correction.target))
     comp = compensate(robot, motion, correction.target, tolerance=scenario.solver.tolerance,
                       max_iterations=scenario.solver.max_iterations, active=correction.moved,
-                      task=task)
+                      task=task, force=force, q_start=q_start)
     tick("compensation")
     stages |= {f"compensation.{k}": v for k, v in comp.stage_seconds.items()}
     kin = comp.ik.kinematics
@@ -162,6 +216,10 @@ def plan(scenario: Scenario) -> Plan:
     spans = _feasibility(motion.t, regions, correction, comp, comp.zmp,
                          scenario.solver.tolerance, task, task_miss)
     degree_free, degree = regions.degree(zmp_free), regions.degree(comp.zmp)
+    force_world = moment_world = None
+    if force is not None:
+        force_world, moment_world = force.world(
+            motion.yaw, robot.endpoint_orientation(kin) if force.frame == "endpoint" else None)
     tick("feasibility")
     return Plan(
         scenario=scenario,
@@ -174,7 +232,7 @@ def plan(scenario: Scenario) -> Plan:
         joint_names=robot.joint_names,
         q=comp.q,
         endpoint=endpoint,
-        endpoint_free=frozen.endpoint[0],
+        endpoint_free=endpoint_free,
         model=robot,
         task=None if task is None else task.position,
         task_orientation_error=orientation_error,
@@ -195,4 +253,7 @@ def plan(scenario: Scenario) -> Plan:
         seconds=time.perf_counter() - started,
         stage_seconds=stages,
         motion_time=float(motion.motion_end - motion.motion_start),
+        force=force_world,
+        moment=moment_world,
+        **extra,
     )

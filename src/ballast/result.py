@@ -103,7 +103,11 @@ class Plan:
     motion_time : float
         The vehicle's motion time, rest excluded [s].
     drive : ballast.fastest.Drive or None
-        Level 3: how the fastest drive was found, and its baselines.
+        The fastest drive: how it was found, and its baselines.
+    force, moment : (N, 3) arrays or None
+        The endpoint's force [N] and moment [N m] on the robot, in O-XYZ (SPEC §12).
+    carry : ballast.cooperative.Carry or None
+        Level 3: the world task and the rigid carry it is compared with.
     """
 
     scenario: Scenario
@@ -137,6 +141,9 @@ class Plan:
     stage_seconds: dict = field(default_factory=dict)
     motion_time: float = float("nan")
     drive: Any = None
+    force: np.ndarray | None = None
+    moment: np.ndarray | None = None
+    carry: Any = None
 
     # -- derived -------------------------------------------------------------------------
     @property
@@ -153,6 +160,13 @@ class Plan:
         from .zmp import vehicle_to_world
 
         return vehicle_to_world(self.zmp, self.position, self.yaw)
+
+    @property
+    def endpoint_world(self) -> np.ndarray:
+        """(N, 3) array: the endpoint in O-XYZ [m] (eq. 3)."""
+        from .zmp import vehicle_to_world
+
+        return vehicle_to_world(self.endpoint[:, None, :], self.position, self.yaw)[:, 0]
 
     @property
     def samples(self) -> int:
@@ -219,6 +233,8 @@ class Plan:
             "support": np.asarray(self.model.support, dtype=float).tolist(),
             "scenario_spec": self.scenario.model_dump(mode="json", exclude_none=True),
             **({} if self.drive is None else self.drive.summary()),
+            **({} if self.carry is None else self.carry.summary()),
+            "level": self.scenario.level,
         }
 
     def columns(self) -> dict[str, np.ndarray]:
@@ -229,7 +245,12 @@ class Plan:
         cols |= {
             "ee_x": self.endpoint[:, 0], "ee_y": self.endpoint[:, 1], "ee_z": self.endpoint[:, 2],
         }
-        if self.task is not None:
+        if self.carry is not None:  # level 3: the endpoint and its task in O-XYZ
+            world = self.endpoint_world
+            cols |= {"ee_world_x": world[:, 0], "ee_world_y": world[:, 1],
+                     "ee_world_z": world[:, 2], "task_x": self.carry.task_world[:, 0],
+                     "task_y": self.carry.task_world[:, 1], "task_z": self.carry.task_world[:, 2]}
+        elif self.task is not None:
             cols |= {"task_x": self.task[:, 0], "task_y": self.task[:, 1],
                      "task_z": self.task[:, 2]}
         cols |= {
@@ -238,4 +259,9 @@ class Plan:
             "zmp_x": self.zmp[:, 0], "zmp_y": self.zmp[:, 1],
             "degree_free": self.degree_free, "degree": self.degree,
         }
+        if self.force is not None:
+            cols |= {f"f_{a}": self.force[:, k] for k, a in enumerate("xyz")}
+            cols |= {f"tau_{a}": self.moment[:, k] for k, a in enumerate("xyz")}
+        if self.carry is not None:
+            cols |= self.carry.columns(self.joint_names)
         return cols

@@ -34,6 +34,7 @@ from .constants import G
 from .exceptions import NumericalError
 
 __all__ = [
+    "external_terms",
     "robot_zmp",
     "rotate_to_vehicle",
     "second_derivative",
@@ -130,7 +131,8 @@ def world_to_vehicle(points: np.ndarray, position: np.ndarray, yaw: np.ndarray) 
 
 def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position: np.ndarray,
                       yaw: np.ndarray, dt: float,
-                      angular_momentum: np.ndarray | None = None) -> np.ndarray:
+                      angular_momentum: np.ndarray | None = None,
+                      external: tuple | None = None) -> np.ndarray:
     """ZMP in O' of particles given in O' on a moving vehicle.
 
     Parameters
@@ -149,6 +151,10 @@ def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position:
         Σ of the bodies' angular momenta about their own centres of mass, in O' axes
         [kg m²/s]; its rate (central differences, in the world frame) enters the
         general form. None for particles.
+    external : tuple of three (N,) arrays, optional
+        An external force's terms of the general form, in the world frame
+        (:func:`ballast.force.zmp_terms`): added to the numerators [N m] and the
+        denominator [N].
 
     Returns
     -------
@@ -161,9 +167,13 @@ def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position:
         c1, s1 = np.cos(yaw), np.sin(yaw)
         rate_x = np.gradient(c1 * angular_momentum[:, 0] - s1 * angular_momentum[:, 1], dt)
         rate_y = np.gradient(s1 * angular_momentum[:, 0] + c1 * angular_momentum[:, 1], dt)
+    ext_x = ext_y = ext_den = np.zeros(0)
+    if external is not None:
+        ext_x, ext_y, ext_den = (np.ascontiguousarray(a, dtype=float) for a in external)
     zmp, den, k = _zmp_kernel(np.ascontiguousarray(mass, dtype=float), particles_vehicle,
                               np.ascontiguousarray(position, dtype=float),
-                              np.ascontiguousarray(yaw, dtype=float), float(dt), rate_x, rate_y)
+                              np.ascontiguousarray(yaw, dtype=float), float(dt), rate_x, rate_y,
+                              ext_x, ext_y, ext_den)
     if not den > 0.0:
         raise NumericalError(f"total vertical force {den:.3g} N <= 0 at sample {k}: no ZMP")
     return zmp
@@ -182,10 +192,12 @@ def _second_difference(v, i, k):  # pragma: no cover (jit)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _zmp_kernel(mass, particles, position, yaw, dt, rate_x, rate_y):  # pragma: no cover (jit)
+def _zmp_kernel(mass, particles, position, yaw, dt, rate_x, rate_y, ext_x, ext_y,
+                ext_den):  # pragma: no cover (jit)
     """Eqs. 1–3 sample by sample: world positions (eq. 3), their second differences
     (:func:`second_derivative`), the ZMP in the world, back to O'. ``rate_x``, ``rate_y``
-    (N,) are L̇ in world axes, or empty for particles. Returns the ZMP (N, 2) and the
+    (N,) are L̇ in world axes, or empty for particles; ``ext_x``, ``ext_y``, ``ext_den`` (N,)
+    an external force's terms (:func:`ballast.force.zmp_terms`), or empty. Returns the ZMP (N, 2) and the
     smallest total vertical force [N] with its sample (the first one
     that is not positive, if any)."""
     n, n_p = particles.shape[0], particles.shape[1]
@@ -216,6 +228,10 @@ def _zmp_kernel(mass, particles, position, yaw, dt, rate_x, rate_y):  # pragma: 
         if rate_x.shape[0] > 0:
             num_x -= rate_y[i]
             num_y += rate_x[i]
+        if ext_x.shape[0] > 0:
+            num_x += ext_x[i]
+            num_y += ext_y[i]
+            den += ext_den[i]
         if not den > 0.0 and den_min > 0.0:  # the first sample without a ZMP (or NaN)
             den_min, k_min = den, i
         elif den < den_min:
@@ -226,7 +242,8 @@ def _zmp_kernel(mass, particles, position, yaw, dt, rate_x, rate_y):  # pragma: 
     return zmp, den_min, k_min
 
 
-def robot_zmp(model, kin, position: np.ndarray, yaw: np.ndarray, dt: float) -> np.ndarray:
+def robot_zmp(model, kin, position: np.ndarray, yaw: np.ndarray, dt: float,
+              force=None) -> np.ndarray:
     """(N, 2) array: the ZMP in O' [m] of a robot model's motion on a moving vehicle.
 
     Parameters
@@ -238,6 +255,28 @@ def robot_zmp(model, kin, position: np.ndarray, yaw: np.ndarray, dt: float) -> n
         Vehicle origin in the world [m].
     yaw : (N,) array
         [rad]
+    force : EndpointForce, optional
+        What the environment exerts on the endpoint (:mod:`ballast.force`), SPEC §3's
+        general form.
+
+    Raises
+    ------
+    NumericalError
+        Where the total vertical force (the external one included) is not positive.
     """
     spin = model.angular_momentum(kin, dt, np.gradient(yaw, dt)) if model.has_inertia else None
-    return zmp_vehicle_frame(model.masses, kin.particles, position, yaw, dt, spin)
+    return zmp_vehicle_frame(model.masses, kin.particles, position, yaw, dt, spin,
+                             external_terms(model, kin, position, yaw, force))
+
+
+def external_terms(model, kin, position: np.ndarray, yaw: np.ndarray, force) -> tuple | None:
+    """The endpoint force's terms of the general ZMP form for a motion, or None without one
+    (:func:`ballast.force.zmp_terms`, with the endpoint placed in the world by eq. 3)."""
+    if force is None:
+        return None
+    from .force import zmp_terms
+
+    rot = model.endpoint_orientation(kin) if force.frame == "endpoint" else None
+    f, tau = force.world(yaw, rot)
+    ee = vehicle_to_world(np.asarray(kin.endpoint)[:, None, :], position, yaw)[:, 0]
+    return zmp_terms(ee, f, tau)

@@ -6,6 +6,8 @@ it (:func:`ballast.model.build_model`).
 
 from .files import builtin_scenarios, parse_scenario, read_scenario, read_toml
 from .schema import (
+    DerivedMotion,
+    ForceSpec,
     PathMotion,
     RobotSpec,
     Scenario,
@@ -14,6 +16,8 @@ from .schema import (
 )
 
 __all__ = [
+    "DerivedMotion",
+    "ForceSpec",
     "PathMotion",
     "RobotSpec",
     "SCurveMotion",

@@ -26,7 +26,7 @@ def _builtin_dir():
     return resources.files("ballast.scenario").joinpath("builtin")
 
 
-_MOTION_KINDS = {"s-curve", "path", "trajectory"}
+_MOTION_KINDS = {"s-curve", "path", "trajectory", "derived"}
 
 
 def _format_loc(loc: tuple[Any, ...]) -> str:

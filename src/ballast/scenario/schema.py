@@ -30,6 +30,8 @@ from pydantic import (
 
 __all__ = [
     "ArmSpec",
+    "DerivedMotion",
+    "ForceSpec",
     "JointSpec",
     "MotionSpec",
     "PathMotion",
@@ -211,7 +213,6 @@ class TrajectoryMotion(_Section):
         return _checked_file(value, info, read_trajectory)
 
 
-MotionSpec = Annotated[SCurveMotion | PathMotion | TrajectoryMotion, Field(discriminator="kind")]
 
 
 class StabilitySpec(_Section):
@@ -294,10 +295,22 @@ class RobotSpec(_Section):
 
 
 class TaskSpec(_Section):
-    """``[task]``: level 2, the endpoint keeps to a task while the arm balances (SPEC §9)."""
+    """``[task]``: the endpoint's task (SPEC §9, §12).
 
-    kind: Literal["hold", "trajectory"]
-    file: Annotated[str, Field(min_length=1)] | None = None  # t, x, y, z [s, m, m, m] in O'
+    In O' (``frame = "vehicle"``, level 2) the endpoint keeps to it while the arm
+    balances the given drive; in the world (``frame = "world"``, level 3) the vehicle's
+    motion is derived too (``[motion] kind = "derived"``).
+    """
+
+    kind: Literal["hold", "trajectory", "path"]
+    frame: Literal["vehicle", "world"] = "vehicle"
+    file: Annotated[str, Field(min_length=1)] | None = None  # t, x, y, z [s, m, m, m]
+    waypoints: tuple[Vec3, ...] | None = None  # [m] in O-XYZ, kind = "path"
+    corner_radius: Positive = 0.5  # [m] of the path's blended corners
+    max_speed: Positive | None = None  # [m/s] the endpoint's own limits along its path
+    max_accel: Positive | None = None  # [m/s²]
+    max_jerk: Positive | None = None  # [m/s³]
+    max_lateral_accel: Positive | None = None  # [m/s²], default max_accel
     orientation: bool = False  # also hold the endpoint frame's orientation
     tolerance: Positive = 0.001  # [m] allowed |endpoint − task|
 
@@ -312,18 +325,107 @@ class TaskSpec(_Section):
 
     @model_validator(mode="after")
     def _file_for_a_trajectory(self) -> TaskSpec:
+        where = "O-XYZ" if self.frame == "world" else "O'"
         if self.kind == "trajectory" and self.file is None:
-            raise ValueError('file: kind = "trajectory" needs file = "task.csv" (columns t, x, '
-                             "y, z [s, m, m, m] in O')")
-        if self.kind == "hold" and self.file is not None:
-            raise ValueError('file: only kind = "trajectory" reads a file; "hold" keeps the '
-                             "initial endpoint")
+            raise ValueError(f'file: kind = "trajectory" needs file = "task.csv" (columns t, x, '
+                             f"y, z [s, m, m, m] in {where})")
+        if self.kind != "trajectory" and self.file is not None:
+            raise ValueError(f'file: only kind = "trajectory" reads a file; "{self.kind}" does '
+                             "not")
+        if self.kind == "hold" and self.frame == "world":
+            raise ValueError('kind: "hold" keeps the endpoint in O\'; a world task is a '
+                             '"trajectory" or a "path"')
+        if self.kind == "path":
+            if self.frame != "world":
+                raise ValueError('frame: kind = "path" is a world task: frame = "world"')
+            if self.waypoints is None or len(self.waypoints) < 2:
+                got = 0 if self.waypoints is None else len(self.waypoints)
+                raise ValueError(f"waypoints: a path needs at least two waypoints [x, y, z] "
+                                 f"[m], got {got}")
+            for key in ("max_speed", "max_accel", "max_jerk"):
+                if getattr(self, key) is None:
+                    raise ValueError(f"{key}: a path task derives the endpoint's timing from "
+                                     "its own max_speed [m/s], max_accel [m/s²] and max_jerk "
+                                     "[m/s³]")
+            from ..path import waypoint_path
+
+            try:
+                waypoint_path([w[:2] for w in self.waypoints], self.corner_radius)
+            except ValueError as exc:
+                raise ValueError(f"{exc} (in the x-y plane)") from None
+        elif self.waypoints is not None:
+            raise ValueError('waypoints: only kind = "path" has waypoints')
         return self
 
     @property
     def dimensions(self) -> int:
         """How many joint motions the task takes: 3 for a position, 6 with orientation."""
         return 6 if self.orientation else 3
+
+    @property
+    def in_world(self) -> bool:
+        """Level 3: the task is given in O-XYZ and the vehicle's motion is derived."""
+        return self.frame == "world"
+
+    @property
+    def lateral_limit(self) -> float:
+        """[m/s²] on a path task's corners."""
+        return self.max_accel if self.max_lateral_accel is None else self.max_lateral_accel
+
+
+class DerivedMotion(_Section):
+    """``[motion] kind = "derived"`` (SPEC §12): the vehicle's limits; its motion comes
+    from the world task."""
+
+    kind: Literal["derived"]
+    max_speed: Positive  # [m/s]
+    max_accel: Positive  # [m/s²]
+    max_jerk: Positive  # [m/s³]
+    max_decel: Positive | None = None  # [m/s²], default max_accel
+    max_lateral_accel: Positive | None = None  # [m/s²], default max_accel
+    max_yaw_rate: Positive | None = None  # [deg/s]
+    holonomic: bool = False  # False: a differential drive moves along its heading
+
+    @property
+    def decel(self) -> float:
+        """Braking limit [m/s²]."""
+        return self.max_accel if self.max_decel is None else self.max_decel
+
+    @property
+    def lateral_limit(self) -> float:
+        """[m/s²]"""
+        return self.max_accel if self.max_lateral_accel is None else self.max_lateral_accel
+
+
+class ForceSpec(_Section):
+    """``[force]`` (SPEC §12): what the environment exerts on the robot at its endpoint."""
+
+    frame: Literal["world", "vehicle", "endpoint"] = "world"
+    value: Vec3 | None = None  # [N]
+    moment: Vec3 | None = None  # [N m]
+    file: Annotated[str, Field(min_length=1)] | None = None  # t, fx, fy, fz[, tx, ty, tz]
+
+    @field_validator("file")
+    @classmethod
+    def _readable(cls, value: str | None, info: ValidationInfo) -> str | None:
+        if value is None:
+            return None
+        from ..force import read_force_file
+
+        return _checked_file(value, info, read_force_file)
+
+    @model_validator(mode="after")
+    def _one_source(self) -> ForceSpec:
+        if (self.value is None) == (self.file is None):
+            raise ValueError("value: give either value = [fx, fy, fz] [N] or file = "
+                             '"force.csv" (t, fx, fy, fz[, tx, ty, tz]), one of them')
+        if self.file is not None and self.moment is not None:
+            raise ValueError("moment: with a file, the moment comes from its tx, ty, tz columns")
+        return self
+
+
+MotionSpec = Annotated[SCurveMotion | PathMotion | TrajectoryMotion | DerivedMotion,
+                      Field(discriminator="kind")]
 
 
 class Scenario(_Section):
@@ -335,6 +437,7 @@ class Scenario(_Section):
     payload: PayloadSpec | None = None
     robot: RobotSpec | None = None
     task: TaskSpec | None = None
+    force: ForceSpec | None = None
     motion: MotionSpec
     stability: StabilitySpec = StabilitySpec()
     solver: SolverSpec = SolverSpec()
@@ -363,10 +466,30 @@ class Scenario(_Section):
         """Whether the robot is given by a URDF (``[robot]``) rather than as particles."""
         return self.robot is not None
 
+    @property
+    def level(self) -> int:
+        """The paper's level: 1 (the arm free), 2 (a task in O'), 3 (a world task)."""
+        if self.task is None:
+            return 1
+        return 3 if self.task.in_world else 2
+
+    @model_validator(mode="after")
+    def _world_task_derives_the_motion(self) -> Scenario:
+        derived = isinstance(self.motion, DerivedMotion)
+        world = self.task is not None and self.task.in_world
+        if world and not derived:
+            raise ValueError(f'motion.kind: a world task ([task] frame = "world") derives the '
+                             f'vehicle\'s motion: kind must be "derived" with the vehicle\'s '
+                             f'limits, not "{self.motion.kind}"')
+        if derived and not world:
+            raise ValueError('motion.kind: "derived" needs a world task to derive the motion '
+                             'from ([task] frame = "world")')
+        return self
+
     @model_validator(mode="after")
     def _sampling_resolves_the_motion(self) -> Scenario:
         m, dt = self.motion, self.solver.dt
-        if isinstance(m, _Limits):
+        if isinstance(m, _Limits | DerivedMotion):
             ramp = min(m.max_accel, m.decel) / m.max_jerk  # [s] shortest jerk ramp
             if ramp < _SAMPLES_PER_RAMP * dt:
                 raise ValueError(
