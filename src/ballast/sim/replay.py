@@ -125,7 +125,8 @@ _MESSAGES: list[str] = []  # MuJoCo's warning texts during the current replay
 
 
 def replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarray, q: np.ndarray,
-           *, push: Push | None = None, lead_in: float | None = None) -> Replay:
+           *, push: Push | None = None, lead_in: float | None = None,
+           force: np.ndarray | None = None) -> Replay:
     """Simulate the robot following a vehicle pose and joint trajectory (see :func:`_replay`).
 
     MuJoCo's own warnings, which it would write to ``MUJOCO_LOG.TXT`` in the working
@@ -136,13 +137,14 @@ def replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarr
     _MESSAGES.clear()
     mujoco.set_mju_user_warning(lambda text: _MESSAGES.append(str(text).strip()))
     try:
-        return _replay(robot, support, t, pose, q, push=push, lead_in=lead_in)
+        return _replay(robot, support, t, pose, q, push=push, lead_in=lead_in, force=force)
     finally:
         mujoco.set_mju_user_warning(previous)
 
 
 def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarray,
-            q: np.ndarray, *, push: Push | None = None, lead_in: float | None = None) -> Replay:
+            q: np.ndarray, *, push: Push | None = None, lead_in: float | None = None,
+            force: np.ndarray | None = None) -> Replay:
     """Simulate the robot following a vehicle pose and joint trajectory.
 
     Parameters
@@ -163,6 +165,10 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
         ``r(t) = r0 + ṙ0 τ (exp(t/τ) − 1)``, which meets the plan with the same
         position and velocity and is at rest long before. The default is
         ``√(z_a / g)``, the time constant of the plan's own precursor.
+    force : (N, 6) array, optional
+        The endpoint's force [N] and moment [N m] on the robot in O-XYZ at each sample
+        (held over its simulation steps), applied at the endpoint site: on its body as
+        ``xfrc_applied``, the force's moment about the body's centre of mass added.
 
     Returns
     -------
@@ -199,6 +205,8 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
     com = np.zeros((n, 3))
     endpoint = np.zeros((n, 3))
     endpoint_site = model.site("endpoint").id
+    endpoint_body = int(model.site_bodyid[endpoint_site])
+    generalized = np.zeros(model.nv)
     vehicle_body = model.body("vehicle").id
     err = np.zeros((n, len(names)))
 
@@ -216,6 +224,21 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
         mujoco.mj_inverse(model, inv)
         data.qfrc_applied[:] = 0.0
         data.qfrc_applied[ctrl] = inv.qfrc_inverse[ctrl]
+
+    def apply_force(k: int) -> None:
+        """Sample ``k``'s endpoint force on the endpoint's body, with its moment about the
+        body's centre of mass."""
+        if force is None:
+            return
+        lever = data.site_xpos[endpoint_site] - data.xipos[endpoint_body]
+        data.xfrc_applied[endpoint_body, :3] += force[k, :3]
+        data.xfrc_applied[endpoint_body, 3:] += force[k, 3:] + np.cross(lever, force[k, :3])
+        # the plan knows the force: the controlled joints carry it feed-forward (Jᵀ f less),
+        # the free tipping joints feel it
+        generalized[:] = 0.0
+        mujoco.mj_applyFT(model, data, force[k, :3], force[k, 3:],
+                          data.site_xpos[endpoint_site], endpoint_body, generalized)
+        data.qfrc_applied[ctrl] -= generalized[ctrl]
 
     def step() -> None:
         mujoco.mj_step(model, data)
@@ -237,8 +260,10 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
     lead_rdd = rd_all[0] / lead_in * grow
     data.qpos[qadr] = lead_r[0]
     mujoco.mj_forward(model, data)
-    for j in range(len(settle_t)):
+    for j in range(len(settle_t)):  # the force is there from the start, as in the plan
         control(None, (lead_r[j], lead_rd[j], lead_rdd[j]))
+        data.xfrc_applied[:] = 0.0
+        apply_force(0)
         step()
 
     fallen_at = None
@@ -249,6 +274,7 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
             i = k * substeps + s
             time = times[i]
             control(i)
+            data.xfrc_applied[:] = 0.0
             if push is not None and push.t_start <= time < push.t_start + push.duration:
                 yaw = data.qpos[qadr[2]]
                 c, sn = np.cos(yaw), np.sin(yaw)
@@ -256,8 +282,7 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
                 direction = np.array([c * dx - sn * dy, sn * dx + c * dy, 0.0])
                 shape = np.sin(np.pi * (time - push.t_start) / push.duration)
                 data.xfrc_applied[:, :3] = body_mass[:, None] * push.accel * shape * direction
-            else:
-                data.xfrc_applied[:] = 0.0
+            apply_force(k)
             state = data.qpos.copy()
             step()
             if s == 0:  # the forces and positions now in data belong to ``state`` at t[k]

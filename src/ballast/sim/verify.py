@@ -17,6 +17,7 @@ import numpy as np
 
 from ..constants import G
 from ..exceptions import OutputError
+from ..force import build_force
 from ..io import read_plan_directory
 from ..model import RobotModel, build_model
 from ..planner import build_regions
@@ -24,6 +25,7 @@ from ..regions import StabilityRegions
 from ..result import Plan
 from ..scenario import Scenario
 from ..validation import scenario_from_dict
+from ..zmp import world_to_vehicle
 from .replay import Push, Replay, replay
 
 __all__ = ["MotionRecord", "Verification", "default_push", "verify"]
@@ -46,7 +48,10 @@ class MotionRecord:
     zmp_free, zmp : (N, 2) arrays
         Predicted ZMP of the frozen and of the compensated motion, in O' [m].
     task : (N, 3) array or None
-        Level 2: the endpoint's task in O' [m].
+        Levels 2 and 3: the endpoint's task in O' [m].
+    pose_free, q_free : (N, 3), (N, n) arrays or None
+        Level 3: the un-corrected motion (the rigid carry), whose ZMP is ``zmp_free``;
+        None: the compensated drive with the arm frozen.
     """
 
     scenario: Scenario
@@ -56,11 +61,16 @@ class MotionRecord:
     zmp_free: np.ndarray
     zmp: np.ndarray
     task: np.ndarray | None = None
+    pose_free: np.ndarray | None = None
+    q_free: np.ndarray | None = None
 
     @classmethod
     def from_plan(cls, plan: Plan) -> MotionRecord:
+        pose_free = q_free = None
+        if plan.carry is not None:
+            pose_free, q_free = plan.carry.pose_free, plan.carry.q_free
         return cls(plan.scenario, plan.t, np.column_stack([plan.position, plan.yaw]), plan.q,
-                   plan.zmp_free, plan.zmp, plan.task)
+                   plan.zmp_free, plan.zmp, plan.task, pose_free, q_free)
 
     @classmethod
     def from_directory(cls, directory: str | Path) -> MotionRecord:
@@ -68,12 +78,20 @@ class MotionRecord:
         directory = Path(directory)
         summary, cols = read_plan_directory(directory)
         sc = scenario_from_dict(summary["scenario_spec"], f"{directory}/summary.json")
-        q = np.column_stack([cols[f"q_{name}"] for name in build_model(sc).joint_names])
+        names = build_model(sc).joint_names
+        q = np.column_stack([cols[f"q_{name}"] for name in names])
+        pose = np.column_stack([cols["x"], cols["y"], cols["yaw"]])
         task = np.column_stack([cols["task_x"], cols["task_y"], cols["task_z"]]) \
             if "task_x" in cols else None
-        return cls(sc, cols["t"], np.column_stack([cols["x"], cols["y"], cols["yaw"]]), q,
+        pose_free = q_free = None
+        if sc.level == 3:  # the task in O-XYZ, the rigid carry's motion beside the plan's
+            task = np.column_stack([world_to_vehicle(task[:, :2], pose[:, :2], pose[:, 2]),
+                                    task[:, 2]])
+            pose_free = np.column_stack([cols["x_free"], cols["y_free"], cols["yaw_free"]])
+            q_free = np.column_stack([cols[f"q_free_{name}"] for name in names])
+        return cls(sc, cols["t"], pose, q,
                    np.column_stack([cols["zmp_free_x"], cols["zmp_free_y"]]),
-                   np.column_stack([cols["zmp_x"], cols["zmp_y"]]), task)
+                   np.column_stack([cols["zmp_x"], cols["zmp_y"]]), task, pose_free, q_free)
 
 
 @dataclass(frozen=True)
@@ -171,6 +189,17 @@ class Verification:
         return directory
 
 
+def _endpoint_force(scenario: Scenario, robot: RobotModel, t: np.ndarray, pose: np.ndarray,
+                    q: np.ndarray) -> np.ndarray | None:
+    """(N, 6) array: the scenario's endpoint force and moment in O-XYZ along a replayed motion
+    (SPEC §12), or None without one."""
+    force = build_force(scenario.force, t, scenario.solver.rest)
+    if force is None:
+        return None
+    rot = robot.endpoint_orientation(robot.forward(q)) if force.frame == "endpoint" else None
+    return np.hstack(force.world(pose[:, 2], rot))
+
+
 def default_push(record: MotionRecord, regions: StabilityRegions, robot: RobotModel) -> Push:
     """The scenario's tolerated disturbance, applied where the compensated plan is least stable.
 
@@ -217,9 +246,13 @@ def verify(plan: Plan | MotionRecord | str | Path, *, push: bool | Push = False)
     regions = build_regions(sc, robot)
     support = np.asarray(robot.support, dtype=float)
     the_push = default_push(record, regions, robot) if push is True else (push or None)
-    frozen_q = np.broadcast_to(robot.q0, record.q.shape)
-    frozen = replay(robot, support, record.t, record.pose, frozen_q, push=the_push)
-    compensated = replay(robot, support, record.t, record.pose, record.q, push=the_push)
+    frozen_q = np.broadcast_to(robot.q0, record.q.shape) if record.q_free is None \
+        else record.q_free
+    frozen_pose = record.pose if record.pose_free is None else record.pose_free
+    frozen = replay(robot, support, record.t, frozen_pose, frozen_q, push=the_push,
+                    force=_endpoint_force(sc, robot, record.t, frozen_pose, frozen_q))
+    compensated = replay(robot, support, record.t, record.pose, record.q, push=the_push,
+                         force=_endpoint_force(sc, robot, record.t, record.pose, record.q))
     return Verification(scenario_name=sc.name, t=record.t, zmp_free=record.zmp_free,
                         zmp=record.zmp, frozen=frozen, compensated=compensated,
                         regions=regions, push=the_push, support=support, task=record.task)
