@@ -548,3 +548,25 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
                         at_limit=at_limit, unreachable=unreachable & ~at_limit,
                         history=np.array(history), converged=stop == "tolerance",
                         stop_reason=stop, stage_seconds=stages)
+
+
+def held_motion(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, q: np.ndarray,
+                force=None) -> Compensation:
+    """The :class:`Compensation` record of a joint trajectory taken as it is, with no loop:
+    its nonlinear ZMP and its distance to ``target`` (level 3's candidates that are not
+    balanced by the arm's null space, and the rigid carry)."""
+    from .inverse_kinematics import _at_limit
+
+    q = np.asarray(q, dtype=float)
+    kin = robot.forward(q)
+    zmp = robot_zmp(robot, kin, motion.position, motion.yaw, motion.dt, force)
+    error = np.hypot(*(target - zmp).T)
+    residual = float(error.max())
+    n = len(q)
+    ik = ComIKResult(q=q, error=np.zeros(n), at_limit=_at_limit(q, robot.limits[:, 0],
+                                                                robot.limits[:, 1]),
+                     iterations=0, kinematics=kin)
+    return Compensation(q=q, zmp=zmp, mass_target=robot.arm_com(kin)[:, :2], ik=ik,
+                        at_limit=np.zeros(n, dtype=bool), unreachable=np.zeros(n, dtype=bool),
+                        history=np.array([residual]), converged=False, stop_reason="held",
+                        stage_seconds={})

@@ -22,7 +22,7 @@ from numba import njit
 from .model import Kinematics, RobotModel
 from .task import EndpointTask, task_error
 
-__all__ = ["ComIKResult", "solve_arm_com"]
+__all__ = ["ComIKResult", "solve_arm_com", "solve_task"]
 
 _DAMPING = 1e-4  # [m] λ of the damped least squares; negligible away from singularities
 _MAX_STEP = 0.6  # [rad] about the largest joint change per Newton step, keeps the branch
@@ -374,3 +374,55 @@ def solve_arm_com(robot: RobotModel, target: np.ndarray, q_start: np.ndarray, *,
         kin = robot.forward(q)
     at_limit = _at_limit(q, lo, hi)
     return ComIKResult(q=q, error=err, at_limit=at_limit, iterations=steps, kinematics=kin)
+
+
+def solve_task(robot: RobotModel, task: EndpointTask, q_start: np.ndarray, *,
+               max_iterations: int = 30, kinematics: Kinematics | None = None) -> ComIKResult:
+    """Joint values that meet the endpoint's task alone, all samples at once (level 3).
+
+    Gauss–Newton steps on the task with the redundancy kept nearest the initial posture,
+    ``δq = J_t⁺ e_t + (I − J_t⁺ J_t)(q_0 − q)``: the whole null-space pull at once, so that
+    every sample converges to the same smooth solution (a partial pull would leave each
+    sample part way, a roughness that the ZMP's second differences amplify by 1/dt²).
+    Stops when the task is met to a tenth of its tolerance (position, and orientation in
+    rad) and the null-space step is below 1e-9 rad, or after ``max_iterations`` steps.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    task : EndpointTask
+        In O'.
+    q_start : (N, n) array
+        [rad] or [m], typically the previous solution.
+
+    Returns
+    -------
+    ComIKResult
+        ``error`` is zero (no centre-of-mass target); ``task_error`` the endpoint's distance
+        to its task [m].
+    """
+    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+    m = task.dimensions
+    q = np.array(q_start, dtype=float)
+    kin = robot.forward(q) if kinematics is None else kinematics
+    eye = np.eye(robot.n_joints)
+    steps = 0
+    goal = 0.1 * task.tolerance
+    null_step = np.inf
+    while True:
+        e_t = task_error(task, kin.endpoint, robot.endpoint_orientation(kin) if m == 6 else None)
+        t_err = np.linalg.norm(e_t[:, :3], axis=1)
+        o_err = np.linalg.norm(e_t[:, 3:], axis=1) if m == 6 else np.zeros(len(q))
+        if steps == max_iterations or (t_err.max() <= goal and o_err.max() <= goal
+                                       and null_step <= 1e-9):
+            break
+        steps += 1
+        j_t = robot.endpoint_jacobian(kin)[:, :m]
+        pinv = _damped_pinv(j_t, 1e-6)
+        pull = ((eye - pinv @ j_t) @ (robot.q0 - q)[:, :, None])[..., 0]
+        null_step = float(np.abs(pull).max())
+        q = _take_step(q, (pinv @ e_t[:, :, None])[..., 0] + pull, lo, hi)
+        kin = robot.forward(q)
+    return ComIKResult(q=q, error=np.zeros(len(q)), at_limit=_at_limit(q, lo, hi),
+                       iterations=steps, kinematics=kin, task_error=t_err,
+                       orientation_error=o_err if m == 6 else None)

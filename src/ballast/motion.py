@@ -22,8 +22,8 @@ from scipy.optimize import brentq
 
 from .path import PlanarPath, waypoint_path
 
-__all__ = ["JerkProfile", "VehicleMotion", "motion_along_path", "motion_from_samples",
-           "path_profile", "s_curve", "vehicle_motion"]
+__all__ = ["JerkProfile", "VehicleMotion", "motion_along_path", "motion_from_pose",
+           "motion_from_samples", "path_profile", "s_curve", "vehicle_motion"]
 
 
 @dataclass(frozen=True)
@@ -351,3 +351,33 @@ def motion_from_samples(t_in: np.ndarray, pose: np.ndarray, dt: float,
         motion_start=rest,
         motion_end=rest + duration,
     )
+
+
+def motion_from_pose(t: np.ndarray, position: np.ndarray, yaw: np.ndarray, motion_start: float,
+                     motion_end: float) -> VehicleMotion:
+    """A sampled pose as a :class:`VehicleMotion`, its rates by central differences
+    (``np.gradient``): for motions derived sample by sample (level 3).
+
+    ``speed``, ``path_accel`` and ``lateral_accel`` are along and across the heading (a
+    vehicle that backs up has a negative speed), so they stay smooth where it reverses.
+
+    Parameters
+    ----------
+    t : (N,) array
+        [s], uniform.
+    position : (N, 2) array
+        [m] in the world.
+    yaw : (N,) array
+        [rad]
+    motion_start, motion_end : float
+        [s]
+    """
+    dt = float(t[1] - t[0])
+    v = np.gradient(position, dt, axis=0)
+    a = np.gradient(v, dt, axis=0)
+    c, s = np.cos(yaw), np.sin(yaw)
+    return VehicleMotion(
+        t=t, position=position, velocity=v, acceleration=a, yaw=yaw,
+        yaw_rate=np.gradient(yaw, dt), speed=c * v[:, 0] + s * v[:, 1],
+        path_accel=c * a[:, 0] + s * a[:, 1], lateral_accel=-s * a[:, 0] + c * a[:, 1],
+        motion_start=motion_start, motion_end=motion_end)

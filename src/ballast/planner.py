@@ -18,6 +18,7 @@ import numpy as np
 from .compensation import (
     Compensation,
     compensate,
+    held_motion,
     reachable_direction,
     target_along,
     task_null_space,
@@ -76,7 +77,7 @@ def build_regions(scenario: Scenario, robot: RobotModel) -> StabilityRegions:
 def _feasibility(t: np.ndarray, regions: StabilityRegions, correction: Correction,
                  comp: Compensation, zmp: np.ndarray, tolerance: float,
                  task: EndpointTask | None = None,
-                 task_miss: np.ndarray | None = None) -> tuple[Span, ...]:
+                 task_miss: np.ndarray | None = None, world: bool = False) -> tuple[Span, ...]:
     spans: list[Span] = []
 
     def add(reason: str, mask: np.ndarray, detail: str) -> None:
@@ -89,8 +90,9 @@ def _feasibility(t: np.ndarray, regions: StabilityRegions, correction: Correctio
         depth = np.maximum(-regions.valid.signed_distance(zmp), 0.0)  # (N,) [m]
         for a, b in spans_of(outside, np.arange(len(t))):
             a, b = int(a), int(b)
+            helpers = "the vehicle and the task's null space" if world else "the task's null space"
             spans.append(Span("task", float(t[a]), float(t[b]),
-                              "the task's null space cannot bring the ZMP into the valid region "
+                              f"{helpers} cannot bring the ZMP into the valid region "
                               f"(up to {depth[a:b + 1].max() * 1e3:.1f} mm outside)"))
         add("task_error", task_miss, f"the endpoint leaves its task by more than "
                                      f"{task.tolerance:g} m (a joint limit)")
@@ -104,7 +106,7 @@ def _feasibility(t: np.ndarray, regions: StabilityRegions, correction: Correctio
         add("unreachable", comp.unreachable,
             "the arm cannot put its mass where the compensation needs it")
     err = np.linalg.norm(zmp - correction.target, axis=1)
-    if not comp.converged:
+    if not comp.converged and comp.stop_reason != "held" and not world:
         add("not_converged", err > tolerance,
             f"nonlinear loop stopped ({comp.stop_reason}) with |ZMP error| above "
             f"{tolerance:g} m")
@@ -151,7 +153,7 @@ def free_zmp(scenario: Scenario, robot: RobotModel, kin, motion: VehicleMotion,
 def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions,
                 motion: VehicleMotion, task: EndpointTask | None, force, *,
                 started: float | None = None, free=None, q_start: np.ndarray | None = None,
-                **extra) -> Plan:
+                balance: bool = True, **extra) -> Plan:
     """Steps 1–4 of the paper for one vehicle motion (the planner's core).
 
     Parameters
@@ -170,6 +172,8 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
         frozen arm on ``motion``.
     q_start : (N, n) array, optional
         Where the nonlinear loop starts [rad]; default the initial posture.
+    balance : bool
+        False: no compensation; the plan is ``q_start`` as it is (level 3's candidates).
     **extra
         More fields of the :class:`Plan` (level 3's).
     """
@@ -199,9 +203,12 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
         if direction is not None:
             correction = replace(correction, target=target_along(direction, zmp_free,
                                                                  correction.target))
-    comp = compensate(robot, motion, correction.target, tolerance=scenario.solver.tolerance,
-                      max_iterations=scenario.solver.max_iterations, active=correction.moved,
-                      task=task, force=force, q_start=q_start)
+    if balance:
+        comp = compensate(robot, motion, correction.target, tolerance=scenario.solver.tolerance,
+                          max_iterations=scenario.solver.max_iterations, active=correction.moved,
+                          task=task, force=force, q_start=q_start)
+    else:
+        comp = held_motion(robot, motion, correction.target, q_start, force)
     tick("compensation")
     stages |= {f"compensation.{k}": v for k, v in comp.stage_seconds.items()}
     kin = comp.ik.kinematics
@@ -214,7 +221,7 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
         if task.rotation is not None:
             orientation_error = np.linalg.norm(e[:, 3:], axis=1)
     spans = _feasibility(motion.t, regions, correction, comp, comp.zmp,
-                         scenario.solver.tolerance, task, task_miss)
+                         scenario.solver.tolerance, task, task_miss, scenario.level == 3)
     degree_free, degree = regions.degree(zmp_free), regions.degree(comp.zmp)
     force_world = moment_world = None
     if force is not None:

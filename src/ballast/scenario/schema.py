@@ -319,6 +319,10 @@ class TaskSpec(_Section):
     def _readable(cls, value: str | None, info: ValidationInfo) -> str | None:
         if value is None:
             return None
+        if info.data.get("frame") == "world":  # level 3: at rest at both ends too
+            from ..world_task import check_world_trajectory
+
+            return _checked_file(value, info, check_world_trajectory)
         from ..task import read_task_trajectory
 
         return _checked_file(value, info, read_task_trajectory)

@@ -1,0 +1,473 @@
+"""Level 3 as the paper defines it (SPEC §12): only the endpoint's task is given; the
+vehicle's motion and the arm's are derived together.
+
+What chooses the vehicle's motion
+---------------------------------
+The endpoint's path fixes where the vehicle can be up to one freedom along it: how far the
+arm reaches ahead, ``x̄(t) = x̄₀ + δ(t)`` in O' (its sideways place ȳ₀ and its height are
+the task's and the initial posture's). The vehicle follows at
+``P = e − R(ψ)(x̄, ȳ₀)`` with its heading from :mod:`ballast.carry` (a differential
+drive's along its own velocity). The **reach offset δ is ballast's new ballast**: when the
+vehicle brakes harder than the endpoint can, the heavy vehicle decelerates less than the
+payload while the arm pulls the payload back over the wheels, and both shift the ZMP
+backward. Linearised about a motion (:func:`_linear_model`),
+
+.. math:: \\bar p_{zmp} \\approx \\bar p^{(k)}_{zmp} + c(t)\\,(δ − δ^{(k)})
+          + h\\,(\\ddot δ − \\ddot δ^{(k)}),
+
+with ``c`` the moving masses' share of the endpoint's shift (the static lever) and ``h``
+the height-weighted mass that a shift accelerates against the world. This is an
+oscillator, not the paper's unstable eq. 9: a periodic (FFT) solution would sit on its
+resonance, so δ comes from a linear programme over knots 40 ms apart
+(:func:`_solve_offset`, HiGHS through scipy), which
+
+- follows the rigid carry's potential-field correction where that was moved (eq. 4's
+  target, the paper's step 2), as closely as it can (L1),
+- keeps the ZMP inside the valid region everywhere (a heavily weighted slack),
+- keeps the vehicle's speed, acceleration, braking and jerk within its limits (hard, with
+  a few per cent of margin for what the linearisation leaves out) and the reach within
+  what the arm can do at the initial posture's height (found by inverse kinematics),
+- starts and ends at rest with the arm at its initial place, and prefers a smooth δ (a
+  small weight on its jerk).
+
+Takanishi's iteration then re-linearises about the true nonlinear ZMP of the last δ (the
+arm meeting the task by inverse kinematics) a few times. Last, where the arm has joints
+beyond the task, its null space balances what is left (level 2's compensation, with the
+task in O' that δ gives). Each candidate is a whole plan; the best one is kept
+(feasibility, then the minimum stability degree), and never one less stable than the
+rigid carry: where neither helps, the plan is the rigid carry and says so.
+
+The **rigid carry** (SPEC §12) is the comparison: the arm frozen at its initial posture
+and the vehicle alone carrying the endpoint along its task, heading along the endpoint
+path's tangent. Its ZMP is the plan's ``zmp_free``, its correction ``zmp_target``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy import sparse
+from scipy.interpolate import BSpline
+from scipy.optimize import linprog
+
+from .carry import carried_motion
+from .constants import G
+from .force import build_force
+from .inverse_kinematics import solve_task
+from .model import RobotModel, build_model
+from .motion import VehicleMotion
+from .planner import build_regions, free_zmp, plan_motion
+from .potential import correct_zmp
+from .regions import StabilityRegions
+from .result import Plan, Span, spans_of
+from .scenario import Scenario
+from .task import EndpointTask
+from .world_task import WorldTask, build_world_task
+from .zmp import rotate_to_vehicle
+
+__all__ = ["Carry", "plan_world_task", "vehicle_limit_spans"]
+
+_KNOT = 0.04  # [s] spacing of the reach offset's B-spline knots
+_POINT = 0.01  # [s] spacing of the linear programme's constraint points
+_VALID_MARGIN = 0.001  # [m] inside the valid region, for what the linearisation leaves out
+_NEAR_EDGE = 0.05  # [m] the valid region's edges further than this from the ZMP are left out
+_W_TRACK = 0.1  # weight of the target's L1 error (the valid region's slack weighs more)
+_LIMIT_MARGIN = 0.95  # share of the vehicle's limits the linear programme may use
+_ITERATIONS = 8  # re-linearisations of the reach offset about the true ZMP
+_REACH_STEP = 0.005  # [m] resolution of the reach search
+_REACH_MAX = 1.0  # [m] searched each way
+_W_VALID = 20.0  # weight of the valid region's slack against the target's L1 error
+_W_JERK = 2e-4  # [m / (m/s³)] weight of δ's jerk
+_FEASIBLE_TOL = 1e-6  # relative tolerance of the vehicle's limits in its spans
+
+
+@dataclass(frozen=True)
+class Carry:
+    """Level 3's record beside the plan: the world task and the rigid carry.
+
+    Attributes
+    ----------
+    task_world : (N, 3) array
+        The endpoint's task in O-XYZ [m].
+    pose_free : (N, 3) array
+        The rigid carry's vehicle pose: x, y [m], yaw [rad].
+    q_free : (N, n) array
+        Its joints: the initial posture (or, without a rigid carry, the arm meeting the task
+        with the vehicle at the rigid carry's place).
+    rigid : bool
+        Whether a rigid carry exists (the task's height is the initial posture's).
+    feasible_rigid : bool
+    min_degree_rigid : float or None
+    reach_offset : (N,) array
+        δ: how much further the endpoint is ahead in O' than at the initial posture [m].
+    reach_limits : (2,) array
+        The reach offsets the arm can make at the initial height [m].
+    chosen : str
+        Which candidate the plan is: ``"reach"`` (the vehicle's offset alone),
+        ``"reach+null_space"`` or ``"rigid"`` (nothing helped).
+    """
+
+    task_world: np.ndarray
+    pose_free: np.ndarray
+    q_free: np.ndarray
+    rigid: bool
+    feasible_rigid: bool
+    min_degree_rigid: float | None
+    reach_offset: np.ndarray
+    reach_limits: np.ndarray
+    chosen: str
+
+    def summary(self) -> dict:
+        return {"min_degree_rigid": self.min_degree_rigid,
+                "feasible_rigid": bool(self.feasible_rigid),
+                "level3": {"chosen": self.chosen,
+                           "reach_offset_min": float(self.reach_offset.min()),
+                           "reach_offset_max": float(self.reach_offset.max()),
+                           "reach_limits": [float(v) for v in self.reach_limits]}}
+
+    def columns(self, joint_names) -> dict[str, np.ndarray]:
+        """plan.csv's extra columns: the rigid carry's pose and joints, the reach offset."""
+        cols = {"x_free": self.pose_free[:, 0], "y_free": self.pose_free[:, 1],
+                "yaw_free": self.pose_free[:, 2]}
+        cols |= {f"q_free_{name}": self.q_free[:, i] for i, name in enumerate(joint_names)}
+        cols["reach_offset"] = self.reach_offset
+        return cols
+
+
+def _task_in_vehicle(robot: RobotModel, spec, task: WorldTask, reach: np.ndarray,
+                     lateral: float) -> EndpointTask:
+    """The O' task that puts the endpoint on its world task when the vehicle carries it at
+    ``(reach, lateral)``: that point at the task's height, the initial orientation if held."""
+    position = np.column_stack([reach, np.full(len(reach), lateral), task.position[:, 2]])
+    rotation = None
+    if spec.orientation:
+        rotation = np.broadcast_to(robot.endpoint_orientation(robot.frozen())[0],
+                                   (len(reach), 3, 3))
+    return EndpointTask(position=position, rotation=rotation, tolerance=float(spec.tolerance))
+
+
+def _reach_limits(robot: RobotModel, spec, height_range: tuple[float, float]) -> np.ndarray:
+    """(2,) array: the most negative and positive reach offsets δ [m] the arm makes, with the
+    task's orientation, at every height the task asks for, from the initial posture (each
+    offset by inverse kinematics; the range stops at the first offset it cannot meet)."""
+    e0 = robot.frozen().endpoint[0]
+    steps = np.arange(0.0, _REACH_MAX + 1e-12, _REACH_STEP)
+    offsets = np.concatenate([-steps[::-1], steps[1:]])
+    ok = np.ones(len(offsets), dtype=bool)
+    for z in sorted(set(height_range)):
+        position = np.column_stack([e0[0] + offsets, np.full(len(offsets), e0[1]),
+                                    np.full(len(offsets), z)])
+        rotation = None
+        if spec.orientation:
+            rotation = np.broadcast_to(robot.endpoint_orientation(robot.frozen())[0],
+                                       (len(offsets), 3, 3))
+        target = EndpointTask(position, rotation, float(spec.tolerance))
+        ik = solve_task(robot, target, np.broadcast_to(robot.q0, (len(offsets), robot.n_joints)),
+                        max_iterations=60)
+        ok &= (ik.task_error <= 0.5 * spec.tolerance) & ~ik.at_limit
+        if ik.orientation_error is not None:
+            ok &= ik.orientation_error <= 0.5 * spec.tolerance
+    mid = len(steps) - 1  # offset 0
+    if not ok[mid]:
+        return np.zeros(2)
+    lo = mid
+    while lo > 0 and ok[lo - 1]:
+        lo -= 1
+    hi = mid
+    while hi < len(offsets) - 1 and ok[hi + 1]:
+        hi += 1
+    return np.array([offsets[lo], offsets[hi]])
+
+
+def _linear_model(robot: RobotModel, spec, motion: VehicleMotion) -> tuple[np.ndarray, np.ndarray]:
+    """The ZMP's sensitivity to the reach offset at the initial posture, in O'.
+
+    A unit δ moves body ``b`` by ``D_b`` in O' (the task's inverse kinematics: the
+    minimum-norm joint motion, ``δq = J_t⁺ x̂``) and the vehicle back by one along x̄. In the
+    world, body ``b`` moves by ``w_b = D_b − x̂`` (the vehicle's bodies by ``−x̂``); the ZMP in
+    O' moves by
+
+    .. math:: c = \\frac{\\sum_b m_b D_{b,xy}}{M} - \\frac{\\sum_b m_b D_{b,z}}{M g} \\bar a(t),
+              \\qquad h = \\frac{\\sum_b m_b z_b (\\hat x - D_b)_{xy}}{M g}
+
+    (``ā`` the vehicle's acceleration in O'): per δ and per δ̈.
+
+    Returns
+    -------
+    c : (N, 2) array
+    h : (2,) array
+        [s²]
+    """
+    kin = robot.frozen()
+    m = 6 if spec.orientation else 3
+    jac = robot.endpoint_jacobian(kin)[0, :m]
+    shift = np.zeros(m)
+    shift[0] = 1.0
+    dq = np.linalg.pinv(jac, rcond=1e-9) @ shift
+    eps = 1e-6
+    p0 = kin.particles[0]
+    d = (robot.forward(robot.q0[None] + eps * dq[None]).particles[0] - p0) / eps  # (B, 3)
+    mass, total = robot.masses, robot.total_mass
+
+    acc = rotate_to_vehicle(motion.acceleration, motion.yaw)  # (N, 2)
+    rise = (mass @ d[:, 2]) / (total * G)
+    c = (mass @ d[:, :2])[None, :] / total - rise * acc
+    w = d.copy()
+    w[:, 0] -= 1.0
+    h = -(mass * p0[:, 2]) @ w[:, :2] / (total * G)
+    return c, h
+
+
+@dataclass(frozen=True)
+class _Basis:
+    """δ(t) as a clamped cubic B-spline with knots ``_KNOT`` apart over the horizon: δ, δ̇,
+    δ̈ at any points and δ⃛ (piecewise constant) on each knot interval are sparse design
+    matrices times its coefficients. Clamped ends: fixing the first and last three
+    coefficients at zero puts δ, δ̇ and δ̈ at zero there."""
+
+    knots: np.ndarray  # (K + 4,) [s]
+    jerk: sparse.csr_matrix  # (J, K): δ⃛ on each of the J knot intervals
+
+    @classmethod
+    def build(cls, horizon: float) -> _Basis:
+        intervals = max(4, int(np.ceil(horizon / _KNOT)))
+        inner = np.linspace(0.0, horizon, intervals + 1)
+        knots = np.concatenate([[0.0] * 3, inner, [horizon] * 3])
+        basis = cls(knots, sparse.csr_matrix((0, 0)))
+        mids = 0.5 * (inner[1:] + inner[:-1])
+        return cls(knots, basis._design(mids, 3))
+
+    @property
+    def size(self) -> int:
+        return len(self.knots) - 4
+
+    def _design(self, points: np.ndarray, derivative: int) -> sparse.csr_matrix:
+        spline = BSpline(self.knots, np.eye(self.size), 3, extrapolate=False)
+        if derivative:
+            spline = spline.derivative(derivative)
+        m = spline(points)
+        return sparse.csr_matrix(np.where(np.abs(m) > 1e-14, m, 0.0))
+
+    def design(self, points: np.ndarray) -> tuple[sparse.csr_matrix, ...]:
+        """δ, δ̇ and δ̈ at ``points`` (M,) [s]: three (M, K) matrices."""
+        return tuple(self._design(points, d) for d in range(3))
+
+    def sample(self, coef: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """δ (N,) at times ``t`` [m]."""
+        return BSpline(self.knots, coef, 3, extrapolate=False)(np.clip(t, 0.0, self.knots[-1]))
+
+
+def _points(t: np.ndarray, zmp: np.ndarray, regions: StabilityRegions) -> np.ndarray:
+    """The linear programme's constraint points [s]: every ``_POINT`` seconds, and in each
+    such window the sample where the ZMP is closest to (or furthest beyond) the valid
+    region's edge, so that a braking pulse a few tens of milliseconds wide is not missed."""
+    dt = float(t[1] - t[0])
+    stride = max(1, int(round(_POINT / dt)))
+    inside = regions.valid.signed_distance(zmp)
+    usable = (len(t) - 2) // stride * stride
+    worst = 1 + stride * np.arange(usable // stride) + np.argmin(
+        inside[1:1 + usable].reshape(-1, stride), axis=1)
+    regular = np.arange(stride, len(t) - 1, stride)
+    return t[np.union1d(regular, worst)]
+
+
+def _solve_offset(basis: _Basis, coef: np.ndarray, zmp: np.ndarray, t: np.ndarray,
+                  c: np.ndarray, h: np.ndarray, target: np.ndarray, moved: np.ndarray,
+                  regions: StabilityRegions, rigid: VehicleMotion, limits,
+                  reach: np.ndarray) -> np.ndarray | None:
+    """One linear programme for the reach offset's coefficients (see the module's text),
+    linearised about the motion of ``coef`` whose true ZMP is ``zmp`` (N, 2); returns the
+    new coefficients, or None when it has no solution.
+
+    Variables: the K coefficients (the first and last three zero), the target's L1 error at
+    the moved points, the valid region's slack per point, |δ⃛| per knot interval.
+    """
+    pts = _points(t, zmp, regions)
+    value, rate, accel = basis.design(pts)
+    m, k = len(pts), basis.size
+
+    def at(values: np.ndarray) -> np.ndarray:
+        return np.column_stack([np.interp(pts, t, values[:, j]) for j in range(values.shape[1])])
+
+    z0, c_p, tgt = at(zmp), at(c), at(target)
+    is_moved = np.interp(pts, t, moved.astype(float)) > 0.5
+    d_cur, a_cur = value @ coef, accel @ coef
+    base = z0 - c_p * d_cur[:, None] - np.outer(a_cur, h)  # ZMP_lin = base + lin @ coef
+    lin = [(sparse.diags(c_p[:, j]) @ value + h[j] * accel).tocsr() for j in range(2)]
+    tracked = np.flatnonzero(is_moved)
+    n_t, n_j = len(tracked), basis.jerk.shape[0]
+    n_var = k + n_t + m + n_j  # [coefficients | τ | σ | ω]
+    cost = np.concatenate([np.zeros(k), _W_TRACK * np.ones(n_t), _W_VALID * np.ones(m),
+                           _W_JERK * np.ones(n_j)])
+    rows, rhs = [], []
+
+    def row(a_coef, extra=None):
+        return sparse.hstack([a_coef, sparse.csr_matrix((a_coef.shape[0], n_var - k))
+                              if extra is None else extra])
+
+    if n_t:  # ±û·(ZMP_lin − target) ≤ τ, û the way the offset moves the ZMP
+        u = c_p[tracked] / np.maximum(np.linalg.norm(c_p[tracked], axis=1), 1e-12)[:, None]
+        a = sparse.diags(u[:, 0]) @ lin[0][tracked] + sparse.diags(u[:, 1]) @ lin[1][tracked]
+        b0 = np.einsum("ij,ij->i", u, base[tracked] - tgt[tracked])
+        tau = sparse.hstack([-sparse.eye(n_t), sparse.csr_matrix((n_t, m + n_j))])
+        rows += [row(a, tau), row(-a, tau)]
+        rhs += [-b0, b0]
+    sigma = sparse.hstack([sparse.csr_matrix((m, n_t)), -sparse.eye(m),
+                           sparse.csr_matrix((m, n_j))]).tocsr()
+    for normal, offset in zip(regions.valid.normals, regions.valid.offsets, strict=True):
+        near = np.flatnonzero(offset - z0 @ normal < _NEAR_EDGE)  # far edges cannot bind
+        rows.append(row(normal[0] * lin[0][near] + normal[1] * lin[1][near], sigma[near]))
+        rhs.append(offset - _VALID_MARGIN - base[near] @ normal)
+    # the vehicle along its heading: a = a_rigid − δ̈, v = v_rigid − δ̇, j = j_rigid − δ⃛
+    along = np.interp(pts, rigid.t, rigid.path_accel)
+    speed = np.interp(pts, rigid.t, rigid.speed)
+    for design, value, (upper, lower) in (
+            (accel, along, (limits.max_accel, limits.decel)),
+            (rate, speed, (limits.max_speed, limits.max_speed))):
+        rows += [row(-design), row(design)]
+        rhs += [_LIMIT_MARGIN * upper - value, _LIMIT_MARGIN * lower + value]
+    # δ⃛ is constant on each knot interval; the rigid carry's jerk steps inside one: bound
+    # its extremes over the interval
+    jerk_rigid = np.gradient(rigid.path_accel, rigid.dt)
+    starts = np.minimum(np.searchsorted(rigid.t, basis.knots[3:-4]), len(rigid.t) - 1)
+    j_hi = np.maximum.reduceat(jerk_rigid, starts)
+    j_lo = np.minimum.reduceat(jerk_rigid, starts)
+    j_max = _LIMIT_MARGIN * limits.max_jerk
+    rows += [row(-basis.jerk), row(basis.jerk)]
+    rhs += [j_max - j_hi, j_max + j_lo]
+    omega = sparse.hstack([sparse.csr_matrix((n_j, n_t + m)), -sparse.eye(n_j)])
+    rows += [row(basis.jerk, omega), row(-basis.jerk, omega)]
+    rhs += [np.zeros(n_j), np.zeros(n_j)]
+    bounds = [(reach[0], reach[1])] * k + [(0.0, None)] * (n_t + m + n_j)
+    for i in (0, 1, 2, k - 3, k - 2, k - 1):  # at rest, the arm home, at both ends
+        bounds[i] = (0.0, 0.0)
+    result = linprog(cost, A_ub=sparse.vstack(rows).tocsc(), b_ub=np.concatenate(rhs),
+                     bounds=bounds, method="highs")
+    return result.x[:k] if result.status == 0 else None
+
+
+def vehicle_limit_spans(motion: VehicleMotion, limits) -> list[Span]:
+    """Where the derived drive breaks the vehicle's limits (SPEC §12), as spans: speed,
+    acceleration, braking, jerk, lateral acceleration, yaw rate, and for a differential drive
+    a velocity across its heading."""
+    t, dt = motion.t, motion.dt
+    tol = 1.0 + _FEASIBLE_TOL
+    jerk = np.gradient(motion.path_accel, dt)
+    checks = [
+        ("speed", np.abs(motion.speed) > limits.max_speed * tol, f"{limits.max_speed:g} m/s"),
+        ("accel", motion.path_accel > limits.max_accel * tol, f"{limits.max_accel:g} m/s²"),
+        ("decel", -motion.path_accel > limits.decel * tol, f"{limits.decel:g} m/s²"),
+        ("jerk", np.abs(jerk) > limits.max_jerk * tol, f"{limits.max_jerk:g} m/s³"),
+        ("lateral accel", np.abs(motion.lateral_accel) > limits.lateral_limit * tol,
+         f"{limits.lateral_limit:g} m/s²"),
+    ]
+    if limits.max_yaw_rate is not None:
+        rate = np.radians(limits.max_yaw_rate)
+        checks.append(("yaw rate", np.abs(motion.yaw_rate) > rate * tol,
+                       f"{limits.max_yaw_rate:g} deg/s"))
+    if not limits.holonomic:
+        across = -np.sin(motion.yaw) * motion.velocity[:, 0] + np.cos(motion.yaw) * motion.velocity[:, 1]
+        checks.append(("sideways speed", np.abs(across) > 1e-3, "1 mm/s (a differential drive)"))
+    spans = []
+    for name, mask, bound in checks:
+        spans += [Span("vehicle_limit", a, b, f"the derived drive's {name} exceeds {bound}")
+                  for a, b in spans_of(mask, t)]
+    return spans
+
+
+def _score(plan: Plan) -> tuple:
+    return (plan.feasible, float(plan.degree.min()))
+
+
+def plan_world_task(scenario: Scenario) -> Plan:
+    """Level 3: derive the vehicle's motion and the arm's from the endpoint's world task.
+
+    Returns
+    -------
+    Plan
+        With ``plan.carry`` (a :class:`Carry`); always a plan, the best candidate (see the
+        module's text), with spans where it falls short.
+    """
+    started = time.perf_counter()
+    spec, limits = scenario.task, scenario.motion
+    robot = build_model(scenario)
+    regions = build_regions(scenario, robot)
+    task = build_world_task(spec, scenario.solver.dt, scenario.solver.rest)
+    n = len(task.t)
+    force = build_force(scenario.force, task.t, task.motion_start)
+    e0 = robot.frozen().endpoint[0]
+    reach0 = np.full(n, e0[0])
+    heading = "tangent" if limits.holonomic else "look-ahead"
+    # the rigid carry: the arm frozen, heading along the endpoint path's tangent
+    rigid_motion = carried_motion(task, reach0, float(e0[1]), "tangent")
+    rigid = bool(np.abs(task.position[:, 2] - e0[2]).max() <= spec.tolerance)
+    task0 = _task_in_vehicle(robot, spec, task, reach0, float(e0[1]))
+    q_home = np.broadcast_to(robot.q0, (n, robot.n_joints))
+    if rigid:
+        q_free = np.array(q_home)
+        kin_free = robot.frozen(n)
+    else:  # no rigid carry: the arm meets the task's height, the vehicle where it would be
+        ik0 = solve_task(robot, task0, q_home, max_iterations=60)
+        q_free, kin_free = ik0.q, ik0.kinematics
+    zmp_free = free_zmp(scenario, robot, kin_free, rigid_motion, force)
+    degree_rigid = regions.degree(zmp_free)
+    feasible_rigid = rigid and bool(regions.valid.contains(zmp_free,
+                                                           tol=scenario.solver.tolerance).all())
+    correction = correct_zmp(zmp_free, regions, scenario.stability.step)
+    heights = (float(task.position[:, 2].min()), float(task.position[:, 2].max()))
+    reach = _reach_limits(robot, spec, heights)
+
+    def carry_record(offset, chosen):
+        return Carry(task_world=task.position, pose_free=np.column_stack(
+            [rigid_motion.position, rigid_motion.yaw]), q_free=q_free, rigid=rigid,
+            feasible_rigid=feasible_rigid,
+            min_degree_rigid=float(degree_rigid.min()) if rigid else None,
+            reach_offset=offset, reach_limits=reach, chosen=chosen)
+
+    def candidate(offset, q, balance, chosen):
+        motion = carried_motion(task, e0[0] + offset, float(e0[1]), heading)
+        o_task = _task_in_vehicle(robot, spec, task, e0[0] + offset, float(e0[1]))
+        p = plan_motion(scenario, robot, regions, motion, o_task, force, started=started,
+                        free=(zmp_free, kin_free), q_start=q, balance=balance,
+                        carry=carry_record(offset, chosen))
+        return replace(p, spans=p.spans + tuple(vehicle_limit_spans(motion, limits)))
+
+    # the reach offset: linear programmes about the true ZMP, a few times
+    basis = _Basis.build(float(task.t[-1]))
+    coef = np.zeros(basis.size)
+    offset = np.zeros(n)
+    motion = carried_motion(task, reach0, float(e0[1]), heading)
+    ik = solve_task(robot, task0, q_home, max_iterations=60)
+    q = ik.q
+    zmp = free_zmp(scenario, robot, ik.kinematics, motion, force)
+    c, h = _linear_model(robot, spec, motion)
+    for _ in range(_ITERATIONS):
+        if not np.any(correction.moved):
+            break
+        new = _solve_offset(basis, coef, zmp, task.t, c, h, correction.target,
+                            correction.moved, regions, rigid_motion, limits, reach)
+        if new is None:
+            break
+        coef = new
+        offset = basis.sample(coef, task.t)
+        motion = carried_motion(task, e0[0] + offset, float(e0[1]), heading)
+        ik = solve_task(robot, _task_in_vehicle(robot, spec, task, e0[0] + offset,
+                                                float(e0[1])), q, max_iterations=60)
+        q = ik.q
+        zmp = free_zmp(scenario, robot, ik.kinematics, motion, force)
+        if regions.valid.contains(zmp, tol=0.0).all():
+            break
+    candidates = [candidate(offset, q, False, "reach")]
+    free_joints = robot.n_joints - spec.dimensions
+    if free_joints > 0 and not candidates[0].feasible and np.any(correction.moved):
+        candidates.append(candidate(offset, q, True, "reach+null_space"))
+    best = max(candidates, key=_score)
+    if rigid and float(best.degree.min()) < float(degree_rigid.min()):
+        # never worse than doing nothing: the rigid carry itself
+        best = plan_motion(scenario, robot, regions, rigid_motion, task0, force,
+                           started=started, free=(zmp_free, kin_free), q_start=q_free,
+                           balance=False, carry=carry_record(np.zeros(n), "rigid"))
+        best = replace(best, spans=best.spans + tuple(vehicle_limit_spans(rigid_motion, limits)))
+    return replace(best, seconds=time.perf_counter() - started)
