@@ -135,8 +135,15 @@ def zmp_from_columns(scenario: dict, urdf: Path, cols: dict[str, np.ndarray],
         acc[0], acc[-1] = acc[1], acc[-2]
     ldot = np.gradient(ang, t, axis=0)
     den = mass * (acc[:, 2] + G)
-    px = com[:, 0] - (com[:, 2] * mass * acc[:, 0] + ldot[:, 1]) / den
-    py = com[:, 1] - (com[:, 2] * mass * acc[:, 1] - ldot[:, 0]) / den
+    num_x = den * com[:, 0] - (com[:, 2] * mass * acc[:, 0] + ldot[:, 1])
+    num_y = den * com[:, 1] - (com[:, 2] * mass * acc[:, 1] - ldot[:, 0])
+    if "f_x" in cols:  # the endpoint's force f and moment τ (world), SPEC §3's general form
+        f = np.column_stack([cols["f_x"], cols["f_y"], cols["f_z"]])
+        tau = np.column_stack([cols["tau_x"], cols["tau_y"], cols["tau_z"]])
+        num_x = num_x - ee[:, 0] * f[:, 2] + ee[:, 2] * f[:, 0] + tau[:, 1]
+        num_y = num_y - ee[:, 1] * f[:, 2] + ee[:, 2] * f[:, 1] - tau[:, 0]
+        den = den - f[:, 2]
+    px, py = num_x / den, num_y / den
     d = np.column_stack([px - cols["x"], py - cols["y"]])
     zmp_bar = np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
     dee = ee - np.column_stack([cols["x"], cols["y"], np.zeros(n)])

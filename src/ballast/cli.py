@@ -60,6 +60,21 @@ def _summary_table(summary: dict, out: Path) -> Table:
                                    f"{summary['zmp_max_abs_y']:.4f} m"),
         ("nonlinear loop", f"{summary['iterations']} iterations, residual "
                            f"{summary['residual']:.2e} m (tolerance {summary['tolerance']:g} m)"),
+    ]
+    if summary.get("level") == 3:  # a world task: the rigid carry is the un-corrected motion
+        rigid = summary["min_degree_rigid"]
+        l3 = summary["level3"]
+        rows = rows[:2] + [
+            ("min stability degree", ("no rigid carry (the task's height differs)"
+                                      if rigid is None else f"{rigid:+.3f} rigid carry")
+             + f" → {summary['min_degree']:+.3f} derived ({l3['chosen']})"),
+            ("reach offset δ", f"{l3['reach_offset_min'] * 1e3:+.0f} … "
+                               f"{l3['reach_offset_max'] * 1e3:+.0f} mm (the arm can "
+                               f"{l3['reach_limits'][0] * 1e3:+.0f} … "
+                               f"{l3['reach_limits'][1] * 1e3:+.0f} mm)"),
+            ("endpoint − task, max", f"{summary['task_error'] * 1e3:.3f} mm"),
+        ] + rows[3:4]
+    rows += [
         ("feasible", ok),
         ("planning time", f"{summary['seconds'] * 1e3:.1f} ms"),
         ("written to", str(out)),

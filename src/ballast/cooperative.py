@@ -52,7 +52,7 @@ from scipy import sparse
 from scipy.interpolate import BSpline
 from scipy.optimize import linprog
 
-from .carry import carried_motion
+from .carry import LOOK_AHEAD_MIN, carried_motion
 from .constants import G
 from .force import build_force
 from .inverse_kinematics import solve_task
@@ -72,6 +72,7 @@ __all__ = ["Carry", "plan_world_task", "vehicle_limit_spans"]
 _KNOT = 0.04  # [s] spacing of the reach offset's B-spline knots
 _POINT = 0.01  # [s] spacing of the linear programme's constraint points
 _VALID_MARGIN = 0.001  # [m] inside the valid region, for what the linearisation leaves out
+_CLAMPED = 4  # B-spline coefficients held at zero at each end
 _NEAR_EDGE = 0.05  # [m] the valid region's edges further than this from the ZMP are left out
 _W_TRACK = 0.1  # weight of the target's L1 error (the valid region's slack weighs more)
 _LIMIT_MARGIN = 0.95  # share of the vehicle's limits the linear programme may use
@@ -224,8 +225,8 @@ def _linear_model(robot: RobotModel, spec, motion: VehicleMotion) -> tuple[np.nd
 class _Basis:
     """δ(t) as a clamped cubic B-spline with knots ``_KNOT`` apart over the horizon: δ, δ̇,
     δ̈ at any points and δ⃛ (piecewise constant) on each knot interval are sparse design
-    matrices times its coefficients. Clamped ends: fixing the first and last three
-    coefficients at zero puts δ, δ̇ and δ̈ at zero there."""
+    matrices times its coefficients. Clamped ends: fixing the first and last ``_CLAMPED``
+    coefficients at zero puts δ, δ̇, δ̈ and the jerk at zero there."""
 
     knots: np.ndarray  # (K + 4,) [s]
     jerk: sparse.csr_matrix  # (J, K): δ⃛ on each of the J knot intervals
@@ -281,7 +282,7 @@ def _solve_offset(basis: _Basis, coef: np.ndarray, zmp: np.ndarray, t: np.ndarra
     linearised about the motion of ``coef`` whose true ZMP is ``zmp`` (N, 2); returns the
     new coefficients, or None when it has no solution.
 
-    Variables: the K coefficients (the first and last three zero), the target's L1 error at
+    Variables: the K coefficients (the first and last ``_CLAMPED`` zero), the target's L1 error at
     the moved points, the valid region's slack per point, |δ⃛| per knot interval.
     """
     pts = _points(t, zmp, regions)
@@ -341,7 +342,7 @@ def _solve_offset(basis: _Basis, coef: np.ndarray, zmp: np.ndarray, t: np.ndarra
     rows += [row(basis.jerk, omega), row(-basis.jerk, omega)]
     rhs += [np.zeros(n_j), np.zeros(n_j)]
     bounds = [(reach[0], reach[1])] * k + [(0.0, None)] * (n_t + m + n_j)
-    for i in (0, 1, 2, k - 3, k - 2, k - 1):  # at rest, the arm home, at both ends
+    for i in (*range(_CLAMPED), *range(k - _CLAMPED, k)):  # at rest, the arm home, at both ends
         bounds[i] = (0.0, 0.0)
     result = linprog(cost, A_ub=sparse.vstack(rows).tocsc(), b_ub=np.concatenate(rhs),
                      bounds=bounds, method="highs")
@@ -418,6 +419,8 @@ def plan_world_task(scenario: Scenario) -> Plan:
     correction = correct_zmp(zmp_free, regions, scenario.stability.step)
     heights = (float(task.position[:, 2].min()), float(task.position[:, 2].max()))
     reach = _reach_limits(robot, spec, heights)
+    if heading == "look-ahead" and e0[0] >= LOOK_AHEAD_MIN:  # keep the endpoint ahead, steering
+        reach[0] = max(reach[0], LOOK_AHEAD_MIN - e0[0])
 
     def carry_record(offset, chosen):
         return Carry(task_world=task.position, pose_free=np.column_stack(

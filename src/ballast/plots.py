@@ -18,6 +18,7 @@ from .result import Plan
 from .zmp import vehicle_to_world
 
 __all__ = [
+    "carry",
     "endpoint",
     "save_figures",
     "vehicle_motion",
@@ -227,6 +228,48 @@ def world_path(plan: Plan, footprints: int = 12) -> Figure:
     return fig
 
 
+def carry(plan: Plan, footprints: int = 10) -> Figure:
+    """Level 3: the endpoint's world task, the vehicle's derived path and the rigid carry's in
+    the world plane (footprints at intervals), and the stability degree of both against time."""
+    fig = Figure(figsize=(8.0, 9.0), layout="constrained")
+    ax, axd = fig.subplots(2, 1, height_ratios=[2.2, 1])
+    c = plan.carry
+    ax.plot(*c.task_world[:, :2].T, color="#9467bd", lw=3.0, alpha=0.5, label="endpoint's task")
+    ax.plot(*c.pose_free[:, :2].T, color=_C_FREE, lw=1.2, ls="--",
+            label="rigid carry: vehicle origin")
+    ax.plot(*plan.position.T, color="k", lw=1.2, label="derived: vehicle origin")
+    stable = plan.regions.stable.vertices
+    moving = np.flatnonzero(np.abs(plan.speed) > 1e-6)
+    pick = moving[np.linspace(0, len(moving) - 1, footprints).astype(int)] if moving.size \
+        else np.array([0])
+    for n, k in enumerate(np.unique(np.concatenate([[0], pick, [plan.samples - 1]]))):
+        cy, sy = np.cos(plan.yaw[k]), np.sin(plan.yaw[k])
+        corners = plan.position[k] + stable @ np.array([[cy, sy], [-sy, cy]])
+        ax.add_patch(Polygon(corners, closed=True, fill=False, ec="0.45", lw=0.9,
+                             label="support polygon" if n == 0 else None))
+        ee = plan.endpoint_world[k]
+        ax.plot([plan.position[k, 0], ee[0]], [plan.position[k, 1], ee[1]], color="0.6", lw=0.8,
+                label="O' to the endpoint" if n == 0 else None)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("X [m]")
+    ax.set_ylabel("Y [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    axd.axhspan(0.0, plan.regions.safety_room / plan.regions.stable.inradius, color="0.9",
+                label="outside the valid region")
+    axd.plot(plan.t, plan.degree_free, color=_C_FREE, lw=1.2,
+             label=f"rigid carry (min {plan.degree_free.min():.3f})")
+    axd.plot(plan.t, plan.degree, color=_C_ZMP, lw=1.2,
+             label=f"derived, {c.chosen} (min {plan.degree.min():.3f})")
+    axd.set_xlabel("time [s]")
+    axd.set_ylabel("stability degree")
+    axd.grid(alpha=0.3)
+    axd.legend(fontsize=8, loc="lower left")
+    fig.suptitle(f"Level 3 ({plan.scenario_name}): the vehicle's motion derived from the "
+                 "endpoint's task")
+    return fig
+
+
 FIGURES = {
     "vehicle_motion.png": vehicle_motion,
     "world_path.png": world_path,
@@ -246,6 +289,8 @@ def save_figures(plan: Plan, directory: str | Path, dpi: int = 120) -> list[Path
         figures["task.png"] = task
     if plan.drive is not None:
         figures["speed.png"] = speed
+    if plan.carry is not None:
+        figures["carry.png"] = carry
     for name, make in figures.items():
         path = directory / name
         make(plan).savefig(path, dpi=dpi)
