@@ -31,6 +31,12 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast plan tiago-tray --out runs/tiago-tray --report
 	$(BIN)/ballast verify paper-fast --out runs/paper-fast
 	$(BIN)/ballast report runs/paper-fast
+	$(BIN)/ballast verify paper-push --out runs/paper-push
+	$(BIN)/ballast report runs/paper-push
+	$(BIN)/ballast verify tray-carry --out runs/tray-carry
+	$(BIN)/ballast report runs/tray-carry
+	$(BIN)/ballast verify tiago-push --out runs/tiago-push
+	$(BIN)/ballast report runs/tiago-push
 	$(BIN)/ballast sweep paper-envelope --out runs/paper-envelope
 
 test: $(VENV)/.installed
@@ -67,6 +73,10 @@ figures: demo readme
 	cp runs/tray/figures/endpoint.png docs/figures/tray_endpoint.png
 	cp runs/paper-fast/figures/speed.png docs/figures/paper_fast_speed.png
 	cp runs/paper-envelope/figures/envelope.png docs/figures/paper_envelope.png
+	cp runs/paper-push/figures/zmp_time.png docs/figures/paper_push_zmp_time.png
+	cp runs/tray-carry/figures/carry.png docs/figures/tray_carry.png
+	cp runs/tiago-push/figures/carry.png docs/figures/tiago_push.png
+	cp runs/tiago-push/figures/verify.png docs/figures/tiago_push_verify.png
 
 clean:
 	rm -rf $(VENV) runs

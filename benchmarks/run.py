@@ -299,14 +299,16 @@ def measure_paired(runs: int, log) -> tuple[dict | None, list[dict]]:
             before, now = None, []
             for name in BUILTINS:
                 out = Path(tmp) / f"{name}.json"
-                subprocess.run([sys.executable, str(HERE / "baseline.py"), "--out", str(out),
-                                "--only", name], cwd=HERE, check=True,
-                               env={**os.environ, "PYTHONPATH": str(tree / "src")})
-                one = json.loads(out.read_text())
-                if before is None:
-                    before = one
-                else:
-                    before["builtins"] += one["builtins"]
+                old = subprocess.run([sys.executable, str(HERE / "baseline.py"), "--out",
+                                      str(out), "--only", name], cwd=HERE,
+                                     env={**os.environ, "PYTHONPATH": str(tree / "src")},
+                                     capture_output=True, text=True)
+                if old.returncode == 0:  # a built-in newer than that commit has no before
+                    one = json.loads(out.read_text())
+                    if before is None:
+                        before = one
+                    else:
+                        before["builtins"] += one["builtins"]
                 now += measure_builtins(runs, log, names=(name,))
             return before, now
         finally:
@@ -515,16 +517,21 @@ def markdown(results) -> str:
     lines += ["", "Every built-in scenario, `ballast.plan` median, before and now in this run "
               "(iterations and residual must stay the same or get better):", "",
               "| scenario | samples | before [ms] | now [ms] | speed-up | iterations before → now "
-              "| residual before → now [m] | min degree now |",
-              "|---|---|---|---|---|---|---|---|"]
+              "| residual before → now [m] | min degree now | per sample ÷ paper's |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    paper = next(r for r in results["builtins"] if r["scenario"] == "paper")
     for r in results["builtins"]:
         b = old.get(r["scenario"])
+        per_sample = (r["seconds"] / r["samples"]) / (paper["seconds"] / paper["samples"])
         lines.append(
             f"| {r['scenario']} | {r['samples']} | "
             + (f"{b['seconds'] * 1e3:.1f} | " if b else "— | ") + f"{r['seconds'] * 1e3:.1f} | "
             + (f"{b['seconds'] / r['seconds']:.1f}× | {b['iterations']} → " if b else "— | ")
             + f"{r['iterations']} | " + (f"{b['residual']:.3e} → " if b else "")
-            + f"{r['residual']:.3e} | {r['min_degree']:.4f} |")
+            + f"{r['residual']:.3e} | {r['min_degree']:.4f} | {per_sample:.1f}× |")
+    lines += ["", "The built-ins of issue 18 (paper-push, tray-carry, tiago-push) are newer than "
+              "the *before* commit. A level-3 plan's residual is to the rigid carry's "
+              "correction, which is not its requirement (README, Level 3)."]
     st, tg = results["plan_paper"], results["plan_tiago"]
     lines += ["", f"`plan(paper)`: median {st['median_seconds'] * 1e3:.2f} ms over "
               f"{st['runs']} runs ({st['samples']} samples); `plan(tiago-estop)`: "

@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 BUILTINS = ("paper", "emergency-stop", "bend", "paper-urdf", "tiago-estop", "tray",
-            "tiago-tray", "paper-fast")
+            "tiago-tray", "paper-fast", "paper-push", "tray-carry", "tiago-push")
 
 
 def measure_builtins(runs: int, log=print, names=BUILTINS) -> list[dict]:

@@ -10,13 +10,12 @@ from importlib import resources
 
 import numpy as np
 import pytest
+from reference import particles_vehicle, zmp_from_columns
+from toml_writer import dumps
 
-from reference import particles_vehicle, zmp_from_columns  # noqa: E402
-from toml_writer import dumps  # noqa: E402
-
-import ballast  # noqa: E402
-from ballast.cli import main  # noqa: E402
-from ballast.io import read_plan_csv, write_plan  # noqa: E402
+import ballast
+from ballast.cli import main
+from ballast.io import read_plan_csv, write_plan
 
 BUILTIN = resources.files("ballast.scenario").joinpath("builtin")
 
@@ -252,3 +251,39 @@ def test_the_look_ahead_heading_turns_a_differential_drive_onto_its_endpoint(tra
     tray goes (+Y), and it never moves sideways (the look-ahead point's kinematics)."""
     plan, cols = tray_carry
     assert math.degrees(cols["yaw"][-1]) == pytest.approx(90.0, abs=2.0)
+
+
+def test_a_three_joint_arm_lifting_its_load_with_a_force_in_o_prime(tmp_path):
+    """Another robot, written here: a yaw–pitch–pitch particle arm (exactly as many joints as
+    a position task takes, so only the vehicle balances), a holonomic base, a path that lifts
+    the load by 0.1 m (no rigid carry), and a force fixed in O' (a hose dragged behind).
+    The plan meets the world task within tolerance, its ZMP recomputed from plan.csv with
+    the force's f_* within 1 mm, its drive within the limits; no rigid carry exists."""
+    data = _toml("tray-carry")
+    data["arm"]["joints"] = [j for j in data["arm"]["joints"] if j["name"] != "wrist"]
+    data["arm"]["joints"][-1]["initial"] = 60.0
+    data["payload"]["mass"] = 10.0
+    sc0 = ballast.scenario_from_dict({k: v for k, v in data.items() if k not in ("task", "motion")}
+                                     | {"motion": _toml("tray")["motion"]}, "x.toml")
+    e0 = ballast.build_model(sc0).frozen().endpoint[0]
+    data["task"] = {"frame": "world", "kind": "path", "corner_radius": 0.5,
+                    "waypoints": [[e0[0], e0[1], e0[2]], [2.0, e0[1], e0[2] + 0.1]],
+                    "max_speed": 0.8, "max_accel": 1.5, "max_jerk": 10.0, "tolerance": 0.001}
+    data["motion"]["holonomic"] = True
+    data["force"] = {"frame": "vehicle", "value": [-20.0, 5.0, -10.0], "moment": [0.0, 1.0, 0.0]}
+    (tmp_path / "s.toml").write_text(dumps(data))
+    plan = ballast.plan(ballast.load_scenario(tmp_path / "s.toml"))
+    write_plan(plan, tmp_path / "run", figures=False)
+    cols = read_plan_csv(tmp_path / "run" / "plan.csv")
+    q = np.column_stack([cols[f"q_{j['name']}"] for j in data["arm"]["joints"]])
+    _, p_bar = particles_vehicle(data, q)
+    task = np.column_stack([cols["task_x"], cols["task_y"], cols["task_z"]])
+    assert np.linalg.norm(_world(cols, p_bar[:, -1]) - task, axis=1).max() <= 0.001
+    _, zmp = zmp_from_columns((tmp_path / "s.toml").read_text(), cols)
+    assert np.abs(zmp - np.column_stack([cols["zmp_x"], cols["zmp_y"]]))[2:-2].max() < 1e-3
+    # the force turns with the vehicle: in the world it is R(yaw) f
+    c, s = np.cos(cols["yaw"]), np.sin(cols["yaw"])
+    np.testing.assert_allclose(cols["f_x"], -20.0 * c - 5.0 * s, atol=1e-9)
+    _check_vehicle(cols, data["motion"], holonomic=True)
+    summary = plan.summary()
+    assert summary["min_degree_rigid"] is None and summary["feasible_rigid"] is False

@@ -151,3 +151,20 @@ def test_an_aggressive_drive_replays_stably_frozen_arm_falls_compensated_holds(t
     assert s["compensated"]["min_wheel_load"] > 1.0 and not s["compensated"]["lift_off"]
     assert s["compensated"]["cop_rms"] < 1e-3
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+@pytest.mark.parametrize("name", ["tray-carry", "tiago-push", "paper-push"])
+def test_level3_and_force_plans_replay_with_the_force_applied(name):
+    """MuJoCo with the endpoint's force applied at the endpoint (paper-push's 60 N, the cart's
+    time series on TIAGo's hand): the compensated motion's CoP is within 1 mm rms of the
+    predicted ZMP, no wheel lifts, and a world task's endpoint stays within 1 mm of it."""
+    if name == "tiago-push":
+        pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
+    plan = ballast.plan(ballast.load_scenario(name))
+    ver = verify(plan)
+    s = ver.summary()
+    assert s["compensated"]["cop_rms"] < 1e-3
+    assert not s["compensated"]["lift_off"] and not s["compensated"]["tipped"]
+    if plan.carry is not None:
+        assert s["task_tracking"]["max"] < 1e-3
+        assert s["frozen"]["cop_rms"] < 1e-3  # the rigid carry, replayed as it was predicted

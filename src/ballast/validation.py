@@ -58,7 +58,13 @@ def check_task(scenario: Scenario, model: RobotModel, source: str) -> None:
     if task is None:
         return
     what = "position and orientation" if task.orientation else "position"
-    if task.dimensions >= model.n_joints:
+    if task.in_world and task.dimensions > model.n_joints:  # level 3: the vehicle balances too
+        raise ScenarioError(
+            f"{source}: task: holding the endpoint's {what} takes {task.dimensions} joints and "
+            f"the arm has {model.n_joints} ballast joint{'s' if model.n_joints != 1 else ''}; "
+            f"give the arm at least {task.dimensions} ballast joints (the vehicle's place "
+            "along the path balances)")
+    if not task.in_world and task.dimensions >= model.n_joints:
         raise ScenarioError(
             f"{source}: task: holding the endpoint's {what} takes {task.dimensions} joints and "
             f"the arm has {model.n_joints} ballast joint{'s' if model.n_joints != 1 else ''}: "
