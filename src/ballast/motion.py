@@ -23,7 +23,7 @@ from scipy.optimize import brentq
 from .path import PlanarPath, waypoint_path
 
 __all__ = ["JerkProfile", "VehicleMotion", "motion_along_path", "motion_from_pose",
-           "motion_from_samples", "path_profile", "s_curve", "vehicle_motion"]
+           "motion_from_samples", "path_profile", "s_curve", "time_grid", "vehicle_motion"]
 
 
 @dataclass(frozen=True)
@@ -253,7 +253,8 @@ class VehicleMotion:
         return rotate_to_vehicle(self.acceleration, self.yaw)
 
 
-def _time_grid(duration: float, dt: float, rest: float) -> np.ndarray:
+def time_grid(duration: float, dt: float, rest: float) -> np.ndarray:
+    """(N,) array: sample times [s] at step ``dt`` over ``rest``, the motion and ``rest``."""
     n = int(math.ceil((2.0 * rest + duration) / dt - 1e-9)) + 1
     return np.arange(n) * dt
 
@@ -275,7 +276,7 @@ def motion_along_path(path: PlanarPath, profile: JerkProfile, dt: float, rest: f
         path's jerk-limited timing and is at rest at both ends). Default: along the
         path's tangent.
     """
-    t = _time_grid(profile.duration, dt, rest)
+    t = time_grid(profile.duration, dt, rest)
     s, sd, sdd, _ = profile.evaluate(t - rest)
     # Exactly at rest before and after, exactly at the end (no round-off drift).
     moving = (t > rest) & (t < rest + profile.duration)
@@ -330,7 +331,7 @@ def motion_from_samples(t_in: np.ndarray, pose: np.ndarray, dt: float,
     pose = np.column_stack([pose[:, 0], pose[:, 1], np.unwrap(pose[:, 2])])
     spline = CubicSpline(t_in, pose, axis=0, bc_type="clamped")
     duration = float(t_in[-1])
-    t = _time_grid(duration, dt, rest)
+    t = time_grid(duration, dt, rest)
     local = np.clip(t - rest, 0.0, duration)
     moving = (t > rest) & (t < rest + duration)
     p = spline(local)

@@ -200,24 +200,37 @@ def speed(plan: Plan) -> Figure:
     return fig
 
 
+def _footprints(ax, plan: Plan, count: int) -> np.ndarray:
+    """Draw the support polygon in the world at ``count`` moments of the motion (and its
+    first and last sample); returns those samples."""
+    stable = plan.regions.stable.vertices
+    moving = np.flatnonzero(np.abs(plan.speed) > 1e-6)
+    pick = moving[np.linspace(0, len(moving) - 1, count).astype(int)] if moving.size \
+        else np.array([0])
+    samples = np.unique(np.concatenate([[0], pick, [plan.samples - 1]]))
+    for n, k in enumerate(samples):
+        c, s = np.cos(plan.yaw[k]), np.sin(plan.yaw[k])
+        corners = plan.position[k] + stable @ np.array([[c, s], [-s, c]])
+        ax.add_patch(Polygon(corners, closed=True, fill=False, ec="0.45", lw=0.9,
+                             label="support polygon" if n == 0 else None))
+    return samples
+
+
 def world_path(plan: Plan, footprints: int = 12) -> Figure:
     """The path in the world plane, the vehicle's footprint at intervals and the ZMP in the world."""
     fig = Figure(figsize=(7.5, 6.0), layout="constrained")
     ax = fig.subplots()
     ax.plot(*plan.position.T, color="k", lw=1.2, label="vehicle origin O'")
     stable = plan.regions.stable.vertices
-    moving = np.flatnonzero(plan.speed > 1e-6)
-    pick = moving[np.linspace(0, len(moving) - 1, footprints).astype(int)] if moving.size \
-        else np.array([0])
-    for n, k in enumerate(np.unique(np.concatenate([[0], pick, [plan.samples - 1]]))):
+    for k in _footprints(ax, plan, footprints):
         c, s = np.cos(plan.yaw[k]), np.sin(plan.yaw[k])
-        corners = plan.position[k] + stable @ np.array([[c, s], [-s, c]])
-        ax.add_patch(Polygon(corners, closed=True, fill=False, ec="0.45", lw=0.9,
-                             label="support polygon" if n == 0 else None))
         ax.plot(*(plan.position[k] + 0.6 * np.abs(stable).max() * np.array([c, s])),
                 marker=(3, 0, np.degrees(plan.yaw[k]) - 90), color="0.45", ms=5)
-    free_world = vehicle_to_world(plan.zmp_free, plan.position, plan.yaw)
-    ax.plot(*free_world.T, color=_C_FREE, lw=1.2, label="un-corrected ZMP")
+    free_pose = (plan.position, plan.yaw) if plan.carry is None else (
+        plan.carry.pose_free[:, :2], plan.carry.pose_free[:, 2])  # level 3: the rigid carry's
+    free_world = vehicle_to_world(plan.zmp_free, *free_pose)
+    ax.plot(*free_world.T, color=_C_FREE, lw=1.2,
+            label="un-corrected ZMP" if plan.carry is None else "rigid carry's ZMP")
     ax.plot(*plan.zmp_world.T, color=_C_ZMP, lw=1.2, label="achieved ZMP")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("X [m]")
@@ -238,15 +251,7 @@ def carry(plan: Plan, footprints: int = 10) -> Figure:
     ax.plot(*c.pose_free[:, :2].T, color=_C_FREE, lw=1.2, ls="--",
             label="rigid carry: vehicle origin")
     ax.plot(*plan.position.T, color="k", lw=1.2, label="derived: vehicle origin")
-    stable = plan.regions.stable.vertices
-    moving = np.flatnonzero(np.abs(plan.speed) > 1e-6)
-    pick = moving[np.linspace(0, len(moving) - 1, footprints).astype(int)] if moving.size \
-        else np.array([0])
-    for n, k in enumerate(np.unique(np.concatenate([[0], pick, [plan.samples - 1]]))):
-        cy, sy = np.cos(plan.yaw[k]), np.sin(plan.yaw[k])
-        corners = plan.position[k] + stable @ np.array([[cy, sy], [-sy, cy]])
-        ax.add_patch(Polygon(corners, closed=True, fill=False, ec="0.45", lw=0.9,
-                             label="support polygon" if n == 0 else None))
+    for n, k in enumerate(_footprints(ax, plan, footprints)):
         ee = plan.endpoint_world[k]
         ax.plot([plan.position[k, 0], ee[0]], [plan.position[k, 1], ee[1]], color="0.6", lw=0.8,
                 label="O' to the endpoint" if n == 0 else None)

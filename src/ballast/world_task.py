@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from .motion import path_profile
+from .motion import path_profile, time_grid
 from .path import waypoint_path
 from .task import read_task_trajectory
 from .trajectory import REST_SPEED
@@ -80,11 +80,6 @@ def check_world_trajectory(path) -> tuple[np.ndarray, np.ndarray]:
     return t, xyz
 
 
-def _grid(duration: float, dt: float, rest: float) -> np.ndarray:
-    n = int(math.ceil((2.0 * rest + duration) / dt - 1e-9)) + 1
-    return np.arange(n) * dt
-
-
 def _held_heading(velocity: np.ndarray, fallback: float) -> np.ndarray:
     """atan2 of the horizontal velocity, held (forward, then backward) where it is slower
     than ``_HEADING_SPEED``."""
@@ -122,7 +117,7 @@ def build_world_task(spec, dt: float, rest: float) -> WorldTask:
         t_in = t_in - t_in[0]
         spline = CubicSpline(t_in, xyz, axis=0, bc_type="clamped")
         duration = float(t_in[-1])
-        t = _grid(duration, dt, rest)
+        t = time_grid(duration, dt, rest)
         local = np.clip(t - rest, 0.0, duration)
         moving = (t > rest) & (t < rest + duration)
         position = spline(local)
@@ -136,7 +131,7 @@ def build_world_task(spec, dt: float, rest: float) -> WorldTask:
     zones = [(c.s_start, c.s_end, math.sqrt(spec.lateral_limit * c.radius)) for c in path.corners]
     profile = path_profile(path.length, zones, spec.max_speed, spec.max_accel, spec.max_accel,
                            spec.max_jerk)
-    t = _grid(profile.duration, dt, rest)
+    t = time_grid(profile.duration, dt, rest)
     s, sd, _, _ = profile.evaluate(t - rest)
     moving = (t > rest) & (t < rest + profile.duration)
     s = np.where(t >= rest + profile.duration, path.length, np.where(moving, s, 0.0))
