@@ -81,6 +81,7 @@ _REACH_STEP = 0.005  # [m] resolution of the reach search
 _REACH_MAX = 1.0  # [m] searched each way
 _W_VALID = 20.0  # weight of the valid region's slack against the target's L1 error
 _W_JERK = 2e-4  # [m / (m/s³)] weight of δ's jerk
+_W_LIMIT = 100.0  # [m / (m/s²)] weight of a vehicle limit's excess (soft, far above the ZMP's)
 _FEASIBLE_TOL = 1e-6  # relative tolerance of the vehicle's limits in its spans
 
 
@@ -274,108 +275,154 @@ def _points(t: np.ndarray, zmp: np.ndarray, regions: StabilityRegions) -> np.nda
     return t[np.union1d(regular, worst)]
 
 
+class _Programme:
+    """A linear programme assembled by blocks of variables: rows ``A_coef c − s ≤ b`` where
+    ``s`` is, per row, one variable of a named slack block (or none)."""
+
+    def __init__(self, sizes: dict[str, int]):
+        self.offsets, start = {}, 0
+        for name, size in sizes.items():
+            self.offsets[name] = (start, size)
+            start += size
+        self.n = start
+        self.rows: list = []
+        self.rhs: list = []
+
+    def add(self, a_coef, b, slack: str | None = None, index=None) -> None:
+        """Rows ``a_coef @ coef − slack[index] ≤ b`` (``index`` per row, default 0..)."""
+        a_coef = sparse.csr_matrix(a_coef)
+        rows = a_coef.shape[0]
+        k = self.offsets["coef"][1]
+        parts = sparse.hstack([a_coef, sparse.csr_matrix((rows, self.n - k))]).tolil()
+        if slack is not None:
+            start = self.offsets[slack][0]
+            index = np.arange(rows) if index is None else np.asarray(index)
+            parts[np.arange(rows), start + index] = -1.0
+        self.rows.append(parts.tocsr())
+        self.rhs.append(np.asarray(b, dtype=float))
+
+    def solve(self, costs: dict[str, float], bounds: list) -> np.ndarray | None:
+        cost = np.zeros(self.n)
+        for name, weight in costs.items():
+            start, size = self.offsets[name]
+            cost[start:start + size] = weight
+        result = linprog(cost, A_ub=sparse.vstack(self.rows).tocsc(),
+                         b_ub=np.concatenate(self.rhs), bounds=bounds, method="highs")
+        return result.x if result.status == 0 else None
+
+
 def _solve_offset(basis: _Basis, coef: np.ndarray, zmp: np.ndarray, t: np.ndarray,
                   c: np.ndarray, h: np.ndarray, target: np.ndarray, moved: np.ndarray,
-                  regions: StabilityRegions, rigid: VehicleMotion, limits,
+                  regions: StabilityRegions, current: VehicleMotion, limits,
                   reach: np.ndarray) -> np.ndarray | None:
     """One linear programme for the reach offset's coefficients (see the module's text),
-    linearised about the motion of ``coef`` whose true ZMP is ``zmp`` (N, 2); returns the
-    new coefficients, or None when it has no solution.
+    linearised about the motion of ``coef`` (``current``, the vehicle's drive) whose true ZMP
+    is ``zmp`` (N, 2); returns the new coefficients, or None when it has no solution.
 
-    Variables: the K coefficients (the first and last ``_CLAMPED`` zero), the target's L1 error at
-    the moved points, the valid region's slack per point, |δ⃛| per knot interval.
+    Variables: the K coefficients (the first and last ``_CLAMPED`` zero), the target's L1
+    error at the moved points (τ), the valid region's slack per point (σ), each vehicle
+    limit's slack per point (acceleration, speed, lateral acceleration) and the jerk's per
+    knot interval (μ), and |δ⃛| per interval (ω). The
+    limits are soft, weighted far above the ZMP's slack: where no reach offset meets them
+    (the endpoint's own task asks for more), the plan still balances and its spans say so.
     """
     pts = _points(t, zmp, regions)
     value, rate, accel = basis.design(pts)
-    m, k = len(pts), basis.size
+    m, k, n_j = len(pts), basis.size, basis.jerk.shape[0]
 
     def at(values: np.ndarray) -> np.ndarray:
         return np.column_stack([np.interp(pts, t, values[:, j]) for j in range(values.shape[1])])
 
     z0, c_p, tgt = at(zmp), at(c), at(target)
-    is_moved = np.interp(pts, t, moved.astype(float)) > 0.5
-    d_cur, a_cur = value @ coef, accel @ coef
+    tracked = np.flatnonzero(np.interp(pts, t, moved.astype(float)) > 0.5)
+    d_cur, v_cur, a_cur = value @ coef, rate @ coef, accel @ coef
     base = z0 - c_p * d_cur[:, None] - np.outer(a_cur, h)  # ZMP_lin = base + lin @ coef
     lin = [(sparse.diags(c_p[:, j]) @ value + h[j] * accel).tocsr() for j in range(2)]
-    tracked = np.flatnonzero(is_moved)
-    n_t, n_j = len(tracked), basis.jerk.shape[0]
-    n_var = k + n_t + m + n_j  # [coefficients | τ | σ | ω]
-    cost = np.concatenate([np.zeros(k), _W_TRACK * np.ones(n_t), _W_VALID * np.ones(m),
-                           _W_JERK * np.ones(n_j)])
-    rows, rhs = [], []
-
-    def row(a_coef, extra=None):
-        return sparse.hstack([a_coef, sparse.csr_matrix((a_coef.shape[0], n_var - k))
-                              if extra is None else extra])
-
-    if n_t:  # ±û·(ZMP_lin − target) ≤ τ, û the way the offset moves the ZMP
+    lp = _Programme({"coef": k, "tau": len(tracked), "sigma": m, "accel": m, "speed": m,
+                     "lateral": m, "mu": n_j, "omega": n_j})
+    if len(tracked):  # ±û·(ZMP_lin − target) ≤ τ, û the way the offset moves the ZMP
         u = c_p[tracked] / np.maximum(np.linalg.norm(c_p[tracked], axis=1), 1e-12)[:, None]
         a = sparse.diags(u[:, 0]) @ lin[0][tracked] + sparse.diags(u[:, 1]) @ lin[1][tracked]
         b0 = np.einsum("ij,ij->i", u, base[tracked] - tgt[tracked])
-        tau = sparse.hstack([-sparse.eye(n_t), sparse.csr_matrix((n_t, m + n_j))])
-        rows += [row(a, tau), row(-a, tau)]
-        rhs += [-b0, b0]
-    sigma = sparse.hstack([sparse.csr_matrix((m, n_t)), -sparse.eye(m),
-                           sparse.csr_matrix((m, n_j))]).tocsr()
+        lp.add(a, -b0, "tau")
+        lp.add(-a, b0, "tau")
     for normal, offset in zip(regions.valid.normals, regions.valid.offsets, strict=True):
         near = np.flatnonzero(offset - z0 @ normal < _NEAR_EDGE)  # far edges cannot bind
-        rows.append(row(normal[0] * lin[0][near] + normal[1] * lin[1][near], sigma[near]))
-        rhs.append(offset - _VALID_MARGIN - base[near] @ normal)
-    # the vehicle along its heading: a = a_rigid − δ̈, v = v_rigid − δ̇, j = j_rigid − δ⃛
-    along = np.interp(pts, rigid.t, rigid.path_accel)
-    speed = np.interp(pts, rigid.t, rigid.speed)
-    for design, value, (upper, lower) in (
-            (accel, along, (limits.max_accel, limits.decel)),
-            (rate, speed, (limits.max_speed, limits.max_speed))):
-        rows += [row(-design), row(design)]
-        rhs += [_LIMIT_MARGIN * upper - value, _LIMIT_MARGIN * lower + value]
-    # δ⃛ is constant on each knot interval; the rigid carry's jerk steps inside one: bound
-    # its extremes over the interval
-    jerk_rigid = np.gradient(rigid.path_accel, rigid.dt)
-    starts = np.minimum(np.searchsorted(rigid.t, basis.knots[3:-4]), len(rigid.t) - 1)
-    j_hi = np.maximum.reduceat(jerk_rigid, starts)
-    j_lo = np.minimum.reduceat(jerk_rigid, starts)
+        lp.add(normal[0] * lin[0][near] + normal[1] * lin[1][near],
+               offset - _VALID_MARGIN - base[near] @ normal, "sigma", near)
+    # the vehicle about the current motion, along its heading: a = a₀ − δ̈, v = v₀ − δ̇,
+    # j = j₀ − δ⃛ (a₀ = a_cur + δ̈_cur, ...); across it, a carried point's lateral
+    # acceleration a_lat = a_lat₀ − ψ̈ δ − 2 ψ̇ δ̇ (the heading's own dependence on δ left to
+    # the iteration)
+    yaw_rate = np.interp(pts, current.t, current.yaw_rate)
+    yaw_accel = np.interp(pts, current.t, np.gradient(current.yaw_rate, current.dt))
+    lateral = np.interp(pts, current.t, current.lateral_accel) + yaw_accel * d_cur \
+        + 2 * yaw_rate * v_cur
+    lateral_design = sparse.diags(yaw_accel) @ value + sparse.diags(2 * yaw_rate) @ rate
+    for name, design, v0, (upper, lower) in (
+            ("accel", accel, np.interp(pts, current.t, current.path_accel) + a_cur,
+             (limits.max_accel, limits.decel)),
+            ("speed", rate, np.interp(pts, current.t, current.speed) + v_cur,
+             (limits.max_speed, limits.max_speed)),
+            ("lateral", lateral_design, lateral, (limits.lateral_limit, limits.lateral_limit))):
+        lp.add(-design, _LIMIT_MARGIN * upper - v0, name)
+        lp.add(design, _LIMIT_MARGIN * lower + v0, name)
+    # δ⃛ is constant on each knot interval; the drive's own jerk steps inside one: bound its
+    # extremes over the interval
+    jerk = np.gradient(current.path_accel, current.dt)
+    starts = np.minimum(np.searchsorted(current.t, basis.knots[3:-4]), len(current.t) - 1)
+    j_cur = basis.jerk @ coef
     j_max = _LIMIT_MARGIN * limits.max_jerk
-    rows += [row(-basis.jerk), row(basis.jerk)]
-    rhs += [j_max - j_hi, j_max + j_lo]
-    omega = sparse.hstack([sparse.csr_matrix((n_j, n_t + m)), -sparse.eye(n_j)])
-    rows += [row(basis.jerk, omega), row(-basis.jerk, omega)]
-    rhs += [np.zeros(n_j), np.zeros(n_j)]
-    bounds = [(reach[0], reach[1])] * k + [(0.0, None)] * (n_t + m + n_j)
+    lp.add(-basis.jerk, j_max - np.maximum.reduceat(jerk, starts) - j_cur, "mu")
+    lp.add(basis.jerk, j_max + np.minimum.reduceat(jerk, starts) + j_cur, "mu")
+    lp.add(basis.jerk, np.zeros(n_j), "omega")
+    lp.add(-basis.jerk, np.zeros(n_j), "omega")
+    bounds = [(reach[0], reach[1])] * k + [(0.0, None)] * (lp.n - k)
     for i in (*range(_CLAMPED), *range(k - _CLAMPED, k)):  # at rest, the arm home, at both ends
         bounds[i] = (0.0, 0.0)
-    result = linprog(cost, A_ub=sparse.vstack(rows).tocsc(), b_ub=np.concatenate(rhs),
-                     bounds=bounds, method="highs")
-    return result.x[:k] if result.status == 0 else None
+    x = lp.solve({"tau": _W_TRACK, "sigma": _W_VALID, "accel": _W_LIMIT, "speed": _W_LIMIT,
+                  "lateral": _W_LIMIT, "mu": _W_LIMIT, "omega": _W_JERK}, bounds)
+    return None if x is None else x[:k]
 
 
 def vehicle_limit_spans(motion: VehicleMotion, limits) -> list[Span]:
-    """Where the derived drive breaks the vehicle's limits (SPEC §12), as spans: speed,
-    acceleration, braking, jerk, lateral acceleration, yaw rate, and for a differential drive
-    a velocity across its heading."""
+    """Where the derived drive breaks the vehicle's limits (SPEC §12), as spans with their
+    peak: speed, acceleration, braking, jerk, lateral acceleration, yaw rate along and
+    across the heading, and for a differential drive a velocity across its heading."""
     t, dt = motion.t, motion.dt
     tol = 1.0 + _FEASIBLE_TOL
-    jerk = np.gradient(motion.path_accel, dt)
-    checks = [
-        ("speed", np.abs(motion.speed) > limits.max_speed * tol, f"{limits.max_speed:g} m/s"),
-        ("accel", motion.path_accel > limits.max_accel * tol, f"{limits.max_accel:g} m/s²"),
-        ("decel", -motion.path_accel > limits.decel * tol, f"{limits.decel:g} m/s²"),
-        ("jerk", np.abs(jerk) > limits.max_jerk * tol, f"{limits.max_jerk:g} m/s³"),
-        ("lateral accel", np.abs(motion.lateral_accel) > limits.lateral_limit * tol,
-         f"{limits.lateral_limit:g} m/s²"),
+    checks = [  # (name, |value| or signed excess measure, bound, unit)
+        ("speed", np.abs(motion.speed), limits.max_speed, "m/s"),
+        ("acceleration", motion.path_accel, limits.max_accel, "m/s²"),
+        ("braking", -motion.path_accel, limits.decel, "m/s²"),
+        ("jerk", np.abs(np.gradient(motion.path_accel, dt)), limits.max_jerk, "m/s³"),
+        ("lateral acceleration", np.abs(motion.lateral_accel), limits.lateral_limit, "m/s²"),
     ]
     if limits.max_yaw_rate is not None:
-        rate = np.radians(limits.max_yaw_rate)
-        checks.append(("yaw rate", np.abs(motion.yaw_rate) > rate * tol,
-                       f"{limits.max_yaw_rate:g} deg/s"))
+        checks.append(("yaw rate", np.degrees(np.abs(motion.yaw_rate)), limits.max_yaw_rate,
+                       "deg/s"))
     if not limits.holonomic:
-        across = -np.sin(motion.yaw) * motion.velocity[:, 0] + np.cos(motion.yaw) * motion.velocity[:, 1]
-        checks.append(("sideways speed", np.abs(across) > 1e-3, "1 mm/s (a differential drive)"))
+        across = -np.sin(motion.yaw) * motion.velocity[:, 0] \
+            + np.cos(motion.yaw) * motion.velocity[:, 1]
+        checks.append(("sideways speed (a differential drive)", np.abs(across), 1e-3, "m/s"))
     spans = []
-    for name, mask, bound in checks:
-        spans += [Span("vehicle_limit", a, b, f"the derived drive's {name} exceeds {bound}")
-                  for a, b in spans_of(mask, t)]
+    for name, measure, bound, unit in checks:
+        for a, b in spans_of(measure > bound * tol, np.arange(len(t))):
+            a, b = int(a), int(b)
+            spans.append(Span("vehicle_limit", float(t[a]), float(t[b]),
+                              f"the derived drive's {name} exceeds {bound:g} {unit} (up to "
+                              f"{measure[a:b + 1].max():.3g})"))
     return spans
+
+
+def _grade(regions: StabilityRegions, zmp: np.ndarray, motion: VehicleMotion,
+           limits) -> tuple:
+    """How good an iterate of the reach offset is, to compare by: whether its ZMP is in the
+    valid region and its drive within the limits, then how far inside the valid region its
+    ZMP stays [m] (an iterate that trades stability for a limit it still breaks is not
+    better)."""
+    inside = float(regions.valid.signed_distance(zmp).min())
+    return (inside >= 0.0 and not vehicle_limit_spans(motion, limits), inside)
 
 
 def _score(plan: Plan) -> tuple:
@@ -446,11 +493,12 @@ def plan_world_task(scenario: Scenario) -> Plan:
     q = ik.q
     zmp = free_zmp(scenario, robot, ik.kinematics, motion, force)
     c, h = _linear_model(robot, spec, motion)
+    best = (_grade(regions, zmp, motion, limits), offset, q)
     for _ in range(_ITERATIONS):
-        if not np.any(correction.moved):
-            break
+        if best[0][0]:
+            break  # inside the valid region, within the vehicle's limits
         new = _solve_offset(basis, coef, zmp, task.t, c, h, correction.target,
-                            correction.moved, regions, rigid_motion, limits, reach)
+                            correction.moved, regions, motion, limits, reach)
         if new is None:
             break
         coef = new
@@ -460,8 +508,10 @@ def plan_world_task(scenario: Scenario) -> Plan:
                                                 float(e0[1])), q, max_iterations=60)
         q = ik.q
         zmp = free_zmp(scenario, robot, ik.kinematics, motion, force)
-        if regions.valid.contains(zmp, tol=0.0).all():
-            break
+        grade = _grade(regions, zmp, motion, limits)
+        if grade > best[0]:
+            best = (grade, offset, q)
+    _, offset, q = best
     candidates = [candidate(offset, q, False, "reach")]
     free_joints = robot.n_joints - spec.dimensions
     if free_joints > 0 and not candidates[0].feasible and np.any(correction.moved):
