@@ -287,3 +287,26 @@ def test_a_three_joint_arm_lifting_its_load_with_a_force_in_o_prime(tmp_path):
     _check_vehicle(cols, data["motion"], holonomic=True)
     summary = plan.summary()
     assert summary["min_degree_rigid"] is None and summary["feasible_rigid"] is False
+
+
+def test_vehicle_limit_spans_lie_where_and_only_where_the_drive_breaks_a_limit(tmp_path):
+    """tray-carry with the vehicle's lateral limit below the tray's own corner speed allows:
+    no reach offset can avoid it, so the plan has vehicle_limit spans, and they cover exactly
+    the samples where the lateral acceleration recomputed from plan.csv exceeds the limit."""
+    data = _toml("tray-carry")
+    data["motion"]["max_lateral_accel"] = 0.2  # [m/s²]; the tray's corners take 1.0
+    (tmp_path / "s.toml").write_text(dumps(data))
+    plan = ballast.plan(ballast.load_scenario(tmp_path / "s.toml"))
+    cols = plan.columns()
+    dt = cols["t"][1] - cols["t"][0]
+    a = np.gradient(np.gradient(np.column_stack([cols["x"], cols["y"]]), dt, axis=0), dt,
+                    axis=0)
+    lateral = np.abs(-np.sin(cols["yaw"]) * a[:, 0] + np.cos(cols["yaw"]) * a[:, 1])
+    over = lateral > 0.2 * (1 + 1e-6)
+    assert over.any()
+    spans = [s for s in plan.spans if s.reason == "vehicle_limit" and "lateral" in s.detail]
+    marked = np.zeros(len(over), dtype=bool)
+    for s in spans:
+        marked |= (cols["t"] >= s.t_start - 1e-9) & (cols["t"] <= s.t_end + 1e-9)
+    np.testing.assert_array_equal(marked, over)
+    assert not plan.feasible
