@@ -49,8 +49,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import sparse
-from scipy.interpolate import BSpline
-from scipy.optimize import linprog
 
 from .carry import LOOK_AHEAD_MIN, carried_motion
 from .constants import G
@@ -60,6 +58,7 @@ from .model import RobotModel, build_model
 from .motion import VehicleMotion
 from .planner import build_regions, free_zmp, plan_motion
 from .potential import correct_zmp
+from .programme import ClampedSpline, LinearProgramme
 from .regions import StabilityRegions
 from .result import Plan, Span, spans_of
 from .scenario import Scenario
@@ -73,7 +72,6 @@ _KNOT = 0.04  # [s] spacing of the reach offset's B-spline knots
 _POINT = 0.01  # [s] spacing of the linear programme's constraint points
 _VALID_MARGIN = 0.001  # [m] inside the valid region, for what the linearisation leaves out
 _CLAMPED = 4  # B-spline coefficients held at zero at each end
-_NEAR_EDGE = 0.05  # [m] the valid region's edges further than this from the ZMP are left out
 _W_TRACK = 0.1  # weight of the target's L1 error (the valid region's slack weighs more)
 _LIMIT_MARGIN = 0.95  # share of the vehicle's limits the linear programme may use
 _ITERATIONS = 8  # re-linearisations of the reach offset about the true ZMP
@@ -222,45 +220,6 @@ def _linear_model(robot: RobotModel, spec, motion: VehicleMotion) -> tuple[np.nd
     return c, h
 
 
-@dataclass(frozen=True)
-class _Basis:
-    """δ(t) as a clamped cubic B-spline with knots ``_KNOT`` apart over the horizon: δ, δ̇,
-    δ̈ at any points and δ⃛ (piecewise constant) on each knot interval are sparse design
-    matrices times its coefficients. Clamped ends: fixing the first and last ``_CLAMPED``
-    coefficients at zero puts δ, δ̇, δ̈ and the jerk at zero there."""
-
-    knots: np.ndarray  # (K + 4,) [s]
-    jerk: sparse.csr_matrix  # (J, K): δ⃛ on each of the J knot intervals
-
-    @classmethod
-    def build(cls, horizon: float) -> _Basis:
-        intervals = max(4, int(np.ceil(horizon / _KNOT)))
-        inner = np.linspace(0.0, horizon, intervals + 1)
-        knots = np.concatenate([[0.0] * 3, inner, [horizon] * 3])
-        basis = cls(knots, sparse.csr_matrix((0, 0)))
-        mids = 0.5 * (inner[1:] + inner[:-1])
-        return cls(knots, basis._design(mids, 3))
-
-    @property
-    def size(self) -> int:
-        return len(self.knots) - 4
-
-    def _design(self, points: np.ndarray, derivative: int) -> sparse.csr_matrix:
-        spline = BSpline(self.knots, np.eye(self.size), 3, extrapolate=False)
-        if derivative:
-            spline = spline.derivative(derivative)
-        m = spline(points)
-        return sparse.csr_matrix(np.where(np.abs(m) > 1e-14, m, 0.0))
-
-    def design(self, points: np.ndarray) -> tuple[sparse.csr_matrix, ...]:
-        """δ, δ̇ and δ̈ at ``points`` (M,) [s]: three (M, K) matrices."""
-        return tuple(self._design(points, d) for d in range(3))
-
-    def sample(self, coef: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """δ (N,) at times ``t`` [m]."""
-        return BSpline(self.knots, coef, 3, extrapolate=False)(np.clip(t, 0.0, self.knots[-1]))
-
-
 def _points(t: np.ndarray, zmp: np.ndarray, regions: StabilityRegions) -> np.ndarray:
     """The linear programme's constraint points [s]: every ``_POINT`` seconds, and in each
     such window the sample where the ZMP is closest to (or furthest beyond) the valid
@@ -275,43 +234,7 @@ def _points(t: np.ndarray, zmp: np.ndarray, regions: StabilityRegions) -> np.nda
     return t[np.union1d(regular, worst)]
 
 
-class _Programme:
-    """A linear programme assembled by blocks of variables: rows ``A_coef c − s ≤ b`` where
-    ``s`` is, per row, one variable of a named slack block (or none)."""
-
-    def __init__(self, sizes: dict[str, int]):
-        self.offsets, start = {}, 0
-        for name, size in sizes.items():
-            self.offsets[name] = (start, size)
-            start += size
-        self.n = start
-        self.rows: list = []
-        self.rhs: list = []
-
-    def add(self, a_coef, b, slack: str | None = None, index=None) -> None:
-        """Rows ``a_coef @ coef − slack[index] ≤ b`` (``index`` per row, default 0..)."""
-        a_coef = sparse.csr_matrix(a_coef)
-        rows = a_coef.shape[0]
-        k = self.offsets["coef"][1]
-        parts = sparse.hstack([a_coef, sparse.csr_matrix((rows, self.n - k))]).tolil()
-        if slack is not None:
-            start = self.offsets[slack][0]
-            index = np.arange(rows) if index is None else np.asarray(index)
-            parts[np.arange(rows), start + index] = -1.0
-        self.rows.append(parts.tocsr())
-        self.rhs.append(np.asarray(b, dtype=float))
-
-    def solve(self, costs: dict[str, float], bounds: list) -> np.ndarray | None:
-        cost = np.zeros(self.n)
-        for name, weight in costs.items():
-            start, size = self.offsets[name]
-            cost[start:start + size] = weight
-        result = linprog(cost, A_ub=sparse.vstack(self.rows).tocsc(),
-                         b_ub=np.concatenate(self.rhs), bounds=bounds, method="highs")
-        return result.x if result.status == 0 else None
-
-
-def _solve_offset(basis: _Basis, coef: np.ndarray, zmp: np.ndarray, t: np.ndarray,
+def _solve_offset(basis: ClampedSpline, coef: np.ndarray, zmp: np.ndarray, t: np.ndarray,
                   c: np.ndarray, h: np.ndarray, target: np.ndarray, moved: np.ndarray,
                   regions: StabilityRegions, current: VehicleMotion, limits,
                   reach: np.ndarray) -> np.ndarray | None:
@@ -338,7 +261,7 @@ def _solve_offset(basis: _Basis, coef: np.ndarray, zmp: np.ndarray, t: np.ndarra
     d_cur, v_cur, a_cur = value @ coef, rate @ coef, accel @ coef
     base = z0 - c_p * d_cur[:, None] - np.outer(a_cur, h)  # ZMP_lin = base + lin @ coef
     lin = [(sparse.diags(c_p[:, j]) @ value + h[j] * accel).tocsr() for j in range(2)]
-    lp = _Programme({"coef": k, "tau": len(tracked), "sigma": m, "accel": m, "speed": m,
+    lp = LinearProgramme({"coef": k, "tau": len(tracked), "sigma": m, "accel": m, "speed": m,
                      "lateral": m, "mu": n_j, "omega": n_j})
     if len(tracked):  # ±û·(ZMP_lin − target) ≤ τ, û the way the offset moves the ZMP
         u = c_p[tracked] / np.maximum(np.linalg.norm(c_p[tracked], axis=1), 1e-12)[:, None]
@@ -347,9 +270,8 @@ def _solve_offset(basis: _Basis, coef: np.ndarray, zmp: np.ndarray, t: np.ndarra
         lp.add(a, -b0, "tau")
         lp.add(-a, b0, "tau")
     for normal, offset in zip(regions.valid.normals, regions.valid.offsets, strict=True):
-        near = np.flatnonzero(offset - z0 @ normal < _NEAR_EDGE)  # far edges cannot bind
-        lp.add(normal[0] * lin[0][near] + normal[1] * lin[1][near],
-               offset - _VALID_MARGIN - base[near] @ normal, "sigma", near)
+        lp.add(normal[0] * lin[0] + normal[1] * lin[1],
+               offset - _VALID_MARGIN - base @ normal, "sigma")
     # the vehicle about the current motion, along its heading: a = a₀ − δ̈, v = v₀ − δ̇,
     # j = j₀ − δ⃛ (a₀ = a_cur + δ̈_cur, ...); across it, a carried point's lateral
     # acceleration a_lat = a_lat₀ − ψ̈ δ − 2 ψ̇ δ̇ (the heading's own dependence on δ left to
@@ -485,7 +407,7 @@ def plan_world_task(scenario: Scenario) -> Plan:
         return replace(p, spans=p.spans + tuple(vehicle_limit_spans(motion, limits)))
 
     # the reach offset: linear programmes about the true ZMP, a few times
-    basis = _Basis.build(float(task.t[-1]))
+    basis = ClampedSpline.build(float(task.t[-1]), _KNOT)
     coef = np.zeros(basis.size)
     offset = np.zeros(n)
     motion = carried_motion(task, reach0, float(e0[1]), heading)

@@ -132,7 +132,7 @@ def world_to_vehicle(points: np.ndarray, position: np.ndarray, yaw: np.ndarray) 
 def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position: np.ndarray,
                       yaw: np.ndarray, dt: float,
                       angular_momentum: np.ndarray | None = None,
-                      external: tuple | None = None) -> np.ndarray:
+                      external: tuple | None = None, strict: bool = True) -> np.ndarray:
     """ZMP in O' of particles given in O' on a moving vehicle.
 
     Parameters
@@ -155,6 +155,8 @@ def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position:
         An external force's terms of the general form, in the world frame
         (:func:`ballast.force.zmp_terms`): added to the numerators [N m] and the
         denominator [N].
+    strict : bool
+        Raise where the total vertical force is not positive; False: NaN there.
 
     Returns
     -------
@@ -174,7 +176,7 @@ def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position:
                               np.ascontiguousarray(position, dtype=float),
                               np.ascontiguousarray(yaw, dtype=float), float(dt), rate_x, rate_y,
                               ext_x, ext_y, ext_den)
-    if not den > 0.0:
+    if strict and not den > 0.0:
         raise NumericalError(f"total vertical force {den:.3g} N <= 0 at sample {k}: no ZMP")
     return zmp
 
@@ -236,6 +238,9 @@ def _zmp_kernel(mass, particles, position, yaw, dt, rate_x, rate_y, ext_x, ext_y
             den_min, k_min = den, i
         elif den < den_min:
             den_min, k_min = den, i
+        if not den > 0.0:  # no ZMP at this sample
+            zmp[i, 0] = zmp[i, 1] = np.nan
+            continue
         wx, wy = num_x / den - position[i, 0], num_y / den - position[i, 1]
         zmp[i, 0] = c[i] * wx + s[i] * wy
         zmp[i, 1] = -s[i] * wx + c[i] * wy
@@ -243,7 +248,7 @@ def _zmp_kernel(mass, particles, position, yaw, dt, rate_x, rate_y, ext_x, ext_y
 
 
 def robot_zmp(model, kin, position: np.ndarray, yaw: np.ndarray, dt: float,
-              force=None) -> np.ndarray:
+              force=None, strict: bool = True) -> np.ndarray:
     """(N, 2) array: the ZMP in O' [m] of a robot model's motion on a moving vehicle.
 
     Parameters
@@ -258,6 +263,8 @@ def robot_zmp(model, kin, position: np.ndarray, yaw: np.ndarray, dt: float,
     force : EndpointForce, optional
         What the environment exerts on the endpoint (:mod:`ballast.force`), SPEC §3's
         general form.
+    strict : bool
+        False: NaN where the robot has no ZMP, instead of raising.
 
     Raises
     ------
@@ -266,7 +273,7 @@ def robot_zmp(model, kin, position: np.ndarray, yaw: np.ndarray, dt: float,
     """
     spin = model.angular_momentum(kin, dt, np.gradient(yaw, dt)) if model.has_inertia else None
     return zmp_vehicle_frame(model.masses, kin.particles, position, yaw, dt, spin,
-                             external_terms(model, kin, position, yaw, force))
+                             external_terms(model, kin, position, yaw, force), strict)
 
 
 def external_terms(model, kin, position: np.ndarray, yaw: np.ndarray, force) -> tuple | None:

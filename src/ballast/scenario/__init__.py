@@ -7,6 +7,7 @@ it (:func:`ballast.model.build_model`).
 from .files import builtin_scenarios, parse_scenario, read_scenario, read_toml
 from .schema import (
     DerivedMotion,
+    EStopSpec,
     ForceSpec,
     PathMotion,
     RobotSpec,
@@ -17,6 +18,7 @@ from .schema import (
 
 __all__ = [
     "DerivedMotion",
+    "EStopSpec",
     "ForceSpec",
     "PathMotion",
     "RobotSpec",

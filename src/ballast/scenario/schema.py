@@ -31,6 +31,7 @@ from pydantic import (
 __all__ = [
     "ArmSpec",
     "DerivedMotion",
+    "EStopSpec",
     "ForceSpec",
     "JointSpec",
     "MotionSpec",
@@ -377,6 +378,15 @@ class TaskSpec(_Section):
         return self.max_accel if self.max_lateral_accel is None else self.max_lateral_accel
 
 
+class EStopSpec(_Section):
+    """``[estop]`` (SPEC §13): an unplanned emergency stop, for ``ballast estop``."""
+
+    decel: Positive = 3.0  # [m/s²] the brake's deceleration
+    jerk: Positive = 30.0  # [m/s³] how fast the brake builds up
+    latency: NonNegative = 0.05  # [s] from the trigger until the arm's controller knows
+    triggers: Annotated[int, Strict(), Field(ge=1, le=100_000)] = 60  # over the moving part
+
+
 class DerivedMotion(_Section):
     """``[motion] kind = "derived"`` (SPEC §12): the vehicle's limits; its motion comes
     from the world task."""
@@ -442,6 +452,7 @@ class Scenario(_Section):
     robot: RobotSpec | None = None
     task: TaskSpec | None = None
     force: ForceSpec | None = None
+    estop: EStopSpec | None = None
     motion: MotionSpec
     stability: StabilitySpec = StabilitySpec()
     solver: SolverSpec = SolverSpec()
