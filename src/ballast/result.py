@@ -108,6 +108,8 @@ class Plan:
         The endpoint's force [N] and moment [N m] on the robot, in O-XYZ (SPEC §12).
     carry : ballast.cooperative.Carry or None
         Level 3: the world task and the rigid carry it is compared with.
+    estop : dict or None
+        An emergency stop's response (``ballast estop``): which, when, and its measures.
     """
 
     scenario: Scenario
@@ -144,6 +146,7 @@ class Plan:
     force: np.ndarray | None = None
     moment: np.ndarray | None = None
     carry: Any = None
+    estop: dict | None = None
 
     # -- derived -------------------------------------------------------------------------
     @property
@@ -234,6 +237,7 @@ class Plan:
             "scenario_spec": self.scenario.model_dump(mode="json", exclude_none=True),
             **({} if self.drive is None else self.drive.summary()),
             **({} if self.carry is None else self.carry.summary()),
+            **({} if self.estop is None else {"estop": self.estop}),
             "level": self.scenario.level,
         }
 

@@ -57,11 +57,12 @@ from .brake import Brake, DrivePath, brake_profile, brake_state, braked_motion, 
 __all__ = ["EStop", "ReactiveArm", "Response", "frozen_response", "planned_response", "react"]
 
 RESPONSES = ("frozen", "reactive", "planned")
-_ITERATIONS = 5  # re-linearisations of the reactive arm's programme at most
+_ITERATIONS = 4  # re-linearisations of the reactive arm's programme at most
 _IK_STEPS = 8
 _SETTLE = 0.15  # [s] time constant of the moving mass's coast to rest, the base of its offset
-_KNOT = 0.02  # [s] spacing of the offset's B-spline knots
-_POINT = 0.005  # [s] spacing of the programme's points on the ZMP
+_KNOT = 0.03  # [s] spacing of the offset's B-spline knots
+_POINT = 0.01  # [s] spacing of the programme's points on the ZMP (and its worst sample in each)
+_AFTER_STOP = 0.5  # [s] the offset moves until this long after the vehicle stops, then holds
 _W_VALID = 1.0  # weight of the valid region's slack, per point
 _W_PEAK = 50.0  # weight of its largest (the least stable moment)
 _W_JERK = 1e-6  # [m / (m/s³)] weight of the offset's jerk
@@ -316,7 +317,10 @@ def _reactive_joints(ctx: _Context, motion: VehicleMotion, r: int) -> tuple[np.n
     sliced = None if task is None else EndpointTask(
         task.position[after], None if task.rotation is None else task.rotation[after],
         task.tolerance)
-    spline = ClampedSpline.build(float(motion.t[-1]), _KNOT, float(motion.t[r]))
+    # the offset lives from the switch to a while after the stop, then holds
+    horizon = min(float(motion.t[-1]), float(motion.motion_end) + _AFTER_STOP)
+    spline = ClampedSpline.build(max(horizon, float(motion.t[r]) + 4 * _KNOT), _KNOT,
+                                 float(motion.t[r]))
     coef = np.zeros((2, spline.size))
     q = ctx.held(motion, q_fixed)
     tol = ctx.scenario.solver.tolerance * robot.total_mass / robot.arm_mass
@@ -363,8 +367,10 @@ def _offset_programme(spline: ClampedSpline, coef: np.ndarray, zmp: np.ndarray,
     k = spline.size
     dt = float(t[1] - t[0])
     stride = max(1, int(round(_POINT / dt)))
-    points = np.union1d(t[r + 1:][::stride],
-                        t[r + 1 + _worst_samples(zmp[r + 1:], regions, stride)])
+    inside = t[r + 1:] <= spline.knots[-1]
+    window = zmp[r + 1:][inside]
+    points = np.union1d(t[r + 1:][inside][::stride],
+                        t[r + 1 + _worst_samples(window, regions, stride)])
     value, _, accel = spline.design(points)
     m, n_j = len(points), spline.jerk.shape[0]
     after = t[r + 1:]

@@ -1,0 +1,220 @@
+"""What happens when the stop fires at any moment of a drive (SPEC §13): every trigger and
+response, the worst trigger of each, and the hardest deceleration no trigger tips at.
+
+Triggers are spread evenly over the moving part of the drive (its interior: at its ends
+the vehicle stands) and snapped to samples; they are independent, so they run on threads
+(the kernels release the GIL). ``hardest_decel`` bisects the brake's deceleration, per
+response, with every trigger as the oracle: tip-free at the answer, to 0.5 %.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..result import Plan, Span, spans_of
+from .responses import RESPONSES, EStop, Response, _Context, frozen_response, planned_response, react
+
+__all__ = ["EStopAnalysis", "analyse", "hardest_decel", "respond", "response_plan",
+           "trigger_times"]
+
+_PRECISION = 0.005  # relative width of the hardest deceleration's bracket
+_DECEL_MAX = 40.0  # [m/s²] searched up to this
+_DECEL_MIN = 0.05  # [m/s²] and down to this
+
+
+def trigger_times(plan: Plan, count: int) -> np.ndarray:
+    """(count,) array: trigger times [s] spread over the moving part of the drive (its
+    interior), each snapped to a sample."""
+    start = float(plan.scenario.solver.rest)
+    end = start + float(plan.motion_time)
+    times = np.linspace(start, end, count + 2)[1:-1]
+    return np.round(times / plan.dt) * plan.dt
+
+
+def respond(context: _Context, name: str, t_trigger: float, stop: EStop) -> Response:
+    """One response (``frozen``, ``reactive`` or ``planned``) to the stop at ``t_trigger``."""
+    if name == "frozen":
+        return frozen_response(context, t_trigger, stop)
+    if name == "planned":
+        return planned_response(context, t_trigger, stop)
+    return react(context.plan, t_trigger, stop.brake, stop.latency, context)
+
+
+def _run(context: _Context, jobs: list[tuple[str, float]], stop: EStop,
+         workers: int | None) -> list[Response]:
+    workers = max(1, workers or os.cpu_count() or 1)
+    context.reach  # noqa: B018 - computed once before the threads share it
+    if workers == 1 or len(jobs) < 4:
+        return [respond(context, name, t, stop) for name, t in jobs]
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(lambda job: respond(context, job[0], job[1], stop), jobs))
+
+
+@dataclass(frozen=True)
+class EStopAnalysis:
+    """Every trigger and response of one stop, their worst, and the hardest decelerations.
+
+    Attributes
+    ----------
+    stop : EStop
+    triggers : (T,) array
+        [s]
+    rows : list of dict
+        ``t_trigger, response, min_degree, max_outside_valid, max_outside_stable, tipped,
+        joint_limit`` per trigger and response (estop.csv).
+    worst : dict
+        Response name → its :class:`Response` at its worst trigger.
+    hardest : dict
+        Response name → the hardest tip-free deceleration [m/s²] (None: not searched; NaN:
+        even the gentlest tips).
+    """
+
+    stop: EStop
+    triggers: np.ndarray
+    rows: list
+    worst: dict
+    hardest: dict
+
+    @property
+    def responses(self) -> tuple[str, ...]:
+        return tuple(self.worst)
+
+    @property
+    def reactive_tips(self) -> bool:
+        return any(r["tipped"] for r in self.rows if r["response"] == "reactive")
+
+    def summary(self) -> dict:
+        """The estop.json record (SPEC §13)."""
+        out = {"decel": self.stop.decel, "jerk": self.stop.jerk, "latency": self.stop.latency,
+               "triggers": len(self.triggers), "responses": {}}
+        for name, resp in self.worst.items():
+            entry = {"worst_trigger": resp.t_trigger, **resp.measures}
+            if self.hardest.get(name) is not None:
+                value = self.hardest[name]
+                entry["hardest_decel"] = None if not np.isfinite(value) else float(value)
+            out["responses"][name] = entry
+        return out
+
+
+def analyse(plan: Plan, stop: EStop, triggers: int | np.ndarray, *,
+            responses: tuple[str, ...] = RESPONSES, find_decel: bool = False,
+            workers: int | None = None) -> EStopAnalysis:
+    """Every trigger time against every response (SPEC §13).
+
+    Parameters
+    ----------
+    plan : Plan
+        The drive's plan (its compensated arm is the drive the stop interrupts).
+    stop : EStop
+    triggers : int or (T,) array
+        How many trigger times over the moving part, or the times [s].
+    responses : tuple of str
+    find_decel : bool
+        Also search each response's hardest tip-free deceleration (:func:`hardest_decel`).
+    workers : int, optional
+        Threads; default the CPUs.
+    """
+    context = _Context(plan)
+    times = trigger_times(plan, triggers) if np.isscalar(triggers) else np.asarray(triggers)
+    jobs = [(name, float(t)) for name in responses for t in times]
+    results = _run(context, jobs, stop, workers)
+    rows, worst = [], {}
+    for (name, t), resp in zip(jobs, results, strict=True):
+        rows.append({"t_trigger": resp.t_trigger, "response": name, **resp.measures})
+        if name not in worst or resp.measures["min_degree"] < worst[name].measures["min_degree"]:
+            worst[name] = resp
+    hardest = {name: (hardest_decel(plan, stop, times, name, context=context, workers=workers)
+                      if find_decel else None) for name in responses}
+    return EStopAnalysis(stop, times, rows, worst, hardest)
+
+
+def _tip_free(context: _Context, stop: EStop, times: np.ndarray, name: str,
+              workers: int | None) -> bool:
+    return not any(r.measures["tipped"] for r in _run(context, [(name, float(t)) for t in times],
+                                                      stop, workers))
+
+
+def hardest_decel(plan: Plan, stop: EStop, times: np.ndarray, response: str, *,
+                  context: _Context | None = None, workers: int | None = None) -> float:
+    """The hardest brake deceleration [m/s²] at which no trigger of ``times`` tips the robot
+    with ``response`` (the brake's jerk and latency as ``stop``'s): a bracket grown from
+    ``stop.decel`` by factors of 1.5 (up to ``_DECEL_MAX``), then bisected to
+    ``_PRECISION``. NaN when even ``_DECEL_MIN`` tips."""
+    context = _Context(plan) if context is None else context
+
+    def ok(decel: float) -> bool:
+        return _tip_free(context, replace(stop, decel=decel), times, response, workers)
+
+    lo, hi = None, None
+    d = stop.decel
+    if ok(d):
+        lo = d
+        while hi is None:
+            d = min(d * 1.5, _DECEL_MAX)
+            if not ok(d):
+                hi = d
+            elif d >= _DECEL_MAX:
+                return _DECEL_MAX
+            else:
+                lo = d
+    else:
+        hi = d
+        while lo is None:
+            d = d / 1.5
+            if d < _DECEL_MIN:
+                return float("nan")
+            if ok(d):
+                lo = d
+            else:
+                hi = d
+    while hi - lo > _PRECISION * lo:
+        mid = 0.5 * (lo + hi)
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+    return float(lo)
+
+
+def response_plan(response: Response, plan: Plan, frozen: Response, stop: EStop) -> Plan:
+    """A response as a :class:`Plan` (the plan.csv format: the braked drive's pose, joints,
+    ZMPs and degrees): ``zmp_free`` is the frozen arm's on the same braked drive (its samples
+    without a ZMP, at the trigger, carry the sample before), ``zmp_target`` the potential
+    field's correction; spans where the ZMP leaves the valid and the stable region after the
+    trigger."""
+    motion = response.motion
+    robot = plan.model
+    kin = robot.forward(response.q)
+
+    def filled(z: np.ndarray) -> np.ndarray:
+        ok = np.isfinite(z).all(axis=1)
+        return z[np.maximum.accumulate(np.where(ok, np.arange(len(z)), 0))]
+
+    zmp, zmp_free = filled(response.zmp), filled(frozen.zmp)
+    after = motion.t >= response.t_trigger + (2 * motion.dt if response.response == "frozen"
+                                              else 0.0)
+    regions = plan.regions
+    spans = tuple(
+        [Span("outside_valid", a, b, f"{response.response} arm: ZMP outside the valid region")
+         for a, b in spans_of(after & ~regions.valid.contains(zmp), motion.t)]
+        + [Span("tipped", a, b, f"{response.response} arm: ZMP outside the stable region (it "
+                                "tips)") for a, b in spans_of(after & ~regions.stable.contains(zmp),
+                                                             motion.t)])
+    residual = float(np.linalg.norm(zmp - response.target, axis=1).max())
+    return Plan(scenario=plan.scenario, t=motion.t, position=motion.position, yaw=motion.yaw,
+                speed=motion.speed, path_accel=motion.path_accel,
+                lateral_accel=motion.lateral_accel, joint_names=plan.joint_names, q=response.q,
+                endpoint=kin.endpoint, endpoint_free=plan.endpoint_free, model=robot, task=None,
+                task_orientation_error=None, zmp_free=zmp_free, zmp_target=response.target,
+                zmp=zmp, degree_free=regions.degree(zmp_free), degree=regions.degree(zmp),
+                regions=regions, moved_path=np.zeros((0, 2)), moved_path_time=float("nan"),
+                history=np.array([residual]), converged=True, stop_reason=response.response,
+                tolerance=plan.tolerance, spans=spans,
+                motion_time=float(motion.motion_end - motion.motion_start),
+                estop={"response": response.response, "t_trigger": response.t_trigger,
+                       "decel": stop.decel, "jerk": stop.jerk, "latency": stop.latency,
+                       **response.measures})
