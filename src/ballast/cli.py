@@ -158,6 +158,9 @@ def verify_command(
     push_accel: Annotated[float | None, typer.Option(
         "--push-accel", min=0.0, help="Peak of the push [m/s²] (implies --push); default: "
                                       "the tolerated disturbance.")] = None,
+    estop: Annotated[float | None, typer.Option(
+        "--estop", help="Replay the emergency stop triggered at this time [s] with the frozen "
+                        "and the reactive arm instead (SPEC §13; [estop] parameters).")] = None,
     debug: DebugOpt = False,
 ) -> None:
     """Replay a plan in MuJoCo, frozen arm and compensated, and measure the CoP.
@@ -167,12 +170,16 @@ def verify_command(
     """
     from dataclasses import replace
 
+    labels = ("frozen arm", "compensated")
     try:
         from .sim import verify
         from .sim.verify import MotionRecord, default_push
 
         source = Path(scenario)
-        if source.is_dir():
+        if estop is not None:
+            record, out_dir = _estop_record(scenario, estop, out)
+            labels = ("frozen arm", "reactive arm")
+        elif source.is_dir():
             record = MotionRecord.from_directory(source)
             out_dir = out if out is not None else source
         else:
@@ -190,16 +197,47 @@ def verify_command(
         ver.write(out_dir)
     except (BallastError, OSError) as exc:
         _fail(exc, debug)
-    console.print(_verify_table(ver.summary(), out_dir))
+    console.print(_verify_table(ver.summary(), out_dir, labels))
     if not ver.proven:
         raise typer.Exit(EXIT_INFEASIBLE)
 
 
-def _verify_table(summary: dict, out: Path) -> Table:
+def _estop_record(scenario: str, t_trigger: float, out: Path | None):
+    """The stop at ``t_trigger``: its frozen and reactive responses planned and written
+    (``DIR/frozen/``, ``DIR/reactive/``), and the record MuJoCo replays (the reactive arm as
+    the compensated motion, the frozen arm as the un-corrected one)."""
+    import numpy as np
+
+    from . import load_scenario, plan
+    from .estop.analysis import analyse, response_plan, write_estop
+    from .estop.responses import EStop
+    from .sim.verify import MotionRecord
+
+    sc = load_scenario(scenario)
+    values = _estop_parameters(sc, None, None, None, None, t_trigger)
+    drive = plan(sc)
+    start, end = sc.solver.rest, sc.solver.rest + drive.motion_time
+    if not start < t_trigger < end:
+        raise ScenarioError(f"{sc.name}: --estop: {t_trigger:g} s is outside the moving part of "
+                            f"the drive, ({start:.3f}, {end:.3f}) s")
+    stop = EStop(values["decel"], values["jerk"], values["latency"])
+    analysis = analyse(drive, stop, [t_trigger], responses=("frozen", "reactive"))
+    out_dir = out if out is not None else Path("runs") / sc.name / f"estop-{t_trigger:g}"
+    write_estop(analysis, drive, out_dir, at=analysis.worst)
+    frozen, reactive = analysis.worst["frozen"], analysis.worst["reactive"]
+    fp = response_plan(frozen, drive, frozen, stop)
+    rp = response_plan(reactive, drive, frozen, stop)
+    record = MotionRecord(sc, rp.t, np.column_stack([rp.position, rp.yaw]), rp.q, fp.zmp,
+                          rp.zmp, None, np.column_stack([fp.position, fp.yaw]), fp.q)
+    return record, out_dir
+
+
+def _verify_table(summary: dict, out: Path,
+                  labels: tuple[str, str] = ("frozen arm", "compensated")) -> Table:
     table = Table(title=f"ballast verify: {summary['scenario']} (MuJoCo)")
     table.add_column("")
-    table.add_column("frozen arm")
-    table.add_column("compensated")
+    table.add_column(labels[0])
+    table.add_column(labels[1])
 
     def row(label: str, key: str, fmt) -> None:
         table.add_row(label, *(fmt(summary[m][key]) for m in ("frozen", "compensated")))
@@ -296,6 +334,111 @@ def report_command(
         _fail(exc, debug)
     console.print(f"report written to {path} ({path.stat().st_size / 1e6:.1f} MB)",
                   highlight=False, soft_wrap=True)
+
+
+def _estop_parameters(sc, decel, jerk, latency, triggers, at):
+    """The stop's parameters: the flags over ``[estop]`` over its defaults, checked (SPEC §13).
+
+    Raises
+    ------
+    ScenarioError
+        One line naming the flag (or key) and what is allowed.
+    """
+    from .scenario.schema import EStopSpec
+
+    spec = sc.estop or EStopSpec()
+    values = {"decel": spec.decel if decel is None else decel,
+              "jerk": spec.jerk if jerk is None else jerk,
+              "latency": spec.latency if latency is None else latency,
+              "triggers": spec.triggers if triggers is None else triggers}
+    for key in ("decel", "jerk"):
+        if not values[key] > 0.0:
+            raise ScenarioError(f"{sc.name}: --{key} (estop.{key}): must be > 0, got "
+                                f"{values[key]:g}")
+    if values["latency"] < 0.0:
+        raise ScenarioError(f"{sc.name}: --latency (estop.latency): must be >= 0 s, got "
+                            f"{values['latency']:g}")
+    if values["triggers"] < 1:
+        raise ScenarioError(f"{sc.name}: --triggers (estop.triggers): must be >= 1, got "
+                            f"{values['triggers']}")
+    return values
+
+
+@app.command("estop")
+def estop_command(
+    scenario: ScenarioArg = "paper",
+    out: OutOpt = None,
+    decel: Annotated[float | None, typer.Option(
+        "--decel", help="The brake's deceleration [m/s²] [default: [estop] decel, 3].")] = None,
+    jerk: Annotated[float | None, typer.Option(
+        "--jerk", help="How fast the brake builds up [m/s³] [default: [estop] jerk, 30].")] = None,
+    latency: Annotated[float | None, typer.Option(
+        "--latency", help="From the trigger until the arm's controller knows [s] [default: "
+                          "[estop] latency, 0.05].")] = None,
+    triggers: Annotated[int | None, typer.Option(
+        "--triggers", help="Trigger times over the moving part [default: [estop] triggers, "
+                           "60].")] = None,
+    find_decel: Annotated[bool, typer.Option(
+        "--find-decel", help="Search each response's hardest tip-free deceleration.")] = False,
+    at: Annotated[float | None, typer.Option(
+        "--at", help="Plan the one trigger at this time [s]; writes DIR/<response>/.")] = None,
+    debug: DebugOpt = False,
+) -> None:
+    """What happens when an emergency stop fires at any moment of the drive (SPEC §13): the
+    frozen, reactive (causal) and planned arm at every trigger; estop.csv, estop.json,
+    figures/estop.png, worst/<response>/plan.csv. Exit 3 when the reactive arm tips."""
+    try:
+        from . import load_scenario, plan
+        from .estop.analysis import analyse, write_estop
+        from .estop.responses import EStop
+
+        sc = load_scenario(scenario)
+        values = _estop_parameters(sc, decel, jerk, latency, triggers, at)
+        out_dir = out if out is not None else Path("runs") / sc.name / "estop"
+        if out_dir.exists() and not out_dir.is_dir():
+            raise OutputError(f"--out {out_dir}: is a file; give a directory path")
+        drive = plan(sc)
+        stop = EStop(values["decel"], values["jerk"], values["latency"])
+        start, end = sc.solver.rest, sc.solver.rest + drive.motion_time
+        if stop.latency >= drive.motion_time:
+            raise ScenarioError(f"{sc.name}: --latency (estop.latency): {stop.latency:g} s is "
+                                f"not shorter than the drive's motion ({drive.motion_time:.3f} s)")
+        if at is not None and not start < at < end:
+            raise ScenarioError(f"{sc.name}: --at: {at:g} s is outside the moving part of the "
+                                f"drive, ({start:.3f}, {end:.3f}) s")
+        times = [at] if at is not None else values["triggers"]
+        analysis = analyse(drive, stop, times, find_decel=find_decel)
+        chosen = None
+        if at is not None:
+            chosen = dict(analysis.worst)
+        write_estop(analysis, drive, out_dir, at=chosen)
+    except (BallastError, OSError) as exc:
+        _fail(exc, debug)
+    console.print(_estop_table(analysis.summary(), analysis, out_dir))
+    if analysis.reactive_tips:
+        raise typer.Exit(EXIT_INFEASIBLE)
+
+
+def _estop_table(summary: dict, analysis, out: Path) -> Table:
+    table = Table(title=f"ballast estop: {summary['decel']:g} m/s², {summary['jerk']:g} m/s³, "
+                        f"latency {summary['latency'] * 1e3:g} ms, {summary['triggers']} triggers")
+    for col in ("arm", "worst trigger", "min degree", "outside valid, max", "outside stable, max",
+                "tips at", "hardest tip-free decel"):
+        table.add_column(col)
+    for name, r in summary["responses"].items():
+        tips = sum(row["tipped"] for row in analysis.rows if row["response"] == name)
+        hardest = r.get("hardest_decel", "—")
+        if hardest is None:
+            hardest = "tips at any"
+        elif not isinstance(hardest, str):
+            hardest = f"{hardest:.2f} m/s²"
+        table.add_row(name, f"{r['worst_trigger']:.3f} s", f"{r['min_degree']:+.3f}",
+                      f"{r['max_outside_valid'] * 1e3:.1f} mm",
+                      f"{r['max_outside_stable'] * 1e3:.1f} mm",
+                      f"[red]{tips}[/] of {summary['triggers']}" if tips else
+                      f"0 of {summary['triggers']}", hardest)
+    table.caption = f"written to {out}"
+    return table
 
 
 @app.command("scenarios")

@@ -20,6 +20,7 @@ from .zmp import vehicle_to_world
 __all__ = [
     "carry",
     "endpoint",
+    "estop",
     "save_figures",
     "vehicle_motion",
     "verification",
@@ -272,6 +273,40 @@ def carry(plan: Plan, footprints: int = 10) -> Figure:
     axd.legend(fontsize=8, loc="lower left")
     fig.suptitle(f"Level 3 ({plan.scenario_name}): the vehicle's motion derived from the "
                  "endpoint's task")
+    return fig
+
+
+def estop(analysis, name: str) -> Figure:
+    """E-stops: the minimum stability degree after the trigger against the trigger's time, for
+    each response, with the tipping line (degree 0: the ZMP on the stable region's edge) and
+    the valid region's edge.
+
+    Parameters
+    ----------
+    analysis : ballast.estop.analysis.EStopAnalysis
+    name : str
+        The scenario's name.
+    """
+    fig = Figure(figsize=_FIGSIZE, layout="constrained")
+    ax = fig.subplots()
+    colours = {"frozen": _C_FREE, "reactive": _C_ZMP, "planned": _C_TARGET}
+    for response in analysis.responses:
+        rows = [r for r in analysis.rows if r["response"] == response]
+        t = np.array([r["t_trigger"] for r in rows])
+        d = np.array([r["min_degree"] for r in rows])
+        hardest = analysis.hardest.get(response)
+        extra = "" if hardest is None else (f", hardest tip-free {hardest:.2f} m/s²"
+                                            if np.isfinite(hardest) else ", tips at any")
+        ax.plot(t, d, color=colours.get(response, "k"), marker="o", ms=3, lw=1.2,
+                label=f"{response} (min {d.min():.3f}{extra})")
+    ax.axhline(0.0, color="k", lw=1.2, label="tips (ZMP on the stable region's edge)")
+    ax.set_xlabel("trigger time [s]")
+    ax.set_ylabel("min stability degree after the trigger")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    s = analysis.stop
+    fig.suptitle(f"Emergency stop at any moment ({name}): {s.decel:g} m/s², {s.jerk:g} m/s³, "
+                 f"latency {s.latency * 1e3:g} ms")
     return fig
 
 

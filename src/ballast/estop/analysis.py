@@ -19,7 +19,7 @@ from ..result import Plan, Span, spans_of
 from .responses import RESPONSES, EStop, Response, _Context, frozen_response, planned_response, react
 
 __all__ = ["EStopAnalysis", "analyse", "hardest_decel", "respond", "response_plan",
-           "trigger_times"]
+           "trigger_times", "write_estop"]
 
 _PRECISION = 0.005  # relative width of the hardest deceleration's bracket
 _DECEL_MAX = 40.0  # [m/s²] searched up to this
@@ -123,7 +123,7 @@ def analyse(plan: Plan, stop: EStop, triggers: int | np.ndarray, *,
     jobs = [(name, float(t)) for name in responses for t in times]
     results = _run(context, jobs, stop, workers)
     rows, worst = [], {}
-    for (name, t), resp in zip(jobs, results, strict=True):
+    for (name, _), resp in zip(jobs, results, strict=True):
         rows.append({"t_trigger": resp.t_trigger, "response": name, **resp.measures})
         if name not in worst or resp.measures["min_degree"] < worst[name].measures["min_degree"]:
             worst[name] = resp
@@ -218,3 +218,53 @@ def response_plan(response: Response, plan: Plan, frozen: Response, stop: EStop)
                 estop={"response": response.response, "t_trigger": response.t_trigger,
                        "decel": stop.decel, "jerk": stop.jerk, "latency": stop.latency,
                        **response.measures})
+
+
+_CSV_COLUMNS = ("t_trigger", "response", "min_degree", "max_outside_valid", "max_outside_stable",
+                "tipped", "joint_limit")
+
+
+def write_estop(analysis: EStopAnalysis, plan: Plan, directory, *, figures: bool = True,
+                at: dict | None = None):
+    """Write ``estop.csv``, ``estop.json``, ``figures/estop.png`` and each response at its
+    worst trigger as ``worst/<response>/`` (plan.csv, summary.json) into ``directory``;
+    with ``at`` (response name → Response, ``--at T``) those as ``<response>/`` instead.
+    Everything goes to a sibling staging directory first and replaces ``directory`` whole."""
+    import csv
+    import json
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from ..io import _json_ready, _replace_directory, write_plan
+
+    directory = Path(directory)
+    directory.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", dir=directory.parent))
+    try:
+        with (staging / "estop.csv").open("w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(_CSV_COLUMNS)
+            for row in analysis.rows:
+                writer.writerow([f"{row[c]:.9g}" if isinstance(row[c], float) else
+                                 str(row[c]).lower() for c in _CSV_COLUMNS])
+        (staging / "estop.json").write_text(json.dumps(_json_ready(analysis.summary()),
+                                                       indent=2) + "\n")
+        chosen = at if at is not None else analysis.worst
+        frozen = chosen.get("frozen")
+        for name, resp in chosen.items():
+            base = frozen if frozen is not None and frozen.t_trigger == resp.t_trigger else \
+                frozen_response(_Context(plan), resp.t_trigger, analysis.stop)
+            folder = staging / (name if at is not None else Path("worst") / name)
+            write_plan(response_plan(resp, plan, base, analysis.stop), folder, figures=False)
+        if figures:
+            from ..plots import estop as estop_figure
+
+            (staging / "figures").mkdir()
+            estop_figure(analysis, plan.scenario_name).savefig(staging / "figures" / "estop.png",
+                                                              dpi=120)
+        _replace_directory(staging, directory)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return directory

@@ -124,13 +124,19 @@ class Verification:
     support: np.ndarray
     task: np.ndarray | None = None
 
-    @staticmethod
-    def _metrics(rep: Replay, predicted: np.ndarray) -> dict[str, Any]:
+    def _metrics(self, rep: Replay, predicted: np.ndarray) -> dict[str, Any]:
         e = np.linalg.norm(rep.cop - predicted, axis=1)
         ok = np.isfinite(e)
+        # the model holds while every wheel touches: before the replay's lift-off
+        touching = ok & (self.t < (np.inf if rep.lift_off_time is None else rep.lift_off_time))
+        outside = ~self.regions.stable.contains(np.nan_to_num(predicted))
         return {
             "cop_rms": float(np.sqrt(np.mean(e[ok] ** 2))) if ok.any() else None,
             "cop_max": float(e[ok].max()) if ok.any() else None,
+            "cop_rms_before_lift_off": float(np.sqrt(np.mean(e[touching] ** 2)))
+            if touching.any() else None,
+            "predicted_lift_off_time": float(self.t[np.argmax(outside)]) if outside.any()
+            else None,
             "airborne_samples": int((~ok).sum()),
             "min_wheel_load": rep.min_wheel_load,
             "lift_off": rep.lift_off,
