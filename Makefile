@@ -37,6 +37,10 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast report runs/tray-carry
 	$(BIN)/ballast verify tiago-push --out runs/tiago-push
 	$(BIN)/ballast report runs/tiago-push
+	# e-stops: the frozen arm tips at most trigger times, the reactive arm at none (exit 0)
+	$(BIN)/ballast estop paper-estop --find-decel --out runs/paper-estop/estop
+	$(BIN)/ballast verify paper-estop --out runs/paper-estop/estop-worst --estop \
+	  $$($(BIN)/python -c "import json; print(json.load(open('runs/paper-estop/estop/estop.json'))['responses']['reactive']['worst_trigger'])")
 	$(BIN)/ballast sweep paper-envelope --out runs/paper-envelope
 
 test: $(VENV)/.installed
@@ -77,6 +81,8 @@ figures: demo readme
 	cp runs/tray-carry/figures/carry.png docs/figures/tray_carry.png
 	cp runs/tiago-push/figures/carry.png docs/figures/tiago_push.png
 	cp runs/tiago-push/figures/verify.png docs/figures/tiago_push_verify.png
+	cp runs/paper-estop/estop/figures/estop.png docs/figures/paper_estop.png
+	cp runs/paper-estop/estop-worst/figures/verify.png docs/figures/paper_estop_verify.png
 
 clean:
 	rm -rf $(VENV) runs

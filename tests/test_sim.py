@@ -168,3 +168,29 @@ def test_level3_and_force_plans_replay_with_the_force_applied(name):
     if plan.carry is not None:
         assert s["task_tracking"]["max"] < 1e-3
         assert s["frozen"]["cop_rms"] < 1e-3  # the rigid carry, replayed as it was predicted
+
+
+def test_estop_at_the_frozen_arms_worst_trigger_in_mujoco(tmp_path):
+    """paper-estop's stop at the frozen arm's worst trigger, replayed: the frozen arm lifts a
+    wheel within 10 ms of when its predicted ZMP leaves the support polygon, and its CoP is on
+    the prediction to 1 mm rms until then (the 5 samples after the trigger, where the arm stops
+    dead, left out); the reactive arm keeps every wheel loaded, its CoP within 1 mm rms."""
+    from ballast.cli import _estop_record
+    from ballast.estop.analysis import analyse
+    from ballast.estop.responses import EStop
+
+    drive = ballast.plan(ballast.load_scenario("paper-estop"))
+    worst = analyse(drive, EStop(4.0, 30.0, 0.02), 12, responses=("frozen",)).worst["frozen"]
+    record, _ = _estop_record("paper-estop", worst.t_trigger, tmp_path / "estop")
+    ver = verify(record)
+    s = ver.summary()
+    frozen, reactive = s["frozen"], s["compensated"]
+    assert frozen["lift_off"] and frozen["predicted_lift_off_time"] is not None
+    assert abs(frozen["lift_off_time"] - frozen["predicted_lift_off_time"]) < 0.010
+    e = np.linalg.norm(ver.frozen.cop - ver.zmp_free, axis=1)
+    k = int(round(worst.t_trigger / drive.dt))
+    before = record.t < frozen["lift_off_time"]
+    before[k:k + 5] = False
+    assert np.sqrt(np.mean(e[before] ** 2)) < 1e-3
+    assert not reactive["lift_off"] and not reactive["tipped"]
+    assert reactive["cop_rms"] < 1e-3
