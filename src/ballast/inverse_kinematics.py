@@ -81,7 +81,7 @@ def _newton_step(jac, e, q, q0, lo, hi, redundant):  # pragma: no cover (jit)
     """One damped Newton step on the horizontal centre of mass, per sample.
 
     ``δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e`` with ``J`` the first two rows of ``jac`` (N, 3, n) (the
-    2×2 system in closed form); a redundant arm adds the pull toward ``q0`` projected on
+    2×2 system in closed form); a redundant arm adds the pull toward ``q0`` (N, n) projected on
     what the mass does not see, ``z − Jᵀ (J Jᵀ + λ² I)⁻¹ J z``, ``z = k (q0 − q)``; then
     :func:`_take_step`. Returns the new q (N, n).
     """
@@ -100,7 +100,7 @@ def _newton_step(jac, e, q, q0, lo, hi, redundant):  # pragma: no cover (jit)
         ex, ey = e[i, 0], e[i, 1]
         if redundant:  # e − J z: the posture's pull, less what the mass would see of it
             for j in range(n):
-                z = _POSTURE_GAIN * (q0[j] - q[i, j])
+                z = _POSTURE_GAIN * (q0[i, j] - q[i, j])
                 ex -= jac[i, 0, j] * z
                 ey -= jac[i, 1, j] * z
         y0 = (d * ex - b * ey) / det
@@ -108,7 +108,7 @@ def _newton_step(jac, e, q, q0, lo, hi, redundant):  # pragma: no cover (jit)
         for j in range(n):
             dq[i, j] = jac[i, 0, j] * y0 + jac[i, 1, j] * y1
             if redundant:
-                dq[i, j] += _POSTURE_GAIN * (q0[j] - q[i, j])
+                dq[i, j] += _POSTURE_GAIN * (q0[i, j] - q[i, j])
     return _take_step(q, dq, lo, hi)
 
 
@@ -143,7 +143,7 @@ def _damped_pinv(jac: np.ndarray, damping: float) -> np.ndarray:
 
 def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task: EndpointTask,
                      tol: float, max_iterations: int, min_iterations: int,
-                     kin: Kinematics) -> ComIKResult:
+                     kin: Kinematics, posture: np.ndarray | None = None) -> ComIKResult:
     """Task-priority Newton steps (Nakamura's null-space projection), all samples at once.
 
     With the task's Jacobian ``J_t`` and error ``e_t``, and the centre of mass's ``J_c``,
@@ -165,8 +165,10 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
     eye = np.eye(n)
     steps = 0
     task_tol = 0.1 * task.tolerance
-    height = robot.arm_com(robot.frozen())[0, 2]  # [m] held: the null space's motion is
-    # often mostly vertical (a torso lift), which moves the mass up, not back
+    posture = robot.q0 if posture is None else posture
+    # the mass's height held (the posture's): the null space's motion is often mostly
+    # vertical (a torso lift), which moves the mass up, not back
+    height = robot.arm_com(robot.forward(np.atleast_2d(posture)))[:, 2:3]  # (1 or N, 1) [m]
     while True:
         com = robot.arm_com(kin)
         e_c = target - com[:, :2]
@@ -192,7 +194,7 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
             dq += (pinv @ (error - (j_c[:, rows] @ dq[:, :, None])[..., 0])[:, :, None])[..., 0]
             null = null - pinv @ j_level
         if n > m + 3:  # joints beyond the task, the mass and its height: keep the posture
-            dq += (null @ (_POSTURE_GAIN * (robot.q0 - q))[:, :, None])[..., 0]
+            dq += (null @ (_POSTURE_GAIN * (posture - q))[:, :, None])[..., 0]
         q = _take_step(q, dq, lo, hi)
         kin = robot.forward(q)
     for _ in range(_TASK_STEPS):  # the task has priority: whatever the mass left, it is met
@@ -321,7 +323,8 @@ def _yaw_first_kernel(target, q_start, sigma, theta0, base, p, qv, sv, lo, hi,
 def solve_arm_com(robot: RobotModel, target: np.ndarray, q_start: np.ndarray, *,
                   tol: float = 1e-10, max_iterations: int = 30, min_iterations: int = 0,
                   kinematics: Kinematics | None = None, fast: bool = True,
-                  task: EndpointTask | None = None) -> ComIKResult:
+                  task: EndpointTask | None = None,
+                  posture: np.ndarray | None = None) -> ComIKResult:
     """Joint angles that put the arm's centre of mass over ``target``.
 
     Parameters
@@ -347,6 +350,10 @@ def solve_arm_com(robot: RobotModel, target: np.ndarray, q_start: np.ndarray, *,
     task : EndpointTask, optional
         Level 2: the endpoint's task, met first; the centre of mass moves in its null
         space (:func:`_solve_with_task`).
+    posture : (n,) or (N, n) array, optional
+        The posture a redundant arm's null space is pulled toward, and whose mass height a
+        task's null space holds; default the initial posture (a reactive arm's: its own coast
+        to rest, so that its joints move on from the drive's without a jump in rate).
 
     Returns
     -------
@@ -355,7 +362,7 @@ def solve_arm_com(robot: RobotModel, target: np.ndarray, q_start: np.ndarray, *,
     if task is not None:
         q = np.array(q_start, dtype=float)
         return _solve_with_task(robot, target, q, task, tol, max_iterations, min_iterations,
-                                robot.forward(q) if kinematics is None else kinematics)
+                                robot.forward(q) if kinematics is None else kinematics, posture)
     terms = _yaw_first_terms(robot) if fast else None
     if terms is not None:
         return _solve_yaw_first(robot, terms, target, np.asarray(q_start, dtype=float))
@@ -364,13 +371,15 @@ def solve_arm_com(robot: RobotModel, target: np.ndarray, q_start: np.ndarray, *,
     redundant = robot.n_joints > 2
     steps = 0
     kin = robot.forward(q) if kinematics is None else kinematics
+    pull_to = np.ascontiguousarray(np.broadcast_to(robot.q0 if posture is None else posture,
+                                                   q.shape), dtype=float)
     while True:  # Newton steps, vectorised over samples
         e = target - robot.arm_com(kin)[:, :2]  # (N, 2)
         err = np.sqrt(e[:, 0] ** 2 + e[:, 1] ** 2)
         if steps == max_iterations or (steps >= min_iterations and err.max() <= tol):
             break
         steps += 1
-        q = _newton_step(robot.arm_com_jacobian(kin), e, q, robot.q0, lo, hi, redundant)
+        q = _newton_step(robot.arm_com_jacobian(kin), e, q, pull_to, lo, hi, redundant)
         kin = robot.forward(q)
     at_limit = _at_limit(q, lo, hi)
     return ComIKResult(q=q, error=err, at_limit=at_limit, iterations=steps, kinematics=kin)

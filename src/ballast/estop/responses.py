@@ -41,6 +41,7 @@ from scipy import sparse
 
 from ..compensation import (
     effective_heights,
+    reachable_direction,
     task_null_space,
 )
 from ..constants import G
@@ -58,7 +59,7 @@ __all__ = ["EStop", "ReactiveArm", "Response", "frozen_response", "planned_respo
 
 RESPONSES = ("frozen", "reactive", "planned")
 _ITERATIONS = 4  # re-linearisations of the reactive arm's programme at most
-_IK_STEPS = 8
+_IK_STEPS = 30  # Newton steps at most: the switch joins the drive's joints, so converge
 _SETTLE = 0.15  # [s] time constant of the moving mass's coast to rest, the base of its offset
 _KNOT = 0.03  # [s] spacing of the offset's B-spline knots
 _POINT = 0.01  # [s] spacing of the programme's points on the ZMP (and its worst sample in each)
@@ -308,11 +309,12 @@ def _reactive_joints(ctx: _Context, motion: VehicleMotion, r: int) -> tuple[np.n
     task = ctx.task(motion)
     q_fixed = plan.q[:r + 1]
     after = slice(r + 1, None)
-    com = robot.arm_com(robot.forward(ctx.held(motion, q_fixed)))[:, :2]
-    # the base: the moving mass coasting to rest from its state at the switch
+    # the base: the joints coasting to rest from their angles and rates at the switch
     s = motion.t[after] - motion.t[r]
-    rate = (com[r] - com[r - 1]) / dt
-    base = com[r] + np.outer(_SETTLE * (1.0 - np.exp(-s / _SETTLE)), rate)
+    rate = (q_fixed[-1] - q_fixed[-2]) / dt
+    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+    q_base = np.clip(q_fixed[-1] + np.outer(_SETTLE * (1.0 - np.exp(-s / _SETTLE)), rate), lo, hi)
+    base = robot.arm_com(robot.forward(q_base))[:, :2]
     null = task_null_space(robot, task)
     sliced = None if task is None else EndpointTask(
         task.position[after], None if task.rotation is None else task.rotation[after],
@@ -322,16 +324,17 @@ def _reactive_joints(ctx: _Context, motion: VehicleMotion, r: int) -> tuple[np.n
     spline = ClampedSpline.build(max(horizon, float(motion.t[r]) + 4 * _KNOT), _KNOT,
                                  float(motion.t[r]))
     coef = np.zeros((2, spline.size))
-    q = ctx.held(motion, q_fixed)
+    q = np.vstack([q_fixed, q_base])
     tol = ctx.scenario.solver.tolerance * robot.total_mass / robot.arm_mass
     height = effective_heights(robot, None, null)
+    direction = reachable_direction(robot, null)
     lever = robot.arm_mass / robot.total_mass  # ZMP per unit shift of the moving mass
     best = (-np.inf, q, False)
     for iteration in range(_ITERATIONS):
         offset = np.column_stack([spline.sample(c, motion.t[after]) for c in coef])
-        ik = solve_arm_com(robot, base + offset, q[after], tol=0.1 * tol,
-                           max_iterations=_IK_STEPS if task is None else 20, min_iterations=1,
-                           task=sliced)
+        ik = solve_arm_com(robot, base + offset, q[after], tol=0.01 * tol,
+                           max_iterations=_IK_STEPS, min_iterations=1, task=sliced,
+                           posture=q_base)
         q = np.vstack([q_fixed, ik.q])
         zmp = ctx.zmp(motion, q, force)
         if not np.isfinite(zmp[r:]).all():
@@ -343,7 +346,7 @@ def _reactive_joints(ctx: _Context, motion: VehicleMotion, r: int) -> tuple[np.n
                 and iteration > 0:
             break
         new = _offset_programme(spline, coef, zmp, motion.t, r, height, lever, ctx.regions,
-                                base, ctx.reach)
+                                base, ctx.reach, direction)
         if new is None:
             break
         coef = new
@@ -352,7 +355,8 @@ def _reactive_joints(ctx: _Context, motion: VehicleMotion, r: int) -> tuple[np.n
 
 def _offset_programme(spline: ClampedSpline, coef: np.ndarray, zmp: np.ndarray,
                       t: np.ndarray, r: int, height: np.ndarray, lever: float, regions,
-                      base: np.ndarray, reach: np.ndarray) -> np.ndarray | None:
+                      base: np.ndarray, reach: np.ndarray,
+                      direction: np.ndarray | None = None) -> np.ndarray | None:
     """The linear programme of the reactive arm (see the module's text): the moving mass's
     offset from its coast to rest, per axis a clamped B-spline after the switch, linearised
     about the motion of ``coef`` (2, K) whose true ZMP is ``zmp`` (N, 2).
@@ -362,7 +366,8 @@ def _offset_programme(spline: ClampedSpline, coef: np.ndarray, zmp: np.ndarray,
     its largest, |jerk| per knot interval and axis, |the mass's acceleration| per point and
     axis (priced: an arm does not throw its mass about for a millimetre of ZMP). The mass
     stays within ``reach`` (2, 2), the box of its centre of mass over the joint limits;
-    ``base`` (N − r − 1, 2) is its coast to rest after the switch [m].
+    ``base`` (N − r − 1, 2) is its coast to rest after the switch [m]. A task whose null
+    space shifts the mass along one ``direction`` (2,) only keeps the offset along it.
     """
     k = spline.size
     dt = float(t[1] - t[0])
@@ -412,6 +417,10 @@ def _offset_programme(spline: ClampedSpline, coef: np.ndarray, zmp: np.ndarray,
             last[2 * axis + e, axis * k + a], last[2 * axis + e, axis * k + b] = 1.0, -1.0
     lp.add(last, np.zeros(4))
     lp.add(-last, np.zeros(4))
+    if direction is not None:  # the offset along the task's one direction: n · Δ = 0
+        across = sparse.hstack([-direction[1] * sparse.eye(k), direction[0] * sparse.eye(k)])
+        lp.add(across, np.zeros(k))
+        lp.add(-across, np.zeros(k))
     x = lp.solve({"sigma": _W_VALID, "peak": _W_PEAK, "omega": _W_JERK, "alpha": _W_ACCEL},
                  bounds)
     return None if x is None else x[:2 * k].reshape(2, k)
