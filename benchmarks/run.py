@@ -351,6 +351,60 @@ def bench_sweep(log) -> dict:
     return out
 
 
+def bench_estop(runs: int, log) -> dict:
+    """Issue 19's numbers: one reactive response of paper-estop (median), one step of the
+    step-wise controller (the replaying steps' median, and the step that plans, when the
+    stop's signal arrives), and ``ballast estop paper-estop`` (60 triggers, three responses)
+    as a command, the interpreter's start included (median of 3)."""
+    import subprocess
+
+    import ballast
+    from ballast.estop import ReactiveArm, react
+    from ballast.estop.brake import brake_profile, brake_state
+    from ballast.estop.responses import EStop, _Context
+
+    drive = ballast.plan(ballast.load_scenario("paper-estop"))
+    stop = EStop(4.0, 30.0, 0.02)
+    ctx = _Context(drive)
+    t_react, resp = median_time(lambda: react(drive, 2.0, stop.brake, stop.latency, ctx), runs)
+    k, r = resp.trigger, resp.switch
+    prof = brake_profile(float(drive.speed[k]), float(drive.path_accel[k]), stop.brake)
+    s_, v_, a_ = brake_state(prof, float(drive.speed[k]), float(drive.path_accel[k]),
+                             np.array([(r - k) * drive.dt]))
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(drive.position, axis=0),
+                                                          axis=1))])
+    poses = np.column_stack([resp.motion.position, resp.motion.yaw])
+    arm = ReactiveArm(drive, stop.brake, ctx)
+    steps = []
+    switch = 0.0
+    for i in range(len(poses)):
+        t0 = time.perf_counter()
+        arm.step(poses[i], stop=i >= r, state=(float(arc[k] + s_[0]), float(v_[0]),
+                                                float(a_[0])) if i == r else None,
+                 samples=len(poses))
+        dt = time.perf_counter() - t0
+        if i == r:
+            switch = dt
+        else:
+            steps.append(dt)
+    cli = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "ballast", "estop", "paper-estop", "--out",
+                        str(HERE / ".estop-bench")], check=True, capture_output=True)
+        cli.append(time.perf_counter() - t0)
+    import shutil
+
+    shutil.rmtree(HERE / ".estop-bench", ignore_errors=True)
+    out = {"react_seconds": t_react, "step_seconds": float(np.median(steps)),
+           "step_max_seconds": float(np.max(steps)), "switch_step_seconds": switch,
+           "estop_command_seconds": float(np.median(cli))}
+    log(f"estop: react(paper-estop) {t_react * 1e3:.1f} ms; controller step "
+        f"{out['step_seconds'] * 1e6:.1f} µs (the planning step {switch * 1e3:.1f} ms); "
+        f"ballast estop paper-estop {out['estop_command_seconds']:.1f} s")
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="few sizes and runs (smoke test)")
@@ -402,6 +456,7 @@ def main(argv=None) -> int:
     results["batch"] = bench_batch(80 if args.quick else 400, log)
     results["parallelism"] = machine_parallelism(log)
     results["sweep"] = bench_sweep(log)
+    results["estop"] = bench_estop(runs, log)
     results["targets"] = targets(results)
     results["headline"] = headline(results)
     results["seconds"] = time.perf_counter() - started
@@ -503,12 +558,32 @@ def targets(results) -> list[dict]:
                 "measured": f"{100 * share:.0f} % ({sw['plans'] / sw['seconds_2_workers']:.0f} "
                             f"vs {sw['plans'] / sw['plan_many_seconds']:.0f} plans/s)",
                 "pass": share >= 0.8})
+    es = results.get("estop")
+    if es:  # issue 19
+        out += [{"target": "one reactive response of paper-estop <= 10 ms", "before": "—",
+                 "measured": f"{es['react_seconds'] * 1e3:.1f} ms",
+                 "pass": es["react_seconds"] <= 0.010},
+                {"target": "one step of the step-wise controller <= 1 ms", "before": "—",
+                 "measured": f"{es['step_seconds'] * 1e6:.1f} µs (the step that plans, once, "
+                             f"{es['switch_step_seconds'] * 1e3:.1f} ms)",
+                 "pass": es["step_seconds"] <= 1e-3 and es["switch_step_seconds"] <= 1e-3},
+                {"target": "`ballast estop paper-estop`, 60 triggers, <= 10 s", "before": "—",
+                 "measured": f"{es['estop_command_seconds']:.1f} s",
+                 "pass": es["estop_command_seconds"] <= 10.0}]
+    paper = next(r for r in results["builtins"] if r["scenario"] == "paper")
+    for name in ("paper-push", "tray-carry", "tiago-push"):  # issue 18
+        row = next((r for r in results["builtins"] if r["scenario"] == name), None)
+        if row is not None:
+            ratio = (row["seconds"] / row["samples"]) / (paper["seconds"] / paper["samples"])
+            out.append({"target": f"plan({name}): time and cost per sample / plan(paper)'s "
+                                  "(reported)", "before": "—",
+                        "measured": f"{row['seconds'] * 1e3:.1f} ms, {ratio:.1f}x", "pass": None})
     return out
 
 
 def markdown(results) -> str:
     before_note = results.get("before_note", "")
-    lines = [f"Targets of issue 13; *before* is {before_note}.", "",
+    lines = [f"Targets of issues 13, 18 and 19; *before* is {before_note}.", "",
              "| target | before | now | result |", "|---|---|---|---|"]
     for t in results["targets"]:
         verdict = "—" if t["pass"] is None else ("PASS" if t["pass"] else "FAIL")

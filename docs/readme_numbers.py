@@ -9,6 +9,8 @@ SOURCE
     ``NAME/envelope`` for the sweep ``runs/NAME/results.parquet`` (see KEY), ``bench`` for
     ``benchmarks/results.json``, ``NAME/plan`` for ``runs/NAME/plan.csv`` (see KEY),
     ``derived`` for a ratio of two of a run's numbers (``DERIVED``),
+    ``NAME/estop`` for ``runs/NAME/estop/estop.json`` and ``NAME/estop-verify`` for
+    ``runs/NAME/estop-worst/verify.json`` (``make demo``'s e-stop runs),
     ``NAME/model`` for the built-in scenario's robot model (``total_mass``, ``arm_mass``)
     and regions (``valid.xmax``, ``stable.xmax``: the region's largest x̄).
 KEY
@@ -84,6 +86,10 @@ def value(source: str, key: str):
         return _walk(_json(run / "summary.json"), key)
     if kind == "verify":
         return _walk(_json(run / "verify.json"), key)
+    if kind == "estop":  # ballast estop NAME --out runs/NAME/estop
+        return _walk(_json(run / "estop" / "estop.json"), key)
+    if kind == "estop-verify":  # ballast verify NAME --estop T --out runs/NAME/estop-worst
+        return _walk(_json(run / "estop-worst" / "verify.json"), key)
     if kind == "plan":
         column, stat = key.rsplit(".", 1)
         data = _columns(run / "plan.csv")[column]

@@ -8,6 +8,7 @@ not imported here.
 
 from .batch import plan_many
 from .constants import G
+from .estop import Brake, react
 from .exceptions import BallastError, MissingExtraError, NumericalError, OutputError, ScenarioError
 from .levels import plan
 from .model import RobotModel, build_model
@@ -18,6 +19,7 @@ from .validation import load_scenario, scenario_from_dict
 
 __all__ = [
     "G",
+    "Brake",
     "BallastError",
     "MissingExtraError",
     "NumericalError",
@@ -32,6 +34,7 @@ __all__ = [
     "load_scenario",
     "plan",
     "plan_many",
+    "react",
     "scenario_from_dict",
     "sweep",
 ]

@@ -438,7 +438,7 @@ def _worst_samples(zmp: np.ndarray, regions, stride: int) -> np.ndarray:
         inside[:usable].reshape(-1, stride), axis=1)
 
 
-def react(plan: Plan, t_trigger: float, brake: Brake, latency: float,
+def react(plan: Plan, t_trigger: float, brake: Brake, latency: float | None = None,
           context: _Context | None = None) -> Response:
     """The reactive response to a stop triggered at ``t_trigger`` [s] (SPEC §13): causal, it
     knows nothing of the stop before ``t_trigger + latency``; from then on it knows the brake
@@ -451,14 +451,17 @@ def react(plan: Plan, t_trigger: float, brake: Brake, latency: float,
     t_trigger : float
         [s], snapped to the nearest sample.
     brake : Brake
-    latency : float
-        [s] from the trigger until the arm's controller knows.
+    latency : float, optional
+        [s] from the trigger until the arm's controller knows; default the scenario's
+        ``[estop] latency`` (0.05 s without one).
 
     Returns
     -------
     Response
     """
     ctx = _Context(plan) if context is None else context
+    if latency is None:
+        latency = plan.scenario.estop.latency if plan.scenario.estop is not None else 0.05
     k = ctx.sample(t_trigger)
     truth = braked_motion(ctx.drive, k, brake, ctx.rest, ctx.path)
     r = min(k + int(round(latency / plan.dt)), len(plan.t) - 2, len(truth.t) - 4)
