@@ -360,28 +360,21 @@ def bench_estop(runs: int, log) -> dict:
 
     import ballast
     from ballast.estop import ReactiveArm, react
-    from ballast.estop.brake import brake_profile, brake_state
-    from ballast.estop.responses import EStop, _Context
+    from ballast.estop.responses import EStop, _Context, measured_state
 
     drive = ballast.plan(ballast.load_scenario("paper-estop"))
     stop = EStop(4.0, 30.0, 0.02)
     ctx = _Context(drive)
     t_react, resp = median_time(lambda: react(drive, 2.0, stop.brake, stop.latency, ctx), runs)
     k, r = resp.trigger, resp.switch
-    prof = brake_profile(float(drive.speed[k]), float(drive.path_accel[k]), stop.brake)
-    s_, v_, a_ = brake_state(prof, float(drive.speed[k]), float(drive.path_accel[k]),
-                             np.array([(r - k) * drive.dt]))
-    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(drive.position, axis=0),
-                                                          axis=1))])
+    state = measured_state(ctx, k, r, stop.brake)
     poses = np.column_stack([resp.motion.position, resp.motion.yaw])
     arm = ReactiveArm(drive, stop.brake, ctx)
     steps = []
     switch = 0.0
     for i in range(len(poses)):
         t0 = time.perf_counter()
-        arm.step(poses[i], stop=i >= r, state=(float(arc[k] + s_[0]), float(v_[0]),
-                                                float(a_[0])) if i == r else None,
-                 samples=len(poses))
+        arm.step(poses[i], stop=i >= r, state=state if i == r else None, samples=len(poses))
         dt = time.perf_counter() - t0
         if i == r:
             switch = dt

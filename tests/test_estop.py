@@ -18,7 +18,13 @@ from ballast.cli import main
 from ballast.estop import Brake, ReactiveArm, react
 from ballast.estop.analysis import analyse, hardest_decel, trigger_times
 from ballast.estop.brake import brake_profile, brake_state
-from ballast.estop.responses import EStop, _Context, frozen_response, planned_response
+from ballast.estop.responses import (
+    EStop,
+    _Context,
+    frozen_response,
+    measured_state,
+    planned_response,
+)
 from ballast.io import read_plan_csv
 
 BUILTIN = resources.files("ballast.scenario").joinpath("builtin")
@@ -112,18 +118,16 @@ def test_the_step_wise_controller_equals_react(drive, context):
     t_trigger = 2.3
     resp = react(drive, t_trigger, STOP.brake, STOP.latency, context)
     k, r = resp.trigger, resp.switch
-    profile = brake_profile(float(drive.speed[k]), float(drive.path_accel[k]), STOP.brake)
-    s, v, a = brake_state(profile, float(drive.speed[k]), float(drive.path_accel[k]),
-                          np.array([(r - k) * drive.dt]))
-    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(drive.position, axis=0),
-                                                          axis=1))])
+    state = measured_state(context, k, r, STOP.brake)
+    # the odometry's arc length is the distance driven: recomputed from the poses here
+    driven = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(resp.motion.position,
+                                                                     axis=0), axis=1))])
+    assert state[0] == pytest.approx(driven[r], abs=1e-6)
     arm = ReactiveArm(drive, STOP.brake, context)
     out = []
     poses = np.column_stack([resp.motion.position, resp.motion.yaw])
     for i in range(len(resp.motion.t)):
-        stop = i >= r
-        out.append(arm.step(poses[i], stop=stop, state=(float(arc[k] + s[0]), float(v[0]),
-                                                       float(a[0])) if i == r else None,
+        out.append(arm.step(poses[i], stop=i >= r, state=state if i == r else None,
                             samples=len(resp.motion.t)))
     np.testing.assert_allclose(np.array(out), resp.q, atol=1e-9)
 

@@ -431,7 +431,7 @@ def _estop_table(summary: dict, analysis, out: Path) -> Table:
         if hardest is None:
             hardest = "tips at any"
         elif not isinstance(hardest, str):
-            hardest = f"{hardest:.2f} m/s²"
+            hardest = ("≥ " if r.get("hardest_decel_at_cap") else "") + f"{hardest:.2f} m/s²"
         table.add_row(name, f"{r['worst_trigger']:.3f} s", f"{r['min_degree']:+.3f}",
                       f"{r['max_outside_valid'] * 1e3:.1f} mm",
                       f"{r['max_outside_stable'] * 1e3:.1f} mm",

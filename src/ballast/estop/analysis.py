@@ -92,10 +92,13 @@ class EStopAnalysis:
         out = {"decel": self.stop.decel, "jerk": self.stop.jerk, "latency": self.stop.latency,
                "triggers": len(self.triggers), "responses": {}}
         for name, resp in self.worst.items():
-            entry = {"worst_trigger": resp.t_trigger, **resp.measures}
+            entry = {"worst_trigger": resp.t_trigger, **resp.measures,
+                     "tipped_triggers": sum(r["tipped"] for r in self.rows
+                                            if r["response"] == name)}
             if self.hardest.get(name) is not None:
                 value = self.hardest[name]
                 entry["hardest_decel"] = None if not np.isfinite(value) else float(value)
+                entry["hardest_decel_at_cap"] = bool(value >= _DECEL_MAX)  # a lower bound
             out["responses"][name] = entry
         return out
 

@@ -55,7 +55,8 @@ from ..task import EndpointTask, build_task
 from ..zmp import robot_zmp
 from .brake import Brake, DrivePath, brake_profile, brake_state, braked_motion, continued_motion
 
-__all__ = ["EStop", "ReactiveArm", "Response", "frozen_response", "planned_response", "react"]
+__all__ = ["EStop", "ReactiveArm", "Response", "frozen_response", "measured_state",
+           "planned_response", "react"]
 
 RESPONSES = ("frozen", "reactive", "planned")
 _ITERATIONS = 4  # re-linearisations of the reactive arm's programme at most
@@ -438,6 +439,16 @@ def _worst_samples(zmp: np.ndarray, regions, stride: int) -> np.ndarray:
         inside[:usable].reshape(-1, stride), axis=1)
 
 
+def measured_state(context: _Context, k: int, r: int, brake: Brake) -> tuple[float, float, float]:
+    """What the vehicle's odometry reads at sample ``r`` of a stop triggered at sample ``k``:
+    its arc length along the drive's path [m], speed [m/s] and acceleration [m/s²]."""
+    drive = context.drive
+    v0, a0 = max(float(drive.speed[k]), 0.0), float(drive.path_accel[k])
+    arc, speed, accel = brake_state(brake_profile(v0, a0, brake), v0, a0,
+                                    np.array([(r - k) * drive.dt]))
+    return float(context.path.arc[k] + arc[0]), float(speed[0]), float(accel[0])
+
+
 def react(plan: Plan, t_trigger: float, brake: Brake, latency: float | None = None,
           context: _Context | None = None) -> Response:
     """The reactive response to a stop triggered at ``t_trigger`` [s] (SPEC §13): causal, it
@@ -465,15 +476,12 @@ def react(plan: Plan, t_trigger: float, brake: Brake, latency: float | None = No
     k = ctx.sample(t_trigger)
     truth = braked_motion(ctx.drive, k, brake, ctx.rest, ctx.path)
     r = min(k + int(round(latency / plan.dt)), len(plan.t) - 2, len(truth.t) - 4)
-    profile = brake_profile(float(ctx.drive.speed[k]), float(ctx.drive.path_accel[k]), brake)
-    arc, speed, accel = brake_state(profile, max(float(ctx.drive.speed[k]), 0.0),
-                                    float(ctx.drive.path_accel[k]), np.array([(r - k) * plan.dt]))
     arm = ReactiveArm(plan, brake, ctx)
     poses = np.column_stack([truth.position, truth.yaw])
     for i in range(r):  # the control loop up to the switch: the drive's joints
         arm.step(poses[i])
-    arm.step(poses[r], stop=True, state=(float(ctx.path.arc[k] + arc[0]), float(speed[0]),
-                                         float(accel[0])), samples=len(truth.t))
+    arm.step(poses[r], stop=True, state=measured_state(ctx, k, r, brake),
+             samples=len(truth.t))
     q = arm.q
     force = ctx.force(truth)
     zmp = ctx.zmp(truth, q, force)
