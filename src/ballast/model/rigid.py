@@ -172,7 +172,7 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
         f = (lambda v: v) if unit[name] == "m" else math.degrees
         return f"[{f(lo):.4g}, {f(hi):.4g}] {unit[name]}"
 
-    for name, (lo_u, hi_u) in spec.limits.items():
+    for name, (lo_u, hi_u) in spec.position_limits.items():
         joint_id("limits", name)
         lo, hi = to_si(name, lo_u), to_si(name, hi_u)
         ulo, uhi = bounds[name]
@@ -245,7 +245,7 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
                                                  "touches the ground: a wheel or caster cannot "
                                                  "be ballast")
                 j = full.parents[j]
-    if spec.support is not None:
+    if spec.support is not None and spec.support.contacts is not None:
         support = np.asarray(spec.support.contacts, dtype=float)
     elif geom is None:
         raise fail("support", f"cannot be derived: the collision geometry of {path.name} did "

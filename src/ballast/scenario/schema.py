@@ -68,6 +68,21 @@ def _check_polygon(points, key: str) -> None:
         raise ValueError(f"{key}: the wheel contacts are collinear; they must span an area")
 
 
+def _check_driven(driven, count: int | None, key: str) -> None:
+    """``driven``: at least one index, each once, into the ``count`` contacts (when known)."""
+    if driven is None:
+        return
+    if len(driven) < 1:
+        raise ValueError(f"{key}: give at least one contact index that transmits traction")
+    dup = sorted({i for i in driven if list(driven).count(i) > 1})
+    if dup:
+        raise ValueError(f"{key}: each contact once, repeated: {', '.join(map(str, dup))}")
+    if count is not None and any(not 0 <= i < count for i in driven):
+        bad = [i for i in driven if not 0 <= i < count]
+        raise ValueError(f"{key}: index {bad[0]} is out of range; the support has {count} "
+                         f"contacts (0 to {count - 1})")
+
+
 def _checked_file(value: str, info: ValidationInfo, reader) -> str:
     """A data file named in a scenario: relative to the scenario's folder, read once by
     ``reader`` (which raises with the reason); its absolute path."""
@@ -89,10 +104,12 @@ class VehicleSpec(_Section):
     mass: Positive  # [kg]
     com: Vec3  # [m] in O'
     support: tuple[Vec2, ...]  # [m] wheel contacts in O'
+    driven: tuple[Annotated[int, Strict()], ...] | None = None  # contacts with traction
 
     @model_validator(mode="after")
     def _support_is_a_polygon(self) -> VehicleSpec:
         _check_polygon(self.support, "support")
+        _check_driven(self.driven, len(self.support), "driven")
         if self.com[2] < 0.0:
             raise ValueError(f"com: height must be >= 0 m (on or above the ground), got {self.com[2]}")
         return self
@@ -108,6 +125,9 @@ class JointSpec(_Section):
     com: Vec3  # [m] link particle, in the link frame
     limits: Vec2  # [deg]
     initial: Real = 0.0  # [deg]
+    max_speed: Positive | None = None  # [deg/s]
+    max_accel: Positive | None = None  # [deg/s²]
+    max_effort: Positive | None = None  # [N m]
 
     @model_validator(mode="after")
     def _geometry_and_limits(self) -> JointSpec:
@@ -224,6 +244,8 @@ class StabilitySpec(_Section):
     prohibitive_margin: Positive = 0.1  # [m]
     step: Positive = 0.005  # ΔS [m]
     goal: Vec2 | None = None  # [m] in O'; default: centroid of the stable region
+    friction: Positive | None = None  # [1] ground friction coefficient μ
+    min_wheel_load: NonNegative | None = None  # [N] every contact keeps at least this load
 
     @model_validator(mode="after")
     def _one_safety_source(self) -> StabilitySpec:
@@ -245,6 +267,10 @@ class SolverSpec(_Section):
 Name = Annotated[str, Field(min_length=1)]
 
 
+_RATE_TABLES = {"velocity": "[deg/s] or [m/s]", "accel": "[deg/s²] or [m/s²]",
+                "effort": "[N m] or [N]"}
+
+
 class RobotPayloadSpec(_Section):
     """``[robot.payload]``: a point mass fixed to a link."""
 
@@ -254,13 +280,18 @@ class RobotPayloadSpec(_Section):
 
 
 class SupportSpec(_Section):
-    """``[robot.support]``: explicit wheel contacts (default: from the collision geometry)."""
+    """``[robot.support]``: explicit wheel contacts (default: from the collision geometry)
+    and which of them are driven (default: all)."""
 
-    contacts: tuple[Vec2, ...]  # [m] in O'
+    contacts: tuple[Vec2, ...] | None = None  # [m] in O'
+    driven: tuple[Annotated[int, Strict()], ...] | None = None  # indices into the support
 
     @model_validator(mode="after")
     def _a_polygon(self) -> SupportSpec:
-        _check_polygon(self.contacts, "contacts")
+        if self.contacts is not None:
+            _check_polygon(self.contacts, "contacts")
+        _check_driven(self.driven, None if self.contacts is None else len(self.contacts),
+                      "driven")
         return self
 
 
@@ -272,7 +303,8 @@ class RobotSpec(_Section):
     ballast_joints: Annotated[tuple[Name, ...], Field(min_length=1)]
     endpoint: Name | None = None  # the link whose origin is ee_*
     posture: dict[str, Real] = {}  # [deg] revolute and continuous, [m] prismatic
-    limits: dict[str, Vec2] = {}  # same units, tighter than the URDF's
+    limits: dict[str, Vec2 | dict[str, Positive]] = {}  # same units, tighter than the URDF's;
+    # tables velocity [deg/s or m/s], accel [deg/s² or m/s²], effort [N m or N]
     payload: RobotPayloadSpec | None = None
     support: SupportSpec | None = None
 
@@ -289,10 +321,33 @@ class RobotSpec(_Section):
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
             raise ValueError(f"ballast_joints: each joint once, repeated: {', '.join(dup)}")
-        for name, (lo, hi) in self.limits.items():
+        for name, value in self.limits.items():
+            if name in _RATE_TABLES:
+                if not isinstance(value, dict):
+                    raise ValueError(f"limits.{name}: a table of joint = limit "
+                                     f"({_RATE_TABLES[name]})")
+                unknown = sorted(set(value) - set(names))
+                if unknown:
+                    raise ValueError(f"limits.{name}.{unknown[0]}: not a ballast joint "
+                                     f"({', '.join(names)})")
+                continue
+            if isinstance(value, dict):
+                raise ValueError(f"limits.{name}: a position limit is [lower, upper]; tables "
+                                 f"are {', '.join(_RATE_TABLES)}")
+            lo, hi = value
             if not lo < hi:
                 raise ValueError(f"limits.{name}: need lower < upper, got [{lo}, {hi}]")
         return self
+
+    @property
+    def position_limits(self) -> dict[str, tuple[float, float]]:
+        """``[robot.limits]``'s position limits (scenario units)."""
+        return {k: v for k, v in self.limits.items() if k not in _RATE_TABLES}
+
+    def rate_limits(self, kind: str) -> dict[str, float]:
+        """``[robot.limits.<kind>]``, kind ``velocity``, ``accel`` or ``effort`` (scenario
+        units)."""
+        return dict(self.limits.get(kind, {}))
 
 
 class TaskSpec(_Section):

@@ -1,0 +1,11 @@
+"""Stability measures beyond the ZMP's place (SPEC §14), each a function of the same
+trajectory arrays: the ground reaction and the friction it needs (:mod:`.friction`), the
+load on every wheel (:mod:`.wheel_loads`) and the Force-Angle measure (:mod:`.force_angle`).
+"""
+
+from .force_angle import force_angle
+from .friction import ground_reaction, required_friction
+from .wheel_loads import load_halfplanes, wheel_loads
+
+__all__ = ["force_angle", "ground_reaction", "load_halfplanes", "required_friction",
+           "wheel_loads"]
