@@ -83,9 +83,14 @@ def test_csv_columns_follow_the_spec_order(planned):
     names = list(cols)
     q = [f"q_{j.name}" for j in sc.arm.joints]
     assert names[: 4 + len(q)] == ["t", "x", "y", "yaw", *q]
-    assert names[4 + len(q):] == ["ee_x", "ee_y", "ee_z", "zmp_free_x", "zmp_free_y",
-                                  "zmp_target_x", "zmp_target_y", "zmp_x", "zmp_y",
-                                  "degree_free", "degree"]
+    spec = ["ee_x", "ee_y", "ee_z", "zmp_free_x", "zmp_free_y", "zmp_target_x",
+            "zmp_target_y", "zmp_x", "zmp_y", "degree_free", "degree"]
+    assert names[4 + len(q):4 + len(q) + len(spec)] == spec
+    # SPEC §14's columns follow ("more may follow")
+    loads = [f"load_{i}" for i in range(len(sc.vehicle.support))]
+    assert names[4 + len(q) + len(spec):] == [
+        "required_friction", *loads, *(f"qd_{j.name}" for j in sc.arm.joints),
+        *(f"effort_{j.name}" for j in sc.arm.joints), "force_angle_free", "force_angle"]
 
 
 def test_vehicle_pose_in_the_plan_follows_the_given_motion(planned):

@@ -23,6 +23,7 @@ from .compensation import (
     target_along,
     task_null_space,
 )
+from .constants import G
 from .exceptions import NumericalError, ScenarioError
 from .force import build_force
 from .model import RobotModel, build_model
@@ -39,8 +40,11 @@ from .potential import Correction, correct_zmp
 from .regions import StabilityRegions
 from .result import Plan, Span, spans_of
 from .scenario import Scenario, SCurveMotion, TrajectoryMotion
+from .stability.measures import measure
+from .stability.wheel_loads import load_halfplanes
 from .task import EndpointTask, build_task, task_error
 from .trajectory import read_trajectory
+from .validation import driven_contacts
 from .zmp import robot_zmp
 
 __all__ = ["build_motion", "build_regions", "free_zmp", "plan", "plan_motion"]
@@ -71,7 +75,10 @@ def build_regions(scenario: Scenario, robot: RobotModel) -> StabilityRegions:
     cached by :class:`~ballast.regions.ConvexRegion` (one inscribed-circle LP per support)."""
     s = scenario.stability
     room = robot.safety_room(s.safety_room, s.disturbance_accel)
-    return StabilityRegions.build(robot.support, room, s.prohibitive_margin, s.goal)
+    cut = None
+    if s.min_wheel_load is not None:  # every wheel keeps its load under the robot's weight
+        cut = load_halfplanes(robot.support, robot.total_mass * G, s.min_wheel_load)
+    return StabilityRegions.build(robot.support, room, s.prohibitive_margin, s.goal, cut)
 
 
 def _feasibility(t: np.ndarray, regions: StabilityRegions, correction: Correction,
@@ -228,6 +235,23 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
         force_world, moment_world = force.world(
             motion.yaw, robot.endpoint_orientation(kin) if force.frame == "endpoint" else None)
     tick("feasibility")
+    # SPEC §14: the ground reaction, wheel loads, friction, Force-Angle and the joints
+    driven = driven_contacts(scenario, robot)
+    polygon = regions.stable.vertices
+    found = measure(robot, polygon, driven, kin, motion.position, motion.yaw, motion.dt,
+                    comp.zmp, force_world, moment_world)
+    free_kin = robot.frozen(n) if free is None else free[1]
+    free_pose = extra.get("carry")
+    free_position, free_yaw = (motion.position, motion.yaw) if free_pose is None else (
+        free_pose.pose_free[:, :2], free_pose.pose_free[:, 2])
+    free_force = free_moment = None
+    if force is not None:
+        free_force, free_moment = force.world(
+            free_yaw, robot.endpoint_orientation(free_kin) if force.frame == "endpoint" else None)
+    found_free = measure(robot, polygon, driven, free_kin, free_position, free_yaw, motion.dt,
+                         zmp_free, free_force, free_moment, joints=False)
+    spans = spans + tuple(limit_spans(motion.t, robot, found, scenario.stability.friction))
+    tick("physical_limits")
     return Plan(
         scenario=scenario,
         t=motion.t,
@@ -262,5 +286,38 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
         motion_time=float(motion.motion_end - motion.motion_start),
         force=force_world,
         moment=moment_world,
+        measures=found,
+        measures_free=found_free,
+        friction=scenario.stability.friction,
         **extra,
     )
+
+
+def limit_spans(t: np.ndarray, robot: RobotModel, found, friction: float | None) -> list[Span]:
+    """SPEC §14's spans: ``slip`` where the motion needs more friction than ``friction``,
+    ``joint_speed``, ``joint_accel`` and ``joint_effort`` where a joint is past its limit
+    (each naming the joint and its peak), exactly over those samples."""
+    spans: list[Span] = []
+    if friction is not None:
+        mask = found.required_friction > friction
+        for a, b in spans_of(mask, np.arange(len(t))):
+            a, b = int(a), int(b)
+            spans.append(Span("slip", float(t[a]), float(t[b]),
+                              f"the motion needs friction {found.required_friction[a:b + 1].max():.3g}"
+                              f" > μ = {friction:g}: the driven wheels slip"))
+    units = {"joint_speed": ("rad/s", "m/s"), "joint_accel": ("rad/s²", "m/s²"),
+             "joint_effort": ("N m", "N")}
+    for reason, values, limits in (("joint_speed", found.qd, robot.speed_limit),
+                                   ("joint_accel", found.qdd, robot.accel_limit),
+                                   ("joint_effort", found.effort, robot.effort_limit)):
+        for j, name in enumerate(robot.joint_names):
+            if not np.isfinite(limits[j]):
+                continue
+            unit = units[reason][1 if robot.prismatic[j] else 0]
+            size = np.abs(values[:, j])
+            for a, b in spans_of(size > limits[j], np.arange(len(t))):
+                a, b = int(a), int(b)
+                spans.append(Span(reason, float(t[a]), float(t[b]),
+                                  f"{name}: {size[a:b + 1].max():.4g} {unit} > its limit "
+                                  f"{limits[j]:.4g} {unit}"))
+    return spans

@@ -117,6 +117,28 @@ class ConvexRegion:
         known[distance] = region
         return region
 
+    def cut(self, normals: np.ndarray, offsets: np.ndarray) -> ConvexRegion:
+        """The region's intersection with more half-planes ``normals @ p <= offsets`` (unit
+        normals (H, 2), offsets (H,) [m]): still a convex polygon.
+
+        Raises
+        ------
+        ValueError
+            If nothing is left.
+        """
+        all_n = np.vstack([self.normals, normals])
+        all_o = np.concatenate([self.offsets, offsets])
+        a_ub = np.hstack([all_n, np.ones((len(all_o), 1))])
+        res = linprog(c=[0.0, 0.0, -1.0], A_ub=a_ub, b_ub=all_o,
+                      bounds=[(None, None), (None, None), (0.0, None)], method="highs")
+        if res.status != 0 or res.x[2] <= 1e-9:
+            raise ValueError("the cut leaves an empty region")
+        centre = res.x[:2]
+        pts = HalfspaceIntersection(np.hstack([all_n, -all_o[:, None]]), centre).intersections
+        region = ConvexRegion(all_n, all_o, pts[ConvexHull(pts).vertices])
+        region.__dict__["chebyshev"] = (centre, float(res.x[2]))
+        return region
+
     # -- queries, vectorised over points -------------------------------------------------------
     def edge_distances(self, p: np.ndarray) -> np.ndarray:
         """(N, E) array: signed distance of points (N, 2) to each edge line [m], positive inside."""
@@ -189,13 +211,21 @@ class StabilityRegions:
 
     @classmethod
     def build(cls, support, safety_room: float, prohibitive_margin: float,
-              goal=None) -> StabilityRegions:
+              goal=None, load_cut: tuple | None = None) -> StabilityRegions:
+        """The regions of a support polygon (K, 2) [m]; ``load_cut`` (normals, offsets) cuts
+        the valid region further (the ZMPs where every wheel keeps a load, SPEC §14)."""
         stable = ConvexRegion.from_points(support)
+        valid = stable.offset(-safety_room)
+        if load_cut is not None:
+            valid = valid.cut(*load_cut)
+        if goal is None:  # the stable region's centroid, or the valid region's centre
+            goal = stable.centroid if valid.contains(stable.centroid[None])[0] \
+                else valid.chebyshev[0]
         return cls(
             stable=stable,
-            valid=stable.offset(-safety_room),
+            valid=valid,
             prohibitive=stable.offset(prohibitive_margin),
-            goal=stable.centroid if goal is None else np.asarray(goal, dtype=float),
+            goal=np.asarray(goal, dtype=float),
             safety_room=float(safety_room),
             prohibitive_margin=float(prohibitive_margin),
         )

@@ -110,6 +110,10 @@ class Plan:
         Level 3: the world task and the rigid carry it is compared with.
     estop : dict or None
         An emergency stop's response (``ballast estop``): which, when, and its measures.
+    measures, measures_free : ballast.stability.Measures or None
+        SPEC §14's physical measures of the plan and of its un-corrected motion.
+    friction : float or None
+        The ground's friction coefficient μ, when given.
     """
 
     scenario: Scenario
@@ -147,6 +151,9 @@ class Plan:
     moment: np.ndarray | None = None
     carry: Any = None
     estop: dict | None = None
+    measures: Any = None
+    measures_free: Any = None
+    friction: float | None = None
 
     # -- derived -------------------------------------------------------------------------
     @property
@@ -238,8 +245,36 @@ class Plan:
             **({} if self.drive is None else self.drive.summary()),
             **({} if self.carry is None else self.carry.summary()),
             **({} if self.estop is None else {"estop": self.estop}),
+            **self._physical_summary(),
             "level": self.scenario.level,
         }
+
+    def _physical_summary(self) -> dict[str, Any]:
+        """SPEC §14's summary: friction, wheel loads, Force-Angle, each joint's peaks."""
+        m, f = self.measures, self.measures_free
+        if m is None:
+            return {}
+        out: dict[str, Any] = {
+            "max_required_friction": float(np.max(m.required_friction)),
+            "friction": self.friction,
+            "min_wheel_load": float(m.loads.min()),
+            "min_wheel_load_free": None if f is None else float(f.loads.min()),
+            "min_force_angle": float(m.force_angle.min()),
+            "min_force_angle_free": None if f is None else float(f.force_angle.min()),
+            "joints": {},
+        }
+        model = self.model
+        for j, name in enumerate(self.joint_names):
+            entry = {}
+            for key, values, limit in (("speed", m.qd, model.speed_limit),
+                                       ("accel", m.qdd, model.accel_limit),
+                                       ("effort", m.effort, model.effort_limit)):
+                peak = float(np.abs(values[:, j]).max())
+                entry[f"peak_{key}"] = peak
+                entry[f"{key}_limit"] = float(limit[j]) if np.isfinite(limit[j]) else None
+                entry[f"{key}_ratio"] = peak / float(limit[j]) if np.isfinite(limit[j]) else None
+            out["joints"][name] = entry
+        return out
 
     def columns(self) -> dict[str, np.ndarray]:
         """plan.csv's columns in SPEC §7 order: name → (N,) array, SI units."""
@@ -268,4 +303,13 @@ class Plan:
             cols |= {f"tau_{a}": self.moment[:, k] for k, a in enumerate("xyz")}
         if self.carry is not None:
             cols |= self.carry.columns(self.joint_names)
+        m = self.measures
+        if m is not None:  # SPEC §14
+            cols["required_friction"] = np.minimum(m.required_friction, 1e9)  # finite in CSV
+            cols |= {f"load_{i}": m.loads[:, i] for i in range(m.loads.shape[1])}
+            cols |= {f"qd_{name}": m.qd[:, j] for j, name in enumerate(self.joint_names)}
+            cols |= {f"effort_{name}": m.effort[:, j] for j, name in enumerate(self.joint_names)}
+            if self.measures_free is not None:
+                cols["force_angle_free"] = self.measures_free.force_angle
+            cols["force_angle"] = m.force_angle
         return cols

@@ -19,7 +19,8 @@ from .model import RobotModel, build_model
 from .regions import ConvexRegion
 from .scenario import Scenario, parse_scenario, read_toml
 
-__all__ = ["check_can_stand", "check_task", "load_scenario", "scenario_from_dict"]
+__all__ = ["check_can_stand", "check_support_keys", "check_task", "driven_contacts",
+           "load_scenario", "scenario_from_dict"]
 
 
 def check_can_stand(scenario: Scenario, model: RobotModel, source: str) -> None:
@@ -32,12 +33,31 @@ def check_can_stand(scenario: Scenario, model: RobotModel, source: str) -> None:
             f"{source}: {section}: the robot's centre of mass at rest ({com[0]:.3f}, "
             f"{com[1]:.3f}) m is not inside the support polygon")
     st = scenario.stability
+    check_support_keys(scenario, model, source)
     room = model.safety_room(st.safety_room, st.disturbance_accel)
     if room >= stable.inradius:
         raise ScenarioError(
             f"{source}: stability: safety room {room:.4f} m leaves no valid region "
             f"(must be < {stable.inradius:.4f} m, the support polygon's inradius)")
     valid = stable.offset(-room)
+    if st.min_wheel_load is not None:  # SPEC §14: the valid region cut to loaded wheels
+        from .constants import G
+        from .stability.wheel_loads import load_halfplanes
+
+        weight = model.total_mass * G
+        share = weight / len(model.support)
+        if st.min_wheel_load > share:
+            raise ScenarioError(
+                f"{source}: stability.min_wheel_load: {st.min_wheel_load:g} N is more than the "
+                f"robot's weight shared by its {len(model.support)} contacts ({share:.1f} N): "
+                "no ZMP can meet it")
+        try:
+            valid = valid.cut(*load_halfplanes(model.support, weight, st.min_wheel_load))
+        except ValueError:
+            raise ScenarioError(
+                f"{source}: stability.min_wheel_load: {st.min_wheel_load:g} N leaves no ZMP in "
+                "the valid region where every contact keeps it; lower it or the safety room"
+            ) from None
     if st.step >= valid.inradius:
         raise ScenarioError(
             f"{source}: stability.step: ΔS = {st.step} m would jump over the valid "
@@ -49,6 +69,26 @@ def check_can_stand(scenario: Scenario, model: RobotModel, source: str) -> None:
             "initial posture closer to the support's centre")
     if st.goal is not None and valid.signed_distance(np.asarray([st.goal]))[0] < 0.0:
         raise ScenarioError(f"{source}: stability.goal: must lie inside the valid stable region")
+
+
+def driven_contacts(scenario: Scenario, model: RobotModel) -> np.ndarray:
+    """(D,) int array: the contacts that transmit traction (SPEC §14; default all)."""
+    if scenario.is_urdf:
+        given = None if scenario.robot.support is None else scenario.robot.support.driven
+    else:
+        given = scenario.vehicle.driven
+    return np.arange(len(model.support)) if given is None else np.asarray(given, dtype=int)
+
+
+def check_support_keys(scenario: Scenario, model: RobotModel, source: str) -> None:
+    """``driven`` indices within the model's support (a URDF's may come from its geometry)."""
+    given = driven_contacts(scenario, model)
+    bad = [int(i) for i in given if not 0 <= i < len(model.support)]
+    if bad:
+        key = "robot.support.driven" if scenario.is_urdf else "vehicle.driven"
+        raise ScenarioError(f"{source}: {key}: index {bad[0]} is out of range; the support has "
+                            f"{len(model.support)} contacts (0 to {len(model.support) - 1}, the "
+                            "order of summary.json's support)")
 
 
 def check_task(scenario: Scenario, model: RobotModel, source: str) -> None:

@@ -53,4 +53,7 @@ def particle_model(vehicle, arm, payload) -> RobotModel:
         support=np.asarray(vehicle.support, dtype=float),
         form="particles",
         posture={name: float(v) for name, v in zip(names, q0, strict=True)},
+        speed_limit=np.deg2rad([np.inf if j.max_speed is None else j.max_speed for j in joints]),
+        accel_limit=np.deg2rad([np.inf if j.max_accel is None else j.max_accel for j in joints]),
+        effort_limit=np.array([np.inf if j.max_effort is None else j.max_effort for j in joints]),
     )

@@ -326,6 +326,23 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
     if ep_joint == 0:
         ep_offset = np.array(from_root.act(ep_offset))
         ep_rotation = from_root.rotation @ ep_rotation
+    # -- speed, acceleration and effort limits: the URDF's and the tables', the tighter ---
+    def rate_limits(kind: str, urdf) -> np.ndarray:
+        table = spec.rate_limits(kind)
+        out = np.full(len(order), np.inf)
+        for k, name in enumerate(spec.ballast_joints):
+            if urdf is not None:
+                value = float(urdf[full.joints[joint_ids[name]].idx_v])
+                out[k] = value if value > 0.0 else np.inf
+            if name in table:
+                value = table[name] if kinds[name] == "prismatic" or kind == "effort" \
+                    else math.radians(table[name])
+                out[k] = min(out[k], value)
+        return out
+
+    speed_limit = rate_limits("velocity", full.velocityLimit)
+    accel_limit = rate_limits("accel", None)
+    effort_limit = rate_limits("effort", full.effortLimit)
     return RobotModel(
         joint_names=tuple(spec.ballast_joints),
         parent=parent,
@@ -346,4 +363,7 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
         form="urdf",
         posture=posture,
         endpoint_rotation=ep_rotation,
+        speed_limit=speed_limit,
+        accel_limit=accel_limit,
+        effort_limit=effort_limit,
     )

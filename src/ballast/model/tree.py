@@ -298,6 +298,8 @@ class RobotModel:
         ``"particles"`` or ``"urdf"``.
     posture : dict
         Every joint's initial value in SI units (the summary's ``posture``).
+    speed_limit, accel_limit, effort_limit : (n,) arrays
+        Each ballast joint's limits [rad/s, rad/s², N m] or [m/s, m/s², N]; inf where none.
     """
 
     joint_names: tuple[str, ...]
@@ -319,9 +321,15 @@ class RobotModel:
     form: str = "particles"
     posture: dict = field(default_factory=dict)
     endpoint_rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
+    speed_limit: np.ndarray | None = None
+    accel_limit: np.ndarray | None = None
+    effort_limit: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
+        for name in ("speed_limit", "accel_limit", "effort_limit"):
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, np.full(n, np.inf))
         assert self.body_joint[0] == -1 and np.all(self.body_joint[1:] >= 0), "body 0 is the vehicle"
         order: list[int] = []  # joints with their parents first
         while len(order) < n:
@@ -332,7 +340,8 @@ class RobotModel:
         for arr in (self.parent, self.placement_rotation, self.placement_position, self.axis,
                     self.prismatic, self.limits, self.q0, self.body_joint, self.body_mass,
                     self.body_com, self.body_inertia, self.endpoint_offset, self.support,
-                    self.endpoint_rotation):
+                    self.endpoint_rotation, self.speed_limit, self.accel_limit,
+                    self.effort_limit):
             arr.flags.writeable = False
         # moves[j, b]: joint j moves body b (b hangs from j or from one of its descendants)
         ancestors = np.zeros((n, n), dtype=bool)  # ancestors[j, k]: k is j or above j
