@@ -20,8 +20,7 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast verify emergency-stop --out runs/emergency-stop
 	$(BIN)/ballast report runs/emergency-stop
 	$(BIN)/ballast verify emergency-stop --push-accel 1.5 --out runs/emergency-stop-push
-	# bend: one wheel unloads in the replay (exit 3, a finding the README explains)
-	$(BIN)/ballast verify bend --out runs/bend || [ $$? -eq 3 ]
+	$(BIN)/ballast verify bend --out runs/bend
 	$(BIN)/ballast report runs/bend
 	$(BIN)/ballast plan paper-urdf --out runs/paper-urdf --report
 	$(BIN)/ballast verify tiago-estop --out runs/tiago-estop

@@ -288,9 +288,9 @@ def test_force_angle_of_a_box_on_four_wheels_static_and_braking():
     th = math.atan2(0.2, h)
     assert static[0] == pytest.approx(th * math.hypot(0.2, h) * math.sin(th) * m * G, rel=1e-12)
     f = np.array([3.0 * m, 0.0, -m * G])
-    l = np.array([0.3, 0.0, -h])
-    th2 = math.acos(l @ f / np.linalg.norm(l) / np.linalg.norm(f))
-    d = -l + (l @ f) / (f @ f) * f
+    lever = np.array([0.3, 0.0, -h])
+    th2 = math.acos(lever @ f / np.linalg.norm(lever) / np.linalg.norm(f))
+    d = -lever + (lever @ f) / (f @ f) * f
     braking = force_angle(poly, com, f[None], np.zeros((1, 3)))
     assert braking[0] == pytest.approx(th2 * np.linalg.norm(d) * np.linalg.norm(f), rel=1e-12)
     tipping = force_angle(poly, com, np.array([[m * G * 0.3 / h * 1.01, 0, -m * G]]),

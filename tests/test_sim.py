@@ -194,3 +194,19 @@ def test_estop_at_the_frozen_arms_worst_trigger_in_mujoco(tmp_path):
     assert np.sqrt(np.mean(e[before] ** 2)) < 1e-3
     assert not reactive["lift_off"] and not reactive["tipped"]
     assert reactive["cop_rms"] < 1e-3
+
+
+@pytest.mark.parametrize("name", ["paper", "tiago-estop", "bend"])
+def test_mujoco_wheel_loads_equal_the_compliant_plane_prediction(name):
+    """Each contact's normal force in MuJoCo (equally stiff contacts) against the plan's
+    compliant-plane loads: within 5 % of the robot's weight at every sample (while every wheel
+    touches); bend, with min_wheel_load = 20 N, keeps every wheel loaded in the replay."""
+    if name == "tiago-estop":
+        pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
+    plan = ballast.plan(ballast.load_scenario(name))
+    s = verify(plan).summary()
+    weight = plan.model.total_mass * G
+    assert max(s["wheel_loads"]["compensated"]["max"]) < 0.05 * weight
+    if name == "bend":
+        assert not s["compensated"]["lift_off"]
+        assert s["compensated"]["min_wheel_load"] > 15.0

@@ -63,14 +63,18 @@ class MotionRecord:
     task: np.ndarray | None = None
     pose_free: np.ndarray | None = None
     q_free: np.ndarray | None = None
+    loads: np.ndarray | None = None
+    loads_free: np.ndarray | None = None
 
     @classmethod
     def from_plan(cls, plan: Plan) -> MotionRecord:
         pose_free = q_free = None
         if plan.carry is not None:
             pose_free, q_free = plan.carry.pose_free, plan.carry.q_free
+        loads = None if plan.measures is None else plan.measures.loads
+        loads_free = None if plan.measures_free is None else plan.measures_free.loads
         return cls(plan.scenario, plan.t, np.column_stack([plan.position, plan.yaw]), plan.q,
-                   plan.zmp_free, plan.zmp, plan.task, pose_free, q_free)
+                   plan.zmp_free, plan.zmp, plan.task, pose_free, q_free, loads, loads_free)
 
     @classmethod
     def from_directory(cls, directory: str | Path) -> MotionRecord:
@@ -89,9 +93,14 @@ class MotionRecord:
                                     task[:, 2]])
             pose_free = np.column_stack([cols["x_free"], cols["y_free"], cols["yaw_free"]])
             q_free = np.column_stack([cols[f"q_free_{name}"] for name in names])
+        loads = None
+        if "load_0" in cols:
+            loads = np.column_stack([cols[f"load_{i}"] for i in range(
+                sum(k.startswith("load_") for k in cols))])
         return cls(sc, cols["t"], pose, q,
                    np.column_stack([cols["zmp_free_x"], cols["zmp_free_y"]]),
-                   np.column_stack([cols["zmp_x"], cols["zmp_y"]]), task, pose_free, q_free)
+                   np.column_stack([cols["zmp_x"], cols["zmp_y"]]), task, pose_free, q_free,
+                   loads)
 
 
 @dataclass(frozen=True)
@@ -111,6 +120,8 @@ class Verification:
         Wheel contacts in O' [m], in the order of the replays' wheel loads.
     task : (N, 3) array or None
         Level 2: the endpoint's task in O' [m].
+    loads, loads_free : (N, K) arrays or None
+        The predicted wheel loads of the two motions [N] (SPEC §14).
     """
 
     scenario_name: str
@@ -123,6 +134,8 @@ class Verification:
     push: Push | None
     support: np.ndarray
     task: np.ndarray | None = None
+    loads: np.ndarray | None = None
+    loads_free: np.ndarray | None = None
 
     def _metrics(self, rep: Replay, predicted: np.ndarray) -> dict[str, Any]:
         e = np.linalg.norm(rep.cop - predicted, axis=1)
@@ -158,7 +171,22 @@ class Verification:
             "frozen": self._metrics(self.frozen, self.zmp_free),
             "compensated": self._metrics(self.compensated, self.zmp),
             **({} if self.task is None else {"task_tracking": self._tracking()}),
+            **self._load_comparison(),
         }
+
+    def _load_comparison(self) -> dict[str, Any]:
+        """Each contact's simulated normal force against the compliant-plane prediction
+        (SPEC §14): rms and max per contact [N], while every wheel touches."""
+        out = {}
+        for name, rep, predicted in (("compensated", self.compensated, self.loads),
+                                     ("frozen", self.frozen, self.loads_free)):
+            if predicted is None:
+                continue
+            touching = self.t < (np.inf if rep.lift_off_time is None else rep.lift_off_time)
+            e = rep.wheel_load[touching] - predicted[touching]
+            out[name] = {"rms": [float(v) for v in np.sqrt(np.mean(e**2, axis=0))],
+                         "max": [float(v) for v in np.abs(e).max(axis=0)]}
+        return {"wheel_loads": out} if out else {}
 
     def _tracking(self) -> dict[str, Any]:
         """Level 2: how far the simulated endpoint of the compensated motion is from its task."""
@@ -261,4 +289,6 @@ def verify(plan: Plan | MotionRecord | str | Path, *, push: bool | Push = False)
                          force=_endpoint_force(sc, robot, record.t, record.pose, record.q))
     return Verification(scenario_name=sc.name, t=record.t, zmp_free=record.zmp_free,
                         zmp=record.zmp, frozen=frozen, compensated=compensated,
-                        regions=regions, push=the_push, support=support, task=record.task)
+                        regions=regions, push=the_push, support=support, task=record.task,
+                        loads=record.loads if the_push is None else None,
+                        loads_free=record.loads_free if the_push is None else None)

@@ -20,13 +20,15 @@ import time
 import uuid
 from pathlib import Path
 
+import numpy as np
+
 from ..exceptions import MissingExtraError, OutputError, ScenarioError
 from .spec import SweepSpec, apply_combination, combination_key
 
 __all__ = ["COLUMNS", "read_results", "run_sweep"]
 
 COLUMNS = ("feasible", "min_degree_free", "min_degree", "residual", "iterations", "seconds",
-           "reason")
+           "reason", "max_required_friction")
 RESULTS = "results.parquet"
 _TARGET_TASK_SECONDS = 0.5  # about this much planning per task, so scheduling stays small
 
@@ -58,11 +60,14 @@ def plan_batch(base: dict, base_source: str, base_dir: str | None, fields: tuple
             first = p.spans[0].reason if p.spans else ""
             row |= {"feasible": bool(p.feasible), "min_degree_free": float(p.degree_free.min()),
                     "min_degree": float(p.degree.min()), "residual": float(p.residual),
-                    "iterations": int(p.iterations), "reason": first}
+                    "iterations": int(p.iterations), "reason": first,
+                    "max_required_friction": float(np.max(p.measures.required_friction))
+                    if p.measures is not None else float("nan")}
         except Exception as exc:  # a plan that raises is a row, and the sweep goes on
             row |= {"feasible": False, "min_degree_free": float("nan"),
                     "min_degree": float("nan"), "residual": float("nan"), "iterations": 0,
-                    "reason": f"error: {type(exc).__name__}: {' '.join(str(exc).split())}"}
+                    "reason": f"error: {type(exc).__name__}: {' '.join(str(exc).split())}",
+                    "max_required_friction": float("nan")}
         row["seconds"] = time.perf_counter() - started
         rows.append(row)
     return rows
