@@ -115,3 +115,17 @@ def test_a_path_with_a_corner_plans_fastest_and_beats_the_frozen_optimum():
     assert d.duration <= d.duration_frozen_toppra <= d.duration_frozen
     assert set(d.limits) == {"accel", "decel", "lateral"}
     assert np.abs(plan.lateral_accel).max() <= data["motion"]["max_lateral_accel"] * (1 + 1e-3)
+
+
+def test_the_fastest_drive_with_friction_brakes_within_what_friction_allows():
+    """paper-fast with μ = 0.6: the fastest drive the search finds needs no more friction
+    than 0.6 anywhere (the slip spans are part of its feasibility)."""
+    import tomllib
+    from importlib import resources
+
+    data = tomllib.loads(resources.files("ballast.scenario").joinpath(
+        "builtin", "paper-fast.toml").read_text())
+    data["stability"]["friction"] = 0.6
+    plan = ballast.plan(ballast.scenario_from_dict(data, "pf.toml"))
+    assert plan.feasible
+    assert plan.summary()["max_required_friction"] <= 0.6

@@ -21,6 +21,7 @@ __all__ = [
     "carry",
     "endpoint",
     "estop",
+    "limits",
     "save_figures",
     "vehicle_motion",
     "verification",
@@ -276,6 +277,50 @@ def carry(plan: Plan, footprints: int = 10) -> Figure:
     return fig
 
 
+def limits(plan: Plan) -> Figure:
+    """SPEC §14: each wheel's load (with ``min_wheel_load``), the friction the motion needs
+    (with μ), the joints' speeds and efforts as fractions of their limits, and the Force-Angle
+    measure of the un-corrected and the compensated motion, against time."""
+    m, f = plan.measures, plan.measures_free
+    fig = Figure(figsize=(7.5, 9.0), layout="constrained")
+    axs = fig.subplots(4, 1, sharex=True)
+    for i in range(m.loads.shape[1]):
+        axs[0].plot(plan.t, m.loads[:, i], lw=1.0, label=f"contact {i}")
+    bound = plan.scenario.stability.min_wheel_load
+    if bound is not None:
+        axs[0].axhline(bound, color="k", ls="--", lw=1.0, label=f"min_wheel_load {bound:g} N")
+    axs[0].set_ylabel("wheel load [N]")
+    axs[0].legend(fontsize=7, ncols=3)
+    axs[1].plot(plan.t, np.minimum(m.required_friction, 10.0), color="k", lw=1.2,
+                label="required")
+    if plan.friction is not None:
+        axs[1].axhline(plan.friction, color=_C_FREE, ls="--", lw=1.0, label=f"μ = {plan.friction:g}")
+    axs[1].set_ylabel("friction [1]")
+    axs[1].legend(fontsize=7)
+    model = plan.model
+    for j, name in enumerate(plan.joint_names):
+        for values, limit, style, what in ((m.qd, model.speed_limit, "-", "speed"),
+                                           (m.effort, model.effort_limit, ":", "effort")):
+            if np.isfinite(limit[j]):
+                axs[2].plot(plan.t, np.abs(values[:, j]) / limit[j], ls=style, lw=1.0,
+                            label=f"{name} {what}")
+    axs[2].axhline(1.0, color="k", lw=1.0)
+    axs[2].set_ylabel("fraction of the\njoint's limit")
+    if axs[2].get_legend_handles_labels()[0]:
+        axs[2].legend(fontsize=6, ncols=3)
+    if f is not None:
+        axs[3].plot(plan.t, f.force_angle, color=_C_FREE, lw=1.2, label="un-corrected")
+    axs[3].plot(plan.t, m.force_angle, color=_C_ZMP, lw=1.2, label="compensated")
+    axs[3].axhline(0.0, color="k", lw=1.0)
+    axs[3].set_ylabel("Force-Angle β\n[rad N m]")
+    axs[3].set_xlabel("time [s]")
+    axs[3].legend(fontsize=7)
+    for ax in axs:
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"Physical limits ({plan.scenario_name})")
+    return fig
+
+
 def estop(analysis, name: str) -> Figure:
     """E-stops: the minimum stability degree after the trigger against the trigger's time, for
     each response, with the tipping line (degree 0: the ZMP on the stable region's edge) and
@@ -331,6 +376,8 @@ def save_figures(plan: Plan, directory: str | Path, dpi: int = 120) -> list[Path
         figures["speed.png"] = speed
     if plan.carry is not None:
         figures["carry.png"] = carry
+    if plan.measures is not None:
+        figures["limits.png"] = limits
     for name, make in figures.items():
         path = directory / name
         make(plan).savefig(path, dpi=dpi)

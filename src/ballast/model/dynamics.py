@@ -29,9 +29,10 @@ pinocchio's sign convention, ``τ = M q̈ + b − Jᵀ f_ext``: the effort the a
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from ..constants import G
-from .tree import RobotModel, cross
+from .tree import RobotModel
 
 __all__ = ["joint_efforts"]
 
@@ -39,7 +40,7 @@ __all__ = ["joint_efforts"]
 def joint_efforts(model: RobotModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
                   yaw_rate: np.ndarray, yaw_accel: np.ndarray, origin_accel: np.ndarray,
                   yaw: np.ndarray, force: np.ndarray | None = None,
-                  moment: np.ndarray | None = None) -> np.ndarray:
+                  moment: np.ndarray | None = None, kinematics=None) -> np.ndarray:
     """(N, n) array: each ballast joint's effort [N m] or [N] (see the module's text).
 
     Parameters
@@ -55,68 +56,156 @@ def joint_efforts(model: RobotModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndar
         [rad]
     force, moment : (N, 3) arrays, optional
         The endpoint's external force [N] and moment [N m] on the robot, in O-XYZ.
+    kinematics : Kinematics, optional
+        ``model.forward(q)``, if the caller has it.
     """
-    n_samples, n = q.shape
-    kin = model.forward(q)
+    n_samples = q.shape[0]
+    kin = model.forward(q) if kinematics is None else kinematics
     c, s = np.cos(yaw), np.sin(yaw)
+    inertia = np.zeros((0, len(model.body_mass), 3, 3))
+    if model.has_inertia:  # each body's inertia in world axes: Rz(ψ) R_j I Rᵀ Rz(ψ)ᵀ
+        inertia = np.zeros((n_samples, len(model.body_mass), 3, 3))
+        rz = _yaw_matrix(c, s)
+        for b in range(1, len(model.body_mass)):
+            if np.any(model.body_inertia[b]):
+                rot = rz @ kin.rotations[:, model.body_joint[b]]
+                inertia[:, b] = rot @ model.body_inertia[b] @ np.swapaxes(rot, 1, 2)
+    empty = np.zeros((0, 3))
+    return _rnea_kernel(
+        model._kernel_model[0], model.parent.astype(np.int64), model.prismatic.astype(np.bool_),
+        np.ascontiguousarray(kin.joint_axes), np.ascontiguousarray(kin.joint_origins),
+        np.ascontiguousarray(kin.particles), np.ascontiguousarray(kin.endpoint),
+        model.body_joint.astype(np.int64), np.ascontiguousarray(model.body_mass),
+        inertia, model._moves, model._moves_endpoint,
+        empty if force is None else np.ascontiguousarray(force, dtype=float),
+        empty if moment is None else np.ascontiguousarray(moment, dtype=float),
+        np.ascontiguousarray(qd, dtype=float), np.ascontiguousarray(qdd, dtype=float),
+        np.ascontiguousarray(yaw_rate, dtype=float), np.ascontiguousarray(yaw_accel, dtype=float),
+        np.ascontiguousarray(origin_accel, dtype=float), c, s)
 
-    def world(v: np.ndarray) -> np.ndarray:  # O' vectors (N, ..., 3) in world axes
-        shape = (n_samples,) + (1,) * (v.ndim - 2)
-        cc, ss = c.reshape(shape), s.reshape(shape)
-        return np.stack([cc * v[..., 0] - ss * v[..., 1], ss * v[..., 0] + cc * v[..., 1],
-                         v[..., 2]], axis=-1)
 
-    axes = world(kin.joint_axes)  # (N, n, 3)
-    origins = world(kin.joint_origins)  # relative to O', world axes
-    bodies = world(kin.particles)
-    endpoint = world(kin.endpoint)
-    zero = np.zeros((n_samples, 3))
-    base_w = np.column_stack([zero[:, :2], yaw_rate])
-    base_alpha = np.column_stack([zero[:, :2], yaw_accel])
-    base_a = np.column_stack([origin_accel, np.full(n_samples, G)])  # gravity folded in
-    omega, alpha, acc = {}, {}, {}
-    order = model._kernel_model[0]
-    for j in order:  # parents first
-        p = model.parent[j]
-        w_p, al_p = (base_w, base_alpha) if p < 0 else (omega[p], alpha[p])
-        r = origins[:, j] - (0.0 if p < 0 else origins[:, p])
-        a_p = base_a if p < 0 else acc[p]
-        u = axes[:, j]
-        a_o = a_p + cross(al_p, r) + cross(w_p, cross(w_p, r))
-        if model.prismatic[j]:
-            omega[j], alpha[j] = w_p, al_p
-            acc[j] = a_o + u * qdd[:, j:j + 1] + 2.0 * cross(w_p, u * qd[:, j:j + 1])
-        else:
-            omega[j] = w_p + u * qd[:, j:j + 1]
-            alpha[j] = al_p + u * qdd[:, j:j + 1] + cross(w_p, u * qd[:, j:j + 1])
-            acc[j] = a_o
-    # every moving body's acceleration, and its rate of angular momentum about itself
-    b_acc = np.zeros((n_samples, len(model.body_mass), 3))
-    b_spin = np.zeros_like(b_acc)
-    inertia_world = None
-    for b in range(1, len(model.body_mass)):
-        j = model.body_joint[b]
-        r = bodies[:, b] - origins[:, j]
-        b_acc[:, b] = acc[j] + cross(alpha[j], r) + cross(omega[j], cross(omega[j], r))
-        if np.any(model.body_inertia[b]):
-            rot = np.einsum("nij,njk->nik", _yaw_matrix(c, s), kin.rotations[:, j])
-            inertia_world = rot @ model.body_inertia[b] @ np.swapaxes(rot, 1, 2)
-            iw = np.einsum("nij,nj->ni", inertia_world, omega[j])
-            b_spin[:, b] = np.einsum("nij,nj->ni", inertia_world, alpha[j]) + cross(omega[j], iw)
+@njit(cache=True, nogil=True, inline="always")
+def _cross3(a0, a1, a2, b0, b1, b2):  # pragma: no cover (jit)
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@njit(cache=True, nogil=True)
+def _rnea_kernel(order, parent, prismatic, axes_bar, origins_bar, bodies_bar, endpoint_bar,
+                 body_joint, mass, inertia, moves, moves_endpoint, force, moment, qd, qdd,
+                 yaw_rate, yaw_accel, origin_accel, c, s):  # pragma: no cover (jit)
+    """The module's recursion sample by sample (O' vectors turned to world axes by the yaw;
+    positions relative to O', which the cross products only take differences of)."""
+    n_samples, n = qd.shape
+    n_b = mass.shape[0]
     out = np.empty((n_samples, n))
-    moves = model._moves
-    for j in range(n):
-        sub = np.flatnonzero(moves[j])
-        m = model.body_mass[sub]
-        lin = np.einsum("b,nbk->nk", m, b_acc[:, sub])
-        mom = np.einsum("b,nbk->nk", m, cross(bodies[:, sub] - origins[:, j:j + 1], b_acc[:, sub]))
-        mom = mom + b_spin[:, sub].sum(axis=1)
-        if force is not None and model._moves_endpoint[j]:
-            lin = lin - force
-            mom = mom - cross(endpoint - origins[:, j], force) - (0.0 if moment is None
-                                                                  else moment)
-        u = axes[:, j]
-        out[:, j] = np.einsum("nk,nk->n", u, lin if model.prismatic[j] else mom)
+    w = np.empty((n, 3))
+    al = np.empty((n, 3))
+    acc = np.empty((n, 3))
+    u = np.empty((n, 3))
+    o = np.empty((n, 3))
+    b_pos = np.empty((n_b, 3))
+    b_acc = np.empty((n_b, 3))
+    b_spin = np.zeros((n_b, 3))
+    rigid = inertia.shape[0] > 0
+    external = force.shape[0] > 0
+    for i in range(n_samples):
+        ci, si = c[i], s[i]
+        for j in range(n):
+            ux, uy = axes_bar[i, j, 0], axes_bar[i, j, 1]
+            u[j, 0], u[j, 1], u[j, 2] = ci * ux - si * uy, si * ux + ci * uy, axes_bar[i, j, 2]
+            ox, oy = origins_bar[i, j, 0], origins_bar[i, j, 1]
+            o[j, 0], o[j, 1], o[j, 2] = ci * ox - si * oy, si * ox + ci * oy, origins_bar[i, j, 2]
+        for b in range(n_b):
+            bx, by = bodies_bar[i, b, 0], bodies_bar[i, b, 1]
+            b_pos[b, 0], b_pos[b, 1], b_pos[b, 2] = ci * bx - si * by, si * bx + ci * by, \
+                bodies_bar[i, b, 2]
+        for k in range(n):  # forward, parents first
+            j = order[k]
+            p = parent[j]
+            if p < 0:
+                wp0, wp1, wp2 = 0.0, 0.0, yaw_rate[i]
+                ap0, ap1, ap2 = 0.0, 0.0, yaw_accel[i]
+                lp0, lp1, lp2 = origin_accel[i, 0], origin_accel[i, 1], G
+                r0, r1, r2 = o[j, 0], o[j, 1], o[j, 2]
+            else:
+                wp0, wp1, wp2 = w[p, 0], w[p, 1], w[p, 2]
+                ap0, ap1, ap2 = al[p, 0], al[p, 1], al[p, 2]
+                lp0, lp1, lp2 = acc[p, 0], acc[p, 1], acc[p, 2]
+                r0, r1, r2 = o[j, 0] - o[p, 0], o[j, 1] - o[p, 1], o[j, 2] - o[p, 2]
+            t0, t1, t2 = _cross3(ap0, ap1, ap2, r0, r1, r2)
+            v0, v1, v2 = _cross3(wp0, wp1, wp2, r0, r1, r2)
+            x0, x1, x2 = _cross3(wp0, wp1, wp2, v0, v1, v2)
+            a0, a1, a2 = lp0 + t0 + x0, lp1 + t1 + x1, lp2 + t2 + x2
+            ud0, ud1, ud2 = u[j, 0] * qd[i, j], u[j, 1] * qd[i, j], u[j, 2] * qd[i, j]
+            cw0, cw1, cw2 = _cross3(wp0, wp1, wp2, ud0, ud1, ud2)
+            if prismatic[j]:
+                w[j, 0], w[j, 1], w[j, 2] = wp0, wp1, wp2
+                al[j, 0], al[j, 1], al[j, 2] = ap0, ap1, ap2
+                acc[j, 0] = a0 + u[j, 0] * qdd[i, j] + 2.0 * cw0
+                acc[j, 1] = a1 + u[j, 1] * qdd[i, j] + 2.0 * cw1
+                acc[j, 2] = a2 + u[j, 2] * qdd[i, j] + 2.0 * cw2
+            else:
+                w[j, 0], w[j, 1], w[j, 2] = wp0 + ud0, wp1 + ud1, wp2 + ud2
+                al[j, 0] = ap0 + u[j, 0] * qdd[i, j] + cw0
+                al[j, 1] = ap1 + u[j, 1] * qdd[i, j] + cw1
+                al[j, 2] = ap2 + u[j, 2] * qdd[i, j] + cw2
+                acc[j, 0], acc[j, 1], acc[j, 2] = a0, a1, a2
+        for b in range(1, n_b):
+            j = body_joint[b]
+            r0, r1, r2 = b_pos[b, 0] - o[j, 0], b_pos[b, 1] - o[j, 1], b_pos[b, 2] - o[j, 2]
+            t0, t1, t2 = _cross3(al[j, 0], al[j, 1], al[j, 2], r0, r1, r2)
+            v0, v1, v2 = _cross3(w[j, 0], w[j, 1], w[j, 2], r0, r1, r2)
+            x0, x1, x2 = _cross3(w[j, 0], w[j, 1], w[j, 2], v0, v1, v2)
+            b_acc[b, 0], b_acc[b, 1], b_acc[b, 2] = acc[j, 0] + t0 + x0, acc[j, 1] + t1 + x1, \
+                acc[j, 2] + t2 + x2
+            if rigid:  # I α + ω × I ω, in world axes
+                for r in range(3):
+                    b_spin[b, r] = 0.0
+                iw0 = iw1 = iw2 = 0.0
+                for m in range(3):
+                    iw0 += inertia[i, b, 0, m] * w[j, m]
+                    iw1 += inertia[i, b, 1, m] * w[j, m]
+                    iw2 += inertia[i, b, 2, m] * w[j, m]
+                    b_spin[b, 0] += inertia[i, b, 0, m] * al[j, m]
+                    b_spin[b, 1] += inertia[i, b, 1, m] * al[j, m]
+                    b_spin[b, 2] += inertia[i, b, 2, m] * al[j, m]
+                g0, g1, g2 = _cross3(w[j, 0], w[j, 1], w[j, 2], iw0, iw1, iw2)
+                b_spin[b, 0] += g0
+                b_spin[b, 1] += g1
+                b_spin[b, 2] += g2
+        ex, ey = endpoint_bar[i, 0], endpoint_bar[i, 1]
+        e0, e1, e2 = ci * ex - si * ey, si * ex + ci * ey, endpoint_bar[i, 2]
+        for j in range(n):  # backward: everything joint j moves
+            f0 = f1 = f2 = m0 = m1 = m2 = 0.0
+            for b in range(1, n_b):
+                if not moves[j, b]:
+                    continue
+                mb = mass[b]
+                f0 += mb * b_acc[b, 0]
+                f1 += mb * b_acc[b, 1]
+                f2 += mb * b_acc[b, 2]
+                c0, c1, c2 = _cross3(b_pos[b, 0] - o[j, 0], b_pos[b, 1] - o[j, 1],
+                                     b_pos[b, 2] - o[j, 2], b_acc[b, 0], b_acc[b, 1], b_acc[b, 2])
+                m0 += mb * c0 + b_spin[b, 0]
+                m1 += mb * c1 + b_spin[b, 1]
+                m2 += mb * c2 + b_spin[b, 2]
+            if external and moves_endpoint[j]:
+                f0 -= force[i, 0]
+                f1 -= force[i, 1]
+                f2 -= force[i, 2]
+                c0, c1, c2 = _cross3(e0 - o[j, 0], e1 - o[j, 1], e2 - o[j, 2],
+                                     force[i, 0], force[i, 1], force[i, 2])
+                m0 -= c0
+                m1 -= c1
+                m2 -= c2
+                if moment.shape[0] > 0:
+                    m0 -= moment[i, 0]
+                    m1 -= moment[i, 1]
+                    m2 -= moment[i, 2]
+            if prismatic[j]:
+                out[i, j] = u[j, 0] * f0 + u[j, 1] * f1 + u[j, 2] * f2
+            else:
+                out[i, j] = u[j, 0] * m0 + u[j, 1] * m1 + u[j, 2] * m2
     return out
 
 

@@ -25,6 +25,7 @@ force's size.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 __all__ = ["force_angle"]
 
@@ -46,17 +47,43 @@ def force_angle(polygon: np.ndarray, com: np.ndarray, force: np.ndarray,
     p = np.column_stack([polygon, np.zeros(len(polygon))])
     q = np.roll(p, -1, axis=0)
     axis = (q - p) / np.linalg.norm(q - p, axis=1)[:, None]  # (K, 3)
-    out = np.full(len(com), np.inf)
-    for a, end in zip(axis, q, strict=True):  # over the K edges, vectorised over time
-        across = np.eye(3) - np.outer(a, a)
-        lever = (end - com) @ across.T  # (N, 3)
-        size = np.linalg.norm(lever, axis=1)
-        unit = lever / size[:, None]
-        f_star = force @ across.T + np.cross(unit, np.outer(moment @ a, a)) / size[:, None]
-        f_size = np.linalg.norm(f_star, axis=1)
-        f_unit = f_star / np.where(f_size > 0.0, f_size, 1.0)[:, None]
-        theta = np.arccos(np.clip(np.einsum("ij,ij->i", unit, f_unit), -1.0, 1.0))
-        sign = np.where(np.cross(unit, f_unit) @ a >= 0.0, 1.0, -1.0)
-        d = -lever + np.einsum("ij,ij->i", lever, f_unit)[:, None] * f_unit
-        out = np.minimum(out, sign * theta * np.linalg.norm(d, axis=1) * f_size)
+    return _force_angle_kernel(np.ascontiguousarray(q), np.ascontiguousarray(axis),
+                               np.ascontiguousarray(com, dtype=float),
+                               np.ascontiguousarray(force, dtype=float),
+                               np.ascontiguousarray(moment, dtype=float))
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+def _force_angle_kernel(ends, axes, com, force, moment):  # pragma: no cover (jit)
+    """β per sample: the module's equations for each edge (its end ``ends[e]``, unit axis
+    ``axes[e]``), the smallest over the edges."""
+    n, k = com.shape[0], ends.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        best = np.inf
+        for e in range(k):
+            ax, ay, az = axes[e, 0], axes[e, 1], axes[e, 2]
+            rx, ry, rz = ends[e, 0] - com[i, 0], ends[e, 1] - com[i, 1], ends[e, 2] - com[i, 2]
+            ra = rx * ax + ry * ay + rz * az
+            lx, ly, lz = rx - ra * ax, ry - ra * ay, rz - ra * az  # l_i
+            size = np.sqrt(lx * lx + ly * ly + lz * lz)
+            ux, uy, uz = lx / size, ly / size, lz / size
+            fa = force[i, 0] * ax + force[i, 1] * ay + force[i, 2] * az
+            na = moment[i, 0] * ax + moment[i, 1] * ay + moment[i, 2] * az
+            # f* = (I − a aᵀ) f + l̂ × (n·a) a / |l|
+            fx = force[i, 0] - fa * ax + (uy * az - uz * ay) * na / size
+            fy = force[i, 1] - fa * ay + (uz * ax - ux * az) * na / size
+            fz = force[i, 2] - fa * az + (ux * ay - uy * ax) * na / size
+            fsize = np.sqrt(fx * fx + fy * fy + fz * fz)
+            if fsize > 0.0:
+                fx, fy, fz = fx / fsize, fy / fsize, fz / fsize
+            cosine = min(max(ux * fx + uy * fy + uz * fz, -1.0), 1.0)
+            theta = np.arccos(cosine)
+            side = (uy * fz - uz * fy) * ax + (uz * fx - ux * fz) * ay + (ux * fy - uy * fx) * az
+            sign = 1.0 if side >= 0.0 else -1.0
+            lf = lx * fx + ly * fy + lz * fz
+            dx, dy, dz = -lx + lf * fx, -ly + lf * fy, -lz + lf * fz
+            value = sign * theta * np.sqrt(dx * dx + dy * dy + dz * dz) * fsize
+            best = min(best, value)
+        out[i] = best
     return out

@@ -8,12 +8,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
+from ..constants import G
 from ..model import RobotModel
 from ..model.dynamics import joint_efforts
 from ..zmp import second_derivative, vehicle_to_world, world_to_vehicle
 from .force_angle import force_angle
-from .friction import ground_reaction, required_friction
+from .friction import required_friction
 from .wheel_loads import wheel_loads
 
 __all__ = ["Measures", "measure"]
@@ -66,24 +68,24 @@ def measure(robot: RobotModel, polygon: np.ndarray, driven: np.ndarray, kin, pos
         Also the joints' rates, accelerations and efforts.
     """
     masses = robot.masses
-    bodies = vehicle_to_world(np.asarray(kin.particles), position, yaw)  # (N, B, 3)
-    ground = ground_reaction(masses, bodies, dt, force)
+    inertial, com, moment_c = _net_kernel(np.ascontiguousarray(masses, dtype=float),
+                                          np.ascontiguousarray(kin.particles, dtype=float),
+                                          np.ascontiguousarray(position, dtype=float),
+                                          np.ascontiguousarray(yaw, dtype=float), float(dt))
+    ground = inertial if force is None else inertial - force
     loads = wheel_loads(robot.support, zmp, ground[:, 2])
     friction = required_friction(ground, loads, driven)
     # the Force-Angle measure in O' axes: the net non-ground force −F on the centre of mass,
     # and the moment about it of the bodies' inertia, their spin and the endpoint's force
-    com = np.einsum("b,nbk->nk", masses, bodies) / masses.sum()
-    acc = second_derivative(bodies, dt)
-    moment_c = -np.einsum("b,nbk->nk", masses, np.cross(bodies - com[:, None], acc))
     if robot.has_inertia:
         spin = robot.angular_momentum(kin, dt, np.gradient(yaw, dt))
         c, s = np.cos(yaw), np.sin(yaw)
         spin_world = np.column_stack([c * spin[:, 0] - s * spin[:, 1],
                                       s * spin[:, 0] + c * spin[:, 1], spin[:, 2]])
-        moment_c -= np.gradient(spin_world, dt, axis=0)
+        moment_c = moment_c - np.gradient(spin_world, dt, axis=0)
     if force is not None:
         ee = vehicle_to_world(np.asarray(kin.endpoint)[:, None, :], position, yaw)[:, 0]
-        moment_c += np.cross(ee - com, force) + (0.0 if moment is None else moment)
+        moment_c = moment_c + np.cross(ee - com, force) + (0.0 if moment is None else moment)
     com_bar = np.column_stack([world_to_vehicle(com[:, :2], position, yaw), com[:, 2]])
     beta = force_angle(polygon, com_bar, _rotate_to_vehicle(-ground, yaw),
                        _rotate_to_vehicle(moment_c, yaw))
@@ -94,5 +96,56 @@ def measure(robot: RobotModel, polygon: np.ndarray, driven: np.ndarray, kin, pos
         qd = np.gradient(q, dt, axis=0)
         qdd = second_derivative(q, dt)
         effort = joint_efforts(robot, q, qd, qdd, np.gradient(yaw, dt), second_derivative(yaw, dt),
-                               second_derivative(position, dt), yaw, force, moment)
+                               second_derivative(position, dt), yaw, force, moment, kin)
     return Measures(ground, loads, friction, beta, qd, qdd, effort)
+
+
+@njit(cache=True, nogil=True)
+def _net_kernel(mass, particles, position, yaw, dt):  # pragma: no cover (jit)
+    """Per sample, from the bodies in O' on the moving vehicle (eq. 3, the ZMP's second
+    differences): ``Σ m (p̈ + g ẑ)`` [N], the centre of mass [m] and ``−Σ m (p − c) × p̈``
+    [N m] about it, all in O-XYZ."""
+    n, n_b = particles.shape[0], particles.shape[1]
+    c, s = np.cos(yaw), np.sin(yaw)
+    world = np.empty((n, n_b, 3))
+    for i in range(n):
+        for b in range(n_b):
+            xb, yb = particles[i, b, 0], particles[i, b, 1]
+            world[i, b, 0] = position[i, 0] + c[i] * xb - s[i] * yb
+            world[i, b, 1] = position[i, 1] + s[i] * xb + c[i] * yb
+            world[i, b, 2] = particles[i, b, 2]
+    total = mass.sum()
+    force = np.empty((n, 3))
+    com = np.zeros((n, 3))
+    moment = np.zeros((n, 3))
+    acc = np.empty(3)
+    inv = 1.0 / dt**2
+    for i in range(n):
+        for r in range(3):
+            for b in range(n_b):
+                com[i, r] += mass[b] * world[i, b, r]
+            com[i, r] /= total
+        fx = fy = fz = 0.0
+        for b in range(n_b):
+            for r in range(3):
+                if i == 0:
+                    d2 = 2.0 * world[0, b, r] - 5.0 * world[1, b, r] + 4.0 * world[2, b, r] \
+                        - world[3, b, r]
+                elif i == n - 1:
+                    d2 = 2.0 * world[n - 1, b, r] - 5.0 * world[n - 2, b, r] \
+                        + 4.0 * world[n - 3, b, r] - world[n - 4, b, r]
+                else:
+                    d2 = world[i + 1, b, r] - 2.0 * world[i, b, r] + world[i - 1, b, r]
+                acc[r] = d2 * inv
+            m = mass[b]
+            fx += m * acc[0]
+            fy += m * acc[1]
+            fz += m * acc[2]
+            rx = world[i, b, 0] - com[i, 0]
+            ry = world[i, b, 1] - com[i, 1]
+            rz = world[i, b, 2] - com[i, 2]
+            moment[i, 0] -= m * (ry * acc[2] - rz * acc[1])
+            moment[i, 1] -= m * (rz * acc[0] - rx * acc[2])
+            moment[i, 2] -= m * (rx * acc[1] - ry * acc[0])
+        force[i, 0], force[i, 1], force[i, 2] = fx, fy, fz + total * G
+    return force, com, moment
