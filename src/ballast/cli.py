@@ -74,6 +74,14 @@ def _summary_table(summary: dict, out: Path) -> Table:
                                f"{l3['reach_limits'][1] * 1e3:+.0f} mm)"),
             ("endpoint − task, max", f"{summary['task_error'] * 1e3:.3f} mm"),
         ] + rows[3:4]
+    if "max_required_friction" in summary:  # SPEC §14
+        mu = summary.get("friction")
+        rows += [("max required friction", f"{summary['max_required_friction']:.3f}"
+                  + ("" if mu is None else f" (μ = {mu:g})")),
+                 ("lightest wheel", f"{summary['min_wheel_load_free']:.1f} N frozen → "
+                                    f"{summary['min_wheel_load']:.1f} N compensated"
+                  if summary.get("min_wheel_load_free") is not None
+                  else f"{summary['min_wheel_load']:.1f} N")]
     rows += [
         ("feasible", ok),
         ("planning time", f"{summary['seconds'] * 1e3:.1f} ms"),
