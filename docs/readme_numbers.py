@@ -19,8 +19,8 @@ KEY
     ``value`` (``builtins.scenario=paper.seconds``). For a plan: ``ee_x.min``, ``ee_z.max``,
     ``ee_x.start`` (a column's minimum, maximum, first value). For an envelope:
     ``PAYLOAD.feasible`` (the largest ``motion.max_decel`` of a feasible ballast plan at that
-    payload) or ``PAYLOAD.frozen`` (the largest whose frozen-arm ZMP stays valid; "below
-    LOWEST" if none).
+    payload), ``PAYLOAD.frozen`` (the largest whose frozen-arm ZMP stays valid; "below
+    LOWEST" if none) or ``PAYLOAD.slip`` (the largest needing friction ≤ 0.6).
 FORMAT
     A format spec, optionally after a scale: ``.3f``, ``1e3*.1f`` (m → mm), ``-1*.3f``.
 
@@ -111,7 +111,11 @@ def value(source: str, key: str):
         rows = _envelope(run)
         rows = rows[abs(rows["payload.mass"] - float(payload)) < 1e-9]
         # the frozen arm's ZMP in the valid region: degree >= the valid edge's (0.5 here)
-        ok = rows["feasible"] if which == "feasible" else rows["min_degree_free"] >= 0.5 - 1e-3
+        if which == "slip":  # the largest braking whose plan needs no more than μ = 0.6
+            ok = rows["max_required_friction"] <= 0.6
+        else:
+            ok = rows["feasible"] if which == "feasible" else \
+                rows["min_degree_free"] >= 0.5 - 1e-3
         if not ok.any():
             return f"below {rows['motion.max_decel'].min():g}"
         return float(rows.loc[ok, "motion.max_decel"].max())

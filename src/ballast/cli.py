@@ -314,7 +314,8 @@ def sweep_command(
         from .sweeps.envelope import envelope
 
         (out_dir / "figures").mkdir(exist_ok=True)
-        envelope(table, spec.fields, f"{spec.name}: {len(table)} plans").savefig(
+        friction = (spec.base.get("stability") or {}).get("friction")
+        envelope(table, spec.fields, f"{spec.name}: {len(table)} plans", friction).savefig(
             out_dir / "figures" / "envelope.png", dpi=120)
     except (BallastError, OSError) as exc:
         _fail(exc, debug)

@@ -9,7 +9,8 @@ from matplotlib.figure import Figure
 __all__ = ["envelope"]
 
 
-def envelope(table, fields: tuple[str, ...], title: str = "") -> Figure:
+def envelope(table, fields: tuple[str, ...], title: str = "",
+             friction: float | None = None) -> Figure:
     """Two panels over the first two varied fields: the compensated plans' minimum stability
     degree with their feasibility boundary, and the frozen arm's (``min_degree_free``) with
     the boundary of its ZMP staying in the valid region (degree ≥ the valid region's).
@@ -20,6 +21,9 @@ def envelope(table, fields: tuple[str, ...], title: str = "") -> Figure:
         The sweep's rows.
     fields : tuple of str
         The varied fields; the first two are the axes (one field: a single row of cells).
+    friction : float, optional
+        The ground's μ: the left panel also draws where the plans start to need more
+        (``max_required_friction = μ``, SPEC §14).
     """
     fx = fields[0]
     fy = fields[1] if len(fields) > 1 else None
@@ -28,7 +32,10 @@ def envelope(table, fields: tuple[str, ...], title: str = "") -> Figure:
     rows = np.searchsorted(ys, table[fy].to_numpy()) if fy else np.zeros(len(table), dtype=int)
     cols = np.searchsorted(xs, table[fx].to_numpy())
     grid = {}
-    for name in ("min_degree", "min_degree_free", "feasible"):
+    names = ["min_degree", "min_degree_free", "feasible"]
+    if "max_required_friction" in table:
+        names.append("max_required_friction")
+    for name in names:
         g = np.full((len(ys), len(xs)), np.nan)
         g[rows, cols] = table[name].to_numpy(dtype=float)  # a third field: its last value
         grid[name] = g
@@ -47,6 +54,13 @@ def envelope(table, fields: tuple[str, ...], title: str = "") -> Figure:
                 ax.contour(xs, ys, feasible.astype(float), levels=[0.5], colors="k",
                            linewidths=2.0)
                 ax.plot([], [], color="k", lw=2.0, label="feasible | infeasible")
+                need = grid.get("max_required_friction")
+                if friction is not None and need is not None and np.nanmin(need) < friction \
+                        < np.nanmax(need):
+                    ax.contour(xs, ys, need, levels=[friction], colors="#1f77b4",
+                               linewidths=1.5, linestyles=":")
+                    ax.plot([], [], color="#1f77b4", lw=1.5, ls=":",
+                            label=f"slips beyond: μ = {friction:g}")
             else:  # where the frozen ZMP leaves the valid region
                 ax.contour(xs, ys, grid[key], levels=[min(valid_level, 0.5) - 1e-3],
                            colors="k", linewidths=2.0, linestyles="--")
