@@ -144,7 +144,8 @@ def test_an_aggressive_drive_replays_stably_frozen_arm_falls_compensated_holds(t
     data = tomllib.loads(text)
     data["motion"] |= {"max_speed": 3.0, "max_accel": 6.0, "max_decel": 5.0, "max_jerk": 40.0}
     plan = ballast.plan(ballast.scenario_from_dict(data))
-    assert plan.feasible
+    # 6 m/s² on μ = 0.6 slips (SPEC §14); the replay's planar drive does not: stability alone
+    assert {s.reason for s in plan.spans} <= {"slip"}
     ver = verify(plan)
     s = ver.summary()
     assert s["frozen"]["tipped"] and ver.proven

@@ -16,6 +16,11 @@ from .tree import RobotModel
 __all__ = ["particle_model"]
 
 
+def _limits(joints, key: str) -> list[float]:
+    """Each joint's ``key`` limit in scenario units, inf where it gives none."""
+    return [np.inf if getattr(j, key, None) is None else float(getattr(j, key)) for j in joints]
+
+
 def particle_model(vehicle, arm, payload) -> RobotModel:
     """Build the particle model from the ``[vehicle]``, ``[arm]`` and ``[payload]``
     descriptions (degrees become radians).
@@ -53,7 +58,7 @@ def particle_model(vehicle, arm, payload) -> RobotModel:
         support=np.asarray(vehicle.support, dtype=float),
         form="particles",
         posture={name: float(v) for name, v in zip(names, q0, strict=True)},
-        speed_limit=np.deg2rad([np.inf if j.max_speed is None else j.max_speed for j in joints]),
-        accel_limit=np.deg2rad([np.inf if j.max_accel is None else j.max_accel for j in joints]),
-        effort_limit=np.array([np.inf if j.max_effort is None else j.max_effort for j in joints]),
+        speed_limit=np.deg2rad(_limits(joints, "max_speed")),
+        accel_limit=np.deg2rad(_limits(joints, "max_accel")),
+        effort_limit=np.array(_limits(joints, "max_effort")),
     )
