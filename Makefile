@@ -62,7 +62,9 @@ readme: $(VENV)/.installed
 # Regenerate the figures embedded in the README (committed under docs/) and its numbers.
 figures: demo readme
 	mkdir -p docs/figures
-	cp runs/paper/figures/*.png docs/figures/
+	cp runs/paper/figures/vehicle_motion.png runs/paper/figures/zmp_path.png \
+	  runs/paper/figures/zmp_time.png runs/paper/figures/endpoint.png \
+	  runs/paper/figures/world_path.png docs/figures/
 	cp runs/emergency-stop/figures/zmp_path.png docs/figures/emergency_stop_zmp_path.png
 	cp runs/emergency-stop/figures/zmp_time.png docs/figures/emergency_stop_zmp_time.png
 	cp runs/emergency-stop/figures/verify.png docs/figures/emergency_stop_verify.png
@@ -82,6 +84,7 @@ figures: demo readme
 	cp runs/tiago-push/figures/verify.png docs/figures/tiago_push_verify.png
 	cp runs/paper-estop/estop/figures/estop.png docs/figures/paper_estop.png
 	cp runs/paper-estop/estop-worst/figures/verify.png docs/figures/paper_estop_verify.png
+	cp runs/tiago-estop/figures/limits.png docs/figures/tiago_estop_limits.png
 
 clean:
 	rm -rf $(VENV) runs
