@@ -563,6 +563,14 @@ def targets(results) -> list[dict]:
                 {"target": "`ballast estop paper-estop`, 60 triggers, <= 10 s", "before": "—",
                  "measured": f"{es['estop_command_seconds']:.1f} s",
                  "pass": es["estop_command_seconds"] <= 10.0}]
+    stages = results["plan_paper"]["stages"]  # issue 20: what the physical checks cost
+    if "physical_limits" in stages:
+        share = stages["physical_limits"] / (results["plan_paper"]["median_seconds"]
+                                             - stages["physical_limits"])
+        out.append({"target": "the physical checks (friction, loads, joints, Force-Angle) <= 20 %"
+                              " of plan(paper) without them", "before": "—",
+                    "measured": f"{stages['physical_limits'] * 1e3:.2f} ms = {100 * share:.0f} %",
+                    "pass": share <= 0.2})
     paper = next(r for r in results["builtins"] if r["scenario"] == "paper")
     for name in ("paper-push", "tray-carry", "tiago-push"):  # issue 18
         row = next((r for r in results["builtins"] if r["scenario"] == name), None)
@@ -576,7 +584,7 @@ def targets(results) -> list[dict]:
 
 def markdown(results) -> str:
     before_note = results.get("before_note", "")
-    lines = [f"Targets of issues 13, 18 and 19; *before* is {before_note}.", "",
+    lines = [f"Targets of issues 13, 18, 19 and 20; *before* is {before_note}.", "",
              "| target | before | now | result |", "|---|---|---|---|"]
     for t in results["targets"]:
         verdict = "—" if t["pass"] is None else ("PASS" if t["pass"] else "FAIL")
