@@ -22,8 +22,8 @@ import ballast
 from ballast.model import RobotModel, build_model
 from ballast.motion import VehicleMotion
 from ballast.planner import build_motion, build_regions
-from ballast.potential import correct_zmp
-from ballast.zmp import zmp_vehicle_frame
+from ballast.stability.potential import correct_zmp
+from ballast.stability.zmp import zmp_vehicle_frame
 
 __all__ = ["Problem", "make_problem"]
 

@@ -3,7 +3,7 @@
 Every peer solves the same problem, the trajectory of the arm's moving mass that
 realises a ZMP reference for the paper's robot, and every result is scored by one
 evaluator: joint angles by inverse kinematics, then the nonlinear particle ZMP of
-SPEC §3 by finite differences (``ballast.zmp.zmp_vehicle_frame``). Times are medians
+SPEC §3 by finite differences (``ballast.stability.zmp.zmp_vehicle_frame``). Times are medians
 of repeated runs after a warm-up, all peers in this one process on the same inputs.
 
 Writes ``benchmarks/results.json``, ``benchmarks/results.md`` and
@@ -39,7 +39,7 @@ from ballast.compensation import (  # noqa: E402
 )
 from ballast.inverse_kinematics import solve_arm_com  # noqa: E402
 from ballast.periodic import fft_step, recursive_step  # noqa: E402
-from ballast.zmp import zmp_vehicle_frame  # noqa: E402
+from ballast.stability.zmp import zmp_vehicle_frame  # noqa: E402
 
 TOLERANCE = 1e-4  # [m]
 BALLAST = "ballast (recursive)"  # the shipped linear step, ballast.periodic.recursive_step

@@ -10,7 +10,7 @@ import ballast
 from ballast import G, ScenarioError
 from ballast.model import build_model
 from ballast.planner import build_motion
-from ballast.zmp import zmp_vehicle_frame
+from ballast.stability.zmp import zmp_vehicle_frame
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,7 @@ import pytest
 
 from ballast import G
 from ballast.compensation import periodic_solution
-from ballast.zmp import second_derivative
+from ballast.stability.zmp import second_derivative
 
 
 @pytest.mark.parametrize("k", [1, 3, 17])

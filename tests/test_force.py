@@ -20,7 +20,7 @@ from ballast.force import EndpointForce  # noqa: E402
 from ballast.io import read_plan_csv, write_plan  # noqa: E402
 from ballast.model import build_model  # noqa: E402
 from ballast.packages import resolve_uri  # noqa: E402
-from ballast.zmp import robot_zmp  # noqa: E402
+from ballast.stability.zmp import robot_zmp  # noqa: E402
 
 G = 9.80665
 TIAGO = "package://example-robot-data/robots/tiago_description/robots/tiago_no_hand.urdf"

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from ballast.potential import correct_zmp, potential_gradient
-from ballast.regions import StabilityRegions
+from ballast.stability.potential import correct_zmp, potential_gradient
+from ballast.stability.regions import StabilityRegions
 
 RECT = [[0.3, 0.2], [-0.3, 0.2], [-0.3, -0.2], [0.3, -0.2]]
 STEP = 0.005

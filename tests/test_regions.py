@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ballast.regions import ConvexRegion, StabilityRegions
+from ballast.stability.regions import ConvexRegion, StabilityRegions
 
 RECT = [[0.3, 0.2], [-0.3, 0.2], [-0.3, -0.2], [0.3, -0.2]]
 TRIANGLE = [[0.0, 0.0], [4.0, 0.0], [0.0, 3.0]]  # 3-4-5: inradius 1, incentre (1, 1)

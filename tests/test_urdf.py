@@ -21,7 +21,7 @@ import ballast  # noqa: E402
 from ballast.io import read_plan_csv, write_plan  # noqa: E402
 from ballast.model import build_model  # noqa: E402
 from ballast.packages import resolve_uri  # noqa: E402
-from ballast.zmp import robot_zmp  # noqa: E402
+from ballast.stability.zmp import robot_zmp  # noqa: E402
 
 pytestmark = pytest.mark.urdf
 G = 9.80665

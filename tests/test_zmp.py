@@ -5,7 +5,7 @@ import pytest
 
 from ballast import G
 from ballast.model import build_model
-from ballast.zmp import (
+from ballast.stability.zmp import (
     second_derivative,
     vehicle_to_world,
     world_to_vehicle,

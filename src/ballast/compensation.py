@@ -53,8 +53,8 @@ from .inverse_kinematics import ComIKResult, solve_arm_com
 from .model import RobotModel
 from .motion import VehicleMotion
 from .periodic import periodic_solution, recursive_step
+from .stability.zmp import external_terms, robot_zmp, rotate_to_vehicle, second_derivative
 from .task import EndpointTask
-from .zmp import external_terms, robot_zmp, rotate_to_vehicle, second_derivative
 
 __all__ = [
     "Compensation",
@@ -138,7 +138,7 @@ def linear_forcing(robot: RobotModel, motion: VehicleMotion, reference: np.ndarr
     acceleration : (N, 2) array, optional
         :func:`vehicle_acceleration` of ``motion``, if the caller has it.
     external : tuple of three (N,) arrays, optional
-        The endpoint force's terms in the world frame (:func:`ballast.zmp.external_terms`)
+        The endpoint force's terms in the world frame (:func:`ballast.stability.zmp.external_terms`)
         at the endpoint's expected place.
 
     Returns

@@ -57,14 +57,14 @@ from .inverse_kinematics import solve_task
 from .model import RobotModel, build_model
 from .motion import VehicleMotion
 from .planner import build_regions, free_zmp, plan_motion
-from .potential import correct_zmp
 from .programme import ClampedSpline, LinearProgramme
-from .regions import StabilityRegions
 from .result import Plan, Span, spans_of
 from .scenario import Scenario
+from .stability.potential import correct_zmp
+from .stability.regions import StabilityRegions
+from .stability.zmp import rotate_to_vehicle
 from .task import EndpointTask
 from .world_task import WorldTask, build_world_task
-from .zmp import rotate_to_vehicle
 
 __all__ = ["Carry", "plan_world_task", "vehicle_limit_spans"]
 

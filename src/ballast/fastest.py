@@ -39,11 +39,11 @@ from .constants import G
 from .exceptions import MissingExtraError
 from .force import build_force
 from .model import RobotModel, build_model
-from .path import PlanarPath, waypoint_path
+from .motion.path import PlanarPath, waypoint_path
 from .planner import build_motion, build_regions, plan
 from .result import Plan
 from .scenario import PathMotion, Scenario
-from .zmp import robot_zmp
+from .stability.zmp import robot_zmp
 
 __all__ = ["Drive", "frozen_toppra", "plan_fastest"]
 

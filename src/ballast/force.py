@@ -14,7 +14,7 @@ differentiated, so a step stays a step).
 
 With the endpoint at ``p_e`` in the world, the ZMP's numerator gains
 ``(−x_e f_z + z_e f_x + τ_y, −y_e f_z + z_e f_y − τ_x)`` and its denominator ``−f_z``
-(:mod:`ballast.zmp`): :func:`zmp_terms`.
+(:mod:`ballast.stability.zmp`): :func:`zmp_terms`.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .trajectory import read_time_series
+from .motion.trajectory import read_time_series
 
 __all__ = ["EndpointForce", "FORCE_COLUMNS", "build_force", "read_force_file", "zmp_terms"]
 

@@ -1,7 +1,7 @@
 """The planner: the one place that knows the order of the paper's steps (Fig. 2).
 
-1. un-corrected ZMP with the arm frozen (eqs. 1–3, :mod:`ballast.zmp`);
-2. corrected ZMP by the potential field (eq. 4, :mod:`ballast.potential`);
+1. un-corrected ZMP with the arm frozen (eqs. 1–3, :mod:`ballast.stability.zmp`);
+2. corrected ZMP by the potential field (eq. 4, :mod:`ballast.stability.potential`);
 3. compensatory arm motion by the iterative FFT method (eqs. 5–13,
    :mod:`ballast.compensation`);
 4. feasibility: every span where the plan falls short, with its reason.
@@ -35,17 +35,17 @@ from .motion import (
     s_curve,
     vehicle_motion,
 )
-from .path import waypoint_path
-from .potential import Correction, correct_zmp
-from .regions import StabilityRegions
+from .motion.path import waypoint_path
+from .motion.trajectory import read_trajectory
 from .result import Plan, Span, spans_of
 from .scenario import Scenario, SCurveMotion, TrajectoryMotion
 from .stability.measures import measure
+from .stability.potential import Correction, correct_zmp
+from .stability.regions import StabilityRegions
 from .stability.wheel_loads import load_halfplanes
+from .stability.zmp import robot_zmp
 from .task import EndpointTask, build_task, task_error
-from .trajectory import read_trajectory
 from .validation import driven_contacts
-from .zmp import robot_zmp
 
 __all__ = ["build_motion", "build_regions", "free_zmp", "plan", "plan_motion"]
 
@@ -72,7 +72,7 @@ def build_motion(scenario: Scenario) -> VehicleMotion:
 
 def build_regions(scenario: Scenario, robot: RobotModel) -> StabilityRegions:
     """Stable, valid and prohibitive regions and the goal state (SPEC §4); the polygons are
-    cached by :class:`~ballast.regions.ConvexRegion` (one inscribed-circle LP per support)."""
+    cached by :class:`~ballast.stability.regions.ConvexRegion` (one inscribed-circle LP per support)."""
     s = scenario.stability
     room = robot.safety_room(s.safety_room, s.disturbance_accel)
     cut = None
@@ -146,7 +146,7 @@ def plan(scenario: Scenario) -> Plan:
 
 def free_zmp(scenario: Scenario, robot: RobotModel, kin, motion: VehicleMotion,
              force) -> np.ndarray:
-    """The ZMP (N, 2) of a motion, as :func:`ballast.zmp.robot_zmp`; a force that lifts the
+    """The ZMP (N, 2) of a motion, as :func:`ballast.stability.zmp.robot_zmp`; a force that lifts the
     robot off the ground is the scenario's error (it has no ZMP)."""
     try:
         return robot_zmp(robot, kin, motion.position, motion.yaw, motion.dt, force)

@@ -13,9 +13,9 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
-from .regions import ConvexRegion
 from .result import Plan
-from .zmp import vehicle_to_world
+from .stability.regions import ConvexRegion
+from .stability.zmp import vehicle_to_world
 
 __all__ = [
     "carry",

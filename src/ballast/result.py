@@ -8,8 +8,8 @@ from typing import Any
 import numpy as np
 
 from .model import RobotModel
-from .regions import StabilityRegions
 from .scenario import Scenario
+from .stability.regions import StabilityRegions
 
 __all__ = ["Plan", "Span", "spans_of"]
 
@@ -167,14 +167,14 @@ class Plan:
     @property
     def zmp_world(self) -> np.ndarray:
         """(N, 2) array: the achieved ZMP in the world frame [m] (eq. 3)."""
-        from .zmp import vehicle_to_world
+        from .stability.zmp import vehicle_to_world
 
         return vehicle_to_world(self.zmp, self.position, self.yaw)
 
     @property
     def endpoint_world(self) -> np.ndarray:
         """(N, 3) array: the endpoint in O-XYZ [m] (eq. 3)."""
-        from .zmp import vehicle_to_world
+        from .stability.zmp import vehicle_to_world
 
         return vehicle_to_world(self.endpoint[:, None, :], self.position, self.yaw)[:, 0]
 

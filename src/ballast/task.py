@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from .trajectory import read_time_series
+from .motion.trajectory import read_time_series
 
 __all__ = ["EndpointTask", "build_task", "read_task_trajectory", "task_error"]
 

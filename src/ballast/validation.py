@@ -16,8 +16,8 @@ import numpy as np
 
 from .exceptions import ScenarioError
 from .model import RobotModel, build_model
-from .regions import ConvexRegion
 from .scenario import Scenario, parse_scenario, read_toml
+from .stability.regions import ConvexRegion
 
 __all__ = ["check_can_stand", "check_support_keys", "check_task", "driven_contacts",
            "load_scenario", "scenario_from_dict"]

@@ -6,7 +6,7 @@ Two forms:
   endpoint starts to move, at rest at both ends; resampled with a C² spline whose end
   velocities are zero ("clamped"), as a recorded drive is;
 - ``path``: waypoints ``[x, y, z]``; in the x–y plane the straight segments and blended
-  corners of §6's paths (:func:`ballast.path.waypoint_path`), timed by the endpoint's
+  corners of §6's paths (:func:`ballast.motion.path.waypoint_path`), timed by the endpoint's
   own jerk-limited profile (:func:`ballast.motion.path_profile`: ``max_speed``,
   ``max_accel`` for speeding up and braking, ``max_jerk``, and corners slowed to
   ``max_lateral_accel``). Its height follows the arc length between the waypoints'
@@ -25,9 +25,9 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from .motion import path_profile, time_grid
-from .path import waypoint_path
+from .motion.path import waypoint_path
+from .motion.trajectory import REST_SPEED
 from .task import read_task_trajectory
-from .trajectory import REST_SPEED
 
 __all__ = ["WorldTask", "build_world_task", "check_world_trajectory"]
 

@@ -48,11 +48,11 @@ from ..constants import G
 from ..force import build_force
 from ..inverse_kinematics import solve_arm_com
 from ..motion import VehicleMotion
-from ..potential import correct_zmp
 from ..programme import ClampedSpline, LinearProgramme
 from ..result import Plan
+from ..stability.potential import correct_zmp
+from ..stability.zmp import robot_zmp
 from ..task import EndpointTask, build_task
-from ..zmp import robot_zmp
 from .brake import Brake, DrivePath, brake_profile, brake_state, braked_motion, continued_motion
 
 __all__ = ["EStop", "ReactiveArm", "Response", "frozen_response", "measured_state",

@@ -209,7 +209,7 @@ class PathMotion(_Limits):
 
     @model_validator(mode="after")
     def _geometry(self) -> PathMotion:
-        from ..path import waypoint_path
+        from ..motion.path import waypoint_path
 
         waypoint_path(self.waypoints, self.corner_radius)  # raises with the reason
         return self
@@ -229,7 +229,7 @@ class TrajectoryMotion(_Section):
     @field_validator("file")
     @classmethod
     def _readable(cls, value: str, info: ValidationInfo) -> str:
-        from ..trajectory import read_trajectory
+        from ..motion.trajectory import read_trajectory
 
         return _checked_file(value, info, read_trajectory)
 
@@ -407,7 +407,7 @@ class TaskSpec(_Section):
                     raise ValueError(f"{key}: a path task derives the endpoint's timing from "
                                      "its own max_speed [m/s], max_accel [m/s²] and max_jerk "
                                      "[m/s³]")
-            from ..path import waypoint_path
+            from ..motion.path import waypoint_path
 
             try:
                 waypoint_path([w[:2] for w in self.waypoints], self.corner_radius)

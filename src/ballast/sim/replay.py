@@ -21,7 +21,7 @@ from scipy.interpolate import CubicSpline
 from ..constants import G
 from ..exceptions import NumericalError
 from ..model import RobotModel
-from ..zmp import world_to_vehicle
+from ..stability.zmp import world_to_vehicle
 from . import require_mujoco
 from .model import DRIVE_JOINTS, FREE_JOINTS, mjcf
 
@@ -330,7 +330,7 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
 
 def _distance_to_edge(p: np.ndarray, support: np.ndarray) -> np.ndarray:
     """|signed distance| of points (N, 2) to the support polygon's boundary [m] (inf for NaN)."""
-    from ..regions import ConvexRegion
+    from ..stability.regions import ConvexRegion
 
     region = ConvexRegion.from_points(support)
     out = np.full(len(p), np.inf)

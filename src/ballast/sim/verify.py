@@ -21,11 +21,11 @@ from ..force import build_force
 from ..io import read_plan_directory
 from ..model import RobotModel, build_model
 from ..planner import build_regions
-from ..regions import StabilityRegions
 from ..result import Plan
 from ..scenario import Scenario
+from ..stability.regions import StabilityRegions
+from ..stability.zmp import world_to_vehicle
 from ..validation import scenario_from_dict
-from ..zmp import world_to_vehicle
 from .replay import Push, Replay, replay
 
 __all__ = ["MotionRecord", "Verification", "default_push", "verify"]

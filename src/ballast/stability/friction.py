@@ -33,7 +33,7 @@ def ground_reaction(masses: np.ndarray, bodies_world: np.ndarray, dt: float,
     force : (N, 3) array, optional
         The endpoint's external force on the robot [N].
     """
-    from ..zmp import second_derivative
+    from .zmp import second_derivative
 
     acc = second_derivative(bodies_world, dt)  # (N, B, 3), the ZMP's own stencil
     total = np.einsum("b,nbk->nk", masses, acc)

@@ -13,10 +13,10 @@ from numba import njit
 from ..constants import G
 from ..model import RobotModel
 from ..model.dynamics import joint_efforts
-from ..zmp import second_derivative, vehicle_to_world, world_to_vehicle
 from .force_angle import force_angle
 from .friction import required_friction
 from .wheel_loads import wheel_loads
+from .zmp import second_derivative, vehicle_to_world, world_to_vehicle
 
 __all__ = ["Measures", "measure"]
 

@@ -30,8 +30,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .constants import G
-from .exceptions import NumericalError
+from ..constants import G
+from ..exceptions import NumericalError
 
 __all__ = [
     "external_terms",
@@ -281,7 +281,7 @@ def external_terms(model, kin, position: np.ndarray, yaw: np.ndarray, force) -> 
     (:func:`ballast.force.zmp_terms`, with the endpoint placed in the world by eq. 3)."""
     if force is None:
         return None
-    from .force import zmp_terms
+    from ..force import zmp_terms
 
     rot = model.endpoint_orientation(kin) if force.frame == "endpoint" else None
     f, tau = force.world(yaw, rot)

@@ -7,7 +7,7 @@ Along a path (a straight line for ``s-curve``, waypoints with blended corners fo
 each corner so that the lateral acceleration v²κ stays within
 ``max_lateral_accel``. The arc length is piecewise cubic in time, evaluated
 exactly at every sample. A ``trajectory`` is instead resampled from a file
-(:mod:`ballast.trajectory`).
+(:mod:`ballast.motion.trajectory`).
 """
 
 from __future__ import annotations
@@ -248,7 +248,7 @@ class VehicleMotion:
     @property
     def acceleration_vehicle(self) -> np.ndarray:
         """(N, 2) array: the vehicle's world acceleration expressed in O' [m/s²]."""
-        from .zmp import rotate_to_vehicle
+        from ..stability.zmp import rotate_to_vehicle
 
         return rotate_to_vehicle(self.acceleration, self.yaw)
 

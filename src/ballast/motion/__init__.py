@@ -1,0 +1,21 @@
+"""The vehicle's motion (paper Fig. 4): jerk-limited profiles along a path
+(:mod:`.profile`), planar paths of waypoints and blended corners (:mod:`.path`), and recorded
+trajectories (:mod:`.trajectory`)."""
+
+from .path import Corner, PlanarPath, waypoint_path
+from .profile import (
+    JerkProfile,
+    VehicleMotion,
+    motion_along_path,
+    motion_from_pose,
+    motion_from_samples,
+    path_profile,
+    s_curve,
+    time_grid,
+    vehicle_motion,
+)
+from .trajectory import read_time_series, read_trajectory
+
+__all__ = ["Corner", "JerkProfile", "PlanarPath", "VehicleMotion", "motion_along_path",
+           "motion_from_pose", "motion_from_samples", "path_profile", "read_time_series",
+           "read_trajectory", "s_curve", "time_grid", "vehicle_motion", "waypoint_path"]
