@@ -5,7 +5,8 @@ first differences for rates, central second differences for accelerations, as th
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numba import njit
@@ -40,10 +41,16 @@ class Measures:
     ground: np.ndarray
     loads: np.ndarray
     required_friction: np.ndarray
-    force_angle: np.ndarray
     qd: np.ndarray
     qdd: np.ndarray
     effort: np.ndarray
+    force_angle_inputs: object = field(repr=False, default=None)  # () -> its arguments
+
+    @cached_property
+    def force_angle(self) -> np.ndarray:
+        """(N,) array [rad N m], computed when first asked for: no check depends on it, and its
+        arccos per edge and sample is most of what the measures cost."""
+        return force_angle(*self.force_angle_inputs())
 
 
 def _rotate_to_vehicle(v: np.ndarray, yaw: np.ndarray) -> np.ndarray:
@@ -75,20 +82,23 @@ def measure(robot: RobotModel, polygon: np.ndarray, driven: np.ndarray, kin, pos
     ground = inertial if force is None else inertial - force
     loads = wheel_loads(robot.support, zmp, ground[:, 2])
     friction = required_friction(ground, loads, driven)
-    # the Force-Angle measure in O' axes: the net non-ground force −F on the centre of mass,
-    # and the moment about it of the bodies' inertia, their spin and the endpoint's force
-    if robot.has_inertia:
-        spin = robot.angular_momentum(kin, dt, np.gradient(yaw, dt))
-        c, s = np.cos(yaw), np.sin(yaw)
-        spin_world = np.column_stack([c * spin[:, 0] - s * spin[:, 1],
-                                      s * spin[:, 0] + c * spin[:, 1], spin[:, 2]])
-        moment_c = moment_c - np.gradient(spin_world, dt, axis=0)
-    if force is not None:
-        ee = vehicle_to_world(np.asarray(kin.endpoint)[:, None, :], position, yaw)[:, 0]
-        moment_c = moment_c + np.cross(ee - com, force) + (0.0 if moment is None else moment)
-    com_bar = np.column_stack([world_to_vehicle(com[:, :2], position, yaw), com[:, 2]])
-    beta = force_angle(polygon, com_bar, _rotate_to_vehicle(-ground, yaw),
-                       _rotate_to_vehicle(moment_c, yaw))
+    def angle_inputs() -> tuple:
+        """The Force-Angle measure in O' axes: the net non-ground force −F on the centre of
+        mass, and the moment about it of the bodies' inertia, their spin and the endpoint's
+        force."""
+        total = moment_c
+        if robot.has_inertia:
+            spin = robot.angular_momentum(kin, dt, np.gradient(yaw, dt))
+            c, s = np.cos(yaw), np.sin(yaw)
+            spin_world = np.column_stack([c * spin[:, 0] - s * spin[:, 1],
+                                          s * spin[:, 0] + c * spin[:, 1], spin[:, 2]])
+            total = total - np.gradient(spin_world, dt, axis=0)
+        if force is not None:
+            ee = vehicle_to_world(np.asarray(kin.endpoint)[:, None, :], position, yaw)[:, 0]
+            total = total + np.cross(ee - com, force) + (0.0 if moment is None else moment)
+        com_bar = np.column_stack([world_to_vehicle(com[:, :2], position, yaw), com[:, 2]])
+        return (polygon, com_bar, _rotate_to_vehicle(-ground, yaw), _rotate_to_vehicle(total, yaw))
+
     n = robot.n_joints
     qd = qdd = effort = np.zeros((len(zmp), n))
     if joints:
@@ -97,7 +107,7 @@ def measure(robot: RobotModel, polygon: np.ndarray, driven: np.ndarray, kin, pos
         qdd = second_derivative(q, dt)
         effort = joint_efforts(robot, q, qd, qdd, np.gradient(yaw, dt), second_derivative(yaw, dt),
                                second_derivative(position, dt), yaw, force, moment, kin)
-    return Measures(ground, loads, friction, beta, qd, qdd, effort)
+    return Measures(ground, loads, friction, qd, qdd, effort, angle_inputs)
 
 
 @njit(cache=True, nogil=True)
