@@ -217,7 +217,9 @@ def test_paper_efforts_equal_pinocchio_rnea_from_plan_csv(tmp_path):
 
 def test_tiago_efforts_equal_pinocchio_rnea_from_plan_csv(tmp_path):
     """tiago-estop (rigid bodies, a prismatic torso): pinocchio's RNEA on the whole URDF on a
-    free-flyer base, every other joint at its posture, from plan.csv: effort_* to 1e-6."""
+    free-flyer base, every other joint at its posture, from plan.csv: effort_* to 1e-6 N m, for
+    the ballast joints and for those held at their posture (arm_3, the wrist, the head, the
+    wheels)."""
     pin = pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
     from ballast.packages import resolve_uri
 
@@ -237,11 +239,13 @@ def test_tiago_efforts_equal_pinocchio_rnea_from_plan_csv(tmp_path):
     posture = {k: (v if k.startswith("torso") else math.radians(v))
                for k, v in data_t["robot"]["posture"].items()}
     names = data_t["robot"]["ballast_joints"]
+    held = [h.name for h in plan.model.held]
+    assert "arm_3_joint" in held and "head_2_joint" in held  # the joints held at posture
     for k in range(5, len(cols["t"]) - 5, 211):
         tau = pin.rnea(ff, data, *_free_flyer_state(cols, k, names, ff, posture, pin))
-        for name in names:
+        for name in names + held:
             j = ff.joints[ff.getJointId(name)]
-            assert cols[f"effort_{name}"][k] == pytest.approx(tau[j.idx_v], abs=1e-6)
+            assert cols[f"effort_{name}"][k] == pytest.approx(tau[j.idx_v], abs=1e-6), name
 
 
 @pytest.mark.parametrize("kind, key, column", [
@@ -338,3 +342,37 @@ def test_bad_limit_tables_are_one_line_naming_the_key(tmp_path, capsys, limits, 
     code = main(["plan", str(_write(tmp_path, data)), "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err.strip()
     assert code == 2 and where.split(".")[-1] in err and "limits" in err and "\n" not in err, err
+
+
+def test_tiago_push_efforts_with_the_carts_force_equal_pinocchio_rnea(tmp_path):
+    """tiago-push (level 3, the cart's force on the tool): pinocchio's RNEA with the same
+    external force at arm_tool_link (f_* from plan.csv), every ballast and held joint, to
+    1e-6 N m."""
+    pin = pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
+    from ballast.packages import resolve_uri
+
+    plan = ballast.plan(ballast.load_scenario("tiago-push"))
+    write_plan(plan, tmp_path / "run", figures=False)
+    cols = read_plan_csv(tmp_path / "run" / "plan.csv")
+    data_t = _toml("tiago-push")
+    ff = pin.buildModelFromUrdf(str(resolve_uri(data_t["robot"]["urdf"])),
+                                pin.JointModelFreeFlyer())
+    ff.gravity.linear = np.array([0.0, 0.0, -G])
+    data = ff.createData()
+    posture = {k: (v if k.startswith("torso") else math.radians(v))
+               for k, v in data_t["robot"]["posture"].items()}
+    names = data_t["robot"]["ballast_joints"]
+    held = [h.name for h in plan.model.held]
+    tool = ff.getFrameId("arm_tool_link")
+    for k in range(5, len(cols["t"]) - 5, 397):
+        state = _free_flyer_state(cols, k, names, ff, posture, pin)
+        pin.framesForwardKinematics(ff, data, state[0])
+        f = np.array([cols["f_x"][k], cols["f_y"][k], cols["f_z"][k]])
+        p_e = data.oMf[tool].translation
+        fext = [pin.Force.Zero() for _ in range(ff.njoints)]
+        joint = ff.frames[tool].parentJoint
+        fext[joint] = data.oMi[joint].actInv(pin.Force(f, np.cross(p_e, f)))
+        tau = pin.rnea(ff, data, *state, fext)
+        for name in names + held:
+            j = ff.joints[ff.getJointId(name)]
+            assert cols[f"effort_{name}"][k] == pytest.approx(tau[j.idx_v], abs=1e-6), name

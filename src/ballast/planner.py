@@ -320,4 +320,14 @@ def limit_spans(t: np.ndarray, robot: RobotModel, found, friction: float | None)
                 spans.append(Span(reason, float(t[a]), float(t[b]),
                                   f"{name}: {size[a:b + 1].max():.4g} {unit} > its limit "
                                   f"{limits[j]:.4g} {unit}"))
+    for h, joint in enumerate(robot.held):  # joints held at their posture: their efforts
+        if not np.isfinite(joint.effort_limit):
+            continue
+        unit = "N" if joint.prismatic else "N m"
+        size = np.abs(found.held_effort[:, h])
+        for a, b in spans_of(size > joint.effort_limit, np.arange(len(t))):
+            a, b = int(a), int(b)
+            spans.append(Span("joint_effort", float(t[a]), float(t[b]),
+                              f"{joint.name} (held): {size[a:b + 1].max():.4g} {unit} > its "
+                              f"limit {joint.effort_limit:.4g} {unit}"))
     return spans

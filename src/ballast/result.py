@@ -274,6 +274,13 @@ class Plan:
                 entry[f"{key}_limit"] = float(limit[j]) if np.isfinite(limit[j]) else None
                 entry[f"{key}_ratio"] = peak / float(limit[j]) if np.isfinite(limit[j]) else None
             out["joints"][name] = entry
+        for h, joint in enumerate(model.held):  # held at their posture: efforts only
+            peak = float(np.abs(m.held_effort[:, h]).max())
+            finite = np.isfinite(joint.effort_limit)
+            out["joints"][joint.name] = {
+                "held": True, "peak_effort": peak,
+                "effort_limit": float(joint.effort_limit) if finite else None,
+                "effort_ratio": peak / joint.effort_limit if finite else None}
         return out
 
     def columns(self) -> dict[str, np.ndarray]:
@@ -309,6 +316,8 @@ class Plan:
             cols |= {f"load_{i}": m.loads[:, i] for i in range(m.loads.shape[1])}
             cols |= {f"qd_{name}": m.qd[:, j] for j, name in enumerate(self.joint_names)}
             cols |= {f"effort_{name}": m.effort[:, j] for j, name in enumerate(self.joint_names)}
+            cols |= {f"effort_{h.name}": m.held_effort[:, k]
+                     for k, h in enumerate(self.model.held)}
             if self.measures_free is not None:
                 cols["force_angle_free"] = self.measures_free.force_angle
             cols["force_angle"] = m.force_angle

@@ -41,7 +41,8 @@ def joint_efforts(model: RobotModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndar
                   yaw_rate: np.ndarray, yaw_accel: np.ndarray, origin_accel: np.ndarray,
                   yaw: np.ndarray, force: np.ndarray | None = None,
                   moment: np.ndarray | None = None, kinematics=None) -> np.ndarray:
-    """(N, n) array: each ballast joint's effort [N m] or [N] (see the module's text).
+    """(N, n + H) array: each ballast joint's effort [N m] or [N] (see the module's text),
+    then each held joint's (``model.held``, a URDF's).
 
     Parameters
     ----------
@@ -71,6 +72,21 @@ def joint_efforts(model: RobotModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndar
                 rot = rz @ kin.rotations[:, model.body_joint[b]]
                 inertia[:, b] = rot @ model.body_inertia[b] @ np.swapaxes(rot, 1, 2)
     empty = np.zeros((0, 3))
+    held = model.held
+    h_n = len(held)
+    h_parent = np.array([h.parent for h in held], dtype=np.int64)
+    h_origin = np.array([h.origin for h in held], dtype=float).reshape(h_n, 3)
+    h_axis = np.array([h.axis for h in held], dtype=float).reshape(h_n, 3)
+    h_prismatic = np.array([h.prismatic for h in held], dtype=np.bool_)
+    h_mass = np.array([h.mass for h in held], dtype=float)
+    h_com = np.array([h.com for h in held], dtype=float).reshape(h_n, 3)
+    h_inertia = np.array([h.inertia for h in held], dtype=float).reshape(h_n, 3, 3)
+    h_bodies = np.zeros((h_n, len(model.body_mass)), dtype=np.bool_)
+    for i, h in enumerate(held):
+        for k in h.beyond:
+            h_bodies[i] |= model._moves[k]
+    h_endpoint = np.array([h.endpoint for h in held], dtype=np.bool_)
+    rotations = np.ascontiguousarray(kin.rotations) if h_n else np.zeros((0, 0, 3, 3))
     return _rnea_kernel(
         model._kernel_model[0], model.parent.astype(np.int64), model.prismatic.astype(np.bool_),
         np.ascontiguousarray(kin.joint_axes), np.ascontiguousarray(kin.joint_origins),
@@ -81,7 +97,8 @@ def joint_efforts(model: RobotModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndar
         empty if moment is None else np.ascontiguousarray(moment, dtype=float),
         np.ascontiguousarray(qd, dtype=float), np.ascontiguousarray(qdd, dtype=float),
         np.ascontiguousarray(yaw_rate, dtype=float), np.ascontiguousarray(yaw_accel, dtype=float),
-        np.ascontiguousarray(origin_accel, dtype=float), c, s)
+        np.ascontiguousarray(origin_accel, dtype=float), c, s, rotations, h_parent, h_origin,
+        h_axis, h_prismatic, h_mass, h_com, h_inertia, h_bodies, h_endpoint)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -92,12 +109,20 @@ def _cross3(a0, a1, a2, b0, b1, b2):  # pragma: no cover (jit)
 @njit(cache=True, nogil=True)
 def _rnea_kernel(order, parent, prismatic, axes_bar, origins_bar, bodies_bar, endpoint_bar,
                  body_joint, mass, inertia, moves, moves_endpoint, force, moment, qd, qdd,
-                 yaw_rate, yaw_accel, origin_accel, c, s):  # pragma: no cover (jit)
+                 yaw_rate, yaw_accel, origin_accel, c, s, rotations_bar, h_parent, h_origin,
+                 h_axis, h_prismatic, h_mass, h_com, h_inertia, h_bodies,
+                 h_endpoint):  # pragma: no cover (jit)
     """The module's recursion sample by sample (O' vectors turned to world axes by the yaw;
-    positions relative to O', which the cross products only take differences of)."""
+    positions relative to O', which the cross products only take differences of); then each
+    held joint ``h``: the moment about its origin of the ballast bodies beyond it
+    (``h_bodies``) and of the rigid part it carries (``h_mass``, ``h_com``, ``h_inertia`` in
+    its parent's frame, moving with it), less the endpoint's force if beyond it. Returns
+    (N, n + H)."""
     n_samples, n = qd.shape
     n_b = mass.shape[0]
-    out = np.empty((n_samples, n))
+    n_h = h_parent.shape[0]
+    out = np.empty((n_samples, n + n_h))
+    rot = np.empty((3, 3))
     w = np.empty((n, 3))
     al = np.empty((n, 3))
     acc = np.empty((n, 3))
@@ -206,6 +231,97 @@ def _rnea_kernel(order, parent, prismatic, axes_bar, origins_bar, bodies_bar, en
                 out[i, j] = u[j, 0] * f0 + u[j, 1] * f1 + u[j, 2] * f2
             else:
                 out[i, j] = u[j, 0] * m0 + u[j, 1] * m1 + u[j, 2] * m2
+        for h in range(n_h):  # the held joints
+            p = h_parent[h]
+            if p < 0:  # on the vehicle: O' itself
+                for r in range(3):
+                    for k in range(3):
+                        rot[r, k] = 0.0
+                rot[0, 0], rot[0, 1], rot[1, 0], rot[1, 1], rot[2, 2] = ci, -si, si, ci, 1.0
+                of0 = of1 = of2 = 0.0
+                wf0, wf1, wf2 = 0.0, 0.0, yaw_rate[i]
+                af0, af1, af2 = 0.0, 0.0, yaw_accel[i]
+                lf0, lf1, lf2 = origin_accel[i, 0], origin_accel[i, 1], G
+            else:
+                for k in range(3):  # Rz(ψ) R_p
+                    rot[0, k] = ci * rotations_bar[i, p, 0, k] - si * rotations_bar[i, p, 1, k]
+                    rot[1, k] = si * rotations_bar[i, p, 0, k] + ci * rotations_bar[i, p, 1, k]
+                    rot[2, k] = rotations_bar[i, p, 2, k]
+                of0, of1, of2 = o[p, 0], o[p, 1], o[p, 2]
+                wf0, wf1, wf2 = w[p, 0], w[p, 1], w[p, 2]
+                af0, af1, af2 = al[p, 0], al[p, 1], al[p, 2]
+                lf0, lf1, lf2 = acc[p, 0], acc[p, 1], acc[p, 2]
+            oh0 = of0 + rot[0, 0] * h_origin[h, 0] + rot[0, 1] * h_origin[h, 1] + rot[0, 2] * h_origin[h, 2]
+            oh1 = of1 + rot[1, 0] * h_origin[h, 0] + rot[1, 1] * h_origin[h, 1] + rot[1, 2] * h_origin[h, 2]
+            oh2 = of2 + rot[2, 0] * h_origin[h, 0] + rot[2, 1] * h_origin[h, 1] + rot[2, 2] * h_origin[h, 2]
+            uh0 = rot[0, 0] * h_axis[h, 0] + rot[0, 1] * h_axis[h, 1] + rot[0, 2] * h_axis[h, 2]
+            uh1 = rot[1, 0] * h_axis[h, 0] + rot[1, 1] * h_axis[h, 1] + rot[1, 2] * h_axis[h, 2]
+            uh2 = rot[2, 0] * h_axis[h, 0] + rot[2, 1] * h_axis[h, 1] + rot[2, 2] * h_axis[h, 2]
+            f0 = f1 = f2 = m0 = m1 = m2 = 0.0
+            for b in range(1, n_b):
+                if not h_bodies[h, b]:
+                    continue
+                mb = mass[b]
+                f0 += mb * b_acc[b, 0]
+                f1 += mb * b_acc[b, 1]
+                f2 += mb * b_acc[b, 2]
+                c0, c1, c2 = _cross3(b_pos[b, 0] - oh0, b_pos[b, 1] - oh1, b_pos[b, 2] - oh2,
+                                     b_acc[b, 0], b_acc[b, 1], b_acc[b, 2])
+                m0 += mb * c0 + b_spin[b, 0]
+                m1 += mb * c1 + b_spin[b, 1]
+                m2 += mb * c2 + b_spin[b, 2]
+            if h_mass[h] > 0.0:  # the rigid part it carries, moving with its parent's frame
+                r0 = rot[0, 0] * h_com[h, 0] + rot[0, 1] * h_com[h, 1] + rot[0, 2] * h_com[h, 2]
+                r1 = rot[1, 0] * h_com[h, 0] + rot[1, 1] * h_com[h, 1] + rot[1, 2] * h_com[h, 2]
+                r2 = rot[2, 0] * h_com[h, 0] + rot[2, 1] * h_com[h, 1] + rot[2, 2] * h_com[h, 2]
+                t0, t1, t2 = _cross3(af0, af1, af2, r0, r1, r2)
+                v0, v1, v2 = _cross3(wf0, wf1, wf2, r0, r1, r2)
+                x0, x1, x2 = _cross3(wf0, wf1, wf2, v0, v1, v2)
+                sa0, sa1, sa2 = lf0 + t0 + x0, lf1 + t1 + x1, lf2 + t2 + x2
+                ms = h_mass[h]
+                f0 += ms * sa0
+                f1 += ms * sa1
+                f2 += ms * sa2
+                c0, c1, c2 = _cross3(of0 + r0 - oh0, of1 + r1 - oh1, of2 + r2 - oh2, sa0, sa1, sa2)
+                m0 += ms * c0
+                m1 += ms * c1
+                m2 += ms * c2
+                # I_w = R I Rᵀ: I_w α + ω × I_w ω
+                iw = np.empty((3, 3))
+                for r in range(3):
+                    for k in range(3):
+                        acc_rk = 0.0
+                        for m_ in range(3):
+                            for l_ in range(3):
+                                acc_rk += rot[r, m_] * h_inertia[h, m_, l_] * rot[k, l_]
+                        iw[r, k] = acc_rk
+                ia0 = iw[0, 0] * af0 + iw[0, 1] * af1 + iw[0, 2] * af2
+                ia1 = iw[1, 0] * af0 + iw[1, 1] * af1 + iw[1, 2] * af2
+                ia2 = iw[2, 0] * af0 + iw[2, 1] * af1 + iw[2, 2] * af2
+                iw0 = iw[0, 0] * wf0 + iw[0, 1] * wf1 + iw[0, 2] * wf2
+                iw1 = iw[1, 0] * wf0 + iw[1, 1] * wf1 + iw[1, 2] * wf2
+                iw2 = iw[2, 0] * wf0 + iw[2, 1] * wf1 + iw[2, 2] * wf2
+                g0, g1, g2 = _cross3(wf0, wf1, wf2, iw0, iw1, iw2)
+                m0 += ia0 + g0
+                m1 += ia1 + g1
+                m2 += ia2 + g2
+            if external and h_endpoint[h]:
+                f0 -= force[i, 0]
+                f1 -= force[i, 1]
+                f2 -= force[i, 2]
+                c0, c1, c2 = _cross3(e0 - oh0, e1 - oh1, e2 - oh2,
+                                     force[i, 0], force[i, 1], force[i, 2])
+                m0 -= c0
+                m1 -= c1
+                m2 -= c2
+                if moment.shape[0] > 0:
+                    m0 -= moment[i, 0]
+                    m1 -= moment[i, 1]
+                    m2 -= moment[i, 2]
+            if h_prismatic[h]:
+                out[i, n + h] = uh0 * f0 + uh1 * f1 + uh2 * f2
+            else:
+                out[i, n + h] = uh0 * m0 + uh1 * m1 + uh2 * m2
     return out
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from ..exceptions import MissingExtraError, ScenarioError
 from ..packages import package_roots
 from .support import Shape, ground_points, support_polygon
-from .tree import RobotModel
+from .tree import HeldJoint, RobotModel
 
 __all__ = ["require_pinocchio", "urdf_model"]
 
@@ -340,6 +340,8 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
                 out[k] = min(out[k], value)
         return out
 
+    held = _held_joints(pin, full, data, spec, joint_ids, kinds, order, reduced,
+                        data.oMf[base_frame], index)
     speed_limit = rate_limits("velocity", full.velocityLimit)
     accel_limit = rate_limits("accel", None)
     effort_limit = rate_limits("effort", full.effortLimit)
@@ -366,4 +368,52 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
         speed_limit=speed_limit,
         accel_limit=accel_limit,
         effort_limit=effort_limit,
+        held=held,
     )
+
+
+def _held_joints(pin, full, data, spec, joint_ids, kinds, order, reduced, base, index):
+    """The joints held at their posture that carry load (:class:`HeldJoint`), from the full
+    model at the posture (``data`` placed there; ``base`` the frame of O' in it)."""
+    ballast = {joint_ids[name]: k for k, name in enumerate(spec.ballast_joints)}
+    payload_joint = None
+    if spec.payload is not None and spec.payload.mass > 0.0:
+        frame = full.frames[full.getFrameId(spec.payload.link, pin.FrameType.BODY)]
+        payload_joint = frame.parentJoint
+        payload_point = frame.placement.act(np.asarray(spec.payload.offset, dtype=float))
+    ep_link = spec.endpoint or (spec.payload.link if spec.payload is not None else None)
+    ep_joint = full.frames[full.getFrameId(ep_link, pin.FrameType.BODY)].parentJoint \
+        if ep_link is not None else joint_ids[spec.ballast_joints[-1]]
+    out = []
+    for name, h in joint_ids.items():
+        if h in ballast or _kind(full.joints[h]) not in ("revolute", "continuous", "prismatic"):
+            continue
+        sub = set(full.subtrees[h])
+        beyond = [ballast[j] for j in sub if j in ballast]
+        carried = set(sub)
+        for j in sub:
+            if j in ballast:
+                carried -= set(full.subtrees[j])
+        a = full.parents[h]
+        while a > 0 and a not in ballast:
+            a = full.parents[a]
+        frame = base if a == 0 else data.oMi[a]
+        part = pin.Inertia.Zero()
+        for i in carried:
+            part += frame.actInv(data.oMi[i].act(full.inertias[i]))
+        if payload_joint in carried:
+            part += frame.actInv(data.oMi[payload_joint].act(
+                pin.Inertia(spec.payload.mass, payload_point, np.zeros((3, 3)))))
+        if part.mass <= 0.0 and not beyond and ep_joint not in sub:
+            continue  # carries nothing
+        placed = frame.actInv(data.oMi[h])
+        axis = placed.rotation @ _axis(pin, full.joints[h])
+        limit = float(full.effortLimit[full.joints[h].idx_v])
+        out.append(HeldJoint(name=name, parent=-1 if a == 0 else ballast[a],
+                             origin=np.array(placed.translation), axis=axis,
+                             prismatic=_kind(full.joints[h]) == "prismatic",
+                             mass=float(part.mass), com=np.array(part.lever),
+                             inertia=np.array(part.inertia), beyond=tuple(sorted(beyond)),
+                             endpoint=ep_joint in sub,
+                             effort_limit=limit if limit > 0.0 else np.inf))
+    return tuple(out)

@@ -32,7 +32,7 @@ from numba import njit
 
 from ..constants import G
 
-__all__ = ["Kinematics", "RobotModel", "cross"]
+__all__ = ["HeldJoint", "Kinematics", "RobotModel", "cross"]
 
 _FRAME_BLOCK = 512  # samples whose joint frames a light forward pass keeps at a time
 
@@ -208,6 +208,46 @@ def _angular_momentum_kernel(qd, axes, rotations, ancestors, prismatic, body_joi
     return out
 
 
+@dataclass(frozen=True)
+class HeldJoint:
+    """A URDF joint held at its posture (not a ballast joint) that carries load: what its
+    effort needs (SPEC §14).
+
+    Attributes
+    ----------
+    name : str
+    parent : int
+        The nearest ballast joint above it (its frame carries it), -1 for the vehicle (O').
+    origin, axis : (3,) arrays
+        The joint's origin [m] and unit axis in that frame.
+    prismatic : bool
+    mass : float
+        [kg] of the links beyond it that no ballast joint beyond it moves.
+    com : (3,) array
+        Their centre of mass in the parent's frame [m].
+    inertia : (3, 3) array
+        Their inertia about that centre, in the parent's frame [kg m²].
+    beyond : tuple of int
+        The ballast joints beyond it (all their bodies load it).
+    endpoint : bool
+        The endpoint is beyond it (its external force loads it).
+    effort_limit : float
+        [N m] or [N]; inf where none.
+    """
+
+    name: str
+    parent: int
+    origin: np.ndarray
+    axis: np.ndarray
+    prismatic: bool
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+    beyond: tuple
+    endpoint: bool
+    effort_limit: float
+
+
 @dataclass(frozen=True, eq=False)
 class Kinematics:
     """Forward kinematics of a joint trajectory, in O'.
@@ -300,6 +340,8 @@ class RobotModel:
         Every joint's initial value in SI units (the summary's ``posture``).
     speed_limit, accel_limit, effort_limit : (n,) arrays
         Each ballast joint's limits [rad/s, rad/s², N m] or [m/s, m/s², N]; inf where none.
+    held : tuple of HeldJoint
+        A URDF's joints held at their posture that carry load (their efforts, SPEC §14).
     """
 
     joint_names: tuple[str, ...]
@@ -324,6 +366,7 @@ class RobotModel:
     speed_limit: np.ndarray | None = None
     accel_limit: np.ndarray | None = None
     effort_limit: np.ndarray | None = None
+    held: tuple = ()
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)

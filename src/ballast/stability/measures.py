@@ -36,6 +36,8 @@ class Measures:
         [rad N m]
     qd, qdd, effort : (N, n) arrays
         The ballast joints' rates, accelerations and efforts (SI).
+    held_effort : (N, H) array
+        The efforts of a URDF's joints held at their posture (``robot.held``).
     """
 
     ground: np.ndarray
@@ -44,6 +46,7 @@ class Measures:
     qd: np.ndarray
     qdd: np.ndarray
     effort: np.ndarray
+    held_effort: np.ndarray
     force_angle_inputs: object = field(repr=False, default=None)  # () -> its arguments
 
     @cached_property
@@ -101,13 +104,15 @@ def measure(robot: RobotModel, polygon: np.ndarray, driven: np.ndarray, kin, pos
 
     n = robot.n_joints
     qd = qdd = effort = np.zeros((len(zmp), n))
+    held = np.zeros((len(zmp), len(robot.held)))
     if joints:
         q = np.asarray(kin.q, dtype=float)
         qd = np.gradient(q, dt, axis=0)
         qdd = second_derivative(q, dt)
-        effort = joint_efforts(robot, q, qd, qdd, np.gradient(yaw, dt), second_derivative(yaw, dt),
-                               second_derivative(position, dt), yaw, force, moment, kin)
-    return Measures(ground, loads, friction, qd, qdd, effort, angle_inputs)
+        both = joint_efforts(robot, q, qd, qdd, np.gradient(yaw, dt), second_derivative(yaw, dt),
+                             second_derivative(position, dt), yaw, force, moment, kin)
+        effort, held = both[:, :n], both[:, n:]
+    return Measures(ground, loads, friction, qd, qdd, effort, held, angle_inputs)
 
 
 @njit(cache=True, nogil=True)
