@@ -57,7 +57,7 @@ from .inverse_kinematics import solve_task
 from .model import RobotModel, build_model
 from .motion import VehicleMotion
 from .planner import build_regions, free_zmp, plan_motion
-from .programme import ClampedSpline, LinearProgramme
+from .programme import ClampedSpline, LinearProgramme, worst_in_windows
 from .result import Plan, Span, spans_of
 from .scenario import Scenario
 from .stability.potential import correct_zmp
@@ -226,10 +226,7 @@ def _points(t: np.ndarray, zmp: np.ndarray, regions: StabilityRegions) -> np.nda
     region's edge, so that a braking pulse a few tens of milliseconds wide is not missed."""
     dt = float(t[1] - t[0])
     stride = max(1, int(round(_POINT / dt)))
-    inside = regions.valid.signed_distance(zmp)
-    usable = (len(t) - 2) // stride * stride
-    worst = 1 + stride * np.arange(usable // stride) + np.argmin(
-        inside[1:1 + usable].reshape(-1, stride), axis=1)
+    worst = 1 + worst_in_windows(zmp[1:-1], regions.valid, stride)
     regular = np.arange(stride, len(t) - 1, stride)
     return t[np.union1d(regular, worst)]
 

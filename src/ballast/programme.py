@@ -17,7 +17,20 @@ from scipy import sparse
 from scipy.interpolate import BSpline
 from scipy.optimize import linprog
 
-__all__ = ["ClampedSpline", "LinearProgramme"]
+__all__ = ["ClampedSpline", "LinearProgramme", "worst_in_windows"]
+
+
+def worst_in_windows(zmp: np.ndarray, valid, stride: int) -> np.ndarray:
+    """(W,) int array: in each window of ``stride`` samples of ``zmp`` (N, 2), the sample
+    closest to (or furthest beyond) the ``valid`` region's edge (NaN samples count as the
+    origin), so that a programme's points do not miss a pulse narrower than their spacing."""
+    stride = max(1, stride)
+    inside = valid.signed_distance(np.nan_to_num(zmp))
+    usable = len(inside) // stride * stride
+    if usable == 0:
+        return np.zeros(0, dtype=int)
+    return stride * np.arange(usable // stride) + np.argmin(
+        inside[:usable].reshape(-1, stride), axis=1)
 
 
 @dataclass(frozen=True)

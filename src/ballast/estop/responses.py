@@ -48,7 +48,7 @@ from ..constants import G
 from ..force import build_force
 from ..inverse_kinematics import solve_arm_com
 from ..motion import VehicleMotion
-from ..programme import ClampedSpline, LinearProgramme
+from ..programme import ClampedSpline, LinearProgramme, worst_in_windows
 from ..result import Plan
 from ..stability.potential import correct_zmp
 from ..stability.zmp import robot_zmp
@@ -376,7 +376,7 @@ def _offset_programme(spline: ClampedSpline, coef: np.ndarray, zmp: np.ndarray,
     inside = t[r + 1:] <= spline.knots[-1]
     window = zmp[r + 1:][inside]
     points = np.union1d(t[r + 1:][inside][::stride],
-                        t[r + 1 + _worst_samples(window, regions, stride)])
+                        t[r + 1 + worst_in_windows(window, regions.valid, stride)])
     value, _, accel = spline.design(points)
     m, n_j = len(points), spline.jerk.shape[0]
     after = t[r + 1:]
@@ -425,18 +425,6 @@ def _offset_programme(spline: ClampedSpline, coef: np.ndarray, zmp: np.ndarray,
     x = lp.solve({"sigma": _W_VALID, "peak": _W_PEAK, "omega": _W_JERK, "alpha": _W_ACCEL},
                  bounds)
     return None if x is None else x[:2 * k].reshape(2, k)
-
-
-def _worst_samples(zmp: np.ndarray, regions, stride: int) -> np.ndarray:
-    """In each window of ``stride`` samples, the one closest to (or furthest beyond) the
-    valid region's edge."""
-    stride = max(1, stride)
-    inside = regions.valid.signed_distance(np.nan_to_num(zmp))
-    usable = len(inside) // stride * stride
-    if usable == 0:
-        return np.zeros(0, dtype=int)
-    return stride * np.arange(usable // stride) + np.argmin(
-        inside[:usable].reshape(-1, stride), axis=1)
 
 
 def measured_state(context: _Context, k: int, r: int, brake: Brake) -> tuple[float, float, float]:

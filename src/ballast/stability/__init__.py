@@ -4,9 +4,9 @@ load on every wheel (:mod:`.wheel_loads`) and the Force-Angle measure (:mod:`.fo
 """
 
 from .force_angle import force_angle
-from .friction import ground_reaction, required_friction
+from .friction import required_friction
 from .measures import Measures, measure
 from .wheel_loads import load_halfplanes, wheel_loads
 
-__all__ = ["Measures", "force_angle", "ground_reaction", "load_halfplanes", "measure",
+__all__ = ["Measures", "force_angle", "load_halfplanes", "measure",
            "required_friction", "wheel_loads"]

@@ -8,37 +8,16 @@ of the normal load (:mod:`.wheel_loads`). The friction coefficient the motion ne
 
 .. math:: μ_{req} = \\frac{|F_{xy}|}{N_{driven}}
 
-(infinite where the driven contacts carry nothing).
+(infinite where the driven contacts carry nothing). The ground reaction itself comes with
+the centre of mass and its moment from one pass over the bodies
+(:func:`ballast.stability.measures._net_kernel`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..constants import G
-
-__all__ = ["ground_reaction", "required_friction"]
-
-
-def ground_reaction(masses: np.ndarray, bodies_world: np.ndarray, dt: float,
-                    force: np.ndarray | None = None) -> np.ndarray:
-    """(N, 3) array: the ground's force on the robot in O-XYZ [N].
-
-    Parameters
-    ----------
-    masses : (B,) array
-        [kg]
-    bodies_world : (N, B, 3) array
-        The bodies' centres of mass in the world [m], at step ``dt`` [s].
-    force : (N, 3) array, optional
-        The endpoint's external force on the robot [N].
-    """
-    from .zmp import second_derivative
-
-    acc = second_derivative(bodies_world, dt)  # (N, B, 3), the ZMP's own stencil
-    total = np.einsum("b,nbk->nk", masses, acc)
-    total[:, 2] += masses.sum() * G
-    return total if force is None else total - force
+__all__ = ["required_friction"]
 
 
 def required_friction(ground: np.ndarray, loads: np.ndarray, driven: np.ndarray) -> np.ndarray:
