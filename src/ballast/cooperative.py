@@ -388,9 +388,10 @@ def plan_world_task(scenario: Scenario) -> Plan:
     if heading == "look-ahead" and e0[0] >= LOOK_AHEAD_MIN:  # keep the endpoint ahead, steering
         reach[0] = max(reach[0], LOOK_AHEAD_MIN - e0[0])
 
+    rigid_pose = np.column_stack([rigid_motion.position, rigid_motion.yaw])
+
     def carry_record(offset, chosen):
-        return Carry(task_world=task.position, pose_free=np.column_stack(
-            [rigid_motion.position, rigid_motion.yaw]), q_free=q_free, rigid=rigid,
+        return Carry(task_world=task.position, pose_free=rigid_pose, q_free=q_free, rigid=rigid,
             feasible_rigid=feasible_rigid,
             min_degree_rigid=float(degree_rigid.min()) if rigid else None,
             reach_offset=offset, reach_limits=reach, chosen=chosen)
@@ -400,7 +401,7 @@ def plan_world_task(scenario: Scenario) -> Plan:
         o_task = _task_in_vehicle(robot, spec, task, e0[0] + offset, float(e0[1]))
         p = plan_motion(scenario, robot, regions, motion, o_task, force, started=started,
                         free=(zmp_free, kin_free), q_start=q, balance=balance,
-                        carry=carry_record(offset, chosen))
+                        free_pose=rigid_pose, carry=carry_record(offset, chosen))
         return replace(p, spans=p.spans + tuple(vehicle_limit_spans(motion, limits)))
 
     # the reach offset: linear programmes about the true ZMP, a few times
@@ -440,6 +441,7 @@ def plan_world_task(scenario: Scenario) -> Plan:
         # never worse than doing nothing: the rigid carry itself
         best = plan_motion(scenario, robot, regions, rigid_motion, task0, force,
                            started=started, free=(zmp_free, kin_free), q_start=q_free,
-                           balance=False, carry=carry_record(np.zeros(n), "rigid"))
+                           balance=False, free_pose=rigid_pose,
+                           carry=carry_record(np.zeros(n), "rigid"))
         best = replace(best, spans=best.spans + tuple(vehicle_limit_spans(rigid_motion, limits)))
     return replace(best, seconds=time.perf_counter() - started)

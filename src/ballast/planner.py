@@ -160,7 +160,7 @@ def free_zmp(scenario: Scenario, robot: RobotModel, kin, motion: VehicleMotion,
 def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions,
                 motion: VehicleMotion, task: EndpointTask | None, force, *,
                 started: float | None = None, free=None, q_start: np.ndarray | None = None,
-                balance: bool = True, **extra) -> Plan:
+                balance: bool = True, free_pose: np.ndarray | None = None, **extra) -> Plan:
     """Steps 1–4 of the paper for one vehicle motion (the planner's core).
 
     Parameters
@@ -181,6 +181,9 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
         Where the nonlinear loop starts [rad]; default the initial posture.
     balance : bool
         False: no compensation; the plan is ``q_start`` as it is (level 3's candidates).
+    free_pose : (N, 3) array, optional
+        The un-corrected motion's vehicle pose (x, y, yaw) when it is not ``motion``'s (level
+        3's rigid carry).
     **extra
         More fields of the :class:`Plan` (level 3's).
     """
@@ -241,9 +244,8 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
     found = measure(robot, polygon, driven, kin, motion.position, motion.yaw, motion.dt,
                     comp.zmp, force_world, moment_world)
     free_kin = robot.frozen(n) if free is None else free[1]
-    free_pose = extra.get("carry")
     free_position, free_yaw = (motion.position, motion.yaw) if free_pose is None else (
-        free_pose.pose_free[:, :2], free_pose.pose_free[:, 2])
+        free_pose[:, :2], free_pose[:, 2])
     free_force = free_moment = None
     if force is not None:
         free_force, free_moment = force.world(
