@@ -215,29 +215,36 @@ def test_paper_efforts_equal_pinocchio_rnea_from_plan_csv(tmp_path):
             assert cols[f"effort_{name}"][k] == pytest.approx(tau[j.idx_v], abs=1e-6)
 
 
+def _tiago_free_flyer(pin, scenario: dict, payload: bool):
+    """pinocchio's free-flyer model of a TIAGo scenario's URDF (its payload appended), its
+    data, the posture (SI) and the ballast and held joints' names to compare."""
+    from ballast.packages import resolve_uri
+
+    ff = pin.buildModelFromUrdf(str(resolve_uri(scenario["robot"]["urdf"])),
+                                pin.JointModelFreeFlyer())
+    if payload:
+        load = scenario["robot"]["payload"]
+        frame = ff.frames[ff.getFrameId(load["link"])]
+        ff.appendBodyToJoint(frame.parentJoint, pin.Inertia(load["mass"],
+                                                            frame.placement.translation,
+                                                            np.zeros((3, 3))), pin.SE3.Identity())
+    ff.gravity.linear = np.array([0.0, 0.0, -G])
+    posture = {k: (v if k.startswith("torso") else math.radians(v))
+               for k, v in scenario["robot"]["posture"].items()}
+    return ff, ff.createData(), posture
+
+
 def test_tiago_efforts_equal_pinocchio_rnea_from_plan_csv(tmp_path):
     """tiago-estop (rigid bodies, a prismatic torso): pinocchio's RNEA on the whole URDF on a
     free-flyer base, every other joint at its posture, from plan.csv: effort_* to 1e-6 N m, for
     the ballast joints and for those held at their posture (arm_3, the wrist, the head, the
     wheels)."""
     pin = pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
-    from ballast.packages import resolve_uri
-
     plan = ballast.plan(ballast.load_scenario("tiago-estop"))
     write_plan(plan, tmp_path / "run", figures=False)
     cols = read_plan_csv(tmp_path / "run" / "plan.csv")
     data_t = _toml("tiago-estop")
-    ff = pin.buildModelFromUrdf(str(resolve_uri(data_t["robot"]["urdf"])),
-                                pin.JointModelFreeFlyer())
-    payload = data_t["robot"]["payload"]
-    frame = ff.frames[ff.getFrameId(payload["link"])]
-    ff.appendBodyToJoint(frame.parentJoint, pin.Inertia(payload["mass"],
-                                                        frame.placement.translation,
-                                                        np.zeros((3, 3))), pin.SE3.Identity())
-    ff.gravity.linear = np.array([0.0, 0.0, -G])
-    data = ff.createData()
-    posture = {k: (v if k.startswith("torso") else math.radians(v))
-               for k, v in data_t["robot"]["posture"].items()}
+    ff, data, posture = _tiago_free_flyer(pin, data_t, payload=True)
     names = data_t["robot"]["ballast_joints"]
     held = [h.name for h in plan.model.held]
     assert "arm_3_joint" in held and "head_2_joint" in held  # the joints held at posture
@@ -349,18 +356,11 @@ def test_tiago_push_efforts_with_the_carts_force_equal_pinocchio_rnea(tmp_path):
     external force at arm_tool_link (f_* from plan.csv), every ballast and held joint, to
     1e-6 N m."""
     pin = pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
-    from ballast.packages import resolve_uri
-
     plan = ballast.plan(ballast.load_scenario("tiago-push"))
     write_plan(plan, tmp_path / "run", figures=False)
     cols = read_plan_csv(tmp_path / "run" / "plan.csv")
     data_t = _toml("tiago-push")
-    ff = pin.buildModelFromUrdf(str(resolve_uri(data_t["robot"]["urdf"])),
-                                pin.JointModelFreeFlyer())
-    ff.gravity.linear = np.array([0.0, 0.0, -G])
-    data = ff.createData()
-    posture = {k: (v if k.startswith("torso") else math.radians(v))
-               for k, v in data_t["robot"]["posture"].items()}
+    ff, data, posture = _tiago_free_flyer(pin, data_t, payload=False)
     names = data_t["robot"]["ballast_joints"]
     held = [h.name for h in plan.model.held]
     tool = ff.getFrameId("arm_tool_link")

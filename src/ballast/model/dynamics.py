@@ -106,6 +106,39 @@ def _cross3(a0, a1, a2, b0, b1, b2):  # pragma: no cover (jit)
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _load_about(ox, oy, oz, carried, mass, b_pos, b_acc, b_spin, loaded, i, e0, e1, e2, force,
+                moment):  # pragma: no cover (jit)
+    """The force ``Σ m a`` and the moment about ``o`` of ``Σ (c − o) × m a + spin`` of the
+    ``carried`` bodies, less the endpoint's force (at ``e``) and moment when ``loaded``."""
+    f0 = f1 = f2 = m0 = m1 = m2 = 0.0
+    for b in range(1, mass.shape[0]):
+        if not carried[b]:
+            continue
+        mb = mass[b]
+        f0 += mb * b_acc[b, 0]
+        f1 += mb * b_acc[b, 1]
+        f2 += mb * b_acc[b, 2]
+        c0, c1, c2 = _cross3(b_pos[b, 0] - ox, b_pos[b, 1] - oy, b_pos[b, 2] - oz,
+                             b_acc[b, 0], b_acc[b, 1], b_acc[b, 2])
+        m0 += mb * c0 + b_spin[b, 0]
+        m1 += mb * c1 + b_spin[b, 1]
+        m2 += mb * c2 + b_spin[b, 2]
+    if loaded:
+        f0 -= force[i, 0]
+        f1 -= force[i, 1]
+        f2 -= force[i, 2]
+        c0, c1, c2 = _cross3(e0 - ox, e1 - oy, e2 - oz, force[i, 0], force[i, 1], force[i, 2])
+        m0 -= c0
+        m1 -= c1
+        m2 -= c2
+        if moment.shape[0] > 0:
+            m0 -= moment[i, 0]
+            m1 -= moment[i, 1]
+            m2 -= moment[i, 2]
+    return f0, f1, f2, m0, m1, m2
+
+
 @njit(cache=True, nogil=True)
 def _rnea_kernel(order, parent, prismatic, axes_bar, origins_bar, bodies_bar, endpoint_bar,
                  body_joint, mass, inertia, moves, moves_endpoint, force, moment, qd, qdd,
@@ -123,6 +156,7 @@ def _rnea_kernel(order, parent, prismatic, axes_bar, origins_bar, bodies_bar, en
     n_h = h_parent.shape[0]
     out = np.empty((n_samples, n + n_h))
     rot = np.empty((3, 3))
+    iw = np.empty((3, 3))
     w = np.empty((n, 3))
     al = np.empty((n, 3))
     acc = np.empty((n, 3))
@@ -201,32 +235,10 @@ def _rnea_kernel(order, parent, prismatic, axes_bar, origins_bar, bodies_bar, en
         ex, ey = endpoint_bar[i, 0], endpoint_bar[i, 1]
         e0, e1, e2 = ci * ex - si * ey, si * ex + ci * ey, endpoint_bar[i, 2]
         for j in range(n):  # backward: everything joint j moves
-            f0 = f1 = f2 = m0 = m1 = m2 = 0.0
-            for b in range(1, n_b):
-                if not moves[j, b]:
-                    continue
-                mb = mass[b]
-                f0 += mb * b_acc[b, 0]
-                f1 += mb * b_acc[b, 1]
-                f2 += mb * b_acc[b, 2]
-                c0, c1, c2 = _cross3(b_pos[b, 0] - o[j, 0], b_pos[b, 1] - o[j, 1],
-                                     b_pos[b, 2] - o[j, 2], b_acc[b, 0], b_acc[b, 1], b_acc[b, 2])
-                m0 += mb * c0 + b_spin[b, 0]
-                m1 += mb * c1 + b_spin[b, 1]
-                m2 += mb * c2 + b_spin[b, 2]
-            if external and moves_endpoint[j]:
-                f0 -= force[i, 0]
-                f1 -= force[i, 1]
-                f2 -= force[i, 2]
-                c0, c1, c2 = _cross3(e0 - o[j, 0], e1 - o[j, 1], e2 - o[j, 2],
-                                     force[i, 0], force[i, 1], force[i, 2])
-                m0 -= c0
-                m1 -= c1
-                m2 -= c2
-                if moment.shape[0] > 0:
-                    m0 -= moment[i, 0]
-                    m1 -= moment[i, 1]
-                    m2 -= moment[i, 2]
+            f0, f1, f2, m0, m1, m2 = _load_about(o[j, 0], o[j, 1], o[j, 2], moves[j], mass,
+                                                 b_pos, b_acc, b_spin,
+                                                 external and moves_endpoint[j], i, e0, e1, e2,
+                                                 force, moment)
             if prismatic[j]:
                 out[i, j] = u[j, 0] * f0 + u[j, 1] * f1 + u[j, 2] * f2
             else:
@@ -257,19 +269,9 @@ def _rnea_kernel(order, parent, prismatic, axes_bar, origins_bar, bodies_bar, en
             uh0 = rot[0, 0] * h_axis[h, 0] + rot[0, 1] * h_axis[h, 1] + rot[0, 2] * h_axis[h, 2]
             uh1 = rot[1, 0] * h_axis[h, 0] + rot[1, 1] * h_axis[h, 1] + rot[1, 2] * h_axis[h, 2]
             uh2 = rot[2, 0] * h_axis[h, 0] + rot[2, 1] * h_axis[h, 1] + rot[2, 2] * h_axis[h, 2]
-            f0 = f1 = f2 = m0 = m1 = m2 = 0.0
-            for b in range(1, n_b):
-                if not h_bodies[h, b]:
-                    continue
-                mb = mass[b]
-                f0 += mb * b_acc[b, 0]
-                f1 += mb * b_acc[b, 1]
-                f2 += mb * b_acc[b, 2]
-                c0, c1, c2 = _cross3(b_pos[b, 0] - oh0, b_pos[b, 1] - oh1, b_pos[b, 2] - oh2,
-                                     b_acc[b, 0], b_acc[b, 1], b_acc[b, 2])
-                m0 += mb * c0 + b_spin[b, 0]
-                m1 += mb * c1 + b_spin[b, 1]
-                m2 += mb * c2 + b_spin[b, 2]
+            f0, f1, f2, m0, m1, m2 = _load_about(oh0, oh1, oh2, h_bodies[h], mass, b_pos,
+                                                 b_acc, b_spin, external and h_endpoint[h], i,
+                                                 e0, e1, e2, force, moment)
             if h_mass[h] > 0.0:  # the rigid part it carries, moving with its parent's frame
                 r0 = rot[0, 0] * h_com[h, 0] + rot[0, 1] * h_com[h, 1] + rot[0, 2] * h_com[h, 2]
                 r1 = rot[1, 0] * h_com[h, 0] + rot[1, 1] * h_com[h, 1] + rot[1, 2] * h_com[h, 2]
@@ -287,7 +289,6 @@ def _rnea_kernel(order, parent, prismatic, axes_bar, origins_bar, bodies_bar, en
                 m1 += ms * c1
                 m2 += ms * c2
                 # I_w = R I Rᵀ: I_w α + ω × I_w ω
-                iw = np.empty((3, 3))
                 for r in range(3):
                     for k in range(3):
                         acc_rk = 0.0
@@ -305,19 +306,6 @@ def _rnea_kernel(order, parent, prismatic, axes_bar, origins_bar, bodies_bar, en
                 m0 += ia0 + g0
                 m1 += ia1 + g1
                 m2 += ia2 + g2
-            if external and h_endpoint[h]:
-                f0 -= force[i, 0]
-                f1 -= force[i, 1]
-                f2 -= force[i, 2]
-                c0, c1, c2 = _cross3(e0 - oh0, e1 - oh1, e2 - oh2,
-                                     force[i, 0], force[i, 1], force[i, 2])
-                m0 -= c0
-                m1 -= c1
-                m2 -= c2
-                if moment.shape[0] > 0:
-                    m0 -= moment[i, 0]
-                    m1 -= moment[i, 1]
-                    m2 -= moment[i, 2]
             if h_prismatic[h]:
                 out[i, n + h] = uh0 * f0 + uh1 * f1 + uh2 * f2
             else:
