@@ -130,26 +130,27 @@ class DrivePath:
         return cls(arc, CubicSpline(s, np.column_stack([xy_k, yaw_k]), axis=0))
 
 
-def continued_motion(path: DrivePath, history: VehicleMotion, k: int, arc: float, speed: float,
-                     accel: float, brake: Brake, rest: float,
-                     samples: int | None = None) -> VehicleMotion:
-    """The first ``k + 1`` poses of ``history``, then the brake from the state (arc length
-    ``arc`` [m], ``speed`` [m/s], ``accel`` [m/s²]) at sample ``k`` along ``path`` to rest, then
-    ``rest`` seconds still (or up to ``samples`` samples in all).
+def continued_motion(path: DrivePath, position: np.ndarray, yaw: np.ndarray, dt: float,
+                     motion_start: float, arc: float, speed: float, accel: float, brake: Brake,
+                     rest: float, samples: int | None = None) -> VehicleMotion:
+    """The poses so far (``position`` (k + 1, 2) [m], ``yaw`` (k + 1,) [rad], at step ``dt``
+    [s] from 0), then the brake from the state (arc length ``arc`` [m], ``speed`` [m/s],
+    ``accel`` [m/s²]) at their last sample ``k`` along ``path`` to rest, then ``rest`` seconds
+    still (or up to ``samples`` samples in all); the drive's motion began at
+    ``motion_start`` [s].
 
     The brake's profile depends only on that state (a ramp toward −decel continues where it
     is), so continuing it from a later sample of the same stop gives the same motion."""
-    dt = history.dt
+    k = len(position) - 1
     profile = brake_profile(speed, accel, brake)
     n_after = int(math.ceil((profile.duration + rest) / dt - 1e-9)) if samples is None \
         else samples - k - 1
     travelled = arc + _evaluate(profile, max(speed, 0.0), accel, dt * np.arange(1, n_after + 1))
     after = path.spline(travelled)
-    position = np.vstack([history.position[:k + 1], after[:, :2]])
-    heading = np.concatenate([history.yaw[:k + 1], after[:, 2]])
+    position = np.vstack([position, after[:, :2]])
+    heading = np.concatenate([yaw, after[:, 2]])
     t = dt * np.arange(len(position))
-    return motion_from_pose(t, position, heading, history.motion_start,
-                            float(t[k]) + profile.duration)
+    return motion_from_pose(t, position, heading, motion_start, float(t[k]) + profile.duration)
 
 
 def braked_motion(drive: VehicleMotion, k: int, brake: Brake, rest: float,
@@ -175,5 +176,6 @@ def braked_motion(drive: VehicleMotion, k: int, brake: Brake, rest: float,
         On the drive's time grid from its start, its first ``k + 1`` poses the drive's.
     """
     path = DrivePath.of(drive) if path is None else path
-    return continued_motion(path, drive, k, float(path.arc[k]), float(drive.speed[k]),
+    return continued_motion(path, drive.position[:k + 1], drive.yaw[:k + 1], drive.dt,
+                            drive.motion_start, float(path.arc[k]), float(drive.speed[k]),
                             float(drive.path_accel[k]), brake, rest)

@@ -289,14 +289,9 @@ class ReactiveArm:
                       samples: int | None) -> None:
         ctx = self.context
         history = np.array(self.poses)
-        known = VehicleMotion(t=ctx.drive.t[:r + 1], position=history[:, :2],
-                              velocity=history[:, :2], acceleration=history[:, :2],
-                              yaw=history[:, 2], yaw_rate=history[:, 2],
-                              speed=history[:, 0], path_accel=history[:, 0],
-                              lateral_accel=history[:, 0], motion_start=ctx.drive.motion_start,
-                              motion_end=ctx.drive.motion_end)
-        motion = continued_motion(ctx.path, known, r, arc, speed, accel, self.brake, ctx.rest,
-                                  samples)
+        motion = continued_motion(ctx.path, history[:, :2], history[:, 2], ctx.drive.dt,
+                                  ctx.drive.motion_start, arc, speed, accel, self.brake,
+                                  ctx.rest, samples)
         self.motion = motion
         self.q, self.joint_limit = _reactive_joints(ctx, motion, r)
 
