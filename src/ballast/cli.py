@@ -345,6 +345,35 @@ def report_command(
                   highlight=False, soft_wrap=True)
 
 
+@app.command("export")
+def export_command(
+    run_dir: Annotated[Path, typer.Argument(help="A plan directory (`ballast plan --out`, or an "
+                                                 "e-stop response's from `ballast estop`).")],
+    fmt: Annotated[str, typer.Option("--format", "-f", help="mcap or sqlite3 (a rosbag2 folder), "
+                                     "or yaml (the FollowJointTrajectory goal).")] = "mcap",
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="The bag folder [default: "
+                                             "RUN_DIR/bag] or YAML file [RUN_DIR/trajectory.yaml]."
+                                             )] = None,
+    rate: Annotated[float, typer.Option("--rate", help="[Hz] of /joint_states, /odom, /tf and "
+                                        "the ZMP topics.")] = 100.0,
+    start_time: Annotated[int, typer.Option("--start-time", help="[ns] the first message's "
+                                            "stamp.")] = 0,
+    debug: DebugOpt = False,
+) -> None:
+    """Write a plan as a ROS 2 bag (MCAP or SQLite 3) that Foxglove, RViz and `ros2 bag play`
+    open, or its /joint_trajectory as a FollowJointTrajectory goal in YAML (SPEC §15)."""
+    try:
+        from .ros.bag_writer import export_plan
+
+        path = export_plan(run_dir, out, fmt=fmt, rate=rate, start_time=start_time)
+    except (BallastError, OSError) as exc:
+        _fail(exc, debug)
+    size = sum(f.stat().st_size for f in path.rglob("*") if f.is_file()) if path.is_dir() \
+        else path.stat().st_size
+    console.print(f"{'bag' if path.is_dir() else 'goal'} written to {path} ({size / 1e6:.2f} MB)",
+                  highlight=False, soft_wrap=True)
+
+
 def _estop_parameters(sc, decel, jerk, latency, triggers, at):
     """The stop's parameters: the flags over ``[estop]`` over its defaults, checked (SPEC §13).
 

@@ -55,7 +55,7 @@ def build_motion(scenario: Scenario) -> VehicleMotion:
     m = scenario.motion
     dt, rest = scenario.solver.dt, scenario.solver.rest
     if isinstance(m, TrajectoryMotion):
-        t, pose = read_trajectory(m.file)
+        t, pose = read_trajectory(m.file, m.topic)
         return motion_from_samples(t, pose, dt, rest)
     yaw = None if m.yaw is None else math.radians(m.yaw)
     if yaw is not None and m.yaw_end is not None:

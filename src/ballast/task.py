@@ -28,14 +28,29 @@ __all__ = ["EndpointTask", "build_task", "read_task_trajectory", "task_error"]
 TASK_COLUMNS = ("t", "x", "y", "z")
 
 
-def read_task_trajectory(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """Read and check a task file: ``t`` (M,) [s] and the endpoint ``xyz`` (M, 3) [m] in O'.
+def read_task_trajectory(path: str | Path, topic: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Read and check a task file: ``t`` (M,) [s] and the endpoint ``xyz`` (M, 3) [m] in O'
+    (in O-XYZ for a world task): a CSV file, or a bag's ``topic`` of the endpoint's poses
+    (geometry_msgs/PoseStamped; their positions, :mod:`ballast.ros.bag_reader`).
 
     Raises
     ------
     ValueError
         One line saying what is wrong with the file.
     """
+    from .ros import is_bag
+
+    if is_bag(path):
+        if topic is None:
+            raise ValueError(f"topic: {Path(path).name} is a bag; name the topic of the "
+                             'endpoint\'s poses, e.g. topic = "/endpoint_pose"')
+        from .ros.bag_reader import read_pose_topic
+
+        t, position, _ = read_pose_topic(path, topic)
+        return t, position
+    if topic is not None:
+        raise ValueError(f"topic: only a bag has topics; {Path(path).name} is read as a CSV "
+                         "file (a bag is a rosbag2 folder, .mcap, .db3 or .bag)")
     data = read_time_series(path, TASK_COLUMNS, "s, m, m, m")
     return data[:, 0], data[:, 1:]
 
@@ -80,7 +95,7 @@ def build_task(spec, model, t: np.ndarray, motion_start: float) -> EndpointTask:
     if spec.kind == "hold":
         position = np.broadcast_to(frozen.endpoint[0], (n, 3))
     else:
-        t_task, xyz = read_task_trajectory(spec.file)
+        t_task, xyz = read_task_trajectory(spec.file, spec.topic)
         spline = CubicSpline(t_task, xyz, axis=0)
         local = np.clip(t - motion_start, t_task[0], t_task[-1])
         position = spline(local)

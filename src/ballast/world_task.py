@@ -62,7 +62,7 @@ class WorldTask:
         return float(self.t[1] - self.t[0])
 
 
-def check_world_trajectory(path) -> tuple[np.ndarray, np.ndarray]:
+def check_world_trajectory(path, topic: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """A world task file, read (:func:`ballast.task.read_task_trajectory`) and checked to be
     at rest at both ends.
 
@@ -71,7 +71,7 @@ def check_world_trajectory(path) -> tuple[np.ndarray, np.ndarray]:
     ValueError
         One line saying what is wrong with the file.
     """
-    t, xyz = read_task_trajectory(path)
+    t, xyz = read_task_trajectory(path, topic)
     for end, (i, j) in (("start", (0, 1)), ("end", (-2, -1))):
         speed = float(np.linalg.norm(xyz[j] - xyz[i]) / (t[j] - t[i]))
         if speed > REST_SPEED:
@@ -113,7 +113,7 @@ def build_world_task(spec, dt: float, rest: float) -> WorldTask:
         [s]
     """
     if spec.kind == "trajectory":
-        t_in, xyz = check_world_trajectory(spec.file)
+        t_in, xyz = check_world_trajectory(spec.file, spec.topic)
         t_in = t_in - t_in[0]
         spline = CubicSpline(t_in, xyz, axis=0, bc_type="clamped")
         duration = float(t_in[-1])

@@ -11,9 +11,29 @@ from __future__ import annotations
 
 import numpy as np
 
-from .tree import RobotModel
+from .tree import LinkFrame, RobotModel
 
-__all__ = ["particle_model"]
+__all__ = ["BASE_LINK", "ENDPOINT_LINK", "joint_link", "particle_model"]
+
+BASE_LINK = "base_link"  # the links of the description generated for a particle robot
+ENDPOINT_LINK = "endpoint"
+
+
+def joint_link(joint: str) -> str:
+    """The generated description's link that joint ``joint`` moves."""
+    return f"{joint}_link"
+
+
+def _links(names: tuple[str, ...], endpoint_offset: np.ndarray) -> tuple[LinkFrame, ...]:
+    """The vehicle, one link per joint at the joint's frame, and the endpoint."""
+    eye = np.eye(3)
+    out = [LinkFrame(BASE_LINK, None, True, -1, np.zeros(3), eye)]
+    parents = [BASE_LINK, *(joint_link(nm) for nm in names[:-1])]
+    out += [LinkFrame(joint_link(nm), parent, False, j, np.zeros(3), eye)
+            for j, (nm, parent) in enumerate(zip(names, parents, strict=True))]
+    out.append(LinkFrame(ENDPOINT_LINK, joint_link(names[-1]), True, len(names) - 1,
+                         endpoint_offset.copy(), eye))
+    return tuple(out)
 
 
 def _limits(joints, key: str) -> list[float]:
@@ -61,4 +81,5 @@ def particle_model(vehicle, arm, payload) -> RobotModel:
         speed_limit=np.deg2rad(_limits(joints, "max_speed")),
         accel_limit=np.deg2rad(_limits(joints, "max_accel")),
         effort_limit=np.array(_limits(joints, "max_effort")),
+        links=_links(names, links[-1]),
     )

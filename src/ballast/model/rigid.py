@@ -21,7 +21,7 @@ import numpy as np
 from ..exceptions import MissingExtraError, ScenarioError
 from ..packages import package_roots
 from .support import Shape, ground_points, support_polygon
-from .tree import HeldJoint, RobotModel
+from .tree import HeldJoint, LinkFrame, RobotModel
 
 __all__ = ["require_pinocchio", "urdf_model"]
 
@@ -342,6 +342,7 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
 
     held = _held_joints(pin, full, data, spec, joint_ids, kinds, order, reduced,
                         data.oMf[base_frame], index)
+    links = _links(pin, full, data, spec, joint_ids, data.oMf[base_frame])
     speed_limit = rate_limits("velocity", full.velocityLimit)
     accel_limit = rate_limits("accel", None)
     effort_limit = rate_limits("effort", full.effortLimit)
@@ -369,7 +370,30 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
         accel_limit=accel_limit,
         effort_limit=effort_limit,
         held=held,
+        links=links,
     )
+
+
+def _links(pin, full, data, spec, joint_ids, base) -> tuple[LinkFrame, ...]:
+    """Every link of the URDF placed in its nearest ballast joint's frame (or O'), from
+    the full model at the posture (``data`` placed there; ``base`` the frame of O')."""
+    ballast = {joint_ids[name]: k for k, name in enumerate(spec.ballast_joints)}
+    out = []
+    for i, f in enumerate(full.frames):
+        if f.type != pin.FrameType.BODY:
+            continue
+        a = f.parentJoint
+        while a > 0 and a not in ballast:
+            a = full.parents[a]
+        placed = (base if a == 0 else data.oMi[a]).actInv(data.oMf[i])
+        via = full.frames[f.parentFrame]  # the joint's frame (fixed or movable), or universe
+        parent = full.frames[via.parentFrame].name if f.parentFrame > 0 else None
+        out.append(LinkFrame(name=f.name, parent=parent,
+                             fixed=via.type == pin.FrameType.FIXED_JOINT,
+                             frame=-1 if a == 0 else ballast[a],
+                             position=np.array(placed.translation),
+                             rotation=np.array(placed.rotation)))
+    return tuple(out)
 
 
 def _held_joints(pin, full, data, spec, joint_ids, kinds, order, reduced, base, index):

@@ -32,7 +32,7 @@ from numba import njit
 
 from ..constants import G
 
-__all__ = ["HeldJoint", "Kinematics", "RobotModel", "cross"]
+__all__ = ["HeldJoint", "Kinematics", "LinkFrame", "RobotModel", "cross"]
 
 _FRAME_BLOCK = 512  # samples whose joint frames a light forward pass keeps at a time
 
@@ -249,6 +249,35 @@ class HeldJoint:
 
 
 @dataclass(frozen=True, eq=False)
+class LinkFrame:
+    """A link of the robot's description (a URDF's, or the one generated for particles),
+    placed in the frame of the ballast joint that moves it: what ``/tf`` publishes.
+
+    Attributes
+    ----------
+    name : str
+    parent : str or None
+        The link it hangs from in the description (None: the description's root).
+    fixed : bool
+        Its joint to ``parent`` is fixed (``/tf_static``); a movable joint, a ballast
+        joint or one held at its posture, goes to ``/tf``.
+    frame : int
+        The nearest ballast joint above it, -1 for the vehicle (O').
+    position : (3,) array
+        Its origin in that joint's frame [m].
+    rotation : (3, 3) array
+        Its orientation in that frame.
+    """
+
+    name: str
+    parent: str | None
+    fixed: bool
+    frame: int
+    position: np.ndarray
+    rotation: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
 class Kinematics:
     """Forward kinematics of a joint trajectory, in O'.
 
@@ -342,6 +371,8 @@ class RobotModel:
         Each ballast joint's limits [rad/s, rad/s², N m] or [m/s, m/s², N]; inf where none.
     held : tuple of HeldJoint
         A URDF's joints held at their posture that carry load (their efforts, SPEC §14).
+    links : tuple of LinkFrame
+        Every link of the robot's description, for ``/tf`` (SPEC §15).
     """
 
     joint_names: tuple[str, ...]
@@ -367,6 +398,7 @@ class RobotModel:
     accel_limit: np.ndarray | None = None
     effort_limit: np.ndarray | None = None
     held: tuple = ()
+    links: tuple = ()
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -490,6 +522,28 @@ class RobotModel:
 
         return Kinematics(held(one.q), held(one.particles), held(one.endpoint),
                           tuple(held(a) for a in one.frames))
+
+    def link_poses(self, kin: Kinematics) -> tuple[np.ndarray, np.ndarray]:
+        """Every link of :attr:`links` in O' along a trajectory.
+
+        Returns
+        -------
+        position : (N, L, 3) array
+            [m]
+        rotation : (N, L, 3, 3) array
+        """
+        n_samples = kin.q.shape[0]
+        frame = np.array([link.frame for link in self.links], dtype=int)
+        offset = np.array([link.position for link in self.links], dtype=float).reshape(-1, 3)
+        turn = np.array([link.rotation for link in self.links], dtype=float).reshape(-1, 3, 3)
+        on_joint = frame >= 0
+        origin = np.zeros((n_samples, len(frame), 3))
+        rot = np.broadcast_to(np.eye(3), (n_samples, len(frame), 3, 3)).copy()
+        if np.any(on_joint):
+            origin[:, on_joint] = kin.joint_origins[:, frame[on_joint]]
+            rot[:, on_joint] = kin.rotations[:, frame[on_joint]]
+        position = origin + np.einsum("nlrc,lc->nlr", rot, offset)
+        return position, rot @ turn
 
     def com(self, q: np.ndarray) -> np.ndarray:
         """(N, 3) array: the whole robot's centre of mass in O' [m] for joint values (N, n)."""

@@ -1,4 +1,5 @@
-"""Recorded vehicle trajectories: a CSV file with columns ``t, x, y, yaw`` [s, m, m, rad].
+"""Recorded vehicle trajectories: a CSV file with columns ``t, x, y, yaw`` [s, m, m, rad],
+or a topic of a ROS bag (:mod:`ballast.ros.bag_reader`, SPEC §15).
 
 Any sample rate, uniform or not. The file must start and end at rest: ballast pads
 ``[solver] rest`` seconds of standstill before and after, holding the first and last
@@ -63,8 +64,9 @@ def read_time_series(path: str | Path, columns: tuple[str, ...], units: str) -> 
     return data
 
 
-def read_trajectory(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """Read and check a trajectory file.
+def read_trajectory(path: str | Path, topic: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Read and check a trajectory file: a CSV file, or a bag's ``topic`` (default
+    ``/odom``) of poses (:func:`ballast.ros.bag_reader.read_pose_topic`).
 
     Returns
     -------
@@ -78,9 +80,20 @@ def read_trajectory(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     ValueError
         One line saying what is wrong with the file.
     """
+    from ..ros import is_bag
+
     path = Path(path)
-    data = read_time_series(path, REQUIRED_COLUMNS, "s, m, m, rad")
-    t, pose = data[:, 0], data[:, 1:]
+    if is_bag(path):
+        from ..ros.bag_reader import read_pose_topic
+
+        t, position, yaw = read_pose_topic(path, topic or "/odom")
+        pose = np.column_stack([position[:, :2], yaw])
+    else:
+        if topic is not None:
+            raise ValueError(f"topic: only a bag has topics; {path.name} is read as a CSV file "
+                             "(a bag is a rosbag2 folder, .mcap, .db3 or .bag)")
+        data = read_time_series(path, REQUIRED_COLUMNS, "s, m, m, rad")
+        t, pose = data[:, 0], data[:, 1:]
     for end, (i, j) in (("start", (0, 1)), ("end", (-2, -1))):
         rate = np.abs(pose[j] - pose[i]) / (t[j] - t[i])
         if np.hypot(rate[0], rate[1]) > REST_SPEED or rate[2] > REST_SPEED:

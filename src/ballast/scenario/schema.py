@@ -221,9 +221,11 @@ class PathMotion(_Limits):
 
 
 class TrajectoryMotion(_Section):
-    """``[motion] kind = "trajectory"``: a recorded ``t, x, y, yaw`` CSV file."""
+    """``[motion] kind = "trajectory"``: a recorded ``t, x, y, yaw`` CSV file, or a bag's
+    topic of poses (SPEC §15; default ``/odom``)."""
 
     kind: Literal["trajectory"]
+    topic: Annotated[str, Field(min_length=1)] | None = None  # a bag's; before file
     file: Annotated[str, Field(min_length=1)]  # relative to the scenario file
 
     @field_validator("file")
@@ -231,7 +233,8 @@ class TrajectoryMotion(_Section):
     def _readable(cls, value: str, info: ValidationInfo) -> str:
         from ..motion.trajectory import read_trajectory
 
-        return _checked_file(value, info, read_trajectory)
+        topic = info.data.get("topic")
+        return _checked_file(value, info, lambda path: read_trajectory(path, topic))
 
 
 
@@ -360,7 +363,8 @@ class TaskSpec(_Section):
 
     kind: Literal["hold", "trajectory", "path"]
     frame: Literal["vehicle", "world"] = "vehicle"
-    file: Annotated[str, Field(min_length=1)] | None = None  # t, x, y, z [s, m, m, m]
+    topic: Annotated[str, Field(min_length=1)] | None = None  # a bag's PoseStamped; before file
+    file: Annotated[str, Field(min_length=1)] | None = None  # t, x, y, z [s, m, m, m], or a bag
     waypoints: tuple[Vec3, ...] | None = None  # [m] in O-XYZ, kind = "path"
     corner_radius: Positive = 0.5  # [m] of the path's blended corners
     max_speed: Positive | None = None  # [m/s] the endpoint's own limits along its path
@@ -375,13 +379,14 @@ class TaskSpec(_Section):
     def _readable(cls, value: str | None, info: ValidationInfo) -> str | None:
         if value is None:
             return None
+        topic = info.data.get("topic")
         if info.data.get("frame") == "world":  # level 3: at rest at both ends too
             from ..world_task import check_world_trajectory
 
-            return _checked_file(value, info, check_world_trajectory)
+            return _checked_file(value, info, lambda path: check_world_trajectory(path, topic))
         from ..task import read_task_trajectory
 
-        return _checked_file(value, info, read_task_trajectory)
+        return _checked_file(value, info, lambda path: read_task_trajectory(path, topic))
 
     @model_validator(mode="after")
     def _file_for_a_trajectory(self) -> TaskSpec:
@@ -389,6 +394,8 @@ class TaskSpec(_Section):
         if self.kind == "trajectory" and self.file is None:
             raise ValueError(f'file: kind = "trajectory" needs file = "task.csv" (columns t, x, '
                              f"y, z [s, m, m, m] in {where})")
+        if self.topic is not None and self.file is None:
+            raise ValueError('topic: only a task read from a bag (file = "task.mcap") has a topic')
         if self.kind != "trajectory" and self.file is not None:
             raise ValueError(f'file: only kind = "trajectory" reads a file; "{self.kind}" does '
                              "not")
