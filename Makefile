@@ -25,6 +25,7 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast plan paper-urdf --out runs/paper-urdf --report
 	$(BIN)/ballast verify tiago-estop --out runs/tiago-estop
 	$(BIN)/ballast report runs/tiago-estop
+	$(BIN)/ballast export runs/tiago-estop
 	$(BIN)/ballast verify tray --out runs/tray
 	$(BIN)/ballast report runs/tray
 	$(BIN)/ballast plan tiago-tray --out runs/tiago-tray --report
@@ -40,6 +41,9 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast estop paper-estop --find-decel --out runs/paper-estop/estop
 	$(BIN)/ballast verify paper-estop --out runs/paper-estop/estop-worst --estop \
 	  $$($(BIN)/python -c "import json; print(json.load(open('runs/paper-estop/estop/estop.json'))['responses']['reactive']['worst_trigger'])")
+	# a drive recorded as a ROS 2 bag (MCAP), planned
+	$(BIN)/ballast verify lane-change-bag --out runs/lane-change-bag
+	$(BIN)/ballast report runs/lane-change-bag
 	$(BIN)/ballast sweep paper-envelope --out runs/paper-envelope
 
 test: $(VENV)/.installed

@@ -398,6 +398,38 @@ def bench_estop(runs: int, log) -> dict:
     return out
 
 
+def bench_export(runs: int, log) -> dict:
+    """Issue 21's numbers: ``export_plan`` of tiago-estop's plan (median, in process) and
+    ``ballast export`` as a command (the interpreter's start included, median of 3), and the
+    bag's size at the default rate against plan.csv's."""
+    import shutil
+    import subprocess
+    import tempfile
+
+    import ballast
+    from ballast.io import write_plan
+    from ballast.ros.bag_writer import export_plan
+
+    with tempfile.TemporaryDirectory() as tmp:
+        run = write_plan(ballast.plan(ballast.load_scenario("tiago-estop")), Path(tmp) / "run",
+                         figures=False)
+        t_export, bag = median_time(lambda: export_plan(run), runs)
+        size = sum(f.stat().st_size for f in bag.iterdir())
+        csv = (run / "plan.csv").stat().st_size
+        cli = []
+        for _ in range(3):
+            shutil.rmtree(bag, ignore_errors=True)
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "ballast", "export", str(run)], check=True,
+                           capture_output=True)
+            cli.append(time.perf_counter() - t0)
+    out = {"export_seconds": t_export, "command_seconds": float(np.median(cli)),
+           "bag_bytes": size, "plan_csv_bytes": csv}
+    log(f"export: tiago-estop {t_export * 1e3:.0f} ms in process, `ballast export` "
+        f"{out['command_seconds']:.2f} s; bag {size / 1e6:.2f} MB, plan.csv {csv / 1e6:.2f} MB")
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="few sizes and runs (smoke test)")
@@ -450,6 +482,7 @@ def main(argv=None) -> int:
     results["parallelism"] = machine_parallelism(log)
     results["sweep"] = bench_sweep(log)
     results["estop"] = bench_estop(runs, log)
+    results["export"] = bench_export(runs, log)
     results["targets"] = targets(results)
     results["headline"] = headline(results)
     results["seconds"] = time.perf_counter() - started
@@ -563,6 +596,16 @@ def targets(results) -> list[dict]:
                 {"target": "`ballast estop paper-estop`, 60 triggers, <= 10 s", "before": "—",
                  "measured": f"{es['estop_command_seconds']:.1f} s",
                  "pass": es["estop_command_seconds"] <= 10.0}]
+    ex = results.get("export")
+    if ex:  # issue 21
+        ratio = ex["bag_bytes"] / ex["plan_csv_bytes"]
+        out += [{"target": "exporting tiago-estop as a bag <= 2 s", "before": "—",
+                 "measured": f"{ex['export_seconds'] * 1e3:.0f} ms (`ballast export` as a command, "
+                             f"the interpreter's start included: {ex['command_seconds']:.2f} s)",
+                 "pass": ex["export_seconds"] <= 2.0},
+                {"target": "the bag at 100 Hz <= 2x plan.csv's size", "before": "—",
+                 "measured": f"{ratio:.2f}x ({ex['bag_bytes'] / 1e6:.2f} vs "
+                             f"{ex['plan_csv_bytes'] / 1e6:.2f} MB)", "pass": ratio <= 2.0}]
     stages = results["plan_paper"]["stages"]  # issue 20: what the physical checks cost
     if "physical_limits" in stages:
         share = stages["physical_limits"] / (results["plan_paper"]["median_seconds"]

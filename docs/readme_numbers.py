@@ -11,6 +11,8 @@ SOURCE
     ``derived`` for a ratio of two of a run's numbers (``DERIVED``),
     ``NAME/estop`` for ``runs/NAME/estop/estop.json`` and ``NAME/estop-verify`` for
     ``runs/NAME/estop-worst/verify.json`` (``make demo``'s e-stop runs),
+    ``NAME/bag`` for ``runs/NAME/bag`` (``ballast export``: ``size_mb``, and
+    ``plan_csv_mb`` for its plan.csv's size),
     ``NAME/model`` for the built-in scenario's robot model (``total_mass``, ``arm_mass``)
     and regions (``valid.xmax``, ``stable.xmax``: the region's largest x̄).
 KEY
@@ -90,6 +92,12 @@ def value(source: str, key: str):
         return _walk(_json(run / "estop" / "estop.json"), key)
     if kind == "estop-verify":  # ballast verify NAME --estop T --out runs/NAME/estop-worst
         return _walk(_json(run / "estop-worst" / "verify.json"), key)
+    if kind == "bag":  # ballast export runs/NAME: the folder's size and the plan's, [MB]
+        if key == "plan_csv_mb":
+            return (run / "plan.csv").stat().st_size / 1e6
+        if key == "size_mb":
+            return sum(f.stat().st_size for f in (run / "bag").iterdir()) / 1e6
+        raise KeyError(key)
     if kind == "plan":
         column, stat = key.rsplit(".", 1)
         data = _columns(run / "plan.csv")[column]

@@ -358,6 +358,8 @@ def export_command(
                                         "the ZMP topics.")] = 100.0,
     start_time: Annotated[int, typer.Option("--start-time", help="[ns] the first message's "
                                             "stamp.")] = 0,
+    topics: Annotated[str | None, typer.Option("--topics", help="Comma-separated topics to "
+                                               "write [default: all of SPEC §15].")] = None,
     debug: DebugOpt = False,
 ) -> None:
     """Write a plan as a ROS 2 bag (MCAP or SQLite 3) that Foxglove, RViz and `ros2 bag play`
@@ -365,7 +367,9 @@ def export_command(
     try:
         from .ros.bag_writer import export_plan
 
-        path = export_plan(run_dir, out, fmt=fmt, rate=rate, start_time=start_time)
+        path = export_plan(run_dir, out, fmt=fmt, rate=rate, start_time=start_time,
+                           topics=None if topics is None else tuple(
+                               t.strip() for t in topics.split(",") if t.strip()))
     except (BallastError, OSError) as exc:
         _fail(exc, debug)
     size = sum(f.stat().st_size for f in path.rglob("*") if f.is_file()) if path.is_dir() \

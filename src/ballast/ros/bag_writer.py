@@ -32,10 +32,12 @@ from ..exceptions import OutputError, ScenarioError
 from ..stability.zmp import second_derivative
 from . import require_rosbags
 
-__all__ = ["DEFAULT_RATE", "FORMATS", "export_plan", "trajectory_goal"]
+__all__ = ["DEFAULT_RATE", "FORMATS", "TOPICS", "export_plan", "trajectory_goal"]
 
 DEFAULT_RATE = 100.0  # [Hz]
 FORMATS = ("mcap", "sqlite3", "yaml")
+TOPICS = ("/robot_description", "/tf_static", "/support", "/valid_region", "/joint_trajectory",
+          "/joint_states", "/odom", "/tf", "/zmp", "/zmp_free", "/zmp_target", "/stability_degree")
 
 
 class _Plan:
@@ -195,9 +197,9 @@ def _write_yaml(plan: _Plan, path: Path) -> None:
                   sort_keys=False, width=10_000)
 
 
-def _write_bag(plan: _Plan, path: Path, storage: str, rate: float, start_time: int) -> None:
-    from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
-                                    QosReliability, QosTime)
+def _write_bag(plan: _Plan, path: Path, storage: str, rate: float, start_time: int,
+               topics: tuple[str, ...]) -> None:
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
     from rosbags.rosbag2 import StoragePlugin, Writer
 
     msg = _Messages()
@@ -236,10 +238,13 @@ def _write_bag(plan: _Plan, path: Path, storage: str, rate: float, start_time: i
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     with Writer(path, version=9, storage_plugin=plugin) as writer:
         def connection(topic: str, msgtype: str, qos=()):
+            if topic not in topics:
+                return None
             return writer.add_connection(topic, msgtype, typestore=store, offered_qos_profiles=qos)
 
         def put(conn, ns: int, message) -> None:
-            writer.write(conn, int(ns), store.serialize_cdr(message, conn.msgtype))
+            if conn is not None:
+                writer.write(conn, int(ns), store.serialize_cdr(message, conn.msgtype))
 
         c_desc = connection("/robot_description", "std_msgs/msg/String", latched)
         c_static = connection("/tf_static", "tf2_msgs/msg/TFMessage", latched)
@@ -293,7 +298,8 @@ def _write_bag(plan: _Plan, path: Path, storage: str, rate: float, start_time: i
 
 
 def export_plan(run_dir: str | Path, out: str | Path | None = None, *, fmt: str = "mcap",
-                rate: float = DEFAULT_RATE, start_time: int = 0) -> Path:
+                rate: float = DEFAULT_RATE, start_time: int = 0,
+                topics: tuple[str, ...] | None = None) -> Path:
     """Write a plan directory as a rosbag2 folder (``mcap``, ``sqlite3``) or the
     FollowJointTrajectory goal's YAML (``yaml``).
 
@@ -310,6 +316,8 @@ def export_plan(run_dir: str | Path, out: str | Path | None = None, *, fmt: str 
         [Hz] of the sampled topics, at most the plan's own.
     start_time : int
         [ns] the first message's stamp.
+    topics : tuple of str, optional
+        Only these of :data:`TOPICS` (default: all).
 
     Returns
     -------
@@ -328,6 +336,10 @@ def export_plan(run_dir: str | Path, out: str | Path | None = None, *, fmt: str 
         raise ScenarioError(f"--format {fmt}: allowed are {', '.join(FORMATS)}")
     if not rate > 0.0:
         raise ScenarioError(f"--rate {rate}: must be a positive rate [Hz]")
+    topics = TOPICS if topics is None else tuple(topics)
+    unknown = [t for t in topics if t not in TOPICS]
+    if unknown or not topics:
+        raise ScenarioError(f"--topics {','.join(unknown)}: allowed are {', '.join(TOPICS)}")
     if start_time < 0:
         raise ScenarioError(f"--start-time {start_time}: must be ≥ 0 ns")
     if not run_dir.is_dir():
@@ -355,7 +367,7 @@ def export_plan(run_dir: str | Path, out: str | Path | None = None, *, fmt: str 
         raise OutputError(f"--out {path}: cannot create ({exc.strerror})") from None
     staging = staging_dir / path.name
     try:
-        _write_bag(plan, staging, fmt, rate, start_time)
+        _write_bag(plan, staging, fmt, rate, start_time, topics)
         if path.exists():
             shutil.rmtree(path)
         staging.rename(path)

@@ -65,7 +65,13 @@ def _format_error(source: str, err: ValidationError) -> str:
         msg = f"{msg} (got {shown if len(shown) < 60 else shown[:57] + '...'})"
     named = re.match(r"^([A-Za-z_][A-Za-z0-9_.]*): (.*)$", msg)
     if named and first["type"] == "value_error":  # a validator that names its field
-        loc = named.group(1) if loc == "(top level)" else f"{loc}.{named.group(1)}"
+        key = named.group(1)
+        if loc == "(top level)":
+            loc = key
+        elif loc.rsplit(".", 1)[-1] == "file" and key in ("file", "topic"):
+            loc = f"{loc.rsplit('.', 1)[0]}.{key}" if "." in loc else key  # a data file's reader
+        else:
+            loc = f"{loc}.{key}"
         msg = named.group(2)
     more = f" (+{len(errors) - 1} more)" if len(errors) > 1 else ""
     return f"{source}: {loc}: {msg}{more}"
