@@ -31,20 +31,20 @@ TASK_COLUMNS = ("t", "x", "y", "z")
 def read_task_trajectory(path: str | Path, topic: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Read and check a task file: ``t`` (M,) [s] and the endpoint ``xyz`` (M, 3) [m] in O'
     (in O-XYZ for a world task): a CSV file, or a bag's ``topic`` of the endpoint's poses
-    (geometry_msgs/PoseStamped; their positions, :mod:`ballast.ros.bag_reader`).
+    (geometry_msgs/PoseStamped; their positions, :mod:`ballast.motion.bag`).
 
     Raises
     ------
     ValueError
         One line saying what is wrong with the file.
     """
-    from .ros import is_bag
+    from .motion.bag import is_bag
 
     if is_bag(path):
         if topic is None:
             raise ValueError(f"topic: {Path(path).name} is a bag; name the topic of the "
                              'endpoint\'s poses, e.g. topic = "/endpoint_pose"')
-        from .ros.bag_reader import read_pose_topic
+        from .motion.bag import read_pose_topic
 
         t, position, _ = read_pose_topic(path, topic)
         return t, position

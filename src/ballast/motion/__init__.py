@@ -1,6 +1,6 @@
 """The vehicle's motion (paper Fig. 4): jerk-limited profiles along a path
 (:mod:`.profile`), planar paths of waypoints and blended corners (:mod:`.path`), and recorded
-trajectories (:mod:`.trajectory`)."""
+trajectories (:mod:`.trajectory`: CSV files, and ROS bags' poses by :mod:`.bag`)."""
 
 from .path import Corner, PlanarPath, waypoint_path
 from .profile import (

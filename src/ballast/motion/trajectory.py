@@ -1,5 +1,5 @@
 """Recorded vehicle trajectories: a CSV file with columns ``t, x, y, yaw`` [s, m, m, rad],
-or a topic of a ROS bag (:mod:`ballast.ros.bag_reader`, SPEC §15).
+or a topic of a ROS bag (:mod:`ballast.motion.bag`, SPEC §15).
 
 Any sample rate, uniform or not. The file must start and end at rest: ballast pads
 ``[solver] rest`` seconds of standstill before and after, holding the first and last
@@ -66,7 +66,7 @@ def read_time_series(path: str | Path, columns: tuple[str, ...], units: str) -> 
 
 def read_trajectory(path: str | Path, topic: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Read and check a trajectory file: a CSV file, or a bag's ``topic`` (default
-    ``/odom``) of poses (:func:`ballast.ros.bag_reader.read_pose_topic`).
+    ``/odom``) of poses (:func:`ballast.motion.bag.read_pose_topic`).
 
     Returns
     -------
@@ -80,11 +80,11 @@ def read_trajectory(path: str | Path, topic: str | None = None) -> tuple[np.ndar
     ValueError
         One line saying what is wrong with the file.
     """
-    from ..ros import is_bag
+    from .bag import is_bag
 
     path = Path(path)
     if is_bag(path):
-        from ..ros.bag_reader import read_pose_topic
+        from .bag import read_pose_topic
 
         t, position, yaw = read_pose_topic(path, topic or "/odom")
         pose = np.column_stack([position[:, :2], yaw])

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..exceptions import OutputError, ScenarioError
 from ..stability.zmp import second_derivative
-from . import require_rosbags
+from ..motion.bag import require_rosbags
 
 __all__ = ["DEFAULT_RATE", "FORMATS", "TOPICS", "export_plan", "trajectory_goal"]
 

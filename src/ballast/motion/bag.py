@@ -1,4 +1,4 @@
-"""Poses against time from one topic of a bag (SPEC §15): recorded drives and tasks.
+"""Poses against time from one topic of a ROS bag (SPEC §15): recorded drives and tasks.
 
 A bag is a rosbag2 folder (any storage rosbags reads: MCAP, SQLite 3), a bare
 ``.mcap`` file, or a ROS 1 ``.bag``. The topic's messages may be
@@ -14,12 +14,28 @@ from pathlib import Path
 
 import numpy as np
 
-from . import require_rosbags
+from ..exceptions import MissingExtraError
 
-__all__ = ["SUPPORTED_TYPES", "read_pose_topic"]
+__all__ = ["BAG_SUFFIXES", "SUPPORTED_TYPES", "is_bag", "read_pose_topic", "require_rosbags"]
 
+BAG_SUFFIXES = (".mcap", ".db3", ".bag")  # MCAP, rosbag2 SQLite 3, ROS 1
 SUPPORTED_TYPES = ("nav_msgs/msg/Odometry", "geometry_msgs/msg/PoseStamped", "nav_msgs/msg/Path")
 MIN_SAMPLES = 4
+
+
+def is_bag(path) -> bool:
+    """A rosbag2 folder, or a file with a bag's suffix (anything else is read as CSV)."""
+    path = Path(path)
+    return path.is_dir() or path.suffix.lower() in BAG_SUFFIXES
+
+
+def require_rosbags():
+    """The ``rosbags`` package (extra ``ros``), or a :class:`MissingExtraError` naming it."""
+    try:
+        import rosbags
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise MissingExtraError("ROS bags need rosbags: pip install 'ballast[ros]'") from None
+    return rosbags
 
 
 def _stamp_ns(header) -> int:
