@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import OutputError, ScenarioError
-from ..stability.zmp import second_derivative
 from ..motion.bag import require_rosbags
+from ..stability.zmp import second_derivative
 
 __all__ = ["DEFAULT_RATE", "FORMATS", "TOPICS", "export_plan", "trajectory_goal"]
 
