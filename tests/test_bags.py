@@ -501,3 +501,45 @@ def test_an_e_stop_response_exports_its_own_time_grid(tmp_path):
     assert len(traj.points) == len(cols["t"])
     np.testing.assert_allclose([p.positions for p in traj.points],
                                np.column_stack([cols["q_yaw"], cols["q_pitch"]]), atol=1e-12)
+
+
+def _poses(t: np.ndarray, pose: np.ndarray) -> list:
+    T = STORE.types
+    out = []
+    for ti, (x, y, yaw) in zip(t, pose, strict=True):
+        ns = int(round(ti * 1e9))
+        out.append(T["geometry_msgs/msg/PoseStamped"](
+            header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
+                sec=ns // 10**9, nanosec=ns % 10**9), frame_id="map"),
+            pose=T["geometry_msgs/msg/Pose"](
+                position=T["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
+                orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=np.sin(yaw / 2),
+                                                              w=np.cos(yaw / 2)))))
+    return out
+
+
+def test_pose_stamped_and_path_drives_are_the_odometry_drive(tmp_path):
+    """The same samples as nav_msgs/Odometry, geometry_msgs/PoseStamped and one nav_msgs/Path
+    (an older message first, which the last one replaces): the same vehicle motion."""
+    t = np.arange(0.0, 4.0 + 1e-9, 0.02)
+    pose = _lane_change(t)
+    _odom_bag(tmp_path / "odom", t, pose)
+    poses = _poses(t, pose)
+    T = STORE.types
+    with Writer(tmp_path / "poses", version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        c = w.add_connection("/pose", "geometry_msgs/msg/PoseStamped", typestore=STORE)
+        for p in poses:
+            w.write(c, _stamp(p.header), STORE.serialize_cdr(p, c.msgtype))
+    with Writer(tmp_path / "path", version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        c = w.add_connection("/plan", "nav_msgs/msg/Path", typestore=STORE)
+        header = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=0),
+                                          frame_id="map")
+        for i, kept in enumerate((poses[:10], poses)):
+            w.write(c, i, STORE.serialize_cdr(T["nav_msgs/msg/Path"](header=header, poses=kept),
+                                              c.msgtype))
+    motions = [build_motion(_drive_scenario(tmp_path, {"kind": "trajectory", "file": f,
+                                                       "topic": topic}))
+               for f, topic in (("odom", "/odom"), ("poses", "/pose"), ("path", "/plan"))]
+    for m in motions[1:]:
+        np.testing.assert_array_equal(m.position, motions[0].position)
+        np.testing.assert_array_equal(m.yaw, motions[0].yaw)
