@@ -77,3 +77,41 @@ def test_planner_returns_a_correct_plan_or_says_why_not(data, tmp_path_factory):
         assert summary["spans"] and not summary["feasible"]
         assert {s["reason"] for s in summary["spans"]} <= REASONS
         assert all(s["t_start"] <= s["t_end"] for s in summary["spans"])
+
+
+@st.composite
+def level_2_scenarios(draw):
+    """A random robot of 4 or 5 joints holding its endpoint where it starts (a hold task)."""
+    data = draw(scenarios())
+    f = lambda lo, hi: draw(st.floats(lo, hi, allow_nan=False))  # noqa: E731
+    joints = data["arm"]["joints"]
+    while len(joints) < draw(st.integers(4, 5)):
+        joints.append({"name": f"j{len(joints)}", "axis": AXES[draw(st.sampled_from(["x", "y"]))],
+                       "link": [f(-0.1, 0.1), f(-0.1, 0.1), f(0.1, 0.3)], "mass": f(2.0, 20.0),
+                       "com": [0.0, 0.0, f(0.0, 0.2)], "limits": [-150.0, 150.0],
+                       "initial": f(-60.0, 60.0)})
+    data["task"] = {"kind": "hold", "tolerance": 0.001}
+    data["solver"]["dt"] = 0.01
+    return data
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                 HealthCheck.filter_too_much])
+@given(data=level_2_scenarios())
+def test_level_2_is_never_worse_than_the_frozen_arm(data):
+    """The compensated motion's minimum stability degree is at least the frozen arm's (which
+    meets a hold task): where the null space cannot help, the frozen motion is kept and a
+    `frozen_kept` span says so. Within the loop's tolerance when it converges."""
+    try:
+        sc = ballast.scenario_from_dict(tomllib.loads(dumps(data)))
+    except ScenarioError:
+        assume(False)  # a singular posture, or a robot that tips at rest
+    plan = ballast.plan(sc)
+    summary = plan.summary()
+    frozen, compensated = summary["min_degree_free"], summary["min_degree"]
+    event(f"converged: {plan.converged}; frozen kept: {plan.stop_reason == 'frozen_kept'}")
+    slack = 0.0 if not plan.converged else 2e-3  # a converged ZMP is within tolerance of target
+    assert compensated >= frozen - slack
+    if plan.stop_reason == "frozen_kept":
+        assert np.array_equal(plan.q, np.broadcast_to(plan.q[0], plan.q.shape))
+        assert "frozen_kept" in {s["reason"] for s in summary["spans"]}

@@ -172,3 +172,52 @@ def test_verify_reports_the_endpoint_tracking_in_mujoco():
     summary = verify(plan).summary()
     assert summary["task_tracking"]["max"] < 1e-3
     assert not summary["compensated"]["lift_off"]
+
+
+def test_null_space_shift_is_the_largest_an_optimiser_finds():
+    """A yaw and three pitch joints holding the endpoint: the null space is the elbow's
+    self-motion. The quasi-static ZMP shift ballast reports, backward and forward, equals
+    the best of scipy's SLSQP from 40 starts (maximise the moving mass's shift with the
+    endpoint held, within the joint limits), on the independent kinematics of
+    tests/reference.py, times m_a / M."""
+    from scipy.optimize import minimize
+
+    from ballast.inverse_kinematics import null_space_shift
+    from ballast.task import EndpointTask
+
+    data = tomllib.loads(_builtin("paper"))
+    data["arm"]["joints"] = [
+        {"name": "yaw", "axis": [0, 0, 1], "link": [0, 0, 0.2], "mass": 10.0,
+         "com": [0, 0, 0.1], "limits": [-170, 170], "initial": 0},
+        {"name": "p1", "axis": [0, 1, 0], "link": [0, 0, 0.4], "mass": 8.0, "com": [0, 0, 0.2],
+         "limits": [-150, 150], "initial": 30},
+        {"name": "p2", "axis": [0, 1, 0], "link": [0, 0, 0.4], "mass": 6.0, "com": [0, 0, 0.2],
+         "limits": [-150, 150], "initial": 40},
+        {"name": "p3", "axis": [0, 1, 0], "link": [0, 0, 0.3], "mass": 4.0, "com": [0, 0, 0.15],
+         "limits": [-150, 150], "initial": 30}]
+    data["payload"] = {"mass": 2.0}
+    data["task"] = {"kind": "hold"}
+    model = ballast.build_model(ballast.scenario_from_dict(data))
+    q0 = np.radians([j["initial"] for j in data["arm"]["joints"]])
+    bounds = np.radians([j["limits"] for j in data["arm"]["joints"]])
+
+    def moving(q):  # the moving mass's centre and the endpoint, independently
+        masses, p = particles_vehicle(data, q[None])
+        return (masses[1:] @ p[0, 1:]) / masses[1:].sum(), p[0, -1]
+
+    c0, e0 = moving(q0)
+    share = (sum(j["mass"] for j in data["arm"]["joints"]) + 2.0) / model.total_mass
+    rng = np.random.default_rng(0)
+    for direction in (np.array([-1.0, 0.0]), np.array([1.0, 0.0])):
+        best = 0.0
+        for _ in range(40):
+            start = np.clip(q0 + rng.normal(0.0, 0.5, 4), bounds[:, 0], bounds[:, 1])
+            r = minimize(lambda q, d=direction: -(moving(q)[0][:2] - c0[:2]) @ d, start,
+                         bounds=bounds, method="SLSQP", options={"maxiter": 300},
+                         constraints=[{"type": "eq", "fun": lambda q: moving(q)[1] - e0}])
+            if r.success and np.linalg.norm(moving(r.x)[1] - e0) < 1e-6:
+                best = max(best, -r.fun)
+        task = EndpointTask(position=e0[None], rotation=None, tolerance=1e-3)
+        ours = null_space_shift(model, task, q0, direction)
+        assert best > 0.005  # the elbow has room both ways
+        assert ours == pytest.approx(best * share, abs=2e-4 * share)

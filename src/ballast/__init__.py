@@ -2,20 +2,19 @@
 
 While the vehicle drives, ballast plans the arm's motion so that the ZMP stays
 inside the valid stable region of the wheels' support polygon (Huang & Sugano,
-1995). Plotting (:mod:`ballast.plots`) and simulation (:mod:`ballast.sim`) are
-not imported here.
+1995). The names below are imported on first use (PEP 562), so that ``import
+ballast`` and the command line's ``--help`` load neither numba nor matplotlib;
+plotting (:mod:`ballast.plots`) and simulation (:mod:`ballast.sim`) are modules of
+their own.
 """
 
-from .batch import plan_many
+from __future__ import annotations
+
+import importlib
+from importlib.metadata import PackageNotFoundError, version
+
 from .constants import G
-from .estop import Brake, react
 from .exceptions import BallastError, MissingExtraError, NumericalError, OutputError, ScenarioError
-from .levels import plan
-from .model import RobotModel, build_model
-from .result import Plan, Span
-from .scenario import Scenario, builtin_scenarios
-from .sweeps import sweep
-from .validation import load_scenario, scenario_from_dict
 
 __all__ = [
     "G",
@@ -37,6 +36,34 @@ __all__ = [
     "react",
     "scenario_from_dict",
     "sweep",
+    "write_plan",
 ]
 
-__version__ = "0.1.0"
+_LAZY = {  # name → the module that defines it
+    "plan_many": "batch", "Brake": "estop", "react": "estop", "plan": "levels",
+    "RobotModel": "model", "build_model": "model", "Plan": "result", "Span": "result",
+    "Scenario": "scenario", "builtin_scenarios": "scenario", "sweep": "sweeps",
+    "load_scenario": "validation", "scenario_from_dict": "validation", "write_plan": "io",
+}
+
+try:
+    __version__ = version("ballast")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree
+    __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    try:  # a submodule: ballast.io, ballast.plots, ...
+        return importlib.import_module(f".{name}", __name__)
+    except ModuleNotFoundError as exc:
+        if exc.name != f"{__name__}.{name}":
+            raise
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

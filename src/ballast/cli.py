@@ -29,6 +29,21 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
 console = Console()
 err_console = Console(stderr=True)
 
+def _version(value: bool) -> None:
+    if value:
+        from importlib.metadata import version
+
+        console.print(f"ballast {version('ballast')}", highlight=False)
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(version: Annotated[bool, typer.Option(
+        "--version", callback=_version, is_eager=True,
+        help="Print ballast's version and exit.")] = False) -> None:
+    """Plan a mobile manipulator's arm motion so that it does not tip over."""
+
+
 ScenarioArg = Annotated[str, typer.Argument(
     help="Built-in scenario name (see `ballast scenarios`) or path to a TOML file.")]
 OutOpt = Annotated[Path | None, typer.Option("--out", "-o",

@@ -421,7 +421,8 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
                linear_step: LinearStep = recursive_step,
                active: np.ndarray | None = None,
                task: EndpointTask | None = None,
-               force=None, q_start: np.ndarray | None = None) -> Compensation:
+               force=None, q_start: np.ndarray | None = None,
+               score: Callable[[np.ndarray], float] | None = None) -> Compensation:
     """Arm motion whose nonlinear ZMP follows ``target`` (Takanishi's iterative method).
 
     Parameters
@@ -447,6 +448,10 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         initial posture's), and in the nonlinear ZMP.
     q_start : (N, n) array, optional
         The joint trajectory the loop starts from [rad]; default the initial posture held.
+    score : callable, optional
+        ``score(zmp) -> float``, larger is better (the planner's: the minimum stability
+        degree). When the loop does not reach the tolerance, the iterate it keeps is the
+        best scored one rather than the one nearest the target.
 
     Returns
     -------
@@ -475,7 +480,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         q = np.array(q_start, dtype=float)
         kin = robot.forward(q)
     history: list[float] = []
-    best = None
+    best = best_scored = None
     growth = 0
     stop = "max_iterations"
     accelerator = _Anderson(_ANDERSON_MEMORY)
@@ -525,6 +530,10 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         history.append(residual)
         if best is None or residual < best[0]:
             best = (residual, q, zmp, mass_target, ik)
+        if score is not None:
+            value = score(zmp)
+            if best_scored is None or value > best_scored[0]:
+                best_scored = (value, (residual, q, zmp, mass_target, ik))
         if residual <= tolerance:
             stop = "tolerance"
             break
@@ -543,6 +552,8 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
                             fast=False, kinematics=kin_first)
         best = (np.inf, ik0.q, zmp0, np.zeros((n, 2)), ik0)
         history.append(float(np.linalg.norm(target - zmp0, axis=1).max()))
+    if stop != "tolerance" and best_scored is not None:  # short of the target: the safest
+        best = best_scored[1]
     _, q_best, zmp_best, mass_best, ik_best = best
     return Compensation(q=q_best, zmp=zmp_best, mass_target=mass_best, ik=ik_best,
                         at_limit=at_limit, unreachable=unreachable & ~at_limit,

@@ -22,7 +22,7 @@ from numba import njit
 from .model import Kinematics, RobotModel
 from .task import EndpointTask, task_error
 
-__all__ = ["ComIKResult", "solve_arm_com", "solve_task"]
+__all__ = ["ComIKResult", "null_space_shift", "solve_arm_com", "solve_task"]
 
 _DAMPING = 1e-4  # [m] λ of the damped least squares; negligible away from singularities
 _MAX_STEP = 0.6  # [rad] about the largest joint change per Newton step, keeps the branch
@@ -30,6 +30,7 @@ _POSTURE_GAIN = 0.2  # [1] pull toward the initial posture in the null space, pe
 _NULL_DAMPING = 0.005  # [m] λ for the mass within a task's null space, where its reach is weak
 _HEIGHT_DAMPING = 0.05  # [m] λ for holding the mass's height: only where the null space is
 # strong for it, so that it cannot undo through round-off what the levels above did
+_SHIFT_STEP_MIN = 5e-4  # [m] the shortest push of null_space_shift
 _TASK_STEPS = 4  # task-only Newton steps at the end, to give back what the last step drifted
 _RADIUS_TOL2 = 1e-14  # [m²] on |h|² − ρ²: a radius error of ~1e-14 m on a 0.2 m arm
 
@@ -435,3 +436,46 @@ def solve_task(robot: RobotModel, task: EndpointTask, q_start: np.ndarray, *,
     return ComIKResult(q=q, error=np.zeros(len(q)), at_limit=_at_limit(q, lo, hi),
                        iterations=steps, kinematics=kin, task_error=t_err,
                        orientation_error=o_err if m == 6 else None)
+
+
+def null_space_shift(robot: RobotModel, task: EndpointTask, q: np.ndarray, direction: np.ndarray,
+                     *, step: float = 0.02, max_steps: int = 200) -> float:
+    """How far the task's null space can move the ZMP quasi-statically along ``direction``
+    at one posture: the arm's centre of mass pushed along it in ``step`` increments, each
+    a task-priority solve (:func:`solve_arm_com`, within the joint limits) that must still
+    meet the task within its tolerance, until it stops gaining; its shift along
+    ``direction`` times the moving mass's share of the robot's, ``m_a / M`` [m].
+
+    Parameters
+    ----------
+    task : EndpointTask
+        One sample's task (N = 1).
+    q : (n,) array
+        The posture [rad] or [m].
+    direction : (2,) array
+        Unit, in the X'–Y' plane.
+    """
+    direction = np.asarray(direction, dtype=float)
+    q = np.asarray(q, dtype=float)[None, :]
+    kin = robot.forward(q)
+    start = robot.arm_com(kin)[0, :2]
+
+    def miss(k: Kinematics) -> np.ndarray:  # the task's position and orientation errors
+        e = task_error(task, k.endpoint, robot.endpoint_orientation(k) if task.rotation
+                       is not None else None)[0]
+        return np.array([np.linalg.norm(e[:3]), np.linalg.norm(e[3:])])
+
+    allowed = np.maximum(miss(kin), task.tolerance)  # a posture off its task stays no further
+    best = 0.0
+    for _ in range(max_steps):
+        com = robot.arm_com(kin)[:, :2]
+        ik = solve_arm_com(robot, com + step * direction, q, tol=1e-6, max_iterations=20,
+                           task=task, posture=q[0], kinematics=kin)
+        gained = float((robot.arm_com(ik.kinematics)[0, :2] - start) @ direction)
+        if np.any(miss(ik.kinematics) > allowed) or gained <= best + 1e-6:
+            step /= 2.0  # too far for the task, or no gain: a shorter push
+            if step < _SHIFT_STEP_MIN:
+                break
+            continue
+        best, q, kin = gained, ik.q, ik.kinematics
+    return best * robot.arm_mass / robot.total_mass

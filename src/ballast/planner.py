@@ -26,6 +26,7 @@ from .compensation import (
 from .constants import G
 from .exceptions import NumericalError, ScenarioError
 from .force import build_force
+from .inverse_kinematics import null_space_shift, solve_task
 from .model import RobotModel, build_model
 from .motion import (
     VehicleMotion,
@@ -84,7 +85,8 @@ def build_regions(scenario: Scenario, robot: RobotModel) -> StabilityRegions:
 def _feasibility(t: np.ndarray, regions: StabilityRegions, correction: Correction,
                  comp: Compensation, zmp: np.ndarray, tolerance: float,
                  task: EndpointTask | None = None,
-                 task_miss: np.ndarray | None = None, world: bool = False) -> tuple[Span, ...]:
+                 task_miss: np.ndarray | None = None, world: bool = False,
+                 robot: RobotModel | None = None) -> tuple[Span, ...]:
     spans: list[Span] = []
 
     def add(reason: str, mask: np.ndarray, detail: str) -> None:
@@ -98,9 +100,20 @@ def _feasibility(t: np.ndarray, regions: StabilityRegions, correction: Correctio
         for a, b in spans_of(outside, np.arange(len(t))):
             a, b = int(a), int(b)
             helpers = "the vehicle and the task's null space" if world else "the task's null space"
+            worst = a + int(np.argmax(depth[a:b + 1]))
+            can = ""
+            away = correction.target[worst] - zmp[worst]
+            if robot is not None and not world and np.linalg.norm(away) > 0.0:
+                one = replace(task, position=task.position[worst:worst + 1],
+                              rotation=None if task.rotation is None
+                              else task.rotation[worst:worst + 1])
+                posture = _unbalanced(robot, one, 1)[0]  # the task met, nearest the posture
+                shift = null_space_shift(robot, one, posture, away / np.linalg.norm(away))
+                can = (f"; with the task met at t = {t[worst]:.3f} s its null space can shift "
+                       f"the ZMP {shift * 1e3:.1f} mm toward it, quasi-statically")
             spans.append(Span("task", float(t[a]), float(t[b]),
                               f"{helpers} cannot bring the ZMP into the valid region "
-                              f"(up to {depth[a:b + 1].max() * 1e3:.1f} mm outside)"))
+                              f"(up to {depth[a:b + 1].max() * 1e3:.1f} mm outside{can})"))
         add("task_error", task_miss, f"the endpoint leaves its task by more than "
                                      f"{task.tolerance:g} m (a joint limit)")
 
@@ -142,6 +155,21 @@ def plan(scenario: Scenario) -> Plan:
                                                          motion.motion_start)
     force = build_force(scenario.force, motion.t, motion.motion_start)
     return plan_motion(scenario, robot, regions, motion, task, force, started=started)
+
+
+def _unbalanced(robot: RobotModel, task: EndpointTask | None, n: int) -> np.ndarray:
+    """(N, n): the arm without balancing: its initial posture held, or with a task the task
+    met and the redundancy nearest the initial posture (:func:`solve_task`)."""
+    q0 = np.broadcast_to(robot.q0, (n, robot.n_joints)).copy()
+    if task is None:
+        return q0
+    orientation = robot.endpoint_orientation(robot.frozen()) if task.rotation is not None \
+        else None
+    if np.abs(task_error(task, np.broadcast_to(robot.frozen().endpoint, (n, 3)),
+                         None if orientation is None else np.broadcast_to(orientation, (n, 3, 3))
+                         )).max() <= 0.1 * task.tolerance:
+        return q0  # the initial posture meets the task (a hold)
+    return solve_task(robot, task, q0).q
 
 
 def free_zmp(scenario: Scenario, robot: RobotModel, kin, motion: VehicleMotion,
@@ -213,10 +241,23 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
         if direction is not None:
             correction = replace(correction, target=target_along(direction, zmp_free,
                                                                  correction.target))
+    kept = None
     if balance:
+        def score(zmp: np.ndarray) -> float:  # what "better" means: the minimum degree
+            return float(regions.degree(zmp).min())
+
         comp = compensate(robot, motion, correction.target, tolerance=scenario.solver.tolerance,
                           max_iterations=scenario.solver.max_iterations, active=correction.moved,
-                          task=task, force=force, q_start=q_start)
+                          task=task, force=force, q_start=q_start, score=score)
+        if not comp.converged and free is None and q_start is None:
+            # never worse than doing nothing: the frozen arm (level 2: the task met, its
+            # null space at rest), kept where the compensation would lower the minimum degree
+            nothing = held_motion(robot, motion, correction.target,
+                                  _unbalanced(robot, task, n), force)
+            before, after = score(nothing.zmp), score(comp.zmp)
+            if after < before:
+                comp = replace(nothing, history=comp.history, stop_reason="frozen_kept")
+                kept = (before, after)
     else:
         comp = held_motion(robot, motion, correction.target, q_start, force)
     tick("compensation")
@@ -231,7 +272,13 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
         if task.rotation is not None:
             orientation_error = np.linalg.norm(e[:, 3:], axis=1)
     spans = _feasibility(motion.t, regions, correction, comp, comp.zmp,
-                         scenario.solver.tolerance, task, task_miss, scenario.level == 3)
+                         scenario.solver.tolerance, task, task_miss, scenario.level == 3, robot)
+    if kept is not None:
+        what = "the task's own motion (its null space at rest)" if task is not None \
+            else "the frozen arm's motion"
+        spans = spans + (Span("frozen_kept", float(motion.t[0]), float(motion.t[-1]),
+                              f"the compensation's best would lower the minimum stability "
+                              f"degree ({kept[1]:.3f} < {kept[0]:.3f}): {what} is kept"),)
     degree_free, degree = regions.degree(zmp_free), regions.degree(comp.zmp)
     force_world = moment_world = None
     if force is not None:
