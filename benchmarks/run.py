@@ -430,10 +430,109 @@ def bench_export(runs: int, log) -> dict:
     return out
 
 
+FASTEST_VARIANTS = {  # paper-fast, and where stability still binds with the arm moving
+    "paper-fast": {},
+    "paper-fast, 100 kg payload": {"payload": {"mass": 100.0}},
+    "paper-fast, 100 kg, limits 10 m/s², 80 m/s³": {
+        "payload": {"mass": 100.0},
+        "motion": {"max_accel": 10.0, "max_decel": 10.0, "max_jerk": 80.0}},
+    "paper-fast, 100 kg, limits 20 m/s², 200 m/s³": {
+        "payload": {"mass": 100.0},
+        "motion": {"max_accel": 20.0, "max_decel": 20.0, "max_jerk": 200.0}},
+}
+
+
+def _builtin_dict(name: str) -> dict:
+    import tomllib
+    from importlib import resources
+
+    return tomllib.loads(resources.files("ballast.scenario").joinpath(
+        "builtin", f"{name}.toml").read_text())
+
+
+def bench_optimum(runs: int, log) -> dict:
+    """Issue 22's peer: whole-body optimal control (benchmarks/optimum.py) of level 1 on
+    paper and emergency-stop (least ∫ q̈² and least ∫ |q − q0|², against ballast's plan by
+    the same measures), and of the fastest drive on paper-fast and its variants (ballast's
+    duration ÷ the optimum's; the optimum checked at 1 ms by ballast's own ZMP)."""
+    import copy
+
+    from optimum import arm_motion_measures, fastest, level_1
+    from scipy.interpolate import CubicSpline
+
+    import ballast
+    from ballast.stability.zmp import robot_zmp
+
+    out = {"level_1": [], "fastest": []}
+    for name in ("paper", "emergency-stop"):
+        sc = ballast.load_scenario(name)
+        t_plan, plan = median_time(lambda sc=sc: ballast.plan(sc), runs)
+        v = plan.regions.valid
+        pose = np.column_stack([plan.position, plan.yaw])
+        q0 = plan.q[0]
+        row = {"scenario": name, "plan_seconds": t_plan,
+               "ballast": arm_motion_measures(plan.t, plan.q, q0),
+               "ballast_min_degree": float(plan.regions.degree(plan.zmp).min())}
+        for objective in ("qdd", "dq"):
+            opt = level_1(_builtin_dict(name), plan.t, pose, v.normals, v.offsets, plan.q,
+                          objective=objective)
+            zmp = robot_zmp(plan.model, plan.model.forward(opt.q), plan.position, plan.yaw,
+                            plan.t[1] - plan.t[0])
+            row[objective] = {"measures": arm_motion_measures(plan.t, opt.q, q0),
+                              "min_degree": float(plan.regions.degree(zmp).min()),
+                              "seconds": opt.seconds, "status": opt.status}
+        log(f"optimum level 1 {name}: ∫q̈² ballast {row['ballast']['int_qdd2']:.4g}, optimum "
+            f"{row['qdd']['measures']['int_qdd2']:.4g} ({row['qdd']['seconds']:.2f} s); "
+            f"∫|q−q0|² ballast {row['ballast']['int_dq2']:.4g}, optimum "
+            f"{row['dq']['measures']['int_dq2']:.4g}; plan {t_plan * 1e3:.1f} ms")
+        out["level_1"].append(row)
+    base = _builtin_dict("paper-fast")
+    for label, change in FASTEST_VARIANTS.items():
+        data = copy.deepcopy(base)
+        for key, value in change.items():
+            data[key] = data[key] | value
+        sc = ballast.scenario_from_dict(data, label)
+        t_plan, plan = median_time(lambda sc=sc: ballast.plan(sc), max(3, runs // 4))
+        summary = plan.summary()
+        v = plan.regions.valid
+        dist = np.linalg.norm(plan.position - plan.position[0], axis=1)
+        opt = fastest(data, v.normals, v.offsets, step=0.005,
+                      guess=(summary["duration"], plan.t, dist, plan.q))
+        drive_only = fastest(data, v.normals, v.offsets, step=0.005, arm=False, stability=False)
+        frozen = fastest(data, v.normals, v.offsets, step=0.005, arm=False)
+        fine = np.arange(0.0, opt.t[-1], 0.001)  # the optimum at ballast's step, ballast's ZMP
+        q_fine = CubicSpline(opt.t, opt.q, axis=0)(fine)
+        zmp = robot_zmp(plan.model, plan.model.forward(q_fine),
+                        CubicSpline(opt.t, opt.position, axis=0)(fine), np.zeros(len(fine)), 0.001)
+        row = {"variant": label, "ballast_duration": summary["duration"],
+               "ballast_feasible": summary["feasible"], "ballast_seconds": t_plan,
+               "optimum_duration": opt.duration, "optimum_seconds": opt.seconds,
+               "optimum_status": opt.status, "drive_only_duration": drive_only.duration,
+               "frozen_duration": frozen.duration,
+               "optimum_min_degree_1ms": float(plan.regions.degree(zmp).min()),
+               "optimum_outside_1ms": float(np.maximum(-v.signed_distance(zmp), 0.0).max()),
+               "ballast_peak_speed": float(np.abs(np.gradient(plan.q, plan.t, axis=0)).max()),
+               "optimum_peak_speed": float(np.abs(np.gradient(q_fine, 0.001, axis=0)).max())}
+        log(f"optimum fastest {label}: ballast {summary['duration']:.3f} s ({t_plan:.2f} s), "
+            f"optimum {opt.duration:.3f} s ({opt.seconds:.2f} s, {opt.status}); drive alone "
+            f"{drive_only.duration:.3f} s, frozen arm {frozen.duration:.3f} s")
+        out["fastest"].append(row)
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="few sizes and runs (smoke test)")
     args = ap.parse_args(argv)
+    from threadpoolctl import threadpool_limits
+
+    # one BLAS thread: on a loaded machine OpenBLAS threads the preview peer's small
+    # (4, 2) @ (2, N) product and slows it 2–4x at N >= 1e4 (every peer runs pinned alike)
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _main(args)
+
+
+def _main(args) -> int:
     runs = 5 if args.quick else 21
     log = print
     started = time.perf_counter()
@@ -483,6 +582,7 @@ def main(argv=None) -> int:
     results["sweep"] = bench_sweep(log)
     results["estop"] = bench_estop(runs, log)
     results["export"] = bench_export(runs, log)
+    results["optimum"] = bench_optimum(runs, log)
     results["targets"] = targets(results)
     results["headline"] = headline(results)
     results["seconds"] = time.perf_counter() - started
@@ -606,6 +706,30 @@ def targets(results) -> list[dict]:
                 {"target": "the bag at 100 Hz <= 2x plan.csv's size", "before": "—",
                  "measured": f"{ratio:.2f}x ({ex['bag_bytes'] / 1e6:.2f} vs "
                              f"{ex['plan_csv_bytes'] / 1e6:.2f} MB)", "pass": ratio <= 2.0}]
+    op = results.get("optimum")
+    if op:  # issue 22's peer: the optimum
+        for row in op["fastest"]:
+            ratio = row["ballast_duration"] / row["optimum_duration"]
+            out.append({"target": f"fastest drive, {row['variant']}: ballast's duration within "
+                                  "5 % of the optimum's", "before": "—",
+                        "measured": f"{ratio:.3f} ({row['ballast_duration']:.3f} vs "
+                                    f"{row['optimum_duration']:.3f} s)", "pass": ratio <= 1.05})
+        for row in op["fastest"] + op["level_1"]:
+            mine = row.get("ballast_seconds", row.get("plan_seconds"))
+            theirs = row.get("optimum_seconds") or row["qdd"]["seconds"]
+            what = row.get("variant") or f"level 1, {row['scenario']}"
+            out.append({"target": f"{what}: ballast >= 100x faster than the optimum's solve",
+                        "before": "—", "measured": f"{theirs / mine:.0f}x ({mine * 1e3:.1f} ms vs "
+                                                   f"{theirs:.2f} s)", "pass": theirs / mine >= 100})
+        for row in op["level_1"]:
+            for key, measure in (("qdd", "int_qdd2"), ("dq", "int_dq2")):
+                ratio = row["ballast"][measure] / row[key]["measures"][measure]
+                label = "∫ q̈² dt" if key == "qdd" else "∫ |q − q0|² dt"
+                out.append({"target": f"level 1, {row['scenario']}: ballast's {label} within 2x "
+                                      "the optimum's", "before": "—",
+                            "measured": f"{ratio:.1f}x ({row['ballast'][measure]:.4g} vs "
+                                        f"{row[key]['measures'][measure]:.4g})",
+                            "pass": ratio <= 2.0})
     stages = results["plan_paper"]["stages"]  # issue 20: what the physical checks cost
     if "physical_limits" in stages:
         share = stages["physical_limits"] / (results["plan_paper"]["median_seconds"]
@@ -627,7 +751,7 @@ def targets(results) -> list[dict]:
 
 def markdown(results) -> str:
     before_note = results.get("before_note", "")
-    lines = [f"Targets of issues 13, 18, 19 and 20; *before* is {before_note}.", "",
+    lines = [f"Targets of issues 13, 18–22; *before* is {before_note}.", "",
              "| target | before | now | result |", "|---|---|---|---|"]
     for t in results["targets"]:
         verdict = "—" if t["pass"] is None else ("PASS" if t["pass"] else "FAIL")
@@ -676,9 +800,40 @@ def markdown(results) -> str:
         cells = [f"{r['seconds'] * 1e3:.3f} ms" for r in results["linear_step"]
                  if r["peer"] == peer]
         lines.append(f"| {peer} | " + " | ".join(cells) + " |")
+    op = results.get("optimum")
+    if op:
+        lines += ["", "The optimum as a peer (benchmarks/optimum.py: the particle robots in CasADi, "
+                  "IPOPT; the same drive, robot and valid region as a hard constraint). Level 1, "
+                  "each optimum minimising its own measure:", "",
+                  r"| scenario | ballast ∫q̈² | optimum ∫q̈² | ballast ∫\|q−q0\|² | optimum "
+                  r"∫\|q−q0\|² | min degree ballast / optimum | ballast [ms] | optimum [s] |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for row in op["level_1"]:
+            b, q, d = row["ballast"], row["qdd"], row["dq"]
+            lines.append(f"| {row['scenario']} | {b['int_qdd2']:.4g} | "
+                         f"{q['measures']['int_qdd2']:.4g} | {b['int_dq2']:.4g} | "
+                         f"{d['measures']['int_dq2']:.4g} | {row['ballast_min_degree']:.4f} / "
+                         f"{q['min_degree']:.4f} | {row['plan_seconds'] * 1e3:.1f} | "
+                         f"{q['seconds']:.2f}, {d['seconds']:.2f} |")
+        lines += ["", "The fastest drive: the least time of the drive and the arm together "
+                  "(5 ms transcription; checked at 1 ms with ballast's ZMP), the drive's limits "
+                  "alone, and the frozen arm's:", "",
+                  "| variant | ballast [s] | optimum [s] | ballast ÷ optimum | drive alone [s] | "
+                  "frozen arm [s] | optimum at 1 ms: outside valid [mm] | peak joint speed "
+                  "ballast / optimum [rad/s] | ballast [s] | optimum solve [s] |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for row in op["fastest"]:
+            lines.append(f"| {row['variant']} | {row['ballast_duration']:.3f} | "
+                         f"{row['optimum_duration']:.3f} | "
+                         f"{row['ballast_duration'] / row['optimum_duration']:.3f} | "
+                         f"{row['drive_only_duration']:.3f} | {row['frozen_duration']:.3f} | "
+                         f"{row['optimum_outside_1ms'] * 1e3:.2f} | {row['ballast_peak_speed']:.2f} / "
+                         f"{row['optimum_peak_speed']:.2f} | {row['ballast_seconds']:.2f} | "
+                         f"{row['optimum_seconds']:.2f} |")
     m = results["machine"]
     lines += ["", f"Machine: {m['cpus']} CPUs, Python {m['python']}, numpy {m['numpy']}; "
-              f"medians of {results['runs']} runs after a warm-up; the suite took "
+              f"medians of {results['runs']} runs after a warm-up, BLAS pinned to one thread "
+              f"(threadpoolctl); the suite took "
               f"{results.get('seconds', 0):.0f} s."]
     return "\n".join(lines) + "\n"
 

@@ -13,7 +13,7 @@ from ballast import ScenarioError
 from ballast.io import write_plan
 
 REASONS = {"prohibitive", "unreachable", "joint_limit", "not_converged", "outside_valid",
-           "correction"}
+           "correction", "frozen_kept"}
 AXES = {"x": [1, 0, 0], "y": [0, 1, 0], "z": [0, 0, 1]}
 
 
