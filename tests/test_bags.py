@@ -543,3 +543,27 @@ def test_pose_stamped_and_path_drives_are_the_odometry_drive(tmp_path):
     for m in motions[1:]:
         np.testing.assert_array_equal(m.position, motions[0].position)
         np.testing.assert_array_equal(m.yaw, motions[0].yaw)
+
+
+@pytest.mark.urdf
+def test_a_base_link_below_the_urdf_root_roots_the_tf_tree_there(tmp_path):
+    """O' at TIAGo's base_link, a child of the URDF's root base_footprint: odom → base_link,
+    the edge to base_footprint reversed (one parent per frame), and the tool where ee_* says."""
+    pytest.importorskip("pinocchio")
+    data = _builtin("tiago-estop")
+    data["robot"]["base_link"] = "base_link"
+    (tmp_path / "s.toml").write_text("")
+    sc = ballast.scenario_from_dict(data, str(tmp_path / "s.toml"))
+    run = write_plan(ballast.plan(sc), tmp_path / "run", figures=False)
+    bag = export_plan(run, rate=20.0)
+    cols = read_plan_csv(run / "plan.csv")
+    msgs = _messages(bag)
+    static = msgs["/tf_static"][0][1]
+    row = {round(t * 1e9): i for i, t in enumerate(cols["t"])}
+    for stamp, tf in msgs["/tf"][::10]:
+        tree = _tf_tree(static, tf)
+        assert tree["base_link"][0] == "odom" and tree["base_footprint"][0] == "base_link"
+        i = row[stamp]
+        tool = _in(tree, "arm_tool_link", "base_link")
+        np.testing.assert_allclose(tool[:3, 3], [cols["ee_x"][i], cols["ee_y"][i], cols["ee_z"][i]],
+                                   atol=1e-9)
