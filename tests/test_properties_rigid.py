@@ -24,7 +24,8 @@ from ballast.io import read_plan_csv, write_plan  # noqa: E402
 pytestmark = pytest.mark.urdf
 EXAMPLES = 1000 if os.environ.get("CI") else 120
 REASONS = {"prohibitive", "unreachable", "joint_limit", "not_converged", "outside_valid",
-           "correction", "joint_speed", "joint_accel", "joint_effort"}  # SPEC §14 too
+           "correction", "joint_speed", "joint_accel", "joint_effort",  # SPEC §14 too
+           "frozen_kept"}  # never worse than the frozen arm
 
 
 def _v(x) -> str:

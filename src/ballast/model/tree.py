@@ -500,7 +500,7 @@ class RobotModel:
         -------
         Kinematics
         """
-        q = np.ascontiguousarray(q, dtype=float)
+        q = np.require(q, np.float64, ("C", "W"))  # one compiled signature (q0 is read-only)
         n_samples, n = q.shape[0], self.n_joints
         particles = np.empty((n_samples, len(self.body_mass), 3))
         endpoint = np.empty((n_samples, 3))

@@ -172,6 +172,9 @@ def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position:
     ext_x = ext_y = ext_den = np.zeros(0)
     if external is not None:
         ext_x, ext_y, ext_den = (np.ascontiguousarray(a, dtype=float) for a in external)
+    # one compiled signature: C-contiguous and writeable (a frozen arm's broadcast view is
+    # neither; numba would compile the kernel again for it, a second on a first run)
+    particles_vehicle = np.require(particles_vehicle, np.float64, ("C", "W"))
     zmp, den, k = _zmp_kernel(np.ascontiguousarray(mass, dtype=float), particles_vehicle,
                               np.ascontiguousarray(position, dtype=float),
                               np.ascontiguousarray(yaw, dtype=float), float(dt), rate_x, rate_y,
