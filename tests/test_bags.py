@@ -233,7 +233,10 @@ def test_tiago_bag_tf_puts_the_tool_where_ee_says_and_states_name_every_joint(tm
     t0 = 1_700_000_000_000_000_000
     static = msgs["/tf_static"][0][1]
     urdf = msgs["/robot_description"][0][1].data
-    assert urdf == Path(sc.robot.urdf).read_text()
+    assert urdf == sc.robot.urdf_path.read_text()
+    import json  # the plan keeps the package:// URI: it exports where the package lives
+    spec = json.loads((run / "summary.json").read_text())["scenario_spec"]
+    assert spec["robot"]["urdf"].startswith("package://example-robot-data/")
     import pinocchio as pin
 
     full = pin.buildModelFromXML(urdf)

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import difflib
 import math
-from pathlib import Path
 
 import numpy as np
 
@@ -113,7 +112,7 @@ def urdf_model(spec, source: str = "<scenario>") -> RobotModel:
 
 def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, checked in order
     pin = require_pinocchio()
-    path = Path(spec.urdf)
+    path = spec.urdf_path
 
     def fail(key: str, message: str) -> ScenarioError:
         return ScenarioError(f"{source}: robot.{key}: {message}")

@@ -13,7 +13,6 @@ centre of mass is the model's.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -30,7 +29,7 @@ _NO_LIMIT = 1e4  # what a URDF's required effort and velocity say where the mode
 def robot_description(scenario, model) -> str:
     """The URDF text of a scenario's robot: its file's, or :func:`particle_urdf`."""
     if scenario.robot is not None:
-        return Path(scenario.robot.urdf).read_text()
+        return scenario.robot.urdf_path.read_text()
     return particle_urdf(model, scenario.name)
 
 

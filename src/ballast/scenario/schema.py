@@ -301,7 +301,8 @@ class SupportSpec(_Section):
 class RobotSpec(_Section):
     """``[robot]``: a robot from its URDF (SPEC §8)."""
 
-    urdf: Name  # a path relative to the scenario file, or a package:// URI
+    urdf: Name  # a package:// URI (kept: a summary's spec re-resolves it where it is read),
+    # or a path relative to the scenario file (made absolute)
     base_link: Name | None = None  # the link whose frame is O'; default: the root link
     ballast_joints: Annotated[tuple[Name, ...], Field(min_length=1)]
     endpoint: Name | None = None  # the link whose origin is ee_*
@@ -316,7 +317,15 @@ class RobotSpec(_Section):
     def _resolvable(cls, value: str, info: ValidationInfo) -> str:
         from ..packages import resolve_uri
 
-        return str(resolve_uri(value, (info.context or {}).get("base_dir")))
+        path = str(resolve_uri(value, (info.context or {}).get("base_dir")))
+        return value if value.startswith("package://") else path
+
+    @property
+    def urdf_path(self) -> Path:
+        """The URDF file: ``urdf`` resolved (a ``package://`` URI where this machine has it)."""
+        from ..packages import resolve_uri
+
+        return resolve_uri(self.urdf)
 
     @model_validator(mode="after")
     def _joints_once(self) -> RobotSpec:
