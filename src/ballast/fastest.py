@@ -150,18 +150,25 @@ class _Search:
             best = {k: v * scale for k, v in own.items()}
             if self.ok(best) or scale < 1e-3:
                 break
+        # What earlier plans showed: ``best`` is feasible, and a limit infeasible with the
+        # others at or below their values in ``best`` stays infeasible as they rise (a
+        # harder drive), so each limit's smallest infeasible value is kept across rounds.
+        upper = dict(own)
+        known_bad = dict.fromkeys(own, False)
         rounds = 0
         while rounds < _OUTER:
             rounds += 1
             moved = False
             for name in own:
-                lo, hi = best[name], own[name]
+                lo, hi = best[name], upper[name]
                 if hi - lo <= _PRECISION * lo:
                     continue
-                if self.ok({**best, name: hi}):
-                    best[name] = hi
-                    moved = True
-                    continue
+                if not known_bad[name]:
+                    if self.ok({**best, name: hi}):
+                        best[name] = hi
+                        moved = True
+                        continue
+                    known_bad[name] = True
                 while hi - lo > _PRECISION * lo:  # lo feasible, hi not
                     mid = 0.5 * (lo + hi)
                     if self.ok({**best, name: mid}):
@@ -169,7 +176,7 @@ class _Search:
                     else:
                         hi = mid
                 moved |= lo > best[name] * (1 + _PRECISION)
-                best[name] = lo
+                best[name], upper[name] = lo, hi
             if not moved:
                 break
         return best, rounds
