@@ -28,8 +28,10 @@ from ballast import G
 
 PRINT_LEVEL = 0  # IPOPT's (5 to debug)
 ARM_WEIGHT = 1e-4  # [s per rad²/s³] of ∫ q̈² in the fastest drive's objective: a smooth arm
+MAX_SECONDS = 20.0  # [s] of IPOPT per solve: a solve that runs away reports its status instead
 
-__all__ = ["OptimalPlan", "arm_motion_measures", "fastest", "level_1", "particle_positions"]
+__all__ = ["OptimalPlan", "arm_motion_measures", "fastest", "fastest_from", "level_1",
+           "particle_positions"]
 
 
 def _casadi():
@@ -128,7 +130,7 @@ def _solve(ca, nlp, x0, lbx, ubx, lbg, ubg, max_iter: int = 3000):
     solver = ca.nlpsol("optimum", "ipopt", nlp, {
         "ipopt.print_level": PRINT_LEVEL, "print_time": False, "ipopt.sb": "yes",
         "ipopt.max_iter": max_iter, "ipopt.tol": 1e-6, "ipopt.constr_viol_tol": 1e-9,
-        "ipopt.acceptable_tol": 1e-4, "ipopt.acceptable_iter": 5,
+        "ipopt.acceptable_tol": 1e-4, "ipopt.acceptable_iter": 5, "ipopt.max_cpu_time": MAX_SECONDS,
         "ipopt.mu_strategy": "adaptive"})
     start = time.perf_counter()
     out = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
@@ -192,7 +194,7 @@ def level_1(scenario: dict, t: np.ndarray, pose: np.ndarray, valid_normals: np.n
 
 def fastest(scenario: dict, valid_normals: np.ndarray, valid_offsets: np.ndarray, *,
             step: float = 0.01, arm: bool = True, guess=None,
-            stability: bool = True) -> OptimalPlan:
+            stability: bool = True, fixed: bool = False) -> OptimalPlan:
     """The least time of a straight rest-to-rest drive and the arm together.
 
     Parameters
@@ -209,6 +211,9 @@ def fastest(scenario: dict, valid_normals: np.ndarray, valid_offsets: np.ndarray
         False: the arm frozen at its initial posture.
     stability : bool
         False: no ZMP constraint (the drive's own limits alone: the bound of any plan).
+    fixed : bool
+        Hold the moving part's duration at the guess's: the least arm motion that keeps
+        that drive's ZMP valid (a feasible start for the free-time problem, :func:`fastest_from`).
     guess : (duration, t, distance, q), optional
         A motion to start from (ballast's plan: the moving part's duration [s], its sample
         times (M,) [s] with the moving part starting at ``rest``, the distance driven (M,)
@@ -266,8 +271,8 @@ def fastest(scenario: dict, valid_normals: np.ndarray, valid_offsets: np.ndarray
         lbg.append(np.full(expr.shape[0], lo))
         ubg.append(np.full(expr.shape[0], hi))
     x = [T, s_move]
-    lbx = [np.array([0.2 * duration_guess]), np.full(n_move - 1, 0.0)]
-    ubx = [np.array([5.0 * duration_guess]), np.full(n_move - 1, dist)]
+    lbx = [np.array([duration_guess if fixed else 0.2 * duration_guess]), np.full(n_move - 1, 0.0)]
+    ubx = [np.array([duration_guess if fixed else 5.0 * duration_guess]), np.full(n_move - 1, dist)]
     t_nodes = np.concatenate([np.arange(n_rest + 1) * step,
                               rest + np.arange(1, n_move) * duration_guess / n_move,
                               rest + duration_guess + np.arange(n_rest + 1) * step])
@@ -279,13 +284,13 @@ def fastest(scenario: dict, valid_normals: np.ndarray, valid_offsets: np.ndarray
         guess_q = np.column_stack([np.interp(t_nodes, guess[1], guess[3][:, k])
                                    for k in range(n_joints)])
     x0 = [np.array([duration_guess]), guess_s]
-    objective = T
+    objective = 0 * T if fixed else T
     if arm:
         lim = _limits(scenario)
         qdd = 2 * ((q[:, 2:] - q[:, 1:-1]) / ca.repmat(hs[1:].T, n_joints, 1)
                    - (q[:, 1:-1] - q[:, :-2]) / ca.repmat(hs[:-1].T, n_joints, 1)) \
             / ca.repmat((hs[1:] + hs[:-1]).T, n_joints, 1)
-        objective = T + ARM_WEIGHT * ca.sumsqr(qdd) * step  # the least arm motion, a little
+        objective = objective + ARM_WEIGHT * ca.sumsqr(qdd) * step  # the least arm motion
         g.append(ca.vertcat(ca.vec(q[:, 0] - q0), ca.vec(q[:, 1] - q0),
                             ca.vec(q[:, -1] - q[:, -2])))
         lbg.append(np.zeros(3 * n_joints))
@@ -311,6 +316,29 @@ def fastest(scenario: dict, valid_normals: np.ndarray, valid_offsets: np.ndarray
     position = start + np.outer(s_opt, [c, si])
     return OptimalPlan(t=t, q=q_opt, position=position, zmp=z, duration=t_move, seconds=seconds,
                        status=status)
+
+
+def fastest_from(scenario: dict, valid_normals: np.ndarray, valid_offsets: np.ndarray, guess, *,
+                 step: float = 0.01) -> tuple[OptimalPlan, float]:
+    """:func:`fastest` from a feasible drive (ballast's plan), two ways, the better solved one
+    kept: straight from it, and in two stages (its duration held while the arm's least
+    motion is found, then freed from there). IPOPT stalls on one or the other on the fast
+    variants; a solve stopped by ``MAX_SECONDS`` does not count. Returns the kept solution
+    (its ``seconds`` its own solve's) and the seconds of every try [s]."""
+    ok = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    direct = fastest(scenario, valid_normals, valid_offsets, step=step, guess=guess)
+    held = fastest(scenario, valid_normals, valid_offsets, step=step, guess=guess, fixed=True)
+    tries = [direct]
+    spent = direct.seconds + held.seconds
+    if held.status in ok:
+        start = (held.duration, held.t, np.linalg.norm(held.position - held.position[0], axis=1),
+                 held.q)
+        staged = fastest(scenario, valid_normals, valid_offsets, step=step, guess=start)
+        spent += staged.seconds
+        tries.append(staged)
+    solved = [t for t in tries if t.status in ok]
+    best = min(solved, key=lambda t: t.duration) if solved else direct
+    return best, spent
 
 
 def arm_motion_measures(t: np.ndarray, q: np.ndarray, q0: np.ndarray) -> dict:

@@ -457,7 +457,7 @@ def bench_optimum(runs: int, log) -> dict:
     duration ÷ the optimum's; the optimum checked at 1 ms by ballast's own ZMP)."""
     import copy
 
-    from optimum import arm_motion_measures, fastest, level_1
+    from optimum import arm_motion_measures, fastest, fastest_from, level_1
     from scipy.interpolate import CubicSpline
 
     import ballast
@@ -496,8 +496,8 @@ def bench_optimum(runs: int, log) -> dict:
         summary = plan.summary()
         v = plan.regions.valid
         dist = np.linalg.norm(plan.position - plan.position[0], axis=1)
-        opt = fastest(data, v.normals, v.offsets, step=0.005,
-                      guess=(summary["duration"], plan.t, dist, plan.q))
+        opt, tries = fastest_from(data, v.normals, v.offsets,
+                                  (summary["duration"], plan.t, dist, plan.q), step=0.005)
         drive_only = fastest(data, v.normals, v.offsets, step=0.005, arm=False, stability=False)
         frozen = fastest(data, v.normals, v.offsets, step=0.005, arm=False)
         fine = np.arange(0.0, opt.t[-1], 0.001)  # the optimum at ballast's step, ballast's ZMP
@@ -507,6 +507,7 @@ def bench_optimum(runs: int, log) -> dict:
         row = {"variant": label, "ballast_duration": summary["duration"],
                "ballast_feasible": summary["feasible"], "ballast_seconds": t_plan,
                "optimum_duration": opt.duration, "optimum_seconds": opt.seconds,
+               "optimum_tries_seconds": tries,
                "optimum_status": opt.status, "drive_only_duration": drive_only.duration,
                "frozen_duration": frozen.duration,
                "optimum_min_degree_1ms": float(plan.regions.degree(zmp).min()),
@@ -820,7 +821,7 @@ def markdown(results) -> str:
                   "alone, and the frozen arm's:", "",
                   "| variant | ballast [s] | optimum [s] | ballast ÷ optimum | drive alone [s] | "
                   "frozen arm [s] | optimum at 1 ms: outside valid [mm] | peak joint speed "
-                  "ballast / optimum [rad/s] | ballast [s] | optimum solve [s] |",
+                  "ballast / optimum [rad/s] | ballast [s] | optimum solve [s] (all tries) |",
                   "|---|---|---|---|---|---|---|---|---|---|"]
         for row in op["fastest"]:
             lines.append(f"| {row['variant']} | {row['ballast_duration']:.3f} | "
@@ -829,7 +830,7 @@ def markdown(results) -> str:
                          f"{row['drive_only_duration']:.3f} | {row['frozen_duration']:.3f} | "
                          f"{row['optimum_outside_1ms'] * 1e3:.2f} | {row['ballast_peak_speed']:.2f} / "
                          f"{row['optimum_peak_speed']:.2f} | {row['ballast_seconds']:.2f} | "
-                         f"{row['optimum_seconds']:.2f} |")
+                         f"{row['optimum_seconds']:.2f} ({row['optimum_tries_seconds']:.1f}) |")
     m = results["machine"]
     lines += ["", f"Machine: {m['cpus']} CPUs, Python {m['python']}, numpy {m['numpy']}; "
               f"medians of {results['runs']} runs after a warm-up, BLAS pinned to one thread "
