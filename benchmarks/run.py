@@ -430,6 +430,34 @@ def bench_export(runs: int, log) -> dict:
     return out
 
 
+def bench_cli(log) -> dict:
+    """Issue 22's command line: ``ballast plan paper --out DIR`` (figures, and
+    ``--no-figures``) and ``ballast --help`` end to end, the interpreter's start included,
+    numba's cache warm (median of 5 after one run)."""
+    import shutil
+    import subprocess
+    import tempfile
+
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for key, args in (("plan", ["plan", "paper", "--out", f"{tmp}/p"]),
+                          ("plan_no_figures", ["plan", "paper", "--out", f"{tmp}/q",
+                                               "--no-figures"]),
+                          ("help", ["--help"])):
+            times = []
+            for i in range(6):
+                t0 = time.perf_counter()
+                subprocess.run([sys.executable, "-m", "ballast", *args], check=True,
+                               capture_output=True)
+                if i:
+                    times.append(time.perf_counter() - t0)
+            out[key] = float(np.median(times))
+            shutil.rmtree(f"{tmp}/p", ignore_errors=True)
+    log(f"cli: ballast plan paper {out['plan']:.2f} s ({out['plan_no_figures']:.2f} s without "
+        f"figures), ballast --help {out['help']:.2f} s")
+    return out
+
+
 FASTEST_VARIANTS = {  # paper-fast, and where stability still binds with the arm moving
     "paper-fast": {},
     "paper-fast, 100 kg payload": {"payload": {"mass": 100.0}},
@@ -584,6 +612,7 @@ def _main(args) -> int:
     results["estop"] = bench_estop(runs, log)
     results["export"] = bench_export(runs, log)
     results["optimum"] = bench_optimum(runs, log)
+    results["cli"] = bench_cli(log)
     results["targets"] = targets(results)
     results["headline"] = headline(results)
     results["seconds"] = time.perf_counter() - started
@@ -707,6 +736,42 @@ def targets(results) -> list[dict]:
                 {"target": "the bag at 100 Hz <= 2x plan.csv's size", "before": "—",
                  "measured": f"{ratio:.2f}x ({ex['bag_bytes'] / 1e6:.2f} vs "
                              f"{ex['plan_csv_bytes'] / 1e6:.2f} MB)", "pass": ratio <= 2.0}]
+    rows = {r["scenario"]: r for r in results["builtins"]}
+    before = {r["scenario"]: r for r in results.get("before_builtins", [])}
+
+    def per_sample(table, name, ref):
+        a, b = table.get(name), table.get(ref)
+        return None if a is None or b is None else \
+            (a["seconds"] / a["samples"]) / (b["seconds"] / b["samples"])
+
+    for name, ref in (("tray", "paper"), ("tiago-tray", "tiago-estop")):  # issue 22, item 1
+        now, old = per_sample(rows, name, ref), per_sample(before, name, ref)
+        if now is not None:
+            out.append({"target": f"plan({name}) per sample <= 5x plan({ref})'s",
+                        "before": "—" if old is None else f"{old:.1f}x", "measured": f"{now:.1f}x",
+                        "pass": now <= 5.0})
+    if "paper-fast" in rows:  # item 2: the fastest search in paper-plans' worth
+        worth = rows["paper-fast"]["seconds"] / rows["paper"]["seconds"]
+        old = before.get("paper-fast")
+        out.append({"target": "plan(paper-fast) <= 10 plan(paper)s' worth of time",
+                    "before": "—" if old is None else
+                    f"{old['seconds'] / before['paper']['seconds']:.1f}",
+                    "measured": f"{worth:.1f} ({rows['paper-fast']['seconds'] * 1e3:.0f} ms)",
+                    "pass": worth <= 10.0})
+    ceiling = results.get("parallelism", {}).get("two")
+    if ceiling:  # item 4
+        share = results["batch"]["plans_per_second"] / ceiling
+        out.append({"target": "plan_many >= 90 % of this machine's two-process ceiling",
+                    "before": "—", "measured": f"{100 * share:.0f} % "
+                    f"({results['batch']['plans_per_second']:.0f} of {ceiling:.0f} plans/s)",
+                    "pass": share >= 0.9})
+    cli = results.get("cli")
+    if cli:  # item 3
+        out += [{"target": "`ballast plan paper --out DIR`, warm, <= 1.0 s", "before": "—",
+                 "measured": f"{cli['plan']:.2f} s ({cli['plan_no_figures']:.2f} s with "
+                             "--no-figures)", "pass": cli["plan"] <= 1.0},
+                {"target": "`ballast --help` without numba, matplotlib or pinocchio (reported)",
+                 "before": "—", "measured": f"{cli['help']:.2f} s", "pass": None}]
     op = results.get("optimum")
     if op:  # issue 22's peer: the optimum
         for row in op["fastest"]:
