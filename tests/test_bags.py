@@ -286,11 +286,11 @@ def _odom_bag(path: Path, t: np.ndarray, pose: np.ndarray, store=STORE, *, topic
     if ros1:
         from rosbags.rosbag1 import Writer as Writer1
 
-        writer, kwargs = Writer1(path), {}
+        writer = Writer1(path)
     else:
-        writer, kwargs = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP), {}
+        writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
     with writer:
-        conn = writer.add_connection(topic, "nav_msgs/msg/Odometry", typestore=store, **kwargs)
+        conn = writer.add_connection(topic, "nav_msgs/msg/Odometry", typestore=store)
         for ti, (x, y, yaw) in zip(t, pose, strict=True):
             ns = int(round(ti * 1e9)) + 1_000_000_000_000
             stamp = t_["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9)
@@ -389,19 +389,29 @@ def test_a_drive_exported_and_planned_from_its_bag_is_the_csv_drive(tmp_path):
     np.testing.assert_allclose(from_bag.zmp, from_csv.zmp, atol=1e-6)
 
 
-def _pose_bag(path: Path, t: np.ndarray, xyz: np.ndarray, topic: str) -> Path:
+def _poses(t: np.ndarray, xyz: np.ndarray, yaw: np.ndarray | None = None) -> list:
+    """geometry_msgs/PoseStamped at ``t`` [s]: positions (M, 3) [m], turned by ``yaw`` about z."""
     T = STORE.types
+    yaw = np.zeros(len(t)) if yaw is None else yaw
+    out = []
+    for ti, p, psi in zip(t, xyz, yaw, strict=True):
+        ns = int(round(ti * 1e9))
+        out.append(T["geometry_msgs/msg/PoseStamped"](
+            header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
+                sec=ns // 10**9, nanosec=ns % 10**9), frame_id="map"),
+            pose=T["geometry_msgs/msg/Pose"](
+                position=T["geometry_msgs/msg/Point"](x=p[0], y=p[1], z=p[2]),
+                orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=np.sin(psi / 2),
+                                                              w=np.cos(psi / 2)))))
+    return out
+
+
+def _pose_bag(path: Path, t: np.ndarray, xyz: np.ndarray, topic: str,
+              yaw: np.ndarray | None = None) -> Path:
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         conn = writer.add_connection(topic, "geometry_msgs/msg/PoseStamped", typestore=STORE)
-        for ti, p in zip(t, xyz, strict=True):
-            ns = int(round(ti * 1e9))
-            msg = T["geometry_msgs/msg/PoseStamped"](
-                header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
-                    sec=ns // 10**9, nanosec=ns % 10**9), frame_id="base_link"),
-                pose=T["geometry_msgs/msg/Pose"](
-                    position=T["geometry_msgs/msg/Point"](x=p[0], y=p[1], z=p[2]),
-                    orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)))
-            writer.write(conn, ns, STORE.serialize_cdr(msg, conn.msgtype))
+        for msg in _poses(t, xyz, yaw):
+            writer.write(conn, _stamp(msg.header), STORE.serialize_cdr(msg, conn.msgtype))
     return path
 
 
@@ -506,33 +516,16 @@ def test_an_e_stop_response_exports_its_own_time_grid(tmp_path):
                                np.column_stack([cols["q_yaw"], cols["q_pitch"]]), atol=1e-12)
 
 
-def _poses(t: np.ndarray, pose: np.ndarray) -> list:
-    T = STORE.types
-    out = []
-    for ti, (x, y, yaw) in zip(t, pose, strict=True):
-        ns = int(round(ti * 1e9))
-        out.append(T["geometry_msgs/msg/PoseStamped"](
-            header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
-                sec=ns // 10**9, nanosec=ns % 10**9), frame_id="map"),
-            pose=T["geometry_msgs/msg/Pose"](
-                position=T["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
-                orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=np.sin(yaw / 2),
-                                                              w=np.cos(yaw / 2)))))
-    return out
-
-
 def test_pose_stamped_and_path_drives_are_the_odometry_drive(tmp_path):
     """The same samples as nav_msgs/Odometry, geometry_msgs/PoseStamped and one nav_msgs/Path
     (an older message first, which the last one replaces): the same vehicle motion."""
     t = np.arange(0.0, 4.0 + 1e-9, 0.02)
     pose = _lane_change(t)
     _odom_bag(tmp_path / "odom", t, pose)
-    poses = _poses(t, pose)
+    xyz = np.column_stack([pose[:, :2], np.zeros(len(t))])
+    poses = _poses(t, xyz, pose[:, 2])
     T = STORE.types
-    with Writer(tmp_path / "poses", version=9, storage_plugin=StoragePlugin.MCAP) as w:
-        c = w.add_connection("/pose", "geometry_msgs/msg/PoseStamped", typestore=STORE)
-        for p in poses:
-            w.write(c, _stamp(p.header), STORE.serialize_cdr(p, c.msgtype))
+    _pose_bag(tmp_path / "poses", t, xyz, "/pose", pose[:, 2])
     with Writer(tmp_path / "path", version=9, storage_plugin=StoragePlugin.MCAP) as w:
         c = w.add_connection("/plan", "nav_msgs/msg/Path", typestore=STORE)
         header = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=0),

@@ -163,11 +163,9 @@ def _unbalanced(robot: RobotModel, task: EndpointTask | None, n: int) -> np.ndar
     q0 = np.broadcast_to(robot.q0, (n, robot.n_joints)).copy()
     if task is None:
         return q0
-    orientation = robot.endpoint_orientation(robot.frozen()) if task.rotation is not None \
-        else None
-    if np.abs(task_error(task, np.broadcast_to(robot.frozen().endpoint, (n, 3)),
-                         None if orientation is None else np.broadcast_to(orientation, (n, 3, 3))
-                         )).max() <= 0.1 * task.tolerance:
+    frozen = robot.frozen(n)
+    orientation = robot.endpoint_orientation(frozen) if task.rotation is not None else None
+    if np.abs(task_error(task, frozen.endpoint, orientation)).max() <= 0.1 * task.tolerance:
         return q0  # the initial posture meets the task (a hold)
     return solve_task(robot, task, q0).q
 

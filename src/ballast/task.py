@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from .motion.bag import read_if_bag
 from .motion.trajectory import read_time_series
 
 __all__ = ["EndpointTask", "build_task", "read_task_trajectory", "task_error"]
@@ -38,19 +39,9 @@ def read_task_trajectory(path: str | Path, topic: str | None = None) -> tuple[np
     ValueError
         One line saying what is wrong with the file.
     """
-    from .motion.bag import is_bag
-
-    if is_bag(path):
-        if topic is None:
-            raise ValueError(f"topic: {Path(path).name} is a bag; name the topic of the "
-                             'endpoint\'s poses, e.g. topic = "/endpoint_pose"')
-        from .motion.bag import read_pose_topic
-
-        t, position, _ = read_pose_topic(path, topic)
-        return t, position
-    if topic is not None:
-        raise ValueError(f"topic: only a bag has topics; {Path(path).name} is read as a CSV "
-                         "file (a bag is a rosbag2 folder, .mcap, .db3 or .bag)")
+    bag = read_if_bag(path, topic, example="/endpoint_pose")
+    if bag is not None:
+        return bag[0], bag[1]
     data = read_time_series(path, TASK_COLUMNS, "s, m, m, m")
     return data[:, 0], data[:, 1:]
 

@@ -16,7 +16,8 @@ import numpy as np
 
 from ..exceptions import MissingExtraError
 
-__all__ = ["BAG_SUFFIXES", "SUPPORTED_TYPES", "is_bag", "read_pose_topic", "require_rosbags"]
+__all__ = ["BAG_SUFFIXES", "SUPPORTED_TYPES", "is_bag", "read_if_bag", "read_pose_topic",
+           "require_rosbags"]
 
 BAG_SUFFIXES = (".mcap", ".db3", ".bag")  # MCAP, rosbag2 SQLite 3, ROS 1
 SUPPORTED_TYPES = ("nav_msgs/msg/Odometry", "geometry_msgs/msg/PoseStamped", "nav_msgs/msg/Path")
@@ -27,6 +28,28 @@ def is_bag(path) -> bool:
     """A rosbag2 folder, or a file with a bag's suffix (anything else is read as CSV)."""
     path = Path(path)
     return path.is_dir() or path.suffix.lower() in BAG_SUFFIXES
+
+
+def read_if_bag(path, topic: str | None, default: str | None = None, example: str = "/odom"):
+    """A data file's samples if it is a bag (:func:`read_pose_topic` on ``topic``, else
+    ``default``), or None for any other file, which is then read as CSV and must name no
+    topic.
+
+    Raises
+    ------
+    ValueError
+        A topic for a CSV file, or a bag without a topic and no default (``example`` shows one).
+    """
+    path = Path(path)
+    if not is_bag(path):
+        if topic is not None:
+            raise ValueError(f"topic: only a bag has topics; {path.name} is read as a CSV file "
+                             "(a bag is a rosbag2 folder, .mcap, .db3 or .bag)")
+        return None
+    topic = topic or default
+    if topic is None:
+        raise ValueError(f'topic: {path.name} is a bag; name its topic, e.g. topic = "{example}"')
+    return read_pose_topic(path, topic)
 
 
 def require_rosbags():

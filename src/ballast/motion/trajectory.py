@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .bag import read_if_bag
+
 __all__ = ["REQUIRED_COLUMNS", "read_time_series", "read_trajectory"]
 
 REQUIRED_COLUMNS = ("t", "x", "y", "yaw")
@@ -80,18 +82,12 @@ def read_trajectory(path: str | Path, topic: str | None = None) -> tuple[np.ndar
     ValueError
         One line saying what is wrong with the file.
     """
-    from .bag import is_bag
-
     path = Path(path)
-    if is_bag(path):
-        from .bag import read_pose_topic
-
-        t, position, yaw = read_pose_topic(path, topic or "/odom")
+    bag = read_if_bag(path, topic, default="/odom")
+    if bag is not None:
+        t, position, yaw = bag
         pose = np.column_stack([position[:, :2], yaw])
     else:
-        if topic is not None:
-            raise ValueError(f"topic: only a bag has topics; {path.name} is read as a CSV file "
-                             "(a bag is a rosbag2 folder, .mcap, .db3 or .bag)")
         data = read_time_series(path, REQUIRED_COLUMNS, "s, m, m, rad")
         t, pose = data[:, 0], data[:, 1:]
     for end, (i, j) in (("start", (0, 1)), ("end", (-2, -1))):

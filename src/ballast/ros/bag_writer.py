@@ -222,9 +222,8 @@ def _write_bag(plan: _Plan, path: Path, storage: str, rate: float, start_time: i
     vx, vy, wz = (np.gradient(v, plan.t) for v in (x, y, yaw))
     forward = np.cos(yaw) * vx + np.sin(yaw) * vy  # the twist in the base link
     lateral = -np.sin(yaw) * vx + np.cos(yaw) * vy
-    base_quat = _quaternions(np.stack([np.stack([np.cos(yaw), -np.sin(yaw), 0 * yaw], -1),
-                                       np.stack([np.sin(yaw), np.cos(yaw), 0 * yaw], -1),
-                                       np.stack([0 * yaw, 0 * yaw, 1 + 0 * yaw], -1)], -2))
+    zero = np.zeros_like(yaw)  # the base turns about z only: (0, 0, sin ψ/2, cos ψ/2)
+    base_quat = np.column_stack([zero, zero, np.sin(yaw / 2), np.cos(yaw / 2)])
     js_names = plan.joint_state_names()
     n = model.n_joints
     held = np.array([model.posture[j] for j in js_names[n:]], dtype=float)
