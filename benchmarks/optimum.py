@@ -138,6 +138,26 @@ def _solve(ca, nlp, x0, lbx, ubx, lbg, ubg, max_iter: int = 3000):
     return out, seconds, solver.stats()["return_status"]
 
 
+def _inside_valid(ca, normals: np.ndarray, offsets: np.ndarray, zmp):
+    """(g, lower, upper): ``normals @ zmp <= offsets`` at every sample of ``zmp`` (2, M)."""
+    m = zmp.shape[1]
+    return (ca.vec(ca.mtimes(ca.DM(normals), zmp)), np.full(len(offsets) * m, -np.inf),
+            np.tile(offsets, m))
+
+
+def _at_rest(ca, q, q0):
+    """(g, lower, upper): the arm (n, N) at ``q0`` over its first two samples, at rest over its
+    last two."""
+    g = ca.vertcat(ca.vec(q[:, 0] - q0), ca.vec(q[:, 1] - q0), ca.vec(q[:, -1] - q[:, -2]))
+    zero = np.zeros(g.shape[0])
+    return g, zero, zero
+
+
+def _padded(zmp: np.ndarray) -> np.ndarray:
+    """The transcription's ZMP (N − 2, 2) with the two end samples their neighbours'."""
+    return np.vstack([zmp[:1], zmp, zmp[-1:]])
+
+
 def _limits(scenario: dict) -> np.ndarray:
     return np.radians([j["limits"] for j in scenario["arm"]["joints"]])
 
@@ -170,24 +190,19 @@ def level_1(scenario: dict, t: np.ndarray, pose: np.ndarray, valid_normals: np.n
     p = ca.DM(pose.T)
     h = ca.DM.ones(1, n_s - 2) * dt
     zmp = f(q[:, :-2], q[:, 1:-1], q[:, 2:], p[:, :-2], p[:, 1:-1], p[:, 2:], h, h)  # (2, N-2)
-    inside = ca.mtimes(ca.DM(valid_normals), zmp)  # (E, N-2)
     qdd = (q[:, 2:] - 2 * q[:, 1:-1] + q[:, :-2]) / dt**2
     cost = ca.sumsqr(qdd) * dt if objective == "qdd" else \
         ca.sumsqr(q - ca.repmat(ca.DM(q_start[0]), 1, n_s)) * dt
-    rest = ca.vertcat(ca.vec(q[:, 0] - q_start[0]), ca.vec(q[:, 1] - q_start[0]),
-                      ca.vec(q[:, -1] - q[:, -2]))
-    g = ca.vertcat(ca.vec(inside), rest)
-    e = len(valid_offsets)
-    lbg = np.concatenate([np.full(e * (n_s - 2), -np.inf), np.zeros(3 * n)])
-    ubg = np.concatenate([np.tile(valid_offsets, n_s - 2), np.zeros(3 * n)])
+    parts = (_inside_valid(ca, valid_normals, valid_offsets, zmp), _at_rest(ca, q, q_start[0]))
+    g = ca.vertcat(*(part[0] for part in parts))
+    lbg, ubg = (np.concatenate([part[k] for part in parts]) for k in (1, 2))
     lim = _limits(scenario)
     out, seconds, status = _solve(ca, {"x": ca.vec(q), "f": cost, "g": g},
                                   np.asarray(q_start).reshape(-1), np.tile(lim[:, 0], n_s),
                                   np.tile(lim[:, 1], n_s), lbg, ubg)
     q_opt = np.asarray(out["x"]).reshape(n_s, n)
     zmp_fn = ca.Function("z", [q], [zmp])
-    z = np.asarray(zmp_fn(q_opt.T)).T
-    z = np.vstack([z[:1], z, z[-1:]])
+    z = _padded(np.asarray(zmp_fn(q_opt.T)).T)
     return OptimalPlan(t=t, q=q_opt, position=pose[:, :2], zmp=z, duration=float("nan"),
                        seconds=seconds, status=status)
 
@@ -257,9 +272,9 @@ def fastest(scenario: dict, valid_normals: np.ndarray, valid_offsets: np.ndarray
             hs[:-1].T, hs[1:].T)
     g, lbg, ubg = [], [], []
     if stability:
-        g.append(ca.vec(ca.mtimes(ca.DM(valid_normals), zmp)))
-        lbg.append(np.full(len(valid_offsets) * (n_s - 2), -np.inf))
-        ubg.append(np.tile(valid_offsets, n_s - 2))
+        for lists, part in zip((g, lbg, ubg), _inside_valid(ca, valid_normals, valid_offsets, zmp),
+                               strict=True):
+            lists.append(part)
     # the vehicle along the moving part (and the nodes that touch the rest): finite differences
     a0, a1 = n_rest - 2, n_rest + n_move + 2
     sm = s[a0:a1 + 1]
@@ -291,10 +306,8 @@ def fastest(scenario: dict, valid_normals: np.ndarray, valid_offsets: np.ndarray
                    - (q[:, 1:-1] - q[:, :-2]) / ca.repmat(hs[:-1].T, n_joints, 1)) \
             / ca.repmat((hs[1:] + hs[:-1]).T, n_joints, 1)
         objective = objective + ARM_WEIGHT * ca.sumsqr(qdd) * step  # the least arm motion
-        g.append(ca.vertcat(ca.vec(q[:, 0] - q0), ca.vec(q[:, 1] - q0),
-                            ca.vec(q[:, -1] - q[:, -2])))
-        lbg.append(np.zeros(3 * n_joints))
-        ubg.append(np.zeros(3 * n_joints))
+        for lists, part in zip((g, lbg, ubg), _at_rest(ca, q, q0), strict=True):
+            lists.append(part)
         x.append(ca.vec(qv))
         lbx.append(np.tile(lim[:, 0], n_s))
         ubx.append(np.tile(lim[:, 1], n_s))
@@ -311,8 +324,7 @@ def fastest(scenario: dict, valid_normals: np.ndarray, valid_offsets: np.ndarray
                             np.full(n_rest, step)])
     t = np.concatenate([[0.0], np.cumsum(steps)])
     zmp_fn = ca.Function("z", [T, s_move, *([qv] if arm else [])], [zmp])
-    z = np.asarray(zmp_fn(sol[0], sol[1:n_move], *([q_opt.T] if arm else []))).T
-    z = np.vstack([z[:1], z, z[-1:]])
+    z = _padded(np.asarray(zmp_fn(sol[0], sol[1:n_move], *([q_opt.T] if arm else []))).T)
     position = start + np.outer(s_opt, [c, si])
     return OptimalPlan(t=t, q=q_opt, position=position, zmp=z, duration=t_move, seconds=seconds,
                        status=status)

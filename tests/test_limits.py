@@ -215,6 +215,16 @@ def test_paper_efforts_equal_pinocchio_rnea_from_plan_csv(tmp_path):
             assert cols[f"effort_{name}"][k] == pytest.approx(tau[j.idx_v], abs=1e-6)
 
 
+def _tiago_planned(pin, name: str, tmp_path, payload: bool):
+    """A TIAGo built-in planned and read back from plan.csv, with pinocchio's free-flyer
+    model of it (:func:`_tiago_free_flyer`): plan, columns, TOML, model, data, posture."""
+    plan = ballast.plan(ballast.load_scenario(name))
+    write_plan(plan, tmp_path / "run", figures=False)
+    cols = read_plan_csv(tmp_path / "run" / "plan.csv")
+    data_t = _toml(name)
+    return (plan, cols, data_t, *_tiago_free_flyer(pin, data_t, payload=payload))
+
+
 def _tiago_free_flyer(pin, scenario: dict, payload: bool):
     """pinocchio's free-flyer model of a TIAGo scenario's URDF (its payload appended), its
     data, the posture (SI) and the ballast and held joints' names to compare."""
@@ -240,11 +250,8 @@ def test_tiago_efforts_equal_pinocchio_rnea_from_plan_csv(tmp_path):
     the ballast joints and for those held at their posture (arm_3, the wrist, the head, the
     wheels)."""
     pin = pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
-    plan = ballast.plan(ballast.load_scenario("tiago-estop"))
-    write_plan(plan, tmp_path / "run", figures=False)
-    cols = read_plan_csv(tmp_path / "run" / "plan.csv")
-    data_t = _toml("tiago-estop")
-    ff, data, posture = _tiago_free_flyer(pin, data_t, payload=True)
+    plan, cols, data_t, ff, data, posture = _tiago_planned(pin, "tiago-estop", tmp_path,
+                                                           payload=True)
     names = data_t["robot"]["ballast_joints"]
     held = [h.name for h in plan.model.held]
     assert "arm_3_joint" in held and "head_2_joint" in held  # the joints held at posture
@@ -356,11 +363,8 @@ def test_tiago_push_efforts_with_the_carts_force_equal_pinocchio_rnea(tmp_path):
     external force at arm_tool_link (f_* from plan.csv), every ballast and held joint, to
     1e-6 N m."""
     pin = pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
-    plan = ballast.plan(ballast.load_scenario("tiago-push"))
-    write_plan(plan, tmp_path / "run", figures=False)
-    cols = read_plan_csv(tmp_path / "run" / "plan.csv")
-    data_t = _toml("tiago-push")
-    ff, data, posture = _tiago_free_flyer(pin, data_t, payload=False)
+    plan, cols, data_t, ff, data, posture = _tiago_planned(pin, "tiago-push", tmp_path,
+                                                           payload=False)
     names = data_t["robot"]["ballast_joints"]
     held = [h.name for h in plan.model.held]
     tool = ff.getFrameId("arm_tool_link")

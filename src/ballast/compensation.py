@@ -530,7 +530,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         history.append(residual)
         if best is None or residual < best[0]:
             best = (residual, q, zmp, mass_target, ik)
-        if score is not None:
+        if score is not None and residual > tolerance:  # a converged iterate is kept anyway
             value = score(zmp)
             if best_scored is None or value > best_scored[0]:
                 best_scored = (value, (residual, q, zmp, mass_target, ik))
