@@ -41,7 +41,7 @@ TOPICS = ("/robot_description", "/tf_static", "/support", "/valid_region", "/joi
 
 
 class _Plan:
-    """What a plan directory says, with the robot's model and its links in O'."""
+    """What a plan directory says, with the robot's model and its regions."""
 
     def __init__(self, run_dir: Path):
         from ..io import read_plan_directory
@@ -65,8 +65,6 @@ class _Plan:
         self.qd = np.column_stack([cols.get(f"qd_{j}", g) for j, g in zip(
             model.joint_names, np.gradient(self.q, self.t, axis=0).T, strict=True)])
         self.qdd = second_derivative(self.q, self.dt)
-        self.kin = model.forward(self.q)
-        self.link_position, self.link_rotation = model.link_poses(self.kin)
         self.regions = build_regions(self.scenario, model)
         robot = self.scenario.robot
         root = next(link.name for link in model.links if link.parent is None)
@@ -210,11 +208,11 @@ def _write_bag(plan: _Plan, path: Path, storage: str, rate: float, start_time: i
     model, base = plan.model, plan.base
     names = [link.name for link in model.links]
     edges = plan.tf_edges()
-    rel_p, rel_r = _relative(plan.link_position, plan.link_rotation, edges)
+    rows = _rows(plan.t, plan.dt, rate)  # the links only where a message is (row 0 among them)
+    rel_p, rel_r = _relative(*model.link_poses(model.forward(plan.q[rows])), edges)
     rel_q = _quaternions(rel_r)
     static_rows = [k for k, e in enumerate(edges) if e[2]]
     moving_rows = [k for k, e in enumerate(edges) if not e[2]]
-    rows = _rows(plan.t, plan.dt, rate)
     stamps = _stamps(plan.t, start_time)
     t0 = int(stamps[0])
     cols = plan.cols
@@ -271,7 +269,7 @@ def _write_bag(plan: _Plan, path: Path, storage: str, rate: float, start_time: i
                 effort=np.empty(0), time_from_start=msg.duration(plan.t[i]))
                 for i in range(len(plan.t))]))
         zeros = np.zeros(len(js_names) - n)
-        for i in rows:
+        for r, i in enumerate(rows):
             ns = int(stamps[i])
             put(c_js, ns, msg.JointState(
                 header=msg.header(ns, base), name=js_names,
@@ -289,8 +287,8 @@ def _write_bag(plan: _Plan, path: Path, storage: str, rate: float, start_time: i
                 twist=msg.TwistWithCovariance(twist=twist, covariance=np.zeros(36))))
             put(c_tf, ns, msg.TFMessage(transforms=[
                 msg.transform(ns, "odom", base, np.array([x[i], y[i], 0.0]), base_quat[i]),
-                *(msg.transform(ns, names[edges[k][0]], names[edges[k][1]], rel_p[i, k],
-                                rel_q[i, k]) for k in moving_rows)]))
+                *(msg.transform(ns, names[edges[k][0]], names[edges[k][1]], rel_p[r, k],
+                                rel_q[r, k]) for k in moving_rows)]))
             for conn, xy in c_zmp:
                 put(conn, ns, msg.point(ns, base, xy[i]))
             put(c_degree, ns, msg.Float64(data=float(cols["degree"][i])))
