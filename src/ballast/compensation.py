@@ -70,8 +70,8 @@ __all__ = [
 
 _DIVERGENCE_FACTOR = 10.0  # stop when the error grows past this multiple of its first value
 _GROWTH_PATIENCE = 3  # or when it grows this many iterations in a row
-_IK_STEPS = 8  # Newton steps per iteration at most; the loop corrects what they leave
-_IK_STEPS_TASK = 20  # with a task: its null space may reach the mass target only slowly
+_IK_STEPS = 8  # Newton steps per iteration at most, with a task too: the loop corrects
+# what they leave
 _IK_TOLERANCE = 0.1  # IK error allowed, as a fraction of its worst-case effect on the ZMP
 _ANDERSON_MEMORY = 4  # past iterates that the reference update extrapolates from
 
@@ -509,7 +509,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
                 mass_target = com0 + (mass_target - com0) @ along
         clock = _tick(stages, "linear_step", clock)
         ik = solve_arm_com(robot, mass_target, q, tol=ik_tolerance, task=task,
-                           max_iterations=_IK_STEPS if task is None else _IK_STEPS_TASK,
+                           max_iterations=_IK_STEPS,
                            min_iterations=1, kinematics=kin)
         clock = _tick(stages, "inverse_kinematics", clock)
         q, kin = ik.q, ik.kinematics

@@ -21,15 +21,13 @@ from numba import njit
 
 from .model import Kinematics, RobotModel
 from .task import EndpointTask, task_error
+from .task_priority import BALANCE, ERRORS, TASK, TASK_NEAREST, TaskPriority
 
 __all__ = ["ComIKResult", "null_space_shift", "solve_arm_com", "solve_task"]
 
 _DAMPING = 1e-4  # [m] λ of the damped least squares; negligible away from singularities
 _MAX_STEP = 0.6  # [rad] about the largest joint change per Newton step, keeps the branch
 _POSTURE_GAIN = 0.2  # [1] pull toward the initial posture in the null space, per step
-_NULL_DAMPING = 0.005  # [m] λ for the mass within a task's null space, where its reach is weak
-_HEIGHT_DAMPING = 0.05  # [m] λ for holding the mass's height: only where the null space is
-# strong for it, so that it cannot undo through round-off what the levels above did
 _SHIFT_STEP_MIN = 5e-4  # [m] the shortest push of null_space_shift
 _TASK_STEPS = 4  # task-only Newton steps at the end, to give back what the last step drifted
 _RADIUS_TOL2 = 1e-14  # [m²] on |h|² − ρ²: a radius error of ~1e-14 m on a 0.2 m arm
@@ -135,13 +133,6 @@ def _take_step(q, dq, lo, hi):  # pragma: no cover (jit)
     return out
 
 
-def _damped_pinv(jac: np.ndarray, damping: float) -> np.ndarray:
-    """(N, n, m) array ``Jᵀ (J Jᵀ + λ² I)⁻¹`` of Jacobians (N, m, n), batched."""
-    m = jac.shape[1]
-    gram = jac @ np.swapaxes(jac, 1, 2) + damping**2 * np.eye(m)
-    return np.swapaxes(np.linalg.solve(gram, jac), 1, 2)
-
-
 def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task: EndpointTask,
                      tol: float, max_iterations: int, min_iterations: int,
                      kin: Kinematics, posture: np.ndarray | None = None) -> ComIKResult:
@@ -158,61 +149,37 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
     so the centre of mass moves only in the task's null space, and each level below only
     in what those above leave free: the task, the mass's horizontal target, its height
     (held at the initial one: a null space's motion is often mostly vertical), the
-    posture. The task is met to a tenth of its tolerance first.
+    posture (:mod:`ballast.task_priority`, one fused kernel). The task is met to a tenth of
+    its tolerance first.
     """
-    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
-    n = robot.n_joints
-    m = task.dimensions
-    eye = np.eye(n)
-    steps = 0
+    n, m = robot.n_joints, task.dimensions
     task_tol = 0.1 * task.tolerance
     posture = robot.q0 if posture is None else posture
     # the mass's height held (the posture's): the null space's motion is often mostly
     # vertical (a torso lift), which moves the mass up, not back
-    height = robot.arm_com(robot.forward(np.atleast_2d(posture)))[:, 2:3]  # (1 or N, 1) [m]
+    height = robot.arm_com(robot.forward(np.atleast_2d(posture)))[:, 2]  # (1 or N,) [m]
+    step = TaskPriority(robot, task, posture, len(q))
+    steps = 0
     while True:
-        com = robot.arm_com(kin)
-        e_c = target - com[:, :2]
-        err = np.sqrt(e_c[:, 0] ** 2 + e_c[:, 1] ** 2)
-        orient = robot.endpoint_orientation(kin) if m == 6 else None
-        e_t = task_error(task, kin.endpoint, orient)
-        t_err = np.linalg.norm(e_t[:, :3], axis=1)
-        done = err.max() <= tol and t_err.max() <= task_tol and (
-            m == 3 or np.linalg.norm(e_t[:, 3:], axis=1).max() <= task_tol)
+        q_next, err, t_err, o_err, _ = step(BALANCE, kin, target=target, height=height,
+                                            pull=n > m + 3)
+        done = err.max() <= tol and t_err.max() <= task_tol and o_err.max() <= task_tol
         if steps == max_iterations or (steps >= min_iterations and done):
             break
         steps += 1
-        j_t = robot.endpoint_jacobian(kin)[:, :m]  # (N, m, n)
-        j_c = robot.arm_com_jacobian(kin)  # (N, 3, n)
-        jt_pinv = _damped_pinv(j_t, 1e-6)
-        dq = (jt_pinv @ e_t[:, :, None])[..., 0]
-        null = eye - jt_pinv @ j_t  # (N, n, n)
-        # then the mass over its target, then its height, each in what the levels above leave
-        for rows, error, damping in ((slice(0, 2), e_c, _NULL_DAMPING),
-                                     (slice(2, 3), height - com[:, 2:3], _HEIGHT_DAMPING)):
-            j_level = j_c[:, rows] @ null
-            pinv = _damped_pinv(j_level, damping)
-            dq += (pinv @ (error - (j_c[:, rows] @ dq[:, :, None])[..., 0])[:, :, None])[..., 0]
-            null = null - pinv @ j_level
-        if n > m + 3:  # joints beyond the task, the mass and its height: keep the posture
-            dq += (null @ (_POSTURE_GAIN * (posture - q))[:, :, None])[..., 0]
-        q = _take_step(q, dq, lo, hi)
+        q = q_next
         kin = robot.forward(q)
     for _ in range(_TASK_STEPS):  # the task has priority: whatever the mass left, it is met
-        if t_err.max() <= task_tol and (m == 3 or np.linalg.norm(e_t[:, 3:], axis=1).max()
-                                        <= task_tol):
+        if t_err.max() <= task_tol and o_err.max() <= task_tol:
             break
-        j_t = robot.endpoint_jacobian(kin)[:, :m]
-        q = np.clip(q + (_damped_pinv(j_t, 1e-6) @ e_t[:, :, None])[..., 0], lo, hi)
+        q = step(TASK, kin)[0]
         kin = robot.forward(q)
-        e_t = task_error(task, kin.endpoint, robot.endpoint_orientation(kin) if m == 6 else None)
-        t_err = np.linalg.norm(e_t[:, :3], axis=1)
+        _, _, t_err, o_err, _ = step(ERRORS, kin)
     e_c = target - robot.arm_com(kin)[:, :2]
-    err = np.sqrt(e_c[:, 0] ** 2 + e_c[:, 1] ** 2)
-    at_limit = _at_limit(q, lo, hi)
-    return ComIKResult(q=q, error=err, at_limit=at_limit, iterations=steps, kinematics=kin,
-                       task_error=t_err,
-                       orientation_error=None if m == 3 else np.linalg.norm(e_t[:, 3:], axis=1))
+    return ComIKResult(q=kin.q, error=np.sqrt(e_c[:, 0] ** 2 + e_c[:, 1] ** 2),
+                       at_limit=_at_limit(kin.q, robot.limits[:, 0], robot.limits[:, 1]),
+                       iterations=steps, kinematics=kin, task_error=t_err,
+                       orientation_error=None if m == 3 else o_err)
 
 
 @lru_cache(maxsize=32)  # per model (read-only, hashed by identity): the loop asks every iteration
@@ -411,29 +378,22 @@ def solve_task(robot: RobotModel, task: EndpointTask, q_start: np.ndarray, *,
         ``error`` is zero (no centre-of-mass target); ``task_error`` the endpoint's distance
         to its task [m].
     """
-    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     m = task.dimensions
-    q = np.array(q_start, dtype=float)
-    kin = robot.forward(q) if kinematics is None else kinematics
-    eye = np.eye(robot.n_joints)
+    kin = robot.forward(np.array(q_start, dtype=float)) if kinematics is None else kinematics
+    step = TaskPriority(robot, task, robot.q0, len(kin.q))
     steps = 0
     goal = 0.1 * task.tolerance
     null_step = np.inf
     while True:
-        e_t = task_error(task, kin.endpoint, robot.endpoint_orientation(kin) if m == 6 else None)
-        t_err = np.linalg.norm(e_t[:, :3], axis=1)
-        o_err = np.linalg.norm(e_t[:, 3:], axis=1) if m == 6 else np.zeros(len(q))
+        q_next, _, t_err, o_err, pull = step(TASK_NEAREST, kin)
         if steps == max_iterations or (t_err.max() <= goal and o_err.max() <= goal
                                        and null_step <= 1e-9):
             break
         steps += 1
-        j_t = robot.endpoint_jacobian(kin)[:, :m]
-        pinv = _damped_pinv(j_t, 1e-6)
-        pull = ((eye - pinv @ j_t) @ (robot.q0 - q)[:, :, None])[..., 0]
-        null_step = float(np.abs(pull).max())
-        q = _take_step(q, (pinv @ e_t[:, :, None])[..., 0] + pull, lo, hi)
-        kin = robot.forward(q)
-    return ComIKResult(q=q, error=np.zeros(len(q)), at_limit=_at_limit(q, lo, hi),
+        null_step = float(pull.max())
+        kin = robot.forward(q_next)
+    return ComIKResult(q=kin.q, error=np.zeros(len(kin.q)),
+                       at_limit=_at_limit(kin.q, robot.limits[:, 0], robot.limits[:, 1]),
                        iterations=steps, kinematics=kin, task_error=t_err,
                        orientation_error=o_err if m == 6 else None)
 
