@@ -17,6 +17,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from .exceptions import BallastError, MissingExtraError, OutputError, ScenarioError
+from .labels import format_pair, format_value, label
 
 __all__ = ["app", "main", "run"]
 
@@ -61,45 +62,48 @@ def _fail(exc: BaseException, debug: bool) -> None:
 
 
 def _summary_table(summary: dict, out: Path) -> Table:
+    """The plan's summary: names, units and digits from :mod:`ballast.labels` (the report's)."""
     table = Table(title=f"ballast plan: {summary['scenario']}", show_header=False)
     table.add_column(style="bold")
     table.add_column()
+
+    def one(key: str) -> tuple[str, str]:
+        return label(key), format_value(key, summary.get(key))
+
     ok = "[green]yes[/]" if summary["feasible"] else "[red]NO[/]"
     rows = [
-        ("samples", f"{summary['samples']} at dt = {summary['dt'] * 1e3:g} ms"),
-        ("un-corrected ZMP peak x̄", f"{summary['zmp_free_peak_x']:+.4f} m "
-                                     f"at t = {summary['zmp_free_peak_time']:.3f} s"),
-        ("min stability degree", f"{summary['min_degree_free']:+.3f} frozen → "
-                                 f"{summary['min_degree']:+.3f} compensated"),
-        ("achieved |x̄|, |ȳ| max", f"{summary['zmp_max_abs_x']:.4f} m, "
-                                   f"{summary['zmp_max_abs_y']:.4f} m"),
-        ("nonlinear loop", f"{summary['iterations']} iterations, residual "
-                           f"{summary['residual']:.2e} m (tolerance {summary['tolerance']:g} m)"),
+        (label("samples"), f"{summary['samples']} at {format_value('dt', summary['dt'])}"),
+        (label("zmp_free_peak_x"), one("zmp_free_peak_x")[1] + " at "
+         + one("zmp_free_peak_time")[1]),
+        format_pair(summary, "min_degree_free", "min_degree"),
+        one("zmp_max_abs_x"), one("zmp_max_abs_y"),
+        (label("iterations"), f"{summary['iterations']}, residual "
+                              f"{format_value('residual', summary['residual'])} (tolerance "
+                              f"{format_value('tolerance', summary['tolerance'])})"),
     ]
     if summary.get("level") == 3:  # a world task: the rigid carry is the un-corrected motion
         rigid = summary["min_degree_rigid"]
         l3 = summary["level3"]
         rows = rows[:2] + [
-            ("min stability degree", ("no rigid carry (the task's height differs)"
-                                      if rigid is None else f"{rigid:+.3f} rigid carry")
-             + f" → {summary['min_degree']:+.3f} derived ({l3['chosen']})"),
+            (label("min_degree").removesuffix(", compensated"),
+             ("no rigid carry (the task's height differs)"
+              if rigid is None else f"{format_value('min_degree_rigid', rigid)} rigid carry")
+             + f" → {format_value('min_degree', summary['min_degree'])} derived ({l3['chosen']})"),
             ("reach offset δ", f"{l3['reach_offset_min'] * 1e3:+.0f} … "
                                f"{l3['reach_offset_max'] * 1e3:+.0f} mm (the arm can "
                                f"{l3['reach_limits'][0] * 1e3:+.0f} … "
                                f"{l3['reach_limits'][1] * 1e3:+.0f} mm)"),
-            ("endpoint − task, max", f"{summary['task_error'] * 1e3:.3f} mm"),
-        ] + rows[3:4]
+            one("task_error"),
+        ] + rows[3:5]
     if "max_required_friction" in summary:  # SPEC §14
         mu = summary.get("friction")
-        rows += [("max required friction", f"{summary['max_required_friction']:.3f}"
+        rows += [(label("max_required_friction"),
+                  format_value("max_required_friction", summary["max_required_friction"])
                   + ("" if mu is None else f" (μ = {mu:g})")),
-                 ("lightest wheel", f"{summary['min_wheel_load_free']:.1f} N frozen → "
-                                    f"{summary['min_wheel_load']:.1f} N compensated"
-                  if summary.get("min_wheel_load_free") is not None
-                  else f"{summary['min_wheel_load']:.1f} N")]
+                 format_pair(summary, "min_wheel_load_free", "min_wheel_load")]
     rows += [
-        ("feasible", ok),
-        ("planning time", f"{summary['seconds'] * 1e3:.1f} ms"),
+        (label("feasible"), ok),
+        one("seconds"),
         ("written to", str(out)),
     ]
     for k, v in rows:
@@ -112,12 +116,12 @@ def _drive_table(summary: dict) -> Table:
     for col in ("drive", "duration [s]", "÷ frozen-arm optimum"):
         table.add_column(col)
     best = summary["duration_frozen_toppra"]
-    for label, key in (("the limits' own profile", "duration_limits"),
+    for name, key in (("the limits' own profile", "duration_limits"),
                        ("fastest, ballast arm", "duration"),
                        ("fastest, arm frozen", "duration_frozen"),
                        ("time-optimal, arm frozen (toppra, jerk unlimited)",
                         "duration_frozen_toppra")):
-        table.add_row(label, f"{summary[key]:.3f}", f"{summary[key] / best:.3f}")
+        table.add_row(name, f"{summary[key]:.3f}", f"{summary[key] / best:.3f}")
     f = summary["fastest"]
     table.caption = (f"{f['plans']} plans in {f['outer_iterations']} rounds; limits "
                      + ", ".join(f"{k} {v:.3g} m/s²" for k, v in f["limits"].items()))
@@ -265,20 +269,20 @@ def _verify_table(summary: dict, out: Path,
     def row(label: str, key: str, fmt) -> None:
         table.add_row(label, *(fmt(summary[m][key]) for m in ("frozen", "compensated")))
 
-    def mm(v):
-        return "—" if v is None else f"{v * 1e3:.3f} mm"
+    def yes_no(key: str):
+        return lambda v: f"[red]{format_value(key, v)}[/]" if v else \
+            f"[green]{format_value(key, v)}[/]"
 
-    row("CoP − predicted ZMP, rms", "cop_rms", mm)
-    row("CoP − predicted ZMP, max", "cop_max", mm)
-    row("min wheel load", "min_wheel_load", lambda v: f"{v:.1f} N")
-    row("lift-off", "lift_off", lambda v: "[red]yes[/]" if v else "[green]no[/]")
-    row("lift-off time", "lift_off_time", lambda v: "—" if v is None else f"{v:.3f} s")
-    row("tipped", "tipped", lambda v: "[red]yes[/]" if v else "[green]no[/]")
-    row("max pitch/roll", "max_tilt", lambda v: f"{v * 180 / 3.141592653589793:.3f}°")
+    for key in ("cop_rms", "cop_max", "min_wheel_load", "lift_off", "lift_off_time", "tipped",
+                "max_tilt"):
+        row(label(key).removesuffix(", compensated"), key, yes_no(key) if key in ("lift_off", "tipped")
+            else (lambda v, key=key: format_value(key, v)))
     if "task_tracking" in summary:
         tr = summary["task_tracking"]
-        table.add_row("endpoint − task, max (rms)", "—", f"{tr['max'] * 1e3:.3f} mm "
-                                                        f"({tr['rms'] * 1e3:.3f} mm)")
+        table.add_row(label("task_tracking.max"), "—",
+                      format_value("task_tracking.max", tr["max"]))
+        table.add_row(label("task_tracking.rms"), "—",
+                      format_value("task_tracking.rms", tr["rms"]))
     if summary["push"] is not None:
         p = summary["push"]
         table.caption = (f"push: {p['accel']:.2f} m/s² peak, {p['t_start']:.3f} s + "

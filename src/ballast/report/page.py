@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .exceptions import MissingExtraError, OutputError
+from ..exceptions import MissingExtraError, OutputError
 
 __all__ = ["MAX_FRAMES", "build_report", "write_report"]
 
@@ -39,9 +39,9 @@ def require_plotly():
 
 
 def _read(run_dir: Path):
-    from .io import read_plan_directory
-    from .model import build_model
-    from .validation import scenario_from_dict
+    from ..io import read_plan_directory
+    from ..model import build_model
+    from ..validation import scenario_from_dict
 
     summary, cols = read_plan_directory(run_dir)
     scenario = scenario_from_dict(summary["scenario_spec"], f"{run_dir}/summary.json")
@@ -72,14 +72,34 @@ def _closed(vertices: np.ndarray) -> np.ndarray:
     return np.vstack([vertices, vertices[:1]])
 
 
+def _mesh(go, vertices, parts, name, legend=True, opacity=1.0):
+    """One Mesh3d of ``parts`` at ``vertices`` (V, 3) (their concatenation)."""
+    faces, colors, offset = [], [], 0
+    for part in parts:
+        faces.append(part.faces + offset)
+        colors += [part.color] * len(part.faces)
+        offset += len(part.vertices)
+    f = np.concatenate(faces).astype(np.int32)
+    v = vertices.astype(np.float32)  # [m] to 0.1 µm at 1 m, half the page of float64
+    return go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2], i=f[:, 0], j=f[:, 1], k=f[:, 2],
+                     facecolor=colors, flatshading=True, name=name, showlegend=legend,
+                     opacity=opacity, hoverinfo="name",
+                     lighting={"ambient": 0.55, "diffuse": 0.8, "specular": 0.1})
+
+
 def _scene(fig, go, scenario, model, cols, frames_idx):
-    """The 3D view: static ground regions, the robot's two motions, ZMP and CoM markers."""
-    from .planner import build_regions
+    """The 3D view: static ground regions, the robot's two motions (its meshes where they
+    can be read, else sticks), ZMP and CoM markers."""
+    from ..planner import build_regions
+    from .shapes import pose_parts, robot_parts
 
     regions = build_regions(scenario, model)
     q = np.column_stack([cols[f"q_{n}"] for n in model.joint_names])
-    frozen = _sticks(model, np.broadcast_to(model.q0, (1, model.n_joints)))[0]
-    moving = _sticks(model, q[frames_idx])
+    urdf = scenario.robot is not None
+    try:
+        parts = robot_parts(model, scenario.robot.urdf_path if urdf else None)
+    except (OSError, ValueError):  # the URDF is gone since the plan: sticks
+        parts = []
     here = np.zeros(3)
     shift = np.array([0.0, 1.2 * float(np.ptp(model.support[:, 1]) + 0.6), 0.0])  # side by side
     com = model.com(q[frames_idx])
@@ -106,21 +126,45 @@ def _scene(fig, go, scenario, model, cols, frames_idx):
               ground(valid, "valid region", "green", "dash"),
               ground(support, "support polygon (frozen arm)", "black", at=shift, legend=False),
               ground(valid, "valid region (frozen arm)", "green", "dash", at=shift,
-                     legend=False),
-              line(frozen + shift, "frozen arm", "#d62728")]
-    dynamic = lambda k: [  # noqa: E731
-        line(moving[k], "compensated arm", "#1f77b4"),
+                     legend=False)]
+    markers = lambda k: [  # noqa: E731
         point(zmp[k], 0.0, "ZMP (compensated)", "#1f77b4", "diamond"),
         point(com[k, :2], 0.0, "CoM projection", "#2ca02c", "x"),
         point(zmp_free[k], 0.0, "ZMP (frozen arm)", "#d62728", "diamond", at=shift),
         point(com0[:2], 0.0, "CoM projection (frozen)", "#2ca02c", "x", at=shift),
     ]
+    moving = [p for p in parts if p.moving]
+    fixed = [p for p in parts if not p.moving]
+    if moving:
+        kin0 = model.forward(model.q0[None])
+        kin = model.forward(q[frames_idx])
+        if fixed:
+            v = pose_parts(model, kin0, fixed, urdf)[0]
+            static += [_mesh(go, v, fixed, "vehicle"),
+                       _mesh(go, v + shift, fixed, "vehicle (frozen arm)", legend=False)]
+        static.append(_mesh(go, pose_parts(model, kin0, moving, urdf)[0] + shift, moving,
+                            "frozen arm"))
+        posed = pose_parts(model, kin, moving, urdf)
+        dynamic = lambda k: [_mesh(go, posed[k], moving, "compensated arm")] + markers(k)  # noqa: E731
+    else:  # sticks
+        frozen = _sticks(model, np.broadcast_to(model.q0, (1, model.n_joints)))[0]
+        sticks = _sticks(model, q[frames_idx])
+        static.append(line(frozen + shift, "frozen arm", "#d62728"))
+        dynamic = lambda k: [line(sticks[k], "compensated arm", "#1f77b4")] + markers(k)  # noqa: E731
     for trace in static + dynamic(0):
         fig.add_trace(trace)
     first_dynamic = len(static)
+    n_dynamic = len(dynamic(0))
     t = cols["t"][frames_idx]
-    fig.frames = [go.Frame(data=dynamic(k), name=f"{t[k]:.3f}",
-                           traces=list(range(first_dynamic, first_dynamic + 5)))
+
+    def frame_data(k):  # a mesh's faces and colours stay; only its vertices move
+        data = dynamic(k)
+        if moving:
+            data[0] = go.Mesh3d(x=data[0].x, y=data[0].y, z=data[0].z)
+        return data
+
+    fig.frames = [go.Frame(data=frame_data(k), name=f"{t[k]:.3f}",
+                           traces=list(range(first_dynamic, first_dynamic + n_dynamic)))
                   for k in range(len(frames_idx))]
     steps = [{"method": "animate", "label": f"{t[k]:.2f}",
               "args": [[f"{t[k]:.3f}"], {"mode": "immediate", "frame": {"duration": 0,
