@@ -347,17 +347,22 @@ def sweep_command(
 
 @app.command("report")
 def report_command(
-    run_dir: Annotated[Path, typer.Argument(help="A plan directory written by `ballast plan`.")],
+    run_dir: Annotated[Path, typer.Argument(help="A directory written by `ballast plan`, "
+                                              "`ballast estop` or `ballast sweep`.")],
+    other: Annotated[Path | None, typer.Argument(help="A second plan directory: one page "
+                                                      "comparing the two.")] = None,
     out: Annotated[Path | None, typer.Option("--out", "-o", help="The page [default: "
-                                                               "RUN_DIR/report.html].")] = None,
+                                             "RUN_DIR/report.html, or "
+                                             "RUN_DIR/compare-OTHER.html].")] = None,
     debug: DebugOpt = False,
 ) -> None:
-    """Write one self-contained HTML page of a plan: summary, spans, the robot animated in
-    3D, the ZMP plots, and MuJoCo's results when verify.json is there."""
+    """Write one self-contained HTML page: of a plan (summary with units, spans, the robot
+    animated in 3D, the ZMP, each analysis it has, MuJoCo's results), of an e-stop analysis,
+    of a sweep's envelope, or of two plans compared (`ballast report RUN_A RUN_B`)."""
     try:
         from .report import write_report
 
-        path = write_report(run_dir, out)
+        path = write_report(run_dir, out, other)
     except (BallastError, OSError) as exc:
         _fail(exc, debug)
     console.print(f"report written to {path} ({path.stat().st_size / 1e6:.1f} MB)",

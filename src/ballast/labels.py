@@ -117,8 +117,14 @@ def quantity(key: str) -> Quantity:
     (``cop_rms``); an unknown key is shown as it is, three decimals."""
     if key in LABELS:
         return LABELS[key]
-    last = key.rsplit(".", 1)[-1]
-    return LABELS.get(last, Quantity(key))
+    prefix, _, last = key.rpartition(".")
+    if last not in LABELS:
+        return Quantity(key)
+    q = LABELS[last]
+    if not prefix:
+        return q
+    owner = {"frozen": "frozen arm", "compensated": "compensated"}.get(prefix, prefix)
+    return Quantity(f"{owner}: {q.label}", q.unit, q.scale, q.digits)
 
 
 def label(key: str) -> str:

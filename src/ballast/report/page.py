@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import html
 import json
-import math
 import os
 import tempfile
 from pathlib import Path
@@ -210,20 +209,6 @@ def _zmp_plots(go, make_subplots, cols):
     return fig
 
 
-def _format(v) -> str:
-    if isinstance(v, bool) or v is None:
-        return html.escape(str(v))
-    if isinstance(v, float):
-        return repr(v) if math.isfinite(v) else "—"
-    return html.escape(str(v))
-
-
-def _table(rows: dict, table_id: str) -> str:
-    body = "".join(f'<tr><th>{html.escape(k)}</th><td data-key="{html.escape(k)}">'
-                   f"{_format(v)}</td></tr>" for k, v in rows.items())
-    return f'<table id="{table_id}">{body}</table>'
-
-
 _STYLE = """body{font-family:system-ui,sans-serif;margin:1.5em;max-width:1200px;color:#222}
 table{border-collapse:collapse;margin:0.5em 0 1.5em}th,td{border:1px solid #ccc;padding:3px 8px;
 text-align:left;font-size:13px}th{background:#f4f4f4}h1{font-size:1.5em}h2{font-size:1.2em;
@@ -248,14 +233,19 @@ def build_report(run_dir: str | Path) -> str:
     frames_idx = np.unique(np.linspace(0, n - 1, min(MAX_FRAMES, n)).round().astype(int))
     scene = go.Figure()
     _scene(scene, go, scenario, model, cols, frames_idx)
-    zmp = _zmp_plots(go, make_subplots, cols)
+    # the plots' columns in float32 (1e-7 relative, far below a pixel): half the page
+    light = {k: np.asarray(v, dtype=np.float32) if np.asarray(v).dtype.kind == "f" else v
+             for k, v in cols.items()}
+    zmp = _zmp_plots(go, make_subplots, light)
     config = {"displaylogo": False, "responsive": True}
     scene_html = pio.to_html(scene, include_plotlyjs=False, full_html=False, div_id="robot-view",
                              config=config, auto_play=False)
     zmp_html = pio.to_html(zmp, include_plotlyjs=False, full_html=False, div_id="zmp-plots",
                            config=config)
-    scalars = {k: v for k, v in summary.items()
-               if isinstance(v, int | float | str | bool) or v is None}
+    from . import sections
+    from .tables import quantity_table, scalars
+
+    top = scalars(summary)
     spans = summary.get("spans", [])
     spans_html = ("<p class='ok'>feasible: no infeasible span.</p>" if not spans else
                   "<table id='spans'><tr><th>reason</th><th>from [s]</th><th>to [s]</th>"
@@ -265,11 +255,10 @@ def build_report(run_dir: str | Path) -> str:
                       for s in spans) + "</table>")
     verify_html = ""
     if verify is not None:
-        rows = {f"{side}.{k}": v for side in ("frozen", "compensated")
-                for k, v in verify[side].items()}
-        if "task_tracking" in verify:
-            rows |= {f"task_tracking.{k}": v for k, v in verify["task_tracking"].items()}
-        verify_html = "<h2>MuJoCo (verify.json)</h2>" + _table(rows, "verify")
+        verify_html = ("<section id='section-verify'><h2>MuJoCo (verify.json)</h2>"
+                       + quantity_table(scalars(verify, flatten=True), "verify") + "</section>")
+    analyses = (sections.fastest(go, summary, light) + sections.world_task(go, summary, light)
+                + sections.limits(go, make_subplots, summary, light, model, scenario))
     title = html.escape(str(summary["scenario"]))
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>ballast: {title}</title>
@@ -283,21 +272,47 @@ def build_report(run_dir: str | Path) -> str:
 <h2>The robot</h2>{scene_html}
 <h2>ZMP against time</h2>{zmp_html}
 <h2>Where the plan falls short</h2>{spans_html}
-<h2>Summary (summary.json)</h2>{_table(scalars, "summary")}
+{analyses}
+<h2>Summary (summary.json)</h2>{quantity_table(top, "summary")}
 {verify_html}
 <script>{_LINK_JS}</script>
 </body></html>
 """
 
 
-def write_report(run_dir: str | Path, out: str | Path | None = None) -> Path:
-    """Write the report of a plan directory, atomically; returns its path
-    (default ``RUN_DIR/report.html``)."""
+def write_report(run_dir: str | Path, out: str | Path | None = None,
+                 other: str | Path | None = None) -> Path:
+    """Write the report of a directory, atomically; returns its path (default
+    ``RUN_DIR/report.html``, or ``RUN_DIR/compare-<OTHER>.html`` for two).
+
+    Parameters
+    ----------
+    run_dir : path
+        A plan directory (``summary.json``), an e-stop analysis (``estop.json``) or a sweep
+        (``sweep.json``).
+    other : path, optional
+        A second plan directory: one page comparing the two.
+    """
+    from .other import compare_page, estop_page, sweep_page
+
     run_dir = Path(run_dir)
-    target = Path(out) if out is not None else run_dir / "report.html"
+    if not run_dir.is_dir():
+        raise OutputError(f"{run_dir}: no such directory")
+    default = "report.html" if other is None else f"compare-{Path(other).name}.html"
+    target = Path(out) if out is not None else run_dir / default
     if target.exists() and target.is_dir():
         raise OutputError(f"--out {target}: is a directory; give a file path")
-    page = build_report(run_dir)
+    if other is not None:
+        page = compare_page(run_dir, Path(other))
+    elif (run_dir / "summary.json").is_file():
+        page = build_report(run_dir)
+    elif (run_dir / "estop.json").is_file():
+        page = estop_page(run_dir)
+    elif (run_dir / "sweep.json").is_file():
+        page = sweep_page(run_dir)
+    else:
+        raise OutputError(f"{run_dir}: nothing to report (no summary.json, estop.json or "
+                          "sweep.json): give a directory written by ballast plan, estop or sweep")
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=".report.", suffix=".html", dir=target.parent)
     with os.fdopen(fd, "w", encoding="utf-8") as fh:

@@ -1,0 +1,153 @@
+"""The report's sections of each analysis a plan may carry, each an HTML fragment, or ""
+when the plan has no data for it:
+
+- :func:`fastest`: the fastest drive's speed against time and where stability binds
+  (SPEC §10);
+- :func:`world_task`: the world plane, with the vehicle's derived path, the endpoint's
+  task and the rigid carry (SPEC §12);
+- :func:`limits`: the wheels' loads against ``min_wheel_load``, the friction required
+  against μ, and the joints' speeds and efforts as fractions of their limits (SPEC §14).
+"""
+
+from __future__ import annotations
+
+import html
+
+import numpy as np
+
+from ..labels import format_value
+
+__all__ = ["fastest", "limits", "world_task"]
+
+_CONFIG = {"displaylogo": False, "responsive": True}
+
+
+def _html(fig, div_id: str) -> str:
+    import plotly.io as pio
+
+    return pio.to_html(fig, include_plotlyjs=False, full_html=False, div_id=div_id,
+                       config=_CONFIG)
+
+
+def fastest(go, summary: dict, cols: dict) -> str:
+    """The fastest drive (``summary["fastest"]``): its speed [m/s] against time, the
+    stretches where stability binds shaded, and the drive times compared."""
+    drive = summary.get("fastest")
+    if drive is None:
+        return ""
+    t = cols["t"]
+    dx, dy = np.gradient(cols["x"], t), np.gradient(cols["y"], t)
+    speed = np.hypot(dx, dy)
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(cols["x"]), np.diff(cols["y"])))])
+    fig = go.Figure()
+    fig.add_trace(go.Scatter(x=t, y=speed, name="fastest drive, ballast arm", mode="lines",
+                             hovertemplate="t = %{x:.3f} s<br>%{y:.3f} m/s"))
+    shapes = []
+    for s0, s1 in drive.get("binding", []):
+        inside = (arc >= s0) & (arc <= s1)
+        if inside.any():
+            shapes.append({"type": "rect", "xref": "x", "yref": "paper", "x0": t[inside][0],
+                           "x1": t[inside][-1], "y0": 0, "y1": 1, "fillcolor": "#ffbb78",
+                           "opacity": 0.35, "line": {"width": 0}})
+    fig.add_trace(go.Scatter(x=[None], y=[None], mode="markers", name="stability binds",
+                             marker={"color": "#ffbb78", "symbol": "square", "size": 12}))
+    fig.update_layout(height=360, shapes=shapes, xaxis_title="time [s]",
+                      yaxis_title="speed [m/s]", margin={"l": 60, "r": 20, "t": 30, "b": 40})
+    rows = "".join(f"<tr><th>{html.escape(name)}</th><td data-key='{key}'>"
+                   f"{format_value(key, summary.get(key))}</td></tr>"
+                   for name, key in (("the limits' own profile", "duration_limits"),
+                                     ("fastest, ballast arm", "duration"),
+                                     ("fastest, arm frozen", "duration_frozen"),
+                                     ("time-optimal, arm frozen (toppra)",
+                                      "duration_frozen_toppra")))
+    limits = ", ".join(f"{k} {v:.2f} m/s²" for k, v in drive["limits"].items())
+    return (f"<section id='section-fastest'><h2>The fastest drive</h2><p>{drive['plans']} "
+            f"plans in {drive['outer_iterations']} rounds; limits found: {limits}.</p>"
+            f"<table id='fastest'>{rows}</table>{_html(fig, 'fastest-plot')}</section>")
+
+
+def world_task(go, summary: dict, cols: dict) -> str:
+    """A world task (level 3): the plane of O-XYZ with the vehicle's derived path, the
+    rigid carry's, the endpoint's task and where the endpoint went."""
+    if "ee_world_x" not in cols or "x_free" not in cols:
+        return ""
+    fig = go.Figure()
+    for xk, yk, name, color, dash in (("x", "y", "vehicle, derived", "#1f77b4", None),
+                                      ("x_free", "y_free", "vehicle, rigid carry", "#d62728",
+                                       "dash"),
+                                      ("task_x", "task_y", "endpoint's task", "#2ca02c", None),
+                                      ("ee_world_x", "ee_world_y", "endpoint", "#9467bd",
+                                       "dot")):
+        if xk in cols:
+            fig.add_trace(go.Scatter(x=cols[xk], y=cols[yk], name=name, mode="lines",
+                                     line={"color": color, "dash": dash},
+                                     hovertemplate="X = %{x:.3f} m<br>Y = %{y:.3f} m"))
+    fig.update_layout(height=420, xaxis_title="X [m]", yaxis_title="Y [m]",
+                      yaxis={"scaleanchor": "x"}, margin={"l": 60, "r": 20, "t": 30, "b": 40})
+    level3 = summary.get("level3", {})
+    chosen = html.escape(str(level3.get("chosen", "")))
+    return (f"<section id='section-world-task'><h2>The world task</h2><p>The vehicle's motion "
+            f"derived from the endpoint's task ({chosen}); the rigid carry is the vehicle "
+            f"following the task with the arm frozen.</p>{_html(fig, 'world-plot')}</section>")
+
+
+def limits(go, make_subplots, summary: dict, cols: dict, model, scenario) -> str:
+    """Wheel loads [N] against the required minimum, the friction coefficient required
+    against μ, and each joint's speed and effort over its limit."""
+    loads = sorted((k for k in cols if k.startswith("load_")), key=lambda k: int(k[5:]))
+    if not loads and "required_friction" not in cols:
+        return ""
+    t = cols["t"]
+    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.1,
+                        subplot_titles=("wheel normal loads [N]", "required friction coefficient"))
+    for i, key in enumerate(loads):
+        x, y = model.support[i] if i < len(model.support) else (np.nan, np.nan)
+        fig.add_trace(go.Scatter(x=t, y=cols[key], mode="lines", name=f"wheel ({x:+.2f}, "
+                                 f"{y:+.2f}) m", hovertemplate="%{y:.1f} N"), row=1, col=1)
+    need = scenario.stability.min_wheel_load
+    if need is not None:
+        fig.add_trace(go.Scatter(x=[t[0], t[-1]], y=[need, need], mode="lines",
+                                 name="min_wheel_load", line={"color": "black", "dash": "dash"}),
+                      row=1, col=1)
+    if "required_friction" in cols:
+        fig.add_trace(go.Scatter(x=t, y=cols["required_friction"], mode="lines",
+                                 name="required friction", line={"color": "#8c564b"}),
+                      row=2, col=1)
+        mu = summary.get("friction")
+        if mu is not None:
+            fig.add_trace(go.Scatter(x=[t[0], t[-1]], y=[mu, mu], mode="lines", name="μ",
+                                     line={"color": "black", "dash": "dot"}), row=2, col=1)
+    fig.update_xaxes(title_text="time [s]", row=2, col=1)
+    fig.update_layout(height=560, margin={"l": 60, "r": 20, "t": 40, "b": 40})
+    parts = [f"<section id='section-limits'><h2>Physical limits</h2>{_html(fig, 'limits-plot')}"]
+    ratios = make_subplots(rows=1, cols=2, subplot_titles=("joint speed ÷ its limit",
+                                                           "joint effort ÷ its limit"))
+    drawn = False
+    for j, name in enumerate(model.joint_names):
+        for col, key, limit in ((1, f"qd_{name}", model.speed_limit[j]),
+                                (2, f"effort_{name}", model.effort_limit[j])):
+            if key in cols and np.isfinite(limit) and limit > 0:
+                ratios.add_trace(go.Scatter(x=t, y=np.abs(cols[key]) / limit, mode="lines",
+                                            name=f"{name} ({'speed' if col == 1 else 'effort'})",
+                                            hovertemplate="%{y:.3f}"), row=1, col=col)
+                drawn = True
+    if drawn:
+        ratios.update_xaxes(title_text="time [s]")
+        ratios.update_layout(height=360, margin={"l": 60, "r": 20, "t": 40, "b": 40})
+        parts.append(_html(ratios, "joint-limits-plot"))
+    joints = summary.get("joints")
+    if joints:
+        head = ("<tr><th>joint</th><th>peak speed</th><th>speed ÷ limit</th><th>peak "
+                "acceleration</th><th>peak effort</th><th>effort ÷ limit</th></tr>")
+        body = "".join(
+            f"<tr><td>{html.escape(n)}</td><td>{_num(r.get('peak_speed'), 3)}</td>"
+            f"<td>{_num(r.get('speed_ratio'), 3)}</td><td>{_num(r.get('peak_accel'), 3)}</td>"
+            f"<td>{_num(r.get('peak_effort'), 1)}</td><td>{_num(r.get('effort_ratio'), 3)}</td>"
+            "</tr>" for n, r in joints.items())
+        parts.append("<p>Peaks per joint (rad/s or m/s, rad/s² or m/s², N m or N; — where the "
+                     f"robot gives no limit):</p><table id='joints'>{head}{body}</table>")
+    return "".join(parts) + "</section>"
+
+
+def _num(value, digits: int) -> str:
+    return "—" if value is None else f"{value:.{digits}f}"
