@@ -6,6 +6,9 @@ import io
 import json
 import os
 import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,6 +19,7 @@ import ballast  # noqa: E402
 from ballast.io import write_plan  # noqa: E402
 from ballast.report import write_report  # noqa: E402
 
+BIN = Path(sys.executable).parent
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -36,7 +40,9 @@ def reports(tmp_path_factory):
     """Reports of a particle plan with its MuJoCo verification, and of a URDF robot's."""
     out = {}
     root = tmp_path_factory.mktemp("reports")
-    for name in ("emergency-stop", "tiago-estop"):
+    for name in ("emergency-stop", "tiago-estop", "paper-fast", "tray-carry", "paper"):
+        if name == "tiago-estop":
+            pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
         plan = ballast.plan(ballast.load_scenario(name))
         folder = write_plan(plan, root / name, figures=False)
         if name == "emergency-stop":
@@ -94,27 +100,222 @@ def test_the_report_loads_offline_draws_and_animates_in_chromium(reports, name):
     assert errors == [], errors
 
 
-def test_the_summary_table_equals_summary_json(reports):
+# the units a person reads, to SI: the test's own table, not ballast.labels'
+UNITS = {"mm": 1e-3, "m": 1.0, "ms": 1e-3, "s": 1.0, "N": 1.0, "deg": np.pi / 180, "N m": 1.0,
+         "m/s²": 1.0, "m/s³": 1.0, "": 1.0}
+
+
+def _parse(text: str):
+    """(SI value, half of the last digit shown in SI) of "0.035 mm", or the text itself
+    for yes / no / — and words."""
+    text = text.strip()
+    if text in ("yes", "no"):
+        return text == "yes", 0.0
+    if text == "—":
+        return None, 0.0
+    number, _, unit = text.partition(" ")
+    try:
+        value = float(number)
+    except ValueError:
+        return text, 0.0
+    mantissa = number.lower().split("e")[0]
+    decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
+    exponent = int(number.lower().split("e")[1]) if "e" in number.lower() else 0
+    assert unit in UNITS, f"unknown unit in {text!r}"
+    return value * UNITS[unit], 0.5 * 10.0 ** (exponent - decimals) * UNITS[unit]
+
+
+def _agree(shown: str, value) -> bool:
+    got, half = _parse(shown)
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return got == value
+    if not np.isfinite(value):
+        return got is None
+    return abs(got - value) <= half * (1 + 1e-9) + 1e-15
+
+
+def _cells(page, selector):
+    return dict(page.eval_on_selector_all(
+        selector, "tds => tds.map(td => [td.dataset.key, td.textContent])"))
+
+
+@pytest.mark.parametrize("name", ["emergency-stop", "tiago-estop", "tray-carry"])
+def test_the_tables_shown_with_units_equal_the_json(reports, name):
+    """Every number of summary.json and verify.json is on the page with a unit, to the
+    digits shown: "0.035 mm" is 3.5e-5 m ± 0.0005 mm; booleans read yes / no."""
     sync_api = _browser()
-    folder = reports["emergency-stop"].parent
+    folder = reports[name].parent
     summary = json.loads((folder / "summary.json").read_text())
     with sync_api.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         page = browser.new_page()
-        page.goto(reports["emergency-stop"].as_uri(), wait_until="load")
-        cells = page.eval_on_selector_all(
-            "#summary td[data-key]", "tds => tds.map(td => [td.dataset.key, td.textContent])")
-        verify_cells = page.eval_on_selector_all(
-            "#verify td[data-key]", "tds => tds.map(td => [td.dataset.key, td.textContent])")
+        page.goto(reports[name].as_uri(), wait_until="load")
+        shown = _cells(page, "#summary td[data-key]")
+        verify_shown = _cells(page, "#verify td[data-key]")
+        labels = page.eval_on_selector_all("#summary th", "ths => ths.map(t => t.textContent)")
         browser.close()
-    shown = dict(cells)
-    numbers = {k: v for k, v in summary.items() if isinstance(v, int | float)
-               and not isinstance(v, bool)}
-    assert numbers and set(numbers) <= set(shown)
-    for key, value in numbers.items():
-        assert float(shown[key]) == value, key
-    verify = json.loads((folder / "verify.json").read_text())
-    assert float(dict(verify_cells)["compensated.cop_rms"]) == verify["compensated"]["cop_rms"]
+    scalars = {k: v for k, v in summary.items() if not isinstance(v, dict | list)}
+    assert scalars and set(scalars) <= set(shown)
+    for key, value in scalars.items():
+        assert _agree(shown[key], value), (key, shown[key], value)
+    assert "ZMP − corrected target, max (residual)" in labels  # names spelled out
+    assert shown["residual"].endswith(" mm") and shown["seconds"].endswith(("ms", " s"))
+    if (folder / "verify.json").is_file():
+        verify = json.loads((folder / "verify.json").read_text())
+        for side in ("frozen", "compensated"):
+            for key, value in verify[side].items():
+                assert _agree(verify_shown[f"{side}.{key}"], value), (side, key)
+
+
+def test_each_section_is_there_exactly_when_its_data_is(reports):
+    """fastest: paper-fast only; the world task: tray-carry only (a level-3 world task);
+    physical limits: every plan (all compute wheel loads); MuJoCo: where verify.json is."""
+    expect = {"paper-fast": {"fastest", "limits"}, "tray-carry": {"world-task", "limits"},
+              "tiago-estop": {"limits"}, "paper": {"limits"},
+              "emergency-stop": {"limits", "verify"}}
+    for name, sections in expect.items():
+        text = reports[name].read_text()
+        present = {s for s in ("fastest", "world-task", "limits", "verify")
+                   if f"id='section-{s}'" in text}
+        assert present == sections, name
+
+
+def _open(sync_api, path, script=None):
+    """Load a page from file:// with every other request blocked and recorded; returns
+    (requests, console errors, the value of ``script``)."""
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        page = browser.new_page(viewport={"width": 1280, "height": 1000})
+        errors, requests = [], []
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.on("pageerror", lambda e: errors.append(str(e)))
+
+        def route(r):
+            if r.request.url.startswith("file://"):
+                r.continue_()
+            else:
+                requests.append(r.request.url)
+                r.abort()
+
+        page.route("**/*", route)
+        page.goto(path.as_uri(), wait_until="load")
+        page.wait_for_timeout(1000)
+        value = page.evaluate(script) if script else None
+        browser.close()
+    return requests, errors, value
+
+
+@pytest.mark.urdf
+def test_tiago_is_drawn_with_its_meshes(reports):
+    """The 3D view's triangles: TIAGo's visual meshes (decimated), thousands of faces,
+    not sticks; and the moving part's vertices change between frames."""
+    sync_api = _browser()
+    requests, errors, value = _open(sync_api, reports["tiago-estop"], """async () => {
+        const gd = document.getElementById('robot-view');
+        const meshes = () => gd._fullData.filter(t => t.type === 'mesh3d');
+        const faces = meshes().reduce((n, t) => n + t.i.length, 0);
+        const arm = () => Array.from(meshes().find(t => t.name === 'compensated arm').x);
+        const first = arm();
+        const f = gd._transitionData._frames;
+        await Plotly.animate(gd, [f[Math.floor(f.length / 2)].name], {mode: 'immediate',
+            frame: {duration: 0, redraw: true}, transition: {duration: 0}});
+        const later = arm();
+        let moved = 0;
+        for (let k = 0; k < first.length; k++) moved = Math.max(moved, Math.abs(first[k] - later[k]));
+        return [meshes().length, faces, moved];
+    }""")
+    assert requests == [] and errors == [], errors
+    n_meshes, faces, moved = value
+    assert n_meshes >= 3 and faces > 5000
+    assert moved > 1e-3  # [m]: the arm moves between the first and last frame
+
+
+def _run_sweep(tmp_path):
+    from test_sweep import _sweep_file
+
+    path = _sweep_file(tmp_path, payloads=(0.0, 60.0), decels="[1.0, 3.0, 6.0]")
+    out = tmp_path / "sweep"
+    done = subprocess.run([str(BIN / "ballast"), "sweep", str(path), "--out", str(out),
+                           "--workers", "1"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+def test_the_sweep_report_hover_names_each_row(tmp_path):
+    """A sweep directory's page: one heatmap cell per combination, each cell's hover text
+    names its row's values (from results.parquet), no request, no error."""
+    import pyarrow.parquet as pq
+
+    sync_api = _browser()
+    out = _run_sweep(tmp_path)
+    page_path = write_report(out)
+    rows = pq.read_table(out / "results.parquet").to_pylist()
+    requests, errors, value = _open(sync_api, page_path, """() => {
+        const t = document.querySelector('[id^=sweep-heatmap]')._fullData[0];
+        return [Array.from(t.x), Array.from(t.y), Array.from(t.z, r => Array.from(r)), t.text];
+    }""")
+    assert requests == [] and errors == [], errors
+    xs, ys, z, text = value
+    assert len(xs) * len(ys) == len(rows)
+    for row in rows:
+        i, j = ys.index(row["motion.max_decel"]), xs.index(row["payload.mass"])
+        assert abs(z[i][j] - row["min_degree"]) < 1e-12
+        hover = text[i][j]
+        assert f"payload.mass = {row['payload.mass']:g}" in hover
+        assert f"motion.max_decel = {row['motion.max_decel']:g}" in hover
+        assert ("feasible: yes" if row["feasible"] else "feasible: no") in hover
+
+
+def test_the_comparison_of_two_runs_draws_both_and_their_difference(reports):
+    """paper against tray-carry's page: both runs' ZMP and degree on the same axes, and the
+    summaries' numbers and their difference, units parsed, equal the two JSON files'."""
+    sync_api = _browser()
+    a, b = reports["paper"].parent, reports["paper-fast"].parent
+    page_path = write_report(a, other=b)
+    requests, errors, value = _open(sync_api, page_path, """() => {
+        const gd = document.getElementById('compare-plot')._fullData;
+        const rows = [...document.querySelectorAll('#compare tr')].slice(1).map(
+            tr => [...tr.querySelectorAll('td')].map(td => [td.dataset.key || '', td.textContent]));
+        return [gd.length, gd.map(t => t.y.length), rows];
+    }""")
+    assert requests == [] and errors == [], errors
+    n_traces, lengths, rows = value
+    sa, sb = (json.loads((d / "summary.json").read_text()) for d in (a, b))
+    assert n_traces == 6 and lengths[:3] == [sa["samples"]] * 3 and lengths[3:] == [sb["samples"]] * 3
+    checked = 0
+    for (key, va), (_, vb), (_, diff) in rows:
+        x, y = sa.get(key), sb.get(key)
+        assert _agree(va, x) and _agree(vb, y), key
+        if isinstance(x, int | float) and isinstance(y, int | float) and not isinstance(x, bool):
+            got, half = _parse(diff)
+            assert abs(got - (y - x)) <= half * (1 + 1e-9) + 1e-15, key
+            checked += 1
+    assert checked > 10
+
+
+def test_an_estop_analysis_gets_a_page(tmp_path):
+    """The e-stop page: min degree against trigger time for every response, and each
+    response's hardest tip-free deceleration with its unit, equal to estop.json."""
+    from ballast.estop.analysis import analyse, write_estop
+    from ballast.estop.responses import EStop
+
+    sync_api = _browser()
+    drive = ballast.plan(ballast.load_scenario("paper-estop"))
+    write_estop(analyse(drive, EStop(4.0, 30.0, 0.02), 12, find_decel=True), drive,
+                tmp_path / "estop", figures=False)
+    page_path = write_report(tmp_path / "estop")
+    record = json.loads((tmp_path / "estop" / "estop.json").read_text())
+    requests, errors, value = _open(sync_api, page_path, """() => [
+        document.getElementById('estop-plot')._fullData.filter(t => t.type === 'scatter')
+            .map(t => [t.name, t.x.length]),
+        Object.fromEntries([...document.querySelectorAll('table[id^=estop-] td[data-key]')]
+            .map(td => [td.closest('table').id + '/' + td.dataset.key, td.textContent]))]""")
+    assert requests == [] and errors == [], errors
+    traces, cells = value
+    assert {n for n, _ in traces} == set(record["responses"]) and all(k == 12 for _, k in traces)
+    for response, numbers in record["responses"].items():
+        shown = cells[f"estop-{response}/hardest_decel"]
+        assert shown.endswith("m/s²") and _agree(shown, numbers["hardest_decel"])
 
 
 def test_the_page_is_one_file_under_15_mb_for_paper(tmp_path):
