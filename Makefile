@@ -20,6 +20,7 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast verify emergency-stop --out runs/emergency-stop
 	$(BIN)/ballast report runs/emergency-stop
 	$(BIN)/ballast verify emergency-stop --push-accel 1.5 --out runs/emergency-stop-push
+	$(BIN)/ballast report runs/emergency-stop-push
 	$(BIN)/ballast verify bend --out runs/bend
 	$(BIN)/ballast report runs/bend
 	$(BIN)/ballast plan paper-urdf --out runs/paper-urdf --report
@@ -39,12 +40,17 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast report runs/tiago-push
 	# e-stops: the frozen arm tips at most trigger times, the reactive arm at none (exit 0)
 	$(BIN)/ballast estop paper-estop --find-decel --out runs/paper-estop/estop
+	$(BIN)/ballast report runs/paper-estop/estop
 	$(BIN)/ballast verify paper-estop --out runs/paper-estop/estop-worst --estop \
 	  $$($(BIN)/python -c "import json; print(json.load(open('runs/paper-estop/estop/estop.json'))['responses']['reactive']['worst_trigger'])")
+	$(BIN)/ballast report runs/paper-estop/estop-worst
 	# a drive recorded as a ROS 2 bag (MCAP), planned
 	$(BIN)/ballast verify lane-change-bag --out runs/lane-change-bag
 	$(BIN)/ballast report runs/lane-change-bag
 	$(BIN)/ballast sweep paper-envelope --out runs/paper-envelope
+	$(BIN)/ballast report runs/paper-envelope
+	# two runs on one page: the paper's braking without and with a push
+	$(BIN)/ballast report runs/paper runs/paper-push
 
 test: $(VENV)/.installed
 	$(BIN)/python -m pytest

@@ -336,3 +336,32 @@ def test_the_page_is_one_file_under_15_mb_for_paper(tmp_path):
     parser.feed(page.read_text())
     assert page.stat().st_size < 15e6
     assert parser.external == []  # every script, style and image is inlined
+
+
+OTHERS = sorted((Path(__file__).parent / "scenarios_urdf").glob("*.toml")) + sorted(
+    (Path(__file__).parent / "scenarios").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", OTHERS, ids=[p.stem for p in OTHERS])
+def test_reports_of_scenario_files_written_by_others_open_and_agree(path, tmp_path):
+    """Scenario files not written for ballast's built-ins (PR2's and TIAGo Pro's URDFs,
+    particle robots): the page is under 15 MB, opens with no request and no console error,
+    draws its robot, and its summary table agrees with summary.json."""
+    if "urdf" in path.parent.name:
+        pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
+    sync_api = _browser()
+    plan = ballast.plan(ballast.load_scenario(str(path)))
+    folder = write_plan(plan, tmp_path / path.stem, figures=False)
+    page_path = write_report(folder)
+    assert page_path.stat().st_size < 15e6
+    requests, errors, value = _open(sync_api, page_path, """() => [
+        document.getElementById('robot-view')._fullData.length,
+        Object.fromEntries([...document.querySelectorAll('#summary td[data-key]')]
+            .map(td => [td.dataset.key, td.textContent]))]""")
+    assert requests == [] and errors == [], errors
+    n_traces, shown = value
+    assert n_traces >= 8
+    summary = json.loads((folder / "summary.json").read_text())
+    for key, value in summary.items():
+        if not isinstance(value, dict | list):
+            assert _agree(shown[key], value), (key, shown[key], value)

@@ -66,9 +66,14 @@ def estop_page(directory: Path) -> str:
     tables = "".join(f"<h3>{html.escape(name)}</h3>"
                      + quantity_table(scalars(values), f"estop-{name}")
                      for name, values in record.get("responses", {}).items())
+    verify = ""
+    if (directory / "verify.json").is_file():  # `ballast verify --estop`: MuJoCo's replay
+        record_v = json.loads((directory / "verify.json").read_text())
+        verify = ("<section id='section-verify'><h2>MuJoCo (verify.json)</h2>"
+                  + quantity_table(scalars(record_v, flatten=True), "verify") + "</section>")
     body = (f"<section id='section-estop'><h2>The stop</h2>{quantity_table(stop, 'estop')}"
             f"<h2>Min stability degree against the trigger time</h2>{_html(fig, 'estop-plot')}"
-            f"<h2>Each response</h2>{tables}</section>")
+            f"<h2>Each response</h2>{tables}</section>{verify}")
     return _page(f"e-stop analysis ({directory.name})", body)
 
 

@@ -182,16 +182,22 @@ def _particle_parts(trimesh, model) -> list[tuple[int, object, str, bool]]:
 
 def _decimate(mesh, faces: int):
     """``mesh`` with about ``faces`` faces: quadric decimation, again while it stops short
-    (an open or non-manifold mesh stalls at 1.5–2× the count asked for)."""
-    for _ in range(4):
+    (an open or non-manifold mesh stalls at 1.5–2× the count asked for); where it stalls
+    above twice the count, the mesh's convex hull, decimated (a link's outline)."""
+    for attempt in range(5):
         if len(mesh.faces) <= 1.2 * faces:
             break
         try:
             smaller = mesh.simplify_quadric_decimation(face_count=faces, aggression=7)
         except Exception:  # noqa: BLE001 - fast-simplification missing: keep the mesh whole
             break
-        if len(smaller.faces) >= len(mesh.faces):
-            break
+        if len(smaller.faces) >= len(mesh.faces) or (attempt >= 1 and len(smaller.faces)
+                                                      > 2 * faces):
+            try:
+                mesh = mesh.convex_hull
+            except Exception:  # noqa: BLE001 - a flat or degenerate mesh: keep what it is
+                break
+            continue
         mesh = smaller
     return mesh
 
