@@ -95,6 +95,8 @@ figures: demo readme
 	cp runs/paper-estop/estop/figures/estop.png docs/figures/paper_estop.png
 	cp runs/paper-estop/estop-worst/figures/verify.png docs/figures/paper_estop_verify.png
 	cp runs/tiago-estop/figures/limits.png docs/figures/tiago_estop_limits.png
+	$(BIN)/python docs/screenshot_report.py runs/tiago-estop/report.html \
+	  docs/figures/report_tiago_estop.png
 
 clean:
 	rm -rf $(VENV) runs
