@@ -488,8 +488,9 @@ def estop_command(
 def _estop_table(summary: dict, analysis, out: Path) -> Table:
     table = Table(title=f"ballast estop: {summary['decel']:g} m/s², {summary['jerk']:g} m/s³, "
                         f"latency {summary['latency'] * 1e3:g} ms, {summary['triggers']} triggers")
-    for col in ("arm", "worst trigger", "min degree", "outside valid, max", "outside stable, max",
-                "tips at", "hardest tip-free decel"):
+    for col in ("arm", label("worst_trigger"), "min stability degree",
+                label("max_outside_valid"), label("max_outside_stable"), "tips at",
+                label("hardest_decel")):
         table.add_column(col)
     for name, r in summary["responses"].items():
         tips = sum(row["tipped"] for row in analysis.rows if row["response"] == name)
@@ -497,10 +498,12 @@ def _estop_table(summary: dict, analysis, out: Path) -> Table:
         if hardest is None:
             hardest = "tips at any"
         elif not isinstance(hardest, str):
-            hardest = ("≥ " if r.get("hardest_decel_at_cap") else "") + f"{hardest:.2f} m/s²"
-        table.add_row(name, f"{r['worst_trigger']:.3f} s", f"{r['min_degree']:+.3f}",
-                      f"{r['max_outside_valid'] * 1e3:.1f} mm",
-                      f"{r['max_outside_stable'] * 1e3:.1f} mm",
+            hardest = ("≥ " if r.get("hardest_decel_at_cap") else "") + \
+                format_value("hardest_decel", hardest)
+        table.add_row(name, format_value("worst_trigger", r["worst_trigger"]),
+                      format_value("min_degree", r["min_degree"]),
+                      format_value("max_outside_valid", r["max_outside_valid"]),
+                      format_value("max_outside_stable", r["max_outside_stable"]),
                       f"[red]{tips}[/] of {summary['triggers']}" if tips else
                       f"0 of {summary['triggers']}", hardest)
     table.caption = f"written to {out}"
