@@ -12,6 +12,7 @@ import numpy as np
 
 from ..exceptions import OutputError
 from ..labels import format_value, label
+from .common import figure_html
 from .tables import quantity_table, scalars
 
 __all__ = ["compare_page", "estop_page", "sweep_page"]
@@ -20,12 +21,12 @@ _COLOURS = {"frozen": "#d62728", "reactive": "#1f77b4", "planned": "#2ca02c"}
 
 
 def _page(title: str, body: str) -> str:
-    from .page import _STYLE, require_plotly
+    from .common import STYLE, require_plotly
 
     plotly = require_plotly()
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>ballast: {html.escape(title)}</title>
-<style>{_STYLE}</style>
+<style>{STYLE}</style>
 <script>{plotly.offline.get_plotlyjs()}</script></head>
 <body>
 <h1>ballast: {html.escape(title)}</h1>
@@ -35,10 +36,7 @@ def _page(title: str, body: str) -> str:
 
 
 def _html(fig, div_id: str) -> str:
-    import plotly.io as pio
-
-    return pio.to_html(fig, include_plotlyjs=False, full_html=False, div_id=div_id,
-                       config={"displaylogo": False, "responsive": True})
+    return figure_html(fig, div_id)
 
 
 def estop_page(directory: Path) -> str:

@@ -15,26 +15,16 @@ from __future__ import annotations
 
 import html
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import MissingExtraError, OutputError
+from .common import STYLE as _STYLE
+from .common import require_plotly
 
-__all__ = ["MAX_FRAMES", "build_report", "write_report"]
+__all__ = ["MAX_FRAMES", "build_report"]
 
 MAX_FRAMES = 120  # animation frames at most
-
-
-def require_plotly():
-    try:
-        import plotly
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise MissingExtraError("ballast report needs plotly: pip install 'ballast[report]'") \
-            from None
-    return plotly
 
 
 def _read(run_dir: Path):
@@ -209,11 +199,6 @@ def _zmp_plots(go, make_subplots, cols):
     return fig
 
 
-_STYLE = """body{font-family:system-ui,sans-serif;margin:1.5em;max-width:1200px;color:#222}
-table{border-collapse:collapse;margin:0.5em 0 1.5em}th,td{border:1px solid #ccc;padding:3px 8px;
-text-align:left;font-size:13px}th{background:#f4f4f4}h1{font-size:1.5em}h2{font-size:1.2em;
-margin-top:1.5em}.ok{color:#2ca02c}.bad{color:#d62728}"""
-
 _LINK_JS = """(function(){var s=document.getElementById('robot-view'),z=document.getElementById('zmp-plots');
 if(!s||!z){return;}function at(t){Plotly.relayout(z,{'shapes[0].x0':t,'shapes[0].x1':t});}
 s.on('plotly_sliderchange',function(e){at(parseFloat(e.step.label));});
@@ -278,47 +263,3 @@ def build_report(run_dir: str | Path) -> str:
 <script>{_LINK_JS}</script>
 </body></html>
 """
-
-
-def write_report(run_dir: str | Path, out: str | Path | None = None,
-                 other: str | Path | None = None) -> Path:
-    """Write the report of a directory, atomically; returns its path (default
-    ``RUN_DIR/report.html``, or ``RUN_DIR/compare-<OTHER>.html`` for two).
-
-    Parameters
-    ----------
-    run_dir : path
-        A plan directory (``summary.json``), an e-stop analysis (``estop.json``) or a sweep
-        (``sweep.json``).
-    other : path, optional
-        A second plan directory: one page comparing the two.
-    """
-    from .other import compare_page, estop_page, sweep_page
-
-    run_dir = Path(run_dir)
-    if not run_dir.is_dir():
-        raise OutputError(f"{run_dir}: no such directory")
-    default = "report.html" if other is None else f"compare-{Path(other).name}.html"
-    target = Path(out) if out is not None else run_dir / default
-    if target.exists() and target.is_dir():
-        raise OutputError(f"--out {target}: is a directory; give a file path")
-    if other is not None:
-        page = compare_page(run_dir, Path(other))
-    elif (run_dir / "summary.json").is_file():
-        page = build_report(run_dir)
-    elif (run_dir / "estop.json").is_file():
-        page = estop_page(run_dir)
-    elif (run_dir / "sweep.json").is_file():
-        page = sweep_page(run_dir)
-    else:
-        raise OutputError(f"{run_dir}: nothing to report (no summary.json, estop.json or "
-                          "sweep.json): give a directory written by ballast plan, estop or sweep")
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".report.", suffix=".html", dir=target.parent)
-    with os.fdopen(fd, "w", encoding="utf-8") as fh:
-        fh.write(page)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would keep a page to be shared private
-    os.replace(tmp, target)
-    return target

@@ -16,17 +16,12 @@ import html
 import numpy as np
 
 from ..labels import format_value
+from .common import figure_html
 
 __all__ = ["fastest", "limits", "world_task"]
 
-_CONFIG = {"displaylogo": False, "responsive": True}
-
-
 def _html(fig, div_id: str) -> str:
-    import plotly.io as pio
-
-    return pio.to_html(fig, include_plotlyjs=False, full_html=False, div_id=div_id,
-                       config=_CONFIG)
+    return figure_html(fig, div_id)
 
 
 def fastest(go, summary: dict, cols: dict) -> str:
