@@ -1,13 +1,13 @@
-"""``ballast report``: one self-contained HTML page per plan (extra ``report``: plotly).
+"""A plan directory's page (``summary.json``, ``plan.csv``, ``verify.json``).
 
-The page works from ``file://`` with no network: plotly.js (the copy bundled with the
-plotly package) and every style are inlined. It shows the scenario's summary as a table,
-the infeasible spans, an animated 3D view of the robot (the model's bodies as sticks
-between its joints, the support polygon and the valid region on the ground, the ZMP and
-the centre of mass projected on it; the frozen arm and the compensated motion side by
-side; play/pause and a time slider), the ZMP against time as interactive plots (full
-resolution; a marker follows the slider's time), and MuJoCo's results when
-``verify.json`` is there. The animation is decimated to at most ``MAX_FRAMES`` frames;
+It works from ``file://`` with no network: plotly.js (the copy bundled with the plotly
+package) and every style are inlined. It shows an animated 3D view of the robot (its
+meshes or particles, :mod:`.shapes`, else sticks between its joints; the support polygon
+and the valid region on the ground, the ZMP and the centre of mass projected on it; the
+frozen arm and the compensated motion side by side; play/pause and a time slider), the ZMP
+against time (full resolution; a marker follows the slider's time), the infeasible spans,
+each analysis the plan has (:mod:`.sections`), the summary and MuJoCo's results with
+their units (:mod:`.tables`). The animation is decimated to at most ``MAX_FRAMES`` frames;
 the plots are not.
 """
 
