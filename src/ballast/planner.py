@@ -40,7 +40,7 @@ from .motion.path import waypoint_path
 from .motion.trajectory import read_trajectory
 from .result import Plan, Span, spans_of
 from .scenario import Scenario, SCurveMotion, TrajectoryMotion
-from .stability.measures import measure
+from .stability.measures import DeferredMeasures, measure
 from .stability.potential import Correction, correct_zmp
 from .stability.regions import StabilityRegions
 from .stability.wheel_loads import load_halfplanes
@@ -295,8 +295,9 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
     if force is not None:
         free_force, free_moment = force.world(
             free_yaw, robot.endpoint_orientation(free_kin) if force.frame == "endpoint" else None)
-    found_free = measure(robot, polygon, driven, free_kin, free_position, free_yaw, motion.dt,
-                         zmp_free, free_force, free_moment, joints=False)
+    found_free = DeferredMeasures(lambda: measure(  # when first asked for: no check needs them
+        robot, polygon, driven, free_kin, free_position, free_yaw, motion.dt, zmp_free,
+        free_force, free_moment, joints=False))
     spans = spans + tuple(limit_spans(motion.t, robot, found, scenario.stability.friction))
     tick("physical_limits")
     return Plan(

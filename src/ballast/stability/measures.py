@@ -19,7 +19,7 @@ from .friction import required_friction
 from .wheel_loads import wheel_loads
 from .zmp import second_derivative, vehicle_to_world, world_to_vehicle
 
-__all__ = ["Measures", "measure"]
+__all__ = ["DeferredMeasures", "Measures", "measure"]
 
 
 @dataclass(frozen=True)
@@ -54,6 +54,41 @@ class Measures:
         """(N,) array [rad N m], computed when first asked for: no check depends on it, and its
         arccos per edge and sample is most of what the measures cost."""
         return force_angle(*self.force_angle_inputs())
+
+
+class DeferredMeasures:
+    """:class:`Measures` computed on first use of any of their attributes: the un-corrected
+    motion's, which no check of the plan depends on (only its summary and columns read
+    them), so that a plan that is only searched over (the fastest drive, a sweep) does not
+    pay for them.
+
+    Parameters
+    ----------
+    compute : callable
+        ``() -> Measures``.
+    """
+
+    def __init__(self, compute):
+        self._compute = compute
+        self._value = None
+
+    def _measures(self) -> Measures:
+        if self._value is None:
+            self._value = self._compute()
+            self._compute = None
+        return self._value
+
+    def __getattr__(self, name: str):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return getattr(self._measures(), name)
+
+    def __reduce__(self):  # pickled as what it computes
+        return (_identity, (self._measures(),))
+
+
+def _identity(value):
+    return value
 
 
 def _rotate_to_vehicle(v: np.ndarray, yaw: np.ndarray) -> np.ndarray:
