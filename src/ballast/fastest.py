@@ -123,7 +123,9 @@ class _Search:
     """Coordinate-wise bisection of the drive's limits against a feasibility oracle.
 
     ``oracle(scenario) -> (feasible, result)``; the result of every feasible limits tried
-    is kept (``found``), so that the answer need not be computed again.
+    is kept (``found``), so that the answer need not be computed again, and every verdict
+    (``tried``), so that no limits are planned twice (the first round asks again for the
+    scenario's own limits when all but one are already at them).
     """
 
     def __init__(self, scenario: Scenario, oracle):
@@ -131,12 +133,17 @@ class _Search:
         self.oracle = oracle
         self.calls = 0
         self.found: dict[tuple, object] = {}
+        self.tried: dict[tuple, bool] = {}
 
     def ok(self, limits: dict) -> bool:
+        key = tuple(sorted(limits.items()))
+        if key in self.tried:
+            return self.tried[key]
         self.calls += 1
         feasible, result = self.oracle(_with_limits(self.scenario, limits))
         if feasible:
-            self.found[tuple(sorted(limits.items()))] = result
+            self.found[key] = result
+        self.tried[key] = feasible
         return feasible
 
     def run(self) -> tuple[dict, int]:
