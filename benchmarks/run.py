@@ -430,6 +430,45 @@ def bench_export(runs: int, log) -> dict:
     return out
 
 
+def bench_others(runs: int, log) -> list[dict]:
+    """Issue 22, item 1 on scenario files not written for the built-ins
+    (``benchmarks/others/*.toml``, level-2 hold tasks on a particle robot and on TIAGo Pro):
+    ``ballast.plan`` with the task-priority kernel, the same plan with the numpy steps the
+    kernel replaced (``tests/task_priority_reference.py``, swapped in for this run only:
+    the *before*), and the file's level-1 peer (its ``[task]`` removed), medians of
+    ``runs // 3`` (at least 3) after a warm-up."""
+    import importlib.util
+
+    import ballast.inverse_kinematics as ik
+
+    spec = importlib.util.spec_from_file_location(
+        "task_priority_reference", HERE.parent / "tests" / "task_priority_reference.py")
+    reference = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(reference)
+    k = max(3, runs // 3)
+    rows = []
+    for path in sorted((HERE / "others").glob("*.toml")):
+        sc = ballast.load_scenario(str(path))
+        peer = sc.model_copy(update={"task": None})
+        now, p_now = median_time(lambda sc=sc: ballast.plan(sc), k)
+        level_1, p_1 = median_time(lambda peer=peer: ballast.plan(peer), k)
+        kernel = ik.TaskPriority
+        ik.TaskPriority = reference.NumpyTaskPriority
+        try:
+            before, p_before = median_time(lambda sc=sc: ballast.plan(sc), k)
+        finally:
+            ik.TaskPriority = kernel
+        rows.append({"file": path.name, "samples": int(p_now.samples), "seconds": now,
+                     "seconds_numpy": before, "seconds_level_1": level_1,
+                     "iterations": int(p_now.iterations), "residual": float(p_now.residual),
+                     "iterations_numpy": int(p_before.iterations),
+                     "residual_numpy": float(p_before.residual),
+                     "feasible": bool(p_now.feasible), "level_1_samples": int(p_1.samples)})
+        log(f"others {path.name}: {now * 1e3:.1f} ms (numpy steps {before * 1e3:.1f} ms, "
+            f"level-1 peer {level_1 * 1e3:.1f} ms)")
+    return rows
+
+
 def bench_cli(log) -> dict:
     """Issue 22's command line: ``ballast plan paper --out DIR`` (figures, and
     ``--no-figures``) and ``ballast --help`` end to end, the interpreter's start included,
@@ -613,6 +652,7 @@ def _main(args) -> int:
     results["export"] = bench_export(runs, log)
     results["optimum"] = bench_optimum(runs, log)
     results["cli"] = bench_cli(log)
+    results["others"] = bench_others(runs, log)
     results["targets"] = targets(results)
     results["headline"] = headline(results)
     results["seconds"] = time.perf_counter() - started
@@ -750,6 +790,16 @@ def targets(results) -> list[dict]:
             out.append({"target": f"plan({name}) per sample <= 5x plan({ref})'s",
                         "before": "—" if old is None else f"{old:.1f}x", "measured": f"{now:.1f}x",
                         "pass": now <= 5.0})
+    for row in results.get("others", []):  # item 1 on files written by someone else
+        ratio = row["seconds"] / row["seconds_level_1"]
+        out.append({"target": f"benchmarks/others/{row['file']} (level 2) per sample <= 5x its "
+                              "level-1 peer's (the file without its [task])",
+                    "before": f"{row['seconds_numpy'] / row['seconds_level_1']:.1f}x",
+                    "measured": f"{ratio:.1f}x ({row['seconds'] * 1e3:.0f} ms; numpy steps "
+                                f"{row['seconds_numpy'] * 1e3:.0f} ms; iterations "
+                                f"{row['iterations_numpy']} -> {row['iterations']}, residual "
+                                f"{row['residual_numpy']:.3e} -> {row['residual']:.3e} m)",
+                    "pass": ratio <= 5.0})
     if "paper-fast" in rows:  # item 2: the fastest search in paper-plans' worth
         worth = rows["paper-fast"]["seconds"] / rows["paper"]["seconds"]
         old = before.get("paper-fast")
