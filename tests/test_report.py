@@ -365,3 +365,25 @@ def test_reports_of_scenario_files_written_by_others_open_and_agree(path, tmp_pa
     for key, value in summary.items():
         if not isinstance(value, dict | list):
             assert _agree(shown[key], value), (key, shown[key], value)
+
+
+def test_the_fastest_drive_section_draws_the_four_drives_and_their_times(reports):
+    """paper-fast's section: the four speed profiles of SPEC §10 recomputed from the limits
+    found, each ending at rest at the path's length, and the drive times of summary.json."""
+    sync_api = _browser()
+    folder = reports["paper-fast"].parent
+    summary = json.loads((folder / "summary.json").read_text())
+    requests, errors, value = _open(sync_api, reports["paper-fast"], """() => [
+        document.getElementById('fastest-plot')._fullData.filter(t => t.x.length > 1)
+            .map(t => [t.name, Array.from(t.x).at(-1), Array.from(t.y).at(-1)]),
+        Object.fromEntries([...document.querySelectorAll('#fastest td[data-key]')]
+            .map(td => [td.dataset.key, td.textContent]))]""")
+    assert requests == [] and errors == [], errors
+    traces, cells = value
+    assert len(traces) == 4
+    length = float(np.hypot(*np.subtract(summary["scenario_spec"]["motion"]["goal"],
+                                         summary["scenario_spec"]["motion"]["start"])))
+    for name, s_end, v_end in traces:
+        assert abs(s_end - length) < 5e-3 and abs(v_end) < 1e-2, name
+    for key in ("duration", "duration_limits", "duration_frozen", "duration_frozen_toppra"):
+        assert _agree(cells[key], summary[key]), key

@@ -45,7 +45,7 @@ from .result import Plan
 from .scenario import PathMotion, Scenario
 from .stability.zmp import robot_zmp
 
-__all__ = ["Drive", "frozen_toppra", "plan_fastest"]
+__all__ = ["Drive", "drive_profiles", "frozen_toppra", "plan_fastest"]
 
 _PRECISION = 0.005  # relative bisection width on each limit
 _OUTER = 4  # rounds over the limits at most
@@ -224,22 +224,46 @@ def plan_fastest(scenario: Scenario) -> Plan:
     cached = search.found.get(tuple(sorted(limits.items())))  # the search planned it already
     result = cached if cached is not None else plan(best)
     frozen_limits, _ = _Search(scenario, _frozen_feasible).run()
-    t_toppra, _, s_toppra, v_toppra, _ = frozen_toppra(scenario)
-    t_fast, s_fast, v_fast = _drive(best)
-    t_own, s_own, v_own = _drive(_with_limits(scenario, _own_limits(scenario)))
-    t_frozen, s_frozen, v_frozen = _drive(_with_limits(scenario, frozen_limits))
+    profiles = drive_profiles(scenario, limits, frozen_limits)
+    t_own, s_own, v_own = profiles["limits"]
+    t_fast, s_fast, v_fast = profiles["fastest (ballast arm)"]
     drive = Drive(
-        duration=t_fast, duration_limits=t_own, duration_frozen=t_frozen,
-        duration_frozen_toppra=t_toppra,
+        duration=t_fast, duration_limits=t_own,
+        duration_frozen=profiles["frozen arm"][0],
+        duration_frozen_toppra=profiles["frozen arm, toppra (jerk unlimited)"][0],
         limits={k: float(v) for k, v in limits.items()},
         limits_frozen={k: float(v) for k, v in frozen_limits.items()},
         outer_iterations=rounds, plans=search.calls + (cached is None),
-        profiles={"limits": (s_own, v_own), "fastest (ballast arm)": (s_fast, v_fast),
-                  "frozen arm": (s_frozen, v_frozen),
-                  "frozen arm, toppra (jerk unlimited)": (s_toppra, v_toppra)},
+        profiles={name: (s_arc, v) for name, (_, s_arc, v) in profiles.items()},
         binding=_binding_spans(s_own, v_own, s_fast, v_fast),
         seconds=time.perf_counter() - started)
     return replace(result, drive=drive)
+
+
+def drive_profiles(scenario: Scenario, limits: dict, limits_frozen: dict, toppra: bool = True
+                   ) -> dict[str, tuple[float, np.ndarray, np.ndarray]]:
+    """The drives SPEC §10 compares: ``{name: (duration [s], arc length (K,) [m], speed
+    (K,) [m/s])}`` for the limits' own profile, the fastest with the ballast arm
+    (``limits``), the fastest with the arm frozen (``limits_frozen``) and toppra's frozen-arm
+    optimum (jerk unlimited).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        With ``[motion] fastest = true``.
+    limits, limits_frozen : dict
+        ``{"accel": …, "decel": …[, "lateral": …]}`` [m/s²], as ``summary.json``'s
+        ``fastest.limits`` and ``fastest.limits_frozen``.
+    toppra : bool
+        Include toppra's optimum (extra ``fastest``).
+    """
+    out = {"limits": _drive(_with_limits(scenario, _own_limits(scenario))),
+           "fastest (ballast arm)": _drive(_with_limits(scenario, limits)),
+           "frozen arm": _drive(_with_limits(scenario, limits_frozen))}
+    if toppra:
+        t_toppra, _, s_toppra, v_toppra, _ = frozen_toppra(scenario)
+        out["frozen arm, toppra (jerk unlimited)"] = (t_toppra, s_toppra, v_toppra)
+    return out
 
 
 def _binding_spans(s_own, v_own, s_fast, v_fast) -> list[tuple[float, float]]:

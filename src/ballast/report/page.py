@@ -242,7 +242,7 @@ def build_report(run_dir: str | Path) -> str:
     if verify is not None:
         verify_html = ("<section id='section-verify'><h2>MuJoCo (verify.json)</h2>"
                        + quantity_table(scalars(verify, flatten=True), "verify") + "</section>")
-    analyses = (sections.fastest(go, summary, light) + sections.world_task(go, summary, light)
+    analyses = (sections.fastest(go, summary, scenario) + sections.world_task(go, summary, light)
                 + sections.limits(go, make_subplots, summary, light, model, scenario))
     title = html.escape(str(summary["scenario"]))
     return f"""<!DOCTYPE html>

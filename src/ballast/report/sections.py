@@ -1,8 +1,8 @@
 """The report's sections of each analysis a plan may carry, each an HTML fragment, or ""
 when the plan has no data for it:
 
-- :func:`fastest`: the fastest drive's speed against time and where stability binds
-  (SPEC §10);
+- :func:`fastest`: the fastest drive's speed profiles against arc length and where
+  stability binds (SPEC §10);
 - :func:`world_task`: the world plane, with the vehicle's derived path, the endpoint's
   task and the rigid carry (SPEC §12);
 - :func:`limits`: the wheels' loads against ``min_wheel_load``, the friction required
@@ -15,6 +15,7 @@ import html
 
 import numpy as np
 
+from ..exceptions import MissingExtraError
 from ..labels import format_value
 from .common import figure_html
 
@@ -24,29 +25,37 @@ def _html(fig, div_id: str) -> str:
     return figure_html(fig, div_id)
 
 
-def fastest(go, summary: dict, cols: dict) -> str:
-    """The fastest drive (``summary["fastest"]``): its speed [m/s] against time, the
-    stretches where stability binds shaded, and the drive times compared."""
+def fastest(go, summary: dict, scenario) -> str:
+    """The fastest drive (``summary["fastest"]``): the speed profiles [m/s] against arc
+    length [m] that SPEC §10 compares (recomputed from the scenario and the limits found:
+    the limits' own, the fastest with the ballast arm, with the arm frozen, and toppra's
+    frozen-arm optimum where toppra is installed), the stretches where stability binds
+    shaded, and the drive times compared."""
     drive = summary.get("fastest")
     if drive is None:
         return ""
-    t = cols["t"]
-    dx, dy = np.gradient(cols["x"], t), np.gradient(cols["y"], t)
-    speed = np.hypot(dx, dy)
-    arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(cols["x"]), np.diff(cols["y"])))])
+    from ..fastest import drive_profiles
+
+    try:
+        profiles = drive_profiles(scenario, drive["limits"], drive["limits_frozen"])
+    except MissingExtraError:  # no toppra: the three drives ballast's own profile gives
+        profiles = drive_profiles(scenario, drive["limits"], drive["limits_frozen"], False)
+    styles = {"limits": ("#7f7f7f", "dash"), "fastest (ballast arm)": ("#1f77b4", None),
+              "frozen arm": ("#d62728", None),
+              "frozen arm, toppra (jerk unlimited)": ("#d62728", "dot")}
     fig = go.Figure()
-    fig.add_trace(go.Scatter(x=t, y=speed, name="fastest drive, ballast arm", mode="lines",
-                             hovertemplate="t = %{x:.3f} s<br>%{y:.3f} m/s"))
-    shapes = []
-    for s0, s1 in drive.get("binding", []):
-        inside = (arc >= s0) & (arc <= s1)
-        if inside.any():
-            shapes.append({"type": "rect", "xref": "x", "yref": "paper", "x0": t[inside][0],
-                           "x1": t[inside][-1], "y0": 0, "y1": 1, "fillcolor": "#ffbb78",
-                           "opacity": 0.35, "line": {"width": 0}})
+    for name, (duration, s_arc, v) in profiles.items():
+        color, dash = styles.get(name, ("black", None))
+        fig.add_trace(go.Scatter(x=np.asarray(s_arc, np.float32), y=np.asarray(v, np.float32),
+                                 name=f"{name}: {duration:.3f} s", mode="lines",
+                                 line={"color": color, "dash": dash},
+                                 hovertemplate="s = %{x:.3f} m<br>%{y:.3f} m/s"))
+    shapes = [{"type": "rect", "xref": "x", "yref": "paper", "x0": s0, "x1": s1, "y0": 0,
+               "y1": 1, "fillcolor": "#ffbb78", "opacity": 0.35, "line": {"width": 0}}
+              for s0, s1 in drive.get("binding", [])]
     fig.add_trace(go.Scatter(x=[None], y=[None], mode="markers", name="stability binds",
                              marker={"color": "#ffbb78", "symbol": "square", "size": 12}))
-    fig.update_layout(height=360, shapes=shapes, xaxis_title="time [s]",
+    fig.update_layout(height=380, shapes=shapes, xaxis_title="arc length [m]",
                       yaxis_title="speed [m/s]", margin={"l": 60, "r": 20, "t": 30, "b": 40})
     rows = "".join(f"<tr><th>{html.escape(name)}</th><td data-key='{key}'>"
                    f"{format_value(key, summary.get(key))}</td></tr>"
