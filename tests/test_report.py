@@ -316,6 +316,11 @@ def test_an_estop_analysis_gets_a_page(tmp_path):
     for response, numbers in record["responses"].items():
         shown = cells[f"estop-{response}/hardest_decel"]
         assert shown.endswith("m/s²") and _agree(shown, numbers["hardest_decel"])
+    # each response's worst trigger planned (worst/<response>/) has its own page, linked
+    text = page_path.read_text()
+    for response in record["responses"]:
+        assert (tmp_path / "estop" / "worst" / response / "report.html").is_file()
+        assert f"href='worst/{response}/report.html'" in text
 
 
 def test_the_page_is_one_file_under_15_mb_for_paper(tmp_path):

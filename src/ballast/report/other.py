@@ -39,10 +39,10 @@ def _html(fig, div_id: str) -> str:
     return figure_html(fig, div_id)
 
 
-def estop_page(directory: Path) -> str:
+def estop_page(directory: Path, links: dict | None = None) -> str:
     """An e-stop analysis: the minimum stability degree after the trigger against the
     trigger time, per response, and each response's numbers (hardest tip-free
-    deceleration among them)."""
+    deceleration among them); ``links`` ({response directory: its page's href}) are listed."""
     import plotly.graph_objects as go
 
     record = json.loads((directory / "estop.json").read_text())
@@ -69,6 +69,11 @@ def estop_page(directory: Path) -> str:
         record_v = json.loads((directory / "verify.json").read_text())
         verify = ("<section id='section-verify'><h2>MuJoCo (verify.json)</h2>"
                   + quantity_table(scalars(record_v, flatten=True), "verify") + "</section>")
+    listed = "".join(f"<li><a href='{html.escape(href)}'>{html.escape(name)}</a></li>"
+                     for name, href in (links or {}).items())
+    if listed:
+        verify += ("<section id='section-responses'><h2>Each response's plan, animated</h2>"
+                   f"<ul>{listed}</ul></section>")
     body = (f"<section id='section-estop'><h2>The stop</h2>{quantity_table(stop, 'estop')}"
             f"<h2>Min stability degree against the trigger time</h2>{_html(fig, 'estop-plot')}"
             f"<h2>Each response</h2>{tables}</section>{verify}")

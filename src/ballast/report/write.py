@@ -19,8 +19,9 @@ def write_report(run_dir: str | Path, out: str | Path | None = None,
     Parameters
     ----------
     run_dir : path
-        A plan directory (``summary.json``), an e-stop analysis (``estop.json``) or a sweep
-        (``sweep.json``).
+        A plan directory (``summary.json``), an e-stop analysis (``estop.json``; each of its
+        responses' plan directories, ``worst/<response>/`` or ``<response>/``, gets its page
+        too, linked from the analysis's) or a sweep (``sweep.json``).
     other : path, optional
         A second plan directory: one page comparing the two.
     """
@@ -39,12 +40,24 @@ def write_report(run_dir: str | Path, out: str | Path | None = None,
     elif (run_dir / "summary.json").is_file():
         page = build_report(run_dir)
     elif (run_dir / "estop.json").is_file():
-        page = estop_page(run_dir)
+        links = {}
+        for sub in sorted([*run_dir.glob("worst/*/summary.json"), *run_dir.glob("*/summary.json")]):
+            _write(sub.parent / "report.html", build_report(sub.parent))
+            links[sub.parent.relative_to(run_dir).as_posix()] = \
+                (sub.parent / "report.html").relative_to(target.parent).as_posix() \
+                if out is None else (sub.parent / "report.html").resolve().as_uri()
+        page = estop_page(run_dir, links)
     elif (run_dir / "sweep.json").is_file():
         page = sweep_page(run_dir)
     else:
         raise OutputError(f"{run_dir}: nothing to report (no summary.json, estop.json or "
                           "sweep.json): give a directory written by ballast plan, estop or sweep")
+    _write(target, page)
+    return target
+
+
+def _write(target: Path, page: str) -> None:
+    """``page`` into ``target`` through a sibling temporary file (no half-written page)."""
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=".report.", suffix=".html", dir=target.parent)
     with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -53,4 +66,3 @@ def write_report(run_dir: str | Path, out: str | Path | None = None,
     os.umask(umask)
     os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would keep a page to be shared private
     os.replace(tmp, target)
-    return target
