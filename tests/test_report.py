@@ -392,3 +392,58 @@ def test_the_fastest_drive_section_draws_the_four_drives_and_their_times(reports
         assert abs(s_end - length) < 5e-3 and abs(v_end) < 1e-2, name
     for key in ("duration", "duration_limits", "duration_frozen", "duration_frozen_toppra"):
         assert _agree(cells[key], summary[key]), key
+
+
+@pytest.mark.urdf
+def test_an_unreadable_visual_falls_back_to_collision_shapes_then_to_sticks(tmp_path):
+    """A link whose visual mesh is not a mesh is drawn by its collision box (12 triangles,
+    the box's size); links with no shape at all leave the arm to the sticks."""
+    pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
+    pytest.importorskip("trimesh", reason="needs the 'report' extra")
+    from test_properties_rigid import random_robot
+
+    from ballast.model import build_model
+    from ballast.report.shapes import robot_parts
+
+    urdf, robot, motion = random_robot(3)
+    (tmp_path / "broken.stl").write_text("not a mesh")
+    box = ('<visual><geometry><mesh filename="broken.stl"/></geometry></visual>'
+           '<collision><origin xyz="0 0 0.1"/><geometry><box size="0.1 0.2 0.3"/></geometry>'
+           '</collision>')
+    with_box = urdf.replace('<link name="l0">', f'<link name="l0">{box}', 1)
+    for text, name in ((with_box, "box.urdf"), (urdf, "bare.urdf")):
+        (tmp_path / name).write_text(text)
+        data = {"name": "r", "robot": {**robot, "urdf": name}, "motion": motion,
+                "solver": {"dt": 0.01, "rest": 0.2}}
+        sc = ballast.scenario_from_dict(data, "r.toml", base_dir=tmp_path)
+        model = build_model(sc)
+        moving = [p for p in robot_parts(model, sc.robot.urdf_path) if p.moving]
+        if name == "box.urdf":
+            assert len(moving) == 1 and len(moving[0].faces) == 12
+            extent = moving[0].vertices.max(axis=0) - moving[0].vertices.min(axis=0)
+            assert np.allclose(extent, [0.1, 0.2, 0.3])
+        else:
+            assert moving == []  # the page draws this arm as sticks
+
+
+def test_particle_bodies_are_spheres_of_their_mass_at_their_place():
+    """The paper's robot: one sphere per moving body, of radius (3 m / (4 π 1000 kg/m³))^⅓,
+    centred on the body's particle when posed by the kinematics."""
+    pytest.importorskip("trimesh", reason="needs the 'report' extra")
+    from ballast.model import build_model
+    from ballast.report.shapes import pose_parts, robot_parts
+
+    model = build_model(ballast.load_scenario("paper"))
+    parts = robot_parts(model)
+    spheres = [p for p in parts if p.color == "#4c78a8"]
+    masses = model.body_mass[1:]
+    assert len(spheres) == int((masses > 0).sum())
+    kin = model.forward(model.q0[None] + 0.3)
+    posed = pose_parts(model, kin, spheres, urdf=False)[0]
+    start = 0
+    for part, mass, centre in zip(spheres, masses[masses > 0], kin.particles[0, 1:][masses > 0],
+                                  strict=True):
+        v = posed[start:start + len(part.vertices)]
+        start += len(part.vertices)
+        radius = (3 * mass / (4 * np.pi * 1000.0)) ** (1 / 3)
+        assert np.allclose(np.linalg.norm(v - centre, axis=1), radius, rtol=1e-9)
