@@ -447,3 +447,35 @@ def test_particle_bodies_are_spheres_of_their_mass_at_their_place():
         start += len(part.vertices)
         radius = (3 * mass / (4 * np.pi * 1000.0)) ** (1 / 3)
         assert np.allclose(np.linalg.norm(v - centre, axis=1), radius, rtol=1e-9)
+
+
+def test_the_limits_plots_keep_every_bins_extremes():
+    """A long trace is thinned to its per-bin minimum and maximum: the global extremes and
+    each bin's stay, in time order, in at most 3002 points."""
+    from ballast.report.sections import MAX_POINTS, _envelope
+
+    rng = np.random.default_rng(5)
+    t = np.arange(20_011) * 1e-3
+    y = np.cumsum(rng.normal(size=t.size))
+    thin = _envelope(t, y)
+    assert len(thin["x"]) <= MAX_POINTS + 2 and np.all(np.diff(thin["x"]) > 0)
+    assert thin["y"].min() == y.min() and thin["y"].max() == y.max()
+    edges = np.linspace(0, t.size, MAX_POINTS // 2 + 1).astype(int)
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        inside = (thin["x"] >= t[a]) & (thin["x"] <= t[b - 1])
+        assert thin["y"][inside].min() == y[a:b].min() and thin["y"][inside].max() == y[a:b].max()
+    short = _envelope(t[:100], y[:100])
+    assert np.array_equal(short["y"], y[:100])
+
+
+@pytest.mark.urdf
+def test_a_long_tiago_plan_stays_under_15_mb(tmp_path):
+    """tiago-estop with 8 s of rest on each side (19 171 samples): the meshes' frames and the
+    thinned limits' plots keep the page under 15 MB."""
+    pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
+    sc = ballast.load_scenario("tiago-estop")
+    sc = sc.model_copy(update={"solver": sc.solver.model_copy(update={"rest": 8.0})})
+    plan = ballast.plan(sc)
+    assert plan.samples > 19_000
+    page = write_report(write_plan(plan, tmp_path / "long", figures=False))
+    assert page.stat().st_size < 15e6

@@ -106,7 +106,7 @@ def limits(go, make_subplots, summary: dict, cols: dict, model, scenario) -> str
                         subplot_titles=("wheel normal loads [N]", "required friction coefficient"))
     for i, key in enumerate(loads):
         x, y = model.support[i] if i < len(model.support) else (np.nan, np.nan)
-        fig.add_trace(go.Scatter(x=t, y=cols[key], mode="lines", name=f"wheel ({x:+.2f}, "
+        fig.add_trace(go.Scatter(**_envelope(t, cols[key]), mode="lines", name=f"wheel ({x:+.2f}, "
                                  f"{y:+.2f}) m", hovertemplate="%{y:.1f} N"), row=1, col=1)
     need = scenario.stability.min_wheel_load
     if need is not None:
@@ -114,7 +114,7 @@ def limits(go, make_subplots, summary: dict, cols: dict, model, scenario) -> str
                                  name="min_wheel_load", line={"color": "black", "dash": "dash"}),
                       row=1, col=1)
     if "required_friction" in cols:
-        fig.add_trace(go.Scatter(x=t, y=cols["required_friction"], mode="lines",
+        fig.add_trace(go.Scatter(**_envelope(t, cols["required_friction"]), mode="lines",
                                  name="required friction", line={"color": "#8c564b"}),
                       row=2, col=1)
         mu = summary.get("friction")
@@ -131,7 +131,7 @@ def limits(go, make_subplots, summary: dict, cols: dict, model, scenario) -> str
         for col, key, limit in ((1, f"qd_{name}", model.speed_limit[j]),
                                 (2, f"effort_{name}", model.effort_limit[j])):
             if key in cols and np.isfinite(limit) and limit > 0:
-                ratios.add_trace(go.Scatter(x=t, y=np.abs(cols[key]) / limit, mode="lines",
+                ratios.add_trace(go.Scatter(**_envelope(t, np.abs(cols[key]) / limit), mode="lines",
                                             name=f"{name} ({'speed' if col == 1 else 'effort'})",
                                             hovertemplate="%{y:.3f}"), row=1, col=col)
                 drawn = True
@@ -151,6 +151,29 @@ def limits(go, make_subplots, summary: dict, cols: dict, model, scenario) -> str
         parts.append("<p>Peaks per joint (rad/s or m/s, rad/s² or m/s², N m or N; — where the "
                      f"robot gives no limit):</p><table id='joints'>{head}{body}</table>")
     return "".join(parts) + "</section>"
+
+
+MAX_POINTS = 3000  # per trace of the limits' plots: their extremes kept (see _envelope)
+
+
+def _envelope(t: np.ndarray, y: np.ndarray, points: int = MAX_POINTS) -> dict:
+    """``{"x": t, "y": y}`` thinned to about ``points`` samples, each bin's minimum and maximum kept in
+    time order: a long plan's peaks (a wheel's lightest load, a joint's fastest moment) stay
+    on the plot, at a bounded page size."""
+    n = len(t)
+    if n <= points:
+        return {"x": t, "y": y}
+    bins = points // 2
+    edges = np.linspace(0, n, bins + 1).astype(int)
+    starts, width = edges[:-1], np.diff(edges)
+    full = width.max()
+    idx = np.minimum(starts[:, None] + np.arange(full)[None, :], n - 1)  # (bins, full)
+    idx = np.where(np.arange(full)[None, :] < width[:, None], idx, starts[:, None])
+    window = y[idx]
+    lo = idx[np.arange(bins), np.argmin(window, axis=1)]
+    hi = idx[np.arange(bins), np.argmax(window, axis=1)]
+    keep = np.unique(np.concatenate([lo, hi, [0, n - 1]]))
+    return {"x": t[keep], "y": y[keep]}
 
 
 def _num(value, digits: int) -> str:
