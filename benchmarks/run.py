@@ -472,7 +472,9 @@ def bench_others(runs: int, log) -> list[dict]:
 def bench_cli(log) -> dict:
     """Issue 22's command line: ``ballast plan paper --out DIR`` (figures, and
     ``--no-figures``) and ``ballast --help`` end to end, the interpreter's start included,
-    numba's cache warm (median of 5 after one run)."""
+    numba's cache warm (median of 5 after one run); and once with numba's cache empty (a
+    new ``NUMBA_CACHE_DIR``): the first run after an install, but for matplotlib's font
+    cache, which this machine has already built."""
     import shutil
     import subprocess
     import tempfile
@@ -492,8 +494,15 @@ def bench_cli(log) -> dict:
                     times.append(time.perf_counter() - t0)
             out[key] = float(np.median(times))
             shutil.rmtree(f"{tmp}/p", ignore_errors=True)
+        # the first run after an install: numba's cache empty (its own folder), once
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "ballast", "plan", "paper", "--out", f"{tmp}/r"],
+                       check=True, capture_output=True,
+                       env={**os.environ, "NUMBA_CACHE_DIR": f"{tmp}/numba-cache"})
+        out["first_run"] = time.perf_counter() - t0
     log(f"cli: ballast plan paper {out['plan']:.2f} s ({out['plan_no_figures']:.2f} s without "
-        f"figures), ballast --help {out['help']:.2f} s")
+        f"figures), ballast --help {out['help']:.2f} s, first run (numba's cache empty) "
+        f"{out['first_run']:.1f} s")
     return out
 
 
@@ -822,6 +831,11 @@ def targets(results) -> list[dict]:
                              "--no-figures)", "pass": cli["plan"] <= 1.0},
                 {"target": "`ballast --help` without numba, matplotlib or pinocchio (reported)",
                  "before": "—", "measured": f"{cli['help']:.2f} s", "pass": None}]
+        if "first_run" in cli:
+            out.append({"target": "the first `ballast plan paper --out DIR` after an install "
+                                  "(numba's cache empty) <= 5 s", "before": "—",
+                        "measured": f"{cli['first_run']:.1f} s (matplotlib's font cache already "
+                                    "built)", "pass": cli["first_run"] <= 5.0})
     op = results.get("optimum")
     if op:  # issue 22's peer: the optimum
         for row in op["fastest"]:
