@@ -21,13 +21,20 @@ from numba import njit
 
 from .model import Kinematics, RobotModel
 from .task import EndpointTask, task_error
-from .task_priority import BALANCE, ERRORS, TASK, TASK_NEAREST, TaskPriority
+from .task_priority import (
+    BALANCE,
+    ERRORS,
+    MAX_STEP,
+    POSTURE_GAIN,
+    TASK,
+    TASK_NEAREST,
+    TaskPriority,
+    step_scale,
+)
 
 __all__ = ["ComIKResult", "null_space_shift", "solve_arm_com", "solve_task"]
 
 _DAMPING = 1e-4  # [m] λ of the damped least squares; negligible away from singularities
-_MAX_STEP = 0.6  # [rad] about the largest joint change per Newton step, keeps the branch
-_POSTURE_GAIN = 0.2  # [1] pull toward the initial posture in the null space, per step
 _SHIFT_STEP_MIN = 5e-4  # [m] the shortest push of null_space_shift
 _TASK_STEPS = 4  # task-only Newton steps at the end, to give back what the last step drifted
 _RADIUS_TOL2 = 1e-14  # [m²] on |h|² − ρ²: a radius error of ~1e-14 m on a 0.2 m arm
@@ -99,7 +106,7 @@ def _newton_step(jac, e, q, q0, lo, hi, redundant):  # pragma: no cover (jit)
         ex, ey = e[i, 0], e[i, 1]
         if redundant:  # e − J z: the posture's pull, less what the mass would see of it
             for j in range(n):
-                z = _POSTURE_GAIN * (q0[i, j] - q[i, j])
+                z = POSTURE_GAIN * (q0[i, j] - q[i, j])
                 ex -= jac[i, 0, j] * z
                 ey -= jac[i, 1, j] * z
         y0 = (d * ex - b * ey) / det
@@ -107,27 +114,21 @@ def _newton_step(jac, e, q, q0, lo, hi, redundant):  # pragma: no cover (jit)
         for j in range(n):
             dq[i, j] = jac[i, 0, j] * y0 + jac[i, 1, j] * y1
             if redundant:
-                dq[i, j] += _POSTURE_GAIN * (q0[i, j] - q[i, j])
+                dq[i, j] += POSTURE_GAIN * (q0[i, j] - q[i, j])
     return _take_step(q, dq, lo, hi)
 
 
 @njit(cache=True, nogil=True)
 def _take_step(q, dq, lo, hi):  # pragma: no cover (jit)
-    """``clip(q + δq / (1 + (|δq| / s)⁴)^¼, lo, hi)`` per sample, ``s = _MAX_STEP``: a
-    smooth step limit.
-
-    A clipped step (``max(1, |δq| / s)``) would leave a kink in q wherever samples cross
-    the clip, and the ZMP, which sees q̈, a spike; this one is smooth, keeps steps below
-    about ``s``, and leaves steps under ``s / 2`` within 0.4 % of Newton's.
-    """
+    """``clip(q + δq / step_scale(|δq|²), lo, hi)`` per sample: the smooth step limit
+    (:func:`ballast.task_priority.step_scale`)."""
     n_samples, n = q.shape
     out = np.empty((n_samples, n))
     for i in range(n_samples):
         size2 = 0.0
         for j in range(n):
             size2 += dq[i, j] * dq[i, j]
-        r2 = size2 / _MAX_STEP**2
-        scale = (1.0 + r2 * r2) ** 0.25
+        scale = step_scale(size2)
         for j in range(n):
             out[i, j] = min(max(q[i, j] + dq[i, j] / scale, lo[j]), hi[j])
     return out
@@ -233,7 +234,7 @@ def _solve_yaw_first(robot: RobotModel, terms, target: np.ndarray, q_start: np.n
 def _yaw_first_kernel(target, q_start, sigma, theta0, base, p, qv, sv, lo, hi,
                       max_steps):  # pragma: no cover (jit)
     """Per sample: Newton on ``f(q2) = |h(q2)|² − ρ²`` from the previous q2 (steps clipped to
-    ``_MAX_STEP``) until ``|f| < _RADIUS_TOL2``, then ``q1 = σ (atan2(h × t, h · t) − θ0)``
+    ``MAX_STEP``) until ``|f| < _RADIUS_TOL2``, then ``q1 = σ (atan2(h × t, h · t) − θ0)``
     (the angle from ``h`` to the target's bearing) unwrapped next to the previous q1, both
     clipped to the limits. Returns q (N, 2) and the Newton sweeps taken (the most steps
     any sample needed).
@@ -265,7 +266,7 @@ def _yaw_first_kernel(target, q_start, sigma, theta0, base, p, qv, sv, lo, hi,
             df = 2.0 * (hx * (-qv[0] * s[i] + sv[0] * c[i]) + hy * (-qv[1] * s[i] + sv[1] * c[i]))
             if abs(df) <= 1e-12:
                 df = 1e-12 if df + 1e-300 >= 0.0 else -1e-12
-            d = min(max(f / df, -_MAX_STEP), _MAX_STEP)
+            d = min(max(f / df, -MAX_STEP), MAX_STEP)
             q2[i] -= d
             if abs(d) < 1e-3:  # cos(q2 − d), sin(q2 − d) by the angle-sum formulas
                 d2 = d * d

@@ -23,6 +23,7 @@ from scipy.interpolate import CubicSpline
 
 from .motion.bag import read_if_bag
 from .motion.trajectory import read_time_series
+from .task_priority import rotation_vector
 
 __all__ = ["EndpointTask", "build_task", "read_task_trajectory", "task_error"]
 
@@ -103,7 +104,5 @@ def task_error(task: EndpointTask, endpoint: np.ndarray,
     e = task.position - endpoint
     if task.rotation is None:
         return e
-    from scipy.spatial.transform import Rotation
-
     r_err = task.rotation @ np.swapaxes(orientation, 1, 2)
-    return np.hstack([e, Rotation.from_matrix(r_err).as_rotvec()])
+    return np.hstack([e, rotation_vector(r_err)])

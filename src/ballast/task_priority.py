@@ -33,7 +33,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["BALANCE", "ERRORS", "TASK", "TASK_NEAREST", "rotation_vector", "task_priority"]
+__all__ = ["BALANCE", "ERRORS", "MAX_STEP", "POSTURE_GAIN", "TASK", "TASK_NEAREST",
+           "rotation_vector", "step_scale", "task_priority"]
 
 ERRORS, BALANCE, TASK, TASK_NEAREST = 0, 1, 2, 3
 
@@ -41,8 +42,22 @@ _TASK_DAMPING = 1e-6  # [m] λ of the task's pseudo-inverse
 _NULL_DAMPING = 0.005  # [m] λ for the mass within a task's null space, where its reach is weak
 _HEIGHT_DAMPING = 0.05  # [m] λ for holding the mass's height: only where the null space is
 # strong for it, so that it cannot undo through round-off what the levels above did
-_POSTURE_GAIN = 0.2  # [1] pull toward the posture in what every level leaves, per step
-_MAX_STEP = 0.6  # [rad] about the largest joint change per step (smooth limit)
+POSTURE_GAIN = 0.2  # [1] pull toward the posture in what the levels leave, per step
+MAX_STEP = 0.6  # [rad] about the largest joint change per step (smooth limit), keeps the branch
+
+
+@njit(cache=True, nogil=True)
+def step_scale(size2):  # pragma: no cover (jit)
+    """``(1 + (|δq| / s)⁴)^¼`` of a step with ``|δq|² = size2``, ``s =`` :data:`MAX_STEP`:
+    the divisor of the smooth step limit (every IK step here and in
+    :mod:`ballast.inverse_kinematics`).
+
+    A clipped step (``max(1, |δq| / s)``) would leave a kink in q wherever samples cross
+    the clip, and the ZMP, which sees q̈, a spike; this one is smooth, keeps steps below
+    about ``s``, and leaves steps under ``s / 2`` within 0.4 % of Newton's.
+    """
+    r2 = size2 / MAX_STEP**2
+    return (1.0 + r2 * r2) ** 0.25
 
 
 @njit(cache=True, nogil=True)
@@ -290,7 +305,7 @@ def task_priority(mode, q, posture, lo, hi, prismatic, moves_endpoint, endpoint,
             for k in range(n):
                 dq[k] += j2[k] * r2 / g2
         if (mode == BALANCE and pull) or mode == TASK_NEAREST:
-            gain = _POSTURE_GAIN if mode == BALANCE else 1.0
+            gain = POSTURE_GAIN if mode == BALANCE else 1.0
             for k in range(n):
                 z[k] = gain * (posture[i, k] - q[i, k])
             # N z = z − Yᵀ (J z) − J1ᵀ G1⁻¹ (J1 z) − J2 (J2 · z) / g2, each on the pull itself
@@ -324,11 +339,10 @@ def task_priority(mode, q, posture, lo, hi, prismatic, moves_endpoint, endpoint,
             for k in range(n):
                 q_out[i, k] = min(max(q[i, k] + dq[k], lo[k]), hi[k])
             continue
-        size2 = 0.0  # the smooth step limit, as inverse_kinematics._take_step
+        size2 = 0.0
         for k in range(n):
             size2 += dq[k] * dq[k]
-        r2s = size2 / _MAX_STEP**2
-        scale = (1.0 + r2s * r2s) ** 0.25
+        scale = step_scale(size2)
         for k in range(n):
             q_out[i, k] = min(max(q[i, k] + dq[k] / scale, lo[k]), hi[k])
 
