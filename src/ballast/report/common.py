@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..exceptions import MissingExtraError
 
-__all__ = ["STYLE", "figure_html", "require_plotly"]
+__all__ = ["STYLE", "document", "figure_html", "require_plotly"]
 
 
 def require_plotly():
@@ -22,9 +22,28 @@ text-align:left;font-size:13px}th{background:#f4f4f4}h1{font-size:1.5em}h2{font-
 margin-top:1.5em}.ok{color:#2ca02c}.bad{color:#d62728}"""
 
 
-def figure_html(fig, div_id: str) -> str:
-    """A plotly figure as a ``<div>`` (plotly.js is inlined once per page, not here)."""
+def figure_html(fig, div_id: str, **options) -> str:
+    """A plotly figure as a ``<div>`` (plotly.js is inlined once per page, by
+    :func:`document`); ``options`` go to ``plotly.io.to_html`` (``auto_play``)."""
     import plotly.io as pio
 
     return pio.to_html(fig, include_plotlyjs=False, full_html=False, div_id=div_id,
-                       config={"displaylogo": False, "responsive": True})
+                       config={"displaylogo": False, "responsive": True}, **options)
+
+
+def document(title: str, body: str) -> str:
+    """A whole self-contained page: ``<title>ballast: title</title>``, the style and plotly.js
+    inlined, ``<h1>ballast: title</h1>`` and ``body``."""
+    import html
+
+    plotly = require_plotly()
+    title = html.escape(title)
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>ballast: {title}</title>
+<style>{STYLE}</style>
+<script>{plotly.offline.get_plotlyjs()}</script></head>
+<body>
+<h1>ballast: {title}</h1>
+{body}
+</body></html>
+"""

@@ -12,31 +12,12 @@ import numpy as np
 
 from ..exceptions import OutputError
 from ..labels import format_value, label
-from .common import figure_html
+from .common import document, figure_html
 from .tables import quantity_table, scalars
 
 __all__ = ["compare_page", "estop_page", "sweep_page"]
 
 _COLOURS = {"frozen": "#d62728", "reactive": "#1f77b4", "planned": "#2ca02c"}
-
-
-def _page(title: str, body: str) -> str:
-    from .common import STYLE, require_plotly
-
-    plotly = require_plotly()
-    return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>ballast: {html.escape(title)}</title>
-<style>{STYLE}</style>
-<script>{plotly.offline.get_plotlyjs()}</script></head>
-<body>
-<h1>ballast: {html.escape(title)}</h1>
-{body}
-</body></html>
-"""
-
-
-def _html(fig, div_id: str) -> str:
-    return figure_html(fig, div_id)
 
 
 def estop_page(directory: Path, links: dict | None = None) -> str:
@@ -75,9 +56,9 @@ def estop_page(directory: Path, links: dict | None = None) -> str:
         verify += ("<section id='section-responses'><h2>Each response's plan, animated</h2>"
                    f"<ul>{listed}</ul></section>")
     body = (f"<section id='section-estop'><h2>The stop</h2>{quantity_table(stop, 'estop')}"
-            f"<h2>Min stability degree against the trigger time</h2>{_html(fig, 'estop-plot')}"
+            f"<h2>Min stability degree against the trigger time</h2>{figure_html(fig, 'estop-plot')}"
             f"<h2>Each response</h2>{tables}</section>{verify}")
-    return _page(f"e-stop analysis ({directory.name})", body)
+    return document(f"e-stop analysis ({directory.name})", body)
 
 
 def sweep_page(directory: Path) -> str:
@@ -118,12 +99,12 @@ def sweep_page(directory: Path) -> str:
                           margin={"l": 70, "r": 20, "t": 40, "b": 50},
                           title=", ".join(f"{f} = {v:g}" for f, v in zip(rest, key, strict=True))
                           or "the envelope")
-        parts.append(_html(fig, f"sweep-heatmap-{n}"))
+        parts.append(figure_html(fig, f"sweep-heatmap-{n}"))
     body = (f"<p>{html.escape(str(meta.get('source', '')))}: {meta.get('combinations')} plans "
             f"over {', '.join(html.escape(f) for f in meta['fields'])}. Colour: the compensated "
             "plan's minimum stability degree (below 0 it tips); hover a cell for its row.</p>"
             + "".join(parts))
-    return _page(f"sweep ({directory.name})", f"<section id='section-sweep'>{body}</section>")
+    return document(f"sweep ({directory.name})", f"<section id='section-sweep'>{body}</section>")
 
 
 def compare_page(run_a: Path, run_b: Path) -> str:
@@ -169,6 +150,6 @@ def compare_page(run_a: Path, run_b: Path) -> str:
                     f"{html.escape(format_value(key, vb))}</td><td>{html.escape(diff)}</td></tr>")
     head = (f"<tr><th></th><th>{html.escape(run_a.name)}</th><th>{html.escape(run_b.name)}</th>"
             "<th>second − first</th></tr>")
-    body = (f"<section id='section-compare'>{_html(fig, 'compare-plot')}"
+    body = (f"<section id='section-compare'>{figure_html(fig, 'compare-plot')}"
             f"<h2>Summaries</h2><table id='compare'>{head}{''.join(rows)}</table></section>")
-    return _page(f"{run_a.name} against {run_b.name}", body)
+    return document(f"{run_a.name} against {run_b.name}", body)

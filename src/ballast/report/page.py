@@ -19,8 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import STYLE as _STYLE
-from .common import require_plotly
+from . import sections
+from .common import document, figure_html, require_plotly
+from .tables import quantity_table, scalars
 
 __all__ = ["MAX_FRAMES", "build_report"]
 
@@ -207,9 +208,8 @@ s.on('plotly_animatingframe',function(e){at(parseFloat(e.name));});})();"""
 
 def build_report(run_dir: str | Path) -> str:
     """The HTML page of a plan directory (``plan.csv``, ``summary.json``, ``verify.json``)."""
-    plotly = require_plotly()
+    require_plotly()
     import plotly.graph_objects as go
-    import plotly.io as pio
     from plotly.subplots import make_subplots
 
     run_dir = Path(run_dir)
@@ -222,14 +222,8 @@ def build_report(run_dir: str | Path) -> str:
     light = {k: np.asarray(v, dtype=np.float32) if np.asarray(v).dtype.kind == "f" else v
              for k, v in cols.items()}
     zmp = _zmp_plots(go, make_subplots, light)
-    config = {"displaylogo": False, "responsive": True}
-    scene_html = pio.to_html(scene, include_plotlyjs=False, full_html=False, div_id="robot-view",
-                             config=config, auto_play=False)
-    zmp_html = pio.to_html(zmp, include_plotlyjs=False, full_html=False, div_id="zmp-plots",
-                           config=config)
-    from . import sections
-    from .tables import quantity_table, scalars
-
+    scene_html = figure_html(scene, "robot-view", auto_play=False)
+    zmp_html = figure_html(zmp, "zmp-plots")
     top = scalars(summary)
     spans = summary.get("spans", [])
     spans_html = ("<p class='ok'>feasible: no infeasible span.</p>" if not spans else
@@ -244,15 +238,9 @@ def build_report(run_dir: str | Path) -> str:
                        + quantity_table(scalars(verify, flatten=True), "verify") + "</section>")
     analyses = (sections.fastest(go, summary, scenario) + sections.world_task(go, summary, light)
                 + sections.limits(go, make_subplots, summary, light, model, scenario))
-    title = html.escape(str(summary["scenario"]))
-    return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>ballast: {title}</title>
-<style>{_STYLE}</style>
-<script>{plotly.offline.get_plotlyjs()}</script></head>
-<body>
-<h1>ballast plan: {title}</h1>
-<p>{'<span class="ok">feasible</span>' if summary['feasible'] else
-    '<span class="bad">infeasible</span>'}; {summary['samples']} samples at
+    state = '<span class="ok">feasible</span>' if summary["feasible"] else \
+        '<span class="bad">infeasible</span>'
+    return document(f"plan {summary['scenario']}", f"""<p>{state}; {summary['samples']} samples at
 {summary['dt'] * 1e3:g} ms; {len(frames_idx)} animation frames.</p>
 <h2>The robot</h2>{scene_html}
 <h2>ZMP against time</h2>{zmp_html}
@@ -260,6 +248,4 @@ def build_report(run_dir: str | Path) -> str:
 {analyses}
 <h2>Summary (summary.json)</h2>{quantity_table(top, "summary")}
 {verify_html}
-<script>{_LINK_JS}</script>
-</body></html>
-"""
+<script>{_LINK_JS}</script>""")

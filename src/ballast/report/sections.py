@@ -21,10 +21,6 @@ from .common import figure_html
 
 __all__ = ["fastest", "limits", "world_task"]
 
-def _html(fig, div_id: str) -> str:
-    return figure_html(fig, div_id)
-
-
 def fastest(go, summary: dict, scenario) -> str:
     """The fastest drive (``summary["fastest"]``): the speed profiles [m/s] against arc
     length [m] that SPEC §10 compares (recomputed from the scenario and the limits found:
@@ -67,7 +63,7 @@ def fastest(go, summary: dict, scenario) -> str:
     limits = ", ".join(f"{k} {v:.2f} m/s²" for k, v in drive["limits"].items())
     return (f"<section id='section-fastest'><h2>The fastest drive</h2><p>{drive['plans']} "
             f"plans in {drive['outer_iterations']} rounds; limits found: {limits}.</p>"
-            f"<table id='fastest'>{rows}</table>{_html(fig, 'fastest-plot')}</section>")
+            f"<table id='fastest'>{rows}</table>{figure_html(fig, 'fastest-plot')}</section>")
 
 
 def world_task(go, summary: dict, cols: dict) -> str:
@@ -92,7 +88,7 @@ def world_task(go, summary: dict, cols: dict) -> str:
     chosen = html.escape(str(level3.get("chosen", "")))
     return (f"<section id='section-world-task'><h2>The world task</h2><p>The vehicle's motion "
             f"derived from the endpoint's task ({chosen}); the rigid carry is the vehicle "
-            f"following the task with the arm frozen.</p>{_html(fig, 'world-plot')}</section>")
+            f"following the task with the arm frozen.</p>{figure_html(fig, 'world-plot')}</section>")
 
 
 def limits(go, make_subplots, summary: dict, cols: dict, model, scenario) -> str:
@@ -123,7 +119,7 @@ def limits(go, make_subplots, summary: dict, cols: dict, model, scenario) -> str
                                      line={"color": "black", "dash": "dot"}), row=2, col=1)
     fig.update_xaxes(title_text="time [s]", row=2, col=1)
     fig.update_layout(height=560, margin={"l": 60, "r": 20, "t": 40, "b": 40})
-    parts = [f"<section id='section-limits'><h2>Physical limits</h2>{_html(fig, 'limits-plot')}"]
+    parts = [f"<section id='section-limits'><h2>Physical limits</h2>{figure_html(fig, 'limits-plot')}"]
     ratios = make_subplots(rows=1, cols=2, subplot_titles=("joint speed ÷ its limit",
                                                            "joint effort ÷ its limit"))
     drawn = False
@@ -138,7 +134,7 @@ def limits(go, make_subplots, summary: dict, cols: dict, model, scenario) -> str
     if drawn:
         ratios.update_xaxes(title_text="time [s]")
         ratios.update_layout(height=360, margin={"l": 60, "r": 20, "t": 40, "b": 40})
-        parts.append(_html(ratios, "joint-limits-plot"))
+        parts.append(figure_html(ratios, "joint-limits-plot"))
     joints = summary.get("joints")
     if joints:
         head = ("<tr><th>joint</th><th>peak speed</th><th>speed ÷ limit</th><th>peak "

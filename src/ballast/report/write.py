@@ -43,9 +43,8 @@ def write_report(run_dir: str | Path, out: str | Path | None = None,
         links = {}
         for sub in sorted([*run_dir.glob("worst/*/summary.json"), *run_dir.glob("*/summary.json")]):
             _write(sub.parent / "report.html", build_report(sub.parent))
-            links[sub.parent.relative_to(run_dir).as_posix()] = \
-                (sub.parent / "report.html").relative_to(target.parent).as_posix() \
-                if out is None else (sub.parent / "report.html").resolve().as_uri()
+            links[sub.parent.relative_to(run_dir).as_posix()] = Path(os.path.relpath(
+                sub.parent / "report.html", target.parent)).as_posix()
         page = estop_page(run_dir, links)
     elif (run_dir / "sweep.json").is_file():
         page = sweep_page(run_dir)
