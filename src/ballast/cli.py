@@ -266,17 +266,14 @@ def _verify_table(summary: dict, out: Path,
     table.add_column(labels[0])
     table.add_column(labels[1])
 
-    def row(label: str, key: str, fmt) -> None:
-        table.add_row(label, *(fmt(summary[m][key]) for m in ("frozen", "compensated")))
-
-    def yes_no(key: str):
-        return lambda v: f"[red]{format_value(key, v)}[/]" if v else \
-            f"[green]{format_value(key, v)}[/]"
+    def cell(key: str, value) -> str:  # a yes is bad news here (lift-off, tipped): red
+        text = format_value(key, value)
+        return text if not isinstance(value, bool) else f"[{'red' if value else 'green'}]{text}[/]"
 
     for key in ("cop_rms", "cop_max", "min_wheel_load", "lift_off", "lift_off_time", "tipped",
                 "max_tilt"):
-        row(label(key).removesuffix(", compensated"), key, yes_no(key) if key in ("lift_off", "tipped")
-            else (lambda v, key=key: format_value(key, v)))
+        table.add_row(label(key).removesuffix(", compensated"),
+                      *(cell(key, summary[m][key]) for m in ("frozen", "compensated")))
     if "task_tracking" in summary:
         tr = summary["task_tracking"]
         table.add_row(label("task_tracking.max"), "—",
