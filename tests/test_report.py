@@ -8,6 +8,7 @@ import os
 import shutil
 import subprocess
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +34,32 @@ def _browser():
         pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
     sync_api = pytest.importorskip("playwright.sync_api", reason="needs the 'report' extra")
     return sync_api
+
+
+@contextmanager
+def _offline_page(sync_api, path, height: int = 1000):
+    """A page of ``path`` loaded from file:// in headless chromium, every other request
+    blocked and recorded: yields (page, requests, console errors)."""
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        page = browser.new_page(viewport={"width": 1280, "height": height})
+        errors, requests = [], []
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.on("pageerror", lambda e: errors.append(str(e)))
+
+        def route(r):
+            if r.request.url.startswith("file://"):
+                r.continue_()
+            else:
+                requests.append(r.request.url)
+                r.abort()
+
+        page.route("**/*", route)
+        page.goto(path.as_uri(), wait_until="load")
+        try:
+            yield page, requests, errors
+        finally:
+            browser.close()
 
 
 @pytest.fixture(scope="module")
@@ -66,23 +93,7 @@ def test_the_report_loads_offline_draws_and_animates_in_chromium(reports, name):
     console error; the 3D view is drawn (its screenshot is not blank); moving the slider
     changes the drawn frame (two screenshots differ)."""
     sync_api = _browser()
-    page_path = reports[name]
-    with sync_api.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        page = browser.new_page(viewport={"width": 1280, "height": 1400})
-        errors, requests = [], []
-        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-        page.on("pageerror", lambda e: errors.append(str(e)))
-
-        def route(r):
-            if r.request.url.startswith("file://"):
-                r.continue_()
-            else:
-                requests.append(r.request.url)
-                r.abort()
-
-        page.route("**/*", route)
-        page.goto(page_path.as_uri(), wait_until="load")
+    with _offline_page(sync_api, reports[name], height=1400) as (page, requests, errors):
         page.wait_for_selector("#robot-view .gl-container canvas", timeout=20000)
         page.wait_for_timeout(1500)
         scene = page.locator("#robot-view")
@@ -93,7 +104,6 @@ def test_the_report_loads_offline_draws_and_animates_in_chromium(reports, name):
         page.wait_for_timeout(1500)
         second = _pixels(scene.screenshot())
         label = page.locator("#robot-view .slider-group text.slider-label").first.text_content()
-        browser.close()
     assert np.abs(first - second).mean() > 0.05  # the robot moved
     assert "t = 0.00" not in label
     assert requests == []
@@ -146,14 +156,10 @@ def test_the_tables_shown_with_units_equal_the_json(reports, name):
     sync_api = _browser()
     folder = reports[name].parent
     summary = json.loads((folder / "summary.json").read_text())
-    with sync_api.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        page = browser.new_page()
-        page.goto(reports[name].as_uri(), wait_until="load")
+    with _offline_page(sync_api, reports[name]) as (page, _, _):
         shown = _cells(page, "#summary td[data-key]")
         verify_shown = _cells(page, "#verify td[data-key]")
         labels = page.eval_on_selector_all("#summary th", "ths => ths.map(t => t.textContent)")
-        browser.close()
     scalars = {k: v for k, v in summary.items() if not isinstance(v, dict | list)}
     assert scalars and set(scalars) <= set(shown)
     for key, value in scalars.items():
@@ -181,27 +187,11 @@ def test_each_section_is_there_exactly_when_its_data_is(reports):
 
 
 def _open(sync_api, path, script=None):
-    """Load a page from file:// with every other request blocked and recorded; returns
-    (requests, console errors, the value of ``script``)."""
-    with sync_api.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        page = browser.new_page(viewport={"width": 1280, "height": 1000})
-        errors, requests = [], []
-        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-        page.on("pageerror", lambda e: errors.append(str(e)))
-
-        def route(r):
-            if r.request.url.startswith("file://"):
-                r.continue_()
-            else:
-                requests.append(r.request.url)
-                r.abort()
-
-        page.route("**/*", route)
-        page.goto(path.as_uri(), wait_until="load")
+    """Load a page (:func:`_offline_page`); returns (requests, console errors, the value of
+    ``script``)."""
+    with _offline_page(sync_api, path) as (page, requests, errors):
         page.wait_for_timeout(1000)
         value = page.evaluate(script) if script else None
-        browser.close()
     return requests, errors, value
 
 
