@@ -41,10 +41,10 @@ def _read(run_dir: Path):
     return summary, cols, scenario, build_model(scenario), verify
 
 
-def _sticks(model, q: np.ndarray) -> np.ndarray:
+def _sticks(model, kin) -> np.ndarray:
     """(F, K, 3) polylines in O' through the joints to the endpoint, NaN between branches,
-    plus each body's centre of mass joined to its joint (the bodies as sticks)."""
-    kin = model.forward(q)
+    plus each body's centre of mass joined to its joint (the bodies as sticks), of the
+    kinematics ``kin`` (F samples)."""
     n = model.n_joints
     segments = []
     for j in range(n):  # each joint to its parent (or to the ground under the base)
@@ -62,7 +62,7 @@ def _closed(vertices: np.ndarray) -> np.ndarray:
     return np.vstack([vertices, vertices[:1]])
 
 
-def _mesh(go, vertices, parts, name, legend=True, opacity=1.0):
+def _mesh(go, vertices, parts, name, legend=True):
     """One Mesh3d of ``parts`` at ``vertices`` (V, 3) (their concatenation)."""
     faces, colors, offset = [], [], 0
     for part in parts:
@@ -73,7 +73,7 @@ def _mesh(go, vertices, parts, name, legend=True, opacity=1.0):
     v = vertices.astype(np.float32)  # [m] to 0.1 µm at 1 m, half the page of float64
     return go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2], i=f[:, 0], j=f[:, 1], k=f[:, 2],
                      facecolor=colors, flatshading=True, name=name, showlegend=legend,
-                     opacity=opacity, hoverinfo="name",
+                     hoverinfo="name",
                      lighting={"ambient": 0.55, "diffuse": 0.8, "specular": 0.1})
 
 
@@ -92,6 +92,7 @@ def _scene(fig, go, scenario, model, cols, frames_idx):
         parts = []
     here = np.zeros(3)
     shift = np.array([0.0, 1.2 * float(np.ptp(model.support[:, 1]) + 0.6), 0.0])  # side by side
+    kin = model.forward(q[frames_idx])
     com = model.com(q[frames_idx])
     zmp = np.column_stack([cols["zmp_x"], cols["zmp_y"]])[frames_idx]
     zmp_free = np.column_stack([cols["zmp_free_x"], cols["zmp_free_y"]])[frames_idx]
@@ -127,34 +128,27 @@ def _scene(fig, go, scenario, model, cols, frames_idx):
     fixed = [p for p in parts if not p.moving]
     if moving:
         kin0 = model.forward(model.q0[None])
-        kin = model.forward(q[frames_idx])
         if fixed:
             v = pose_parts(model, kin0, fixed, urdf)[0]
             static += [_mesh(go, v, fixed, "vehicle"),
                        _mesh(go, v + shift, fixed, "vehicle (frozen arm)", legend=False)]
         static.append(_mesh(go, pose_parts(model, kin0, moving, urdf)[0] + shift, moving,
                             "frozen arm"))
-        posed = pose_parts(model, kin, moving, urdf)
-        dynamic = lambda k: [_mesh(go, posed[k], moving, "compensated arm")] + markers(k)  # noqa: E731
+        posed = pose_parts(model, kin, moving, urdf).astype(np.float32)
+        first = _mesh(go, posed[0], moving, "compensated arm")
+        # in the frames a mesh's faces and colours stay: only its vertices move
+        arm = lambda k: go.Mesh3d(x=posed[k, :, 0], y=posed[k, :, 1], z=posed[k, :, 2])  # noqa: E731
     else:  # sticks
-        frozen = _sticks(model, np.broadcast_to(model.q0, (1, model.n_joints)))[0]
-        sticks = _sticks(model, q[frames_idx])
+        frozen = _sticks(model, model.forward(model.q0[None]))[0]
+        sticks = _sticks(model, kin)
         static.append(line(frozen + shift, "frozen arm", "#d62728"))
-        dynamic = lambda k: [line(sticks[k], "compensated arm", "#1f77b4")] + markers(k)  # noqa: E731
-    for trace in static + dynamic(0):
+        arm = lambda k: line(sticks[k], "compensated arm", "#1f77b4")  # noqa: E731
+        first = arm(0)
+    for trace in [*static, first, *markers(0)]:
         fig.add_trace(trace)
-    first_dynamic = len(static)
-    n_dynamic = len(dynamic(0))
+    traces = list(range(len(static), len(fig.data)))
     t = cols["t"][frames_idx]
-
-    def frame_data(k):  # a mesh's faces and colours stay; only its vertices move
-        data = dynamic(k)
-        if moving:
-            data[0] = go.Mesh3d(x=data[0].x, y=data[0].y, z=data[0].z)
-        return data
-
-    fig.frames = [go.Frame(data=frame_data(k), name=f"{t[k]:.3f}",
-                           traces=list(range(first_dynamic, first_dynamic + n_dynamic)))
+    fig.frames = [go.Frame(data=[arm(k), *markers(k)], name=f"{t[k]:.3f}", traces=traces)
                   for k in range(len(frames_idx))]
     steps = [{"method": "animate", "label": f"{t[k]:.2f}",
               "args": [[f"{t[k]:.3f}"], {"mode": "immediate", "frame": {"duration": 0,
