@@ -145,6 +145,25 @@ def test_only_the_driven_contacts_transmit_traction():
     np.testing.assert_allclose(m.required_friction, expected, rtol=1e-12)
 
 
+def test_without_limits_the_measures_wait_until_read_and_equal_the_checked_ones():
+    """emergency-stop has no friction and no joint limit: nothing checks its measures, so
+    the plan computes them when first read. They equal those of the same plan with a
+    friction of 100 (checked, so computed at once), and the wheels carry the ground
+    reaction's vertical part."""
+    data = _toml("emergency-stop")
+    lazy = ballast.plan(ballast.scenario_from_dict(data, "e.toml"))
+    data["stability"]["friction"] = 100.0
+    eager = ballast.plan(ballast.scenario_from_dict(data, "e.toml"))
+    assert type(lazy.measures).__name__ == "DeferredMeasures"
+    assert type(eager.measures).__name__ == "Measures"
+    for key in ("loads", "required_friction", "qd", "effort", "ground"):
+        np.testing.assert_allclose(getattr(lazy.measures, key), getattr(eager.measures, key),
+                                   rtol=0, atol=1e-12)
+    np.testing.assert_allclose(lazy.measures.loads.sum(axis=1), lazy.measures.ground[:, 2],
+                               rtol=1e-12)
+    assert lazy.feasible == eager.feasible and lazy.spans == eager.spans
+
+
 # -- joint efforts -------------------------------------------------------------------------
 def test_paper_arm_efforts_equal_the_hand_derivation():
     """The paper's arm held at q₂ on a vehicle accelerating at a along X (yaw 0): joint 2

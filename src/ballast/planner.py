@@ -40,7 +40,7 @@ from .motion.path import waypoint_path
 from .motion.trajectory import read_trajectory
 from .result import Plan, Span, spans_of
 from .scenario import Scenario, SCurveMotion, TrajectoryMotion
-from .stability.measures import DeferredMeasures, measure
+from .stability.measures import DeferredMeasures, Measures, measure
 from .stability.potential import Correction, correct_zmp
 from .stability.regions import StabilityRegions
 from .stability.wheel_loads import load_halfplanes
@@ -286,8 +286,15 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
     # SPEC §14: the ground reaction, wheel loads, friction, Force-Angle and the joints
     driven = driven_contacts(scenario, robot)
     polygon = regions.stable.vertices
-    found = measure(robot, polygon, driven, kin, motion.position, motion.yaw, motion.dt,
-                    comp.zmp, force_world, moment_world)
+
+    def measured() -> Measures:
+        return measure(robot, polygon, driven, kin, motion.position, motion.yaw, motion.dt,
+                       comp.zmp, force_world, moment_world)
+
+    friction = scenario.stability.friction
+    checked = limits_apply(robot, friction)
+    # nothing checks the measures when no limit applies: computed when first read
+    found = measured() if checked else DeferredMeasures(measured)
     free_kin = robot.frozen(n) if free is None else free[1]
     free_position, free_yaw = (motion.position, motion.yaw) if free_pose is None else (
         free_pose[:, :2], free_pose[:, 2])
@@ -298,7 +305,8 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
     found_free = DeferredMeasures(lambda: measure(  # when first asked for: no check needs them
         robot, polygon, driven, free_kin, free_position, free_yaw, motion.dt, zmp_free,
         free_force, free_moment, joints=False))
-    spans = spans + tuple(limit_spans(motion.t, robot, found, scenario.stability.friction))
+    if checked:
+        spans = spans + tuple(limit_spans(motion.t, robot, found, friction))
     tick("physical_limits")
     return Plan(
         scenario=scenario,
@@ -339,6 +347,15 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
         friction=scenario.stability.friction,
         **extra,
     )
+
+
+def limits_apply(robot: RobotModel, friction: float | None) -> bool:
+    """Whether any of SPEC §14's checks has a limit to check: a friction coefficient, or a
+    finite speed, acceleration or effort limit of a ballast or held joint."""
+    finite = [robot.speed_limit, robot.accel_limit, robot.effort_limit,
+              [h.effort_limit for h in robot.held]]
+    return friction is not None or any(np.isfinite(np.asarray(v, dtype=float)).any()
+                                       for v in finite)
 
 
 def limit_spans(t: np.ndarray, robot: RobotModel, found, friction: float | None) -> list[Span]:
