@@ -65,17 +65,37 @@ def test_the_fastest_drive_beats_the_frozen_arms_time_optimum(fast):
     assert summary["fastest"]["plans"] > 4 and summary["fastest"]["outer_iterations"] >= 1
 
 
-def test_a_drive_two_percent_faster_where_stability_binds_is_infeasible(fast):
-    """Scaling the binding stretch's time by 0.98 scales its accelerations by 1 / 0.98²:
+def test_a_drive_one_percent_faster_where_stability_binds_is_infeasible(fast):
+    """Scaling the binding stretch's time by 0.99 scales its accelerations by 1 / 0.99²
+    (2 %, four times the search's precision):
     with the binding limit raised so (and within the drive's own), the plan fails."""
     sc, plan, _ = fast
     limits = dict(plan.drive.limits)
     own = {"accel": sc.motion.max_accel, "decel": sc.motion.decel}
     binding = [k for k in limits if limits[k] < own[k] * (1 - 1e-6)]
     assert binding == ["decel"]  # braking binds on paper-fast
-    faster = {**limits, "decel": limits["decel"] / 0.98**2}
+    faster = {**limits, "decel": limits["decel"] / 0.99**2}
     assert faster["decel"] <= own["decel"]
     assert not ballast.plan(_with_limits(sc, faster)).feasible
+
+
+def test_a_braking_plan_inside_its_joint_limits_and_on_its_target_is_feasible(tmp_path):
+    """paper-fast braking at 5.5 m/s²: the loop's early iterates ask a joint beyond its
+    limit, the plan it keeps does not. Its joints (plan.csv) stay inside the TOML's limits,
+    and its ZMP recomputed from the columns (eqs. 1–2 written out) stays in the valid
+    region: the plan is feasible, with no span (a joint limit met only on the way there is
+    no reason against it)."""
+    sc = ballast.load_scenario("paper-fast")
+    plan = ballast.plan(_with_limits(sc, {"accel": 6.0, "decel": 5.5}))
+    cols = read_plan_csv(write_plan(plan, tmp_path / "p", figures=False) / "plan.csv")
+    data = tomllib.loads(_text("paper-fast"))
+    for joint in data["arm"]["joints"]:
+        q = np.degrees(cols[f"q_{joint['name']}"])
+        lo, hi = joint["limits"]
+        assert lo + 1e-6 < q.min() and q.max() < hi - 1e-6
+    _, zmp = zmp_from_columns(_text("paper-fast"), cols)
+    assert np.abs(zmp[2:-2, 0]).max() <= 0.2 + 1e-3 and np.abs(zmp[2:-2, 1]).max() <= 0.1 + 1e-3
+    assert plan.converged and plan.feasible and plan.spans == ()
 
 
 def test_the_toppra_baseline_keeps_the_frozen_zmp_valid_and_touches_its_edge():

@@ -183,8 +183,9 @@ class Compensation:
     ik : ComIKResult
         The inverse kinematics of the best iteration.
     at_limit, unreachable : (N,) bool arrays
-        Samples where, in any iteration, the arm could not put its mass where the
-        linear step asked, because a joint sat on its limit or for lack of reach.
+        Samples where the arm could not put its mass where the linear step asked,
+        because a joint sat on its limit or for lack of reach: in the kept iteration
+        when the loop met its tolerance, else in any iteration.
     history : (K,) array
         max |zmp − target| [m] after each iteration.
     converged : bool
@@ -555,6 +556,12 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     if stop != "tolerance" and best_scored is not None:  # short of the target: the safest
         best = best_scored[1]
     _, q_best, zmp_best, mass_best, ik_best = best
+    if stop == "tolerance":
+        # a plan that meets the tolerance is judged by its own posture: an earlier iterate
+        # that needed a joint beyond its limit is not a reason against it (the samples are
+        # kept from every iteration only to explain a loop that falls short)
+        missed = ik_best.error > ik_miss
+        at_limit, unreachable = missed & ik_best.at_limit, missed & ~ik_best.at_limit
     return Compensation(q=q_best, zmp=zmp_best, mass_target=mass_best, ik=ik_best,
                         at_limit=at_limit, unreachable=unreachable & ~at_limit,
                         history=np.array(history), converged=stop == "tolerance",
