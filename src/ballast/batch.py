@@ -1,9 +1,9 @@
 """Many plans at once: :func:`plan_many`, on threads, with a progress bar.
 
 Threads, not processes: the planner's kernels (numba, ``nogil``) and numpy's loops run
-without the GIL, and a thread hands its Plan back without pickling it (0.77 MB of arrays
-for a paper plan: through a process pool, pickling, the pipe and unpickling cost about a
-third of a plan each).
+without the GIL, and a thread hands its Plan back without pickling it. A plan pickles
+whole (its deferred measures and Force-Angle are computed first), but a paper plan is
+1.76 MB and pickling it takes 4.3 ms, most of a plan's 5.7 ms.
 """
 
 from __future__ import annotations

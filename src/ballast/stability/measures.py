@@ -55,6 +55,17 @@ class Measures:
         arccos per edge and sample is most of what the measures cost."""
         return force_angle(*self.force_angle_inputs())
 
+    def __reduce__(self):  # pickled with its Force-Angle computed: its inputs are a closure
+        return (_with_force_angle, (self.ground, self.loads, self.required_friction, self.qd,
+                                    self.qdd, self.effort, self.held_effort, self.force_angle))
+
+
+def _with_force_angle(ground, loads, required_friction, qd, qdd, effort, held_effort,
+                      angle) -> Measures:
+    out = Measures(ground, loads, required_friction, qd, qdd, effort, held_effort)
+    out.__dict__["force_angle"] = angle  # the cached property's value
+    return out
+
 
 class DeferredMeasures:
     """:class:`Measures` computed on first use of any of their attributes: the un-corrected
