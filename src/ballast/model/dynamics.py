@@ -61,7 +61,8 @@ def joint_efforts(model: RobotModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndar
         ``model.forward(q)``, if the caller has it.
     """
     n_samples = q.shape[0]
-    kin = model.forward(q) if kinematics is None else kinematics
+    # a light pass's frames are computed here and not kept on it (a plan keeps its kinematics)
+    kin = model.forward(q) if kinematics is None or kinematics.frames is None else kinematics
     c, s = np.cos(yaw), np.sin(yaw)
     inertia = np.zeros((0, len(model.body_mass), 3, 3))
     if model.has_inertia:  # each body's inertia in world axes: Rz(ψ) R_j I Rᵀ Rz(ψ)ᵀ
