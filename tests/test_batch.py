@@ -22,8 +22,8 @@ def test_a_plan_goes_through_a_process_pool_whole():
     """A plan (tiago-estop: rigid bodies, its measures and the frozen arm's) planned in
     another process comes back through pickling with every column and summary number equal
     to the one planned here, the Force-Angle measure included (its inputs are a closure)."""
-    from concurrent.futures import ProcessPoolExecutor
     import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
 
     sc = ballast.load_scenario("tiago-estop")
     here = ballast.plan(sc)

@@ -98,6 +98,59 @@ def test_a_braking_plan_inside_its_joint_limits_and_on_its_target_is_feasible(tm
     assert plan.converged and plan.feasible and plan.spans == ()
 
 
+def test_the_frozen_arms_fastest_braking_is_bracketed_to_the_search_precision(fast):
+    """The frozen-arm search (false position on its ZMP's distance inside the valid region):
+    braking at its limit, the frozen robot's ZMP (eqs. 1–2 written out, central second
+    differences of the drive) stays in the valid region; 0.5 % harder, it leaves it."""
+    from ballast.planner import build_motion
+
+    sc, plan, _ = fast
+    data = tomllib.loads(_text("paper-fast"))
+    masses, p = particles_vehicle(data, np.radians([[0.0, 45.0]]))
+    p = p[0]
+
+    def front(decel: float) -> float:
+        motion = build_motion(_with_limits(sc, {**plan.drive.limits_frozen, "decel": decel}))
+        x = motion.position[:, 0]
+        a = np.zeros_like(x)
+        a[1:-1] = (x[2:] - 2 * x[1:-1] + x[:-2]) / motion.dt**2
+        zmp_x = ((masses * G) @ p[:, 0] - (masses @ p[:, 2]) * a) / (masses.sum() * G)
+        return float(zmp_x.max())
+
+    decel = plan.drive.limits_frozen["decel"]
+    assert front(decel) <= 0.2 + 1e-9
+    assert front(decel * 1.005) > 0.2
+
+
+def test_a_warm_start_maps_a_neighbouring_drive_by_its_phases():
+    """A drive's own solution maps onto itself exactly; onto a drive with a longer motion,
+    a sample at a given fraction of the motion takes the neighbour's value at that fraction,
+    and the rests before and after keep their times."""
+    from ballast.fastest import warm_start
+    from ballast.planner import build_motion
+
+    sc = ballast.load_scenario("paper-fast")
+    near = ballast.plan(_with_limits(sc, {"accel": 6.0, "decel": 4.0}))
+    same = build_motion(_with_limits(sc, {"accel": 6.0, "decel": 4.0}))
+    q, offset = warm_start(near, same)
+    np.testing.assert_allclose(q, near.q, rtol=0, atol=1e-12)  # the fraction's round-off
+    np.testing.assert_allclose(offset, near.zmp_reference - near.zmp_target, rtol=0, atol=1e-12)
+    slower = build_motion(_with_limits(sc, {"accel": 6.0, "decel": 2.0}))
+    q, _ = warm_start(near, slower)
+    start, end = slower.motion_start, slower.motion_end
+    for fraction in (0.25, 0.5, 0.9):
+        i = int(np.argmin(np.abs(slower.t - (start + fraction * (end - start)))))
+        f = (slower.t[i] - start) / (end - start)
+        want = np.interp(start + f * near.motion_time, near.t, near.q[:, 1])
+        assert q[i, 1] == pytest.approx(want, abs=1e-12)
+    before = slower.t < start
+    np.testing.assert_allclose(q[before, 1], np.interp(slower.t[before], near.t, near.q[:, 1]))
+    after = slower.t > end + 0.1
+    lag = slower.t[after] - end
+    np.testing.assert_allclose(q[after, 1], np.interp(start + near.motion_time + lag, near.t,
+                                                      near.q[:, 1]))
+
+
 def test_the_toppra_baseline_keeps_the_frozen_zmp_valid_and_touches_its_edge():
     """Recomputed independently: the particles of the frozen robot, driven by toppra's own
     profile s(t) along the line, give a ZMP (eqs. 1–2 written out) inside the valid region,

@@ -194,6 +194,9 @@ class Compensation:
     stage_seconds : dict
         Wall time [s] spent in the linear step, the inverse kinematics and the
         nonlinear ZMP, summed over the iterations.
+    reference : (N, 2) array or None
+        The linear step's ZMP reference that gave the kept iteration, in O' [m] (the
+        target less what the linear model leaves out); None without a finite iteration.
     """
 
     q: np.ndarray
@@ -206,6 +209,7 @@ class Compensation:
     converged: bool
     stop_reason: str
     stage_seconds: dict
+    reference: np.ndarray | None = None
 
     @property
     def iterations(self) -> int:
@@ -423,6 +427,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
                active: np.ndarray | None = None,
                task: EndpointTask | None = None,
                force=None, q_start: np.ndarray | None = None,
+               reference_start: np.ndarray | None = None,
                score: Callable[[np.ndarray], float] | None = None) -> Compensation:
     """Arm motion whose nonlinear ZMP follows ``target`` (Takanishi's iterative method).
 
@@ -449,6 +454,9 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         initial posture's), and in the nonlinear ZMP.
     q_start : (N, n) array, optional
         The joint trajectory the loop starts from [rad]; default the initial posture held.
+    reference_start : (N, 2) array, optional
+        The ZMP reference of the linear step the loop starts from, in O' [m]; default
+        ``target``. A neighbouring drive's :attr:`Compensation.reference` is a warm start.
     score : callable, optional
         ``score(zmp) -> float``, larger is better (the planner's: the minimum stability
         degree). When the loop does not reach the tolerance, the iterate it keeps is the
@@ -467,7 +475,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     known = _known_terms(robot, motion, beta, com0, acc)
     direction = reachable_direction(robot, null)
     along = None if direction is None else np.outer(direction, direction)  # (2, 2) projector
-    reference = np.array(target, dtype=float)
+    reference = np.array(target if reference_start is None else reference_start, dtype=float)
     # A smooth error δx of the moving mass moves the ZMP by (m_a / M) δx. (A rough one
     # would be amplified by z_a / (g dt²) through its acceleration; the Newton steps below
     # start from the previous, smooth, solution, and always take one step, so that what
@@ -530,11 +538,11 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
             break
         history.append(residual)
         if best is None or residual < best[0]:
-            best = (residual, q, zmp, mass_target, ik)
+            best = (residual, q, zmp, mass_target, ik, reference)
         if score is not None and residual > tolerance:  # a converged iterate is kept anyway
             value = score(zmp)
             if best_scored is None or value > best_scored[0]:
-                best_scored = (value, (residual, q, zmp, mass_target, ik))
+                best_scored = (value, (residual, q, zmp, mass_target, ik, reference))
         if residual <= tolerance:
             stop = "tolerance"
             break
@@ -551,11 +559,11 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         zmp0 = robot_zmp(robot, kin_first, motion.position, motion.yaw, dt, force)
         ik0 = solve_arm_com(robot, robot.arm_com(kin_first)[:, :2], q_first, max_iterations=0,
                             fast=False, kinematics=kin_first)
-        best = (np.inf, ik0.q, zmp0, np.zeros((n, 2)), ik0)
+        best = (np.inf, ik0.q, zmp0, np.zeros((n, 2)), ik0, None)
         history.append(float(np.linalg.norm(target - zmp0, axis=1).max()))
     if stop != "tolerance" and best_scored is not None:  # short of the target: the safest
         best = best_scored[1]
-    _, q_best, zmp_best, mass_best, ik_best = best
+    _, q_best, zmp_best, mass_best, ik_best, reference_best = best
     if stop == "tolerance":
         # a plan that meets the tolerance is judged by its own posture: an earlier iterate
         # that needed a joint beyond its limit is not a reason against it (the samples are
@@ -565,7 +573,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     return Compensation(q=q_best, zmp=zmp_best, mass_target=mass_best, ik=ik_best,
                         at_limit=at_limit, unreachable=unreachable & ~at_limit,
                         history=np.array(history), converged=stop == "tolerance",
-                        stop_reason=stop, stage_seconds=stages)
+                        stop_reason=stop, stage_seconds=stages, reference=reference_best)
 
 
 def held_motion(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, q: np.ndarray,

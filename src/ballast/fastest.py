@@ -11,6 +11,20 @@ the planner as the oracle, the others held at their current best, repeated until
 moves (the outer iterations). It stops when each limit is known to 0.5 %, so a drive
 whose binding stretch is 2 % shorter (its accelerations 4 % higher) is infeasible.
 
+What earlier plans show makes the later ones fewer and cheaper:
+
+- a drive whose frozen-arm ZMP reaches the prohibitive boundary is infeasible whatever
+  the arm does (the plan's ``prohibitive`` span): the oracle says so from the frozen ZMP
+  alone, about a tenth of a plan;
+- that ZMP's distance inside the prohibitive boundary is continuous in the limits, so when
+  the bracket's ends straddle its zero a step aims there (false position) rather than at
+  the middle; where the arm gives out first, the steps are bisections again;
+- each plan's loop starts from the nearest feasible drive's solution (its joints and its
+  loop's reference less its target, matched by the motion's phases: :func:`warm_start`),
+  which near the limit takes 3 iterations where a cold start takes 12–15;
+- the frozen-arm search does the same with its own margin, the ZMP's least distance inside
+  the valid region (linear in the braking, so two or three steps close its bracket).
+
 Baselines, in the same run:
 
 - ``duration_limits``: the limits' own profile;
@@ -40,9 +54,10 @@ from .exceptions import MissingExtraError
 from .force import build_force
 from .model import RobotModel, build_model
 from .motion.path import PlanarPath, waypoint_path
-from .planner import build_motion, build_regions, plan
+from .planner import build_motion, build_regions, free_zmp, plan, plan_inputs, plan_motion
 from .result import Plan
 from .scenario import PathMotion, Scenario
+from .stability.regions import StabilityRegions
 from .stability.zmp import robot_zmp
 
 __all__ = ["Drive", "drive_profiles", "frozen_toppra", "plan_fastest"]
@@ -122,10 +137,16 @@ def _drive(scenario: Scenario) -> tuple[float, np.ndarray, np.ndarray]:
 class _Search:
     """Coordinate-wise bisection of the drive's limits against a feasibility oracle.
 
-    ``oracle(scenario) -> (feasible, result)``; the result of every feasible limits tried
-    is kept (``found``), so that the answer need not be computed again, and every verdict
-    (``tried``), so that no limits are planned twice (the first round asks again for the
-    scenario's own limits when all but one are already at them).
+    ``oracle(scenario, near) -> (feasible, result, margin)``, ``near`` the result of the
+    feasible limits tried nearest (a warm start, or None). The result of every feasible
+    limits tried is kept (``found``), so that the answer need not be computed again, and
+    every verdict (``tried``), so that no limits are planned twice (the first round asks
+    again for the scenario's own limits when all but one are already at them).
+
+    ``margin`` is None, or a continuous measure that is ≥ 0 exactly when the limits are
+    feasible (the frozen arm's: its ZMP's least distance inside the valid region). With it
+    a step aims at the straight line's zero through the bracket's ends (false position)
+    instead of its middle, every other step at least halving the bracket.
     """
 
     def __init__(self, scenario: Scenario, oracle):
@@ -134,27 +155,58 @@ class _Search:
         self.calls = 0
         self.found: dict[tuple, object] = {}
         self.tried: dict[tuple, bool] = {}
+        self.margins: dict[tuple, float] = {}
 
     def ok(self, limits: dict) -> bool:
         key = tuple(sorted(limits.items()))
         if key in self.tried:
             return self.tried[key]
         self.calls += 1
-        feasible, result = self.oracle(_with_limits(self.scenario, limits))
+        feasible, result, margin = self.oracle(_with_limits(self.scenario, limits),
+                                               self._nearest(key))
         if feasible:
             self.found[key] = result
         self.tried[key] = feasible
+        if margin is not None:
+            self.margins[key] = margin
         return feasible
+
+    def _step(self, limits: dict, name: str, lo: float, hi: float, bisect: bool) -> float:
+        """The next value of limit ``name`` to try in the bracket [lo (feasible), hi (not)]."""
+        m_lo = self.margins.get(tuple(sorted({**limits, name: lo}.items())))
+        m_hi = self.margins.get(tuple(sorted({**limits, name: hi}.items())))
+        if bisect or m_lo is None or m_hi is None or not m_lo >= 0.0 > m_hi:
+            return 0.5 * (lo + hi)
+        root = lo + (hi - lo) * m_lo / (m_lo - m_hi)
+        width = _PRECISION * lo
+        if root - lo < 0.75 * width:  # just above lo: close the bracket from above
+            return min(lo + width, 0.5 * (lo + hi))
+        if hi - root < 0.75 * width:  # just below hi: close it from below
+            return max(hi - width, 0.5 * (lo + hi))
+        return root - 0.5 * width  # just below the zero: then the step above closes it
+
+    def _nearest(self, key: tuple):
+        """The result of the feasible limits tried nearest ``key`` (in log scale), or None."""
+        if not self.found:
+            return None
+        here = np.log([v for _, v in key])
+        return min(self.found.items(),
+                   key=lambda kv: float(np.abs(np.log([v for _, v in kv[0]]) - here).max()))[1]
 
     def run(self) -> tuple[dict, int]:
         own = _own_limits(self.scenario)
         if self.ok(own):
             return own, 0
-        best = dict(own)
+        first = next(iter(own))
         scale = 1.0
         while True:  # a feasible start: every limit scaled down together
             scale *= 0.5
             best = {k: v * scale for k, v in own.items()}
+            # the first limit at its own value first: if feasible, so is ``best`` (an easier
+            # drive), and the first round need not try it
+            if len(own) > 1 and self.ok({**best, first: own[first]}):
+                best[first] = own[first]
+                break
             if self.ok(best) or scale < 1e-3:
                 break
         # What earlier plans showed: ``best`` is feasible, and a limit infeasible with the
@@ -176,8 +228,12 @@ class _Search:
                         moved = True
                         continue
                     known_bad[name] = True
+                was = None
                 while hi - lo > _PRECISION * lo:  # lo feasible, hi not
-                    mid = 0.5 * (lo + hi)
+                    # false position at most every other step unless it halved the bracket
+                    halved = was is None or hi - lo <= 0.5 * was
+                    was = hi - lo
+                    mid = self._step(best, name, lo, hi, bisect=not halved)
                     if self.ok({**best, name: mid}):
                         lo = mid
                     else:
@@ -189,22 +245,67 @@ class _Search:
         return best, rounds
 
 
-def _frozen_feasible(scenario: Scenario) -> tuple[bool, None]:
-    """The frozen arm's ZMP stays in the valid region along the whole drive (no tolerance:
-    the same constraint as toppra's, so that its optimum bounds this search's)."""
+def _frozen_zmp(scenario: Scenario) -> tuple[np.ndarray, StabilityRegions]:
+    """The frozen arm's ZMP (N, 2) in O' [m] along the scenario's drive, and its regions."""
     model = build_model(scenario)
     motion = build_motion(scenario)
     force = build_force(scenario.force, motion.t, motion.motion_start)
     zmp = robot_zmp(model, model.frozen(len(motion.t)), motion.position, motion.yaw, motion.dt,
                     force)
-    regions = build_regions(scenario, model)
-    return bool(regions.valid.contains(zmp, tol=0.0).all()), None
+    return zmp, build_regions(scenario, model)
 
 
-def _arm_feasible(scenario: Scenario) -> tuple[bool, Plan]:
-    """The compensated plan of the drive, and whether it is feasible."""
-    p = plan(scenario)
-    return p.feasible, p
+def _frozen_feasible(scenario: Scenario, near=None) -> tuple[bool, None, float]:
+    """The frozen arm's ZMP stays in the valid region along the whole drive (no tolerance:
+    the same constraint as toppra's, so that its optimum bounds this search's), and its
+    least distance inside that region [m] (negative outside): the search's margin."""
+    zmp, regions = _frozen_zmp(scenario)
+    margin = float(regions.valid.inside_distance(zmp).min())
+    return margin >= 0.0, None, margin
+
+
+def _arm_feasible(scenario: Scenario, near: Plan | None = None
+                  ) -> tuple[bool, Plan | None, None]:
+    """The compensated plan of the drive, and whether it is feasible.
+
+    A drive whose frozen-arm ZMP reaches the prohibitive boundary is infeasible whatever the
+    arm does (the plan's ``prohibitive`` span, from the same un-corrected ZMP and the same
+    test): that is known from the frozen ZMP alone, at about a tenth of a plan's cost, and
+    no plan is made. Otherwise the plan's loop starts from ``near``'s solution, a feasible
+    neighbouring drive's (:func:`warm_start`).
+    """
+    started = time.perf_counter()
+    robot, regions, motion, task, force = plan_inputs(scenario)
+    # levels 1 and 2: the un-corrected arm is the frozen one
+    zmp = free_zmp(scenario, robot, robot.frozen(len(motion.t)), motion, force)
+    margin = float(regions.prohibitive.inside_distance(zmp).min())
+    if margin <= 0.0:
+        return False, None, min(margin, -1e-12)
+    p = plan_motion(scenario, robot, regions, motion, task, force, started=started,
+                    zmp_free=zmp, warm_start=None if near is None else warm_start(near, motion))
+    return p.feasible, p, margin
+
+
+def warm_start(near: Plan, motion) -> tuple[np.ndarray, np.ndarray] | None:
+    """A neighbouring drive's solution on ``motion``'s samples: its joints (N, n) [rad] and
+    its loop's reference less its target (N, 2) [m] (:func:`ballast.planner.plan`).
+
+    The two drives share the path and the rest before and after; their motions differ in
+    length. A sample is matched to ``near``'s at the same time in the rest before, at the
+    same fraction of the motion, and at the same time after the motion's end.
+    """
+    if near.zmp_reference is None:
+        return None
+    start, end = motion.motion_start, motion.motion_end
+    near_end = start + near.motion_time
+    t = motion.t
+    fraction = (t - start) / (end - start)
+    tau = np.where(t <= start, t, np.where(t <= end, start + fraction * near.motion_time,
+                                           near_end + (t - end)))
+    tau = np.clip(tau, near.t[0], near.t[-1])
+    offset = near.zmp_reference - near.zmp_target
+    q = np.column_stack([np.interp(tau, near.t, near.q[:, j]) for j in range(near.q.shape[1])])
+    return q, np.column_stack([np.interp(tau, near.t, offset[:, k]) for k in range(2)])
 
 
 def plan_fastest(scenario: Scenario) -> Plan:

@@ -135,12 +135,21 @@ def _feasibility(t: np.ndarray, regions: StabilityRegions, correction: Correctio
     return tuple(spans)
 
 
-def plan(scenario: Scenario) -> Plan:
+def plan(scenario: Scenario, warm_start: tuple[np.ndarray, np.ndarray] | None = None) -> Plan:
     """One plan of the scenario's own drive: levels 1 and 2 (``fastest`` is not looked at).
 
     :func:`ballast.plan` (:mod:`ballast.levels`) is the entry point, which also does the
     fastest drive by searching around this function, and level 3 (a world task). Always a
     plan; where it falls short, ``plan.spans`` says when and why.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    warm_start : (q (N, n), offset (N, 2)) arrays, optional
+        Where the nonlinear loop starts: the joints [rad] and the linear step's reference
+        less the corrected target, in O' [m] (a neighbouring drive's, on this drive's
+        samples: the fastest search's). Only the start changes; the plan must still meet
+        the same tolerance, and is never worse than the frozen arm.
 
     Raises
     ------
@@ -148,13 +157,19 @@ def plan(scenario: Scenario) -> Plan:
         A force that lifts the robot (no ZMP).
     """
     started = time.perf_counter()
+    return plan_motion(scenario, *plan_inputs(scenario), started=started,
+                       warm_start=warm_start)
+
+
+def plan_inputs(scenario: Scenario) -> tuple:
+    """What :func:`plan_motion` plans from: ``(robot, regions, motion, task, force)``."""
     robot = build_model(scenario)
     regions = build_regions(scenario, robot)
     motion = build_motion(scenario)
     task = None if scenario.task is None else build_task(scenario.task, robot, motion.t,
                                                          motion.motion_start)
     force = build_force(scenario.force, motion.t, motion.motion_start)
-    return plan_motion(scenario, robot, regions, motion, task, force, started=started)
+    return robot, regions, motion, task, force
 
 
 def _unbalanced(robot: RobotModel, task: EndpointTask | None, n: int) -> np.ndarray:
@@ -185,8 +200,10 @@ def free_zmp(scenario: Scenario, robot: RobotModel, kin, motion: VehicleMotion,
 
 def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions,
                 motion: VehicleMotion, task: EndpointTask | None, force, *,
-                started: float | None = None, free=None, q_start: np.ndarray | None = None,
-                balance: bool = True, free_pose: np.ndarray | None = None, **extra) -> Plan:
+                started: float | None = None, free=None, zmp_free: np.ndarray | None = None,
+                q_start: np.ndarray | None = None,
+                warm_start: tuple[np.ndarray, np.ndarray] | None = None, balance: bool = True,
+                free_pose: np.ndarray | None = None, **extra) -> Plan:
     """Steps 1–4 of the paper for one vehicle motion (the planner's core).
 
     Parameters
@@ -203,8 +220,14 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
     free : (zmp_free (N, 2), kinematics), optional
         The un-corrected motion's ZMP and the kinematics of the arm in it; default the
         frozen arm on ``motion``.
+    zmp_free : (N, 2) array, optional
+        The frozen arm's ZMP on ``motion`` [m], if the caller has it (``free`` None).
     q_start : (N, n) array, optional
         Where the nonlinear loop starts [rad]; default the initial posture.
+    warm_start : (q (N, n), offset (N, 2)) arrays, optional
+        The loop's first joints [rad] and its first reference less the corrected target
+        [m] (:func:`plan`); unlike ``q_start``, the frozen arm is still kept where the
+        loop would make things worse.
     balance : bool
         False: no compensation; the plan is ``q_start`` as it is (level 3's candidates).
     free_pose : (N, 3) array, optional
@@ -226,7 +249,8 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
     n = len(motion.t)
     if free is None:
         frozen = robot.frozen(n)
-        zmp_free = free_zmp(scenario, robot, frozen, motion, force)
+        if zmp_free is None:
+            zmp_free = free_zmp(scenario, robot, frozen, motion, force)
         endpoint_free = frozen.endpoint[0]
     else:
         zmp_free, kin_free = free
@@ -246,7 +270,10 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
 
         comp = compensate(robot, motion, correction.target, tolerance=scenario.solver.tolerance,
                           max_iterations=scenario.solver.max_iterations, active=correction.moved,
-                          task=task, force=force, q_start=q_start, score=score)
+                          task=task, force=force,
+                          q_start=q_start if warm_start is None else warm_start[0],
+                          reference_start=None if warm_start is None
+                          else correction.target + warm_start[1], score=score)
         if not comp.converged and free is None and q_start is None:
             # never worse than doing nothing: the frozen arm (level 2: the task met, its
             # null space at rest), kept where the compensation would lower the minimum degree
@@ -333,6 +360,7 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
         moved_path_time=float(motion.t[correction.path_index]) if correction.path_index >= 0
         else float("nan"),
         history=comp.history,
+        zmp_reference=comp.reference,
         converged=comp.converged,
         stop_reason=comp.stop_reason,
         tolerance=scenario.solver.tolerance,

@@ -114,6 +114,9 @@ class Plan:
         SPEC §14's physical measures of the plan and of its un-corrected motion.
     friction : float or None
         The ground's friction coefficient μ, when given.
+    zmp_reference : (N, 2) array or None
+        The nonlinear loop's final ZMP reference of the linear step, in O' [m]: a warm
+        start for a neighbouring drive (the fastest search's).
     """
 
     scenario: Scenario
@@ -154,6 +157,7 @@ class Plan:
     measures: Any = None
     measures_free: Any = None
     friction: float | None = None
+    zmp_reference: np.ndarray | None = None
 
     # -- derived -------------------------------------------------------------------------
     @property
