@@ -16,9 +16,10 @@ What earlier plans show makes the later ones fewer and cheaper:
 - a drive whose frozen-arm ZMP reaches the prohibitive boundary is infeasible whatever
   the arm does (the plan's ``prohibitive`` span): the oracle says so from the frozen ZMP
   alone, about a tenth of a plan;
-- that ZMP's distance inside the prohibitive boundary is continuous in the limits, so when
-  the bracket's ends straddle its zero a step aims there (false position) rather than at
-  the middle; where the arm gives out first, the steps are bisections again;
+- that ZMP's distance inside the prohibitive boundary, over the stretch a limit shapes
+  (speeding up, braking, cornering), is continuous in that limit, so when the bracket's
+  ends straddle its zero a step aims there (false position) rather than at the middle;
+  where the arm gives out first, the steps are bisections again;
 - each plan's loop starts from the nearest feasible drive's solution (its joints and its
   loop's reference less its target, matched by the motion's phases: :func:`warm_start`),
   which near the limit takes 3 iterations where a cold start takes 12–15;
@@ -143,8 +144,9 @@ class _Search:
     every verdict (``tried``), so that no limits are planned twice (the first round asks
     again for the scenario's own limits when all but one are already at them).
 
-    ``margin`` is None, or a continuous measure that is ≥ 0 exactly when the limits are
-    feasible (the frozen arm's: its ZMP's least distance inside the valid region). With it
+    ``margin`` is None, or ``{limit: value}``: for each limit a measure continuous in the
+    limits, negative where they are certainly infeasible, ≥ 0 where they are feasible, taken
+    over the stretch of the drive that the limit shapes (:func:`_stretch_margins`). With it
     a step aims at the straight line's zero through the bracket's ends (false position)
     instead of its middle, every other step at least halving the bracket.
     """
@@ -155,7 +157,7 @@ class _Search:
         self.calls = 0
         self.found: dict[tuple, object] = {}
         self.tried: dict[tuple, bool] = {}
-        self.margins: dict[tuple, float] = {}
+        self.margins: dict[tuple, dict] = {}
 
     def ok(self, limits: dict) -> bool:
         key = tuple(sorted(limits.items()))
@@ -173,8 +175,8 @@ class _Search:
 
     def _step(self, limits: dict, name: str, lo: float, hi: float, bisect: bool) -> float:
         """The next value of limit ``name`` to try in the bracket [lo (feasible), hi (not)]."""
-        m_lo = self.margins.get(tuple(sorted({**limits, name: lo}.items())))
-        m_hi = self.margins.get(tuple(sorted({**limits, name: hi}.items())))
+        m_lo = self.margins.get(tuple(sorted({**limits, name: lo}.items())), {}).get(name)
+        m_hi = self.margins.get(tuple(sorted({**limits, name: hi}.items())), {}).get(name)
         if bisect or m_lo is None or m_hi is None or not m_lo >= 0.0 > m_hi:
             return 0.5 * (lo + hi)
         root = lo + (hi - lo) * m_lo / (m_lo - m_hi)
@@ -245,27 +247,40 @@ class _Search:
         return best, rounds
 
 
-def _frozen_zmp(scenario: Scenario) -> tuple[np.ndarray, StabilityRegions]:
-    """The frozen arm's ZMP (N, 2) in O' [m] along the scenario's drive, and its regions."""
+def _stretch_margins(distance: np.ndarray, motion) -> dict[str, float]:
+    """The least of ``distance`` (N,) over the stretch each limit shapes: speeding up
+    (``accel``), braking (``decel``), cornering (``lateral``); +inf where a stretch is empty.
+    The frozen arm's ZMP follows the drive's acceleration sample by sample, so a limit's
+    stretch is where it binds."""
+    def least(mask: np.ndarray) -> float:
+        return float(distance[mask].min()) if mask.any() else math.inf
+
+    return {"accel": least(motion.path_accel > 0.0), "decel": least(motion.path_accel < 0.0),
+            "lateral": least(np.abs(motion.lateral_accel) > 0.0)}
+
+
+def _frozen_zmp(scenario: Scenario) -> tuple[np.ndarray, StabilityRegions, object]:
+    """The frozen arm's ZMP (N, 2) in O' [m] along the scenario's drive, its regions and
+    the drive (VehicleMotion)."""
     model = build_model(scenario)
     motion = build_motion(scenario)
     force = build_force(scenario.force, motion.t, motion.motion_start)
     zmp = robot_zmp(model, model.frozen(len(motion.t)), motion.position, motion.yaw, motion.dt,
                     force)
-    return zmp, build_regions(scenario, model)
+    return zmp, build_regions(scenario, model), motion
 
 
-def _frozen_feasible(scenario: Scenario, near=None) -> tuple[bool, None, float]:
+def _frozen_feasible(scenario: Scenario, near=None) -> tuple[bool, None, dict]:
     """The frozen arm's ZMP stays in the valid region along the whole drive (no tolerance:
-    the same constraint as toppra's, so that its optimum bounds this search's), and its
-    least distance inside that region [m] (negative outside): the search's margin."""
-    zmp, regions = _frozen_zmp(scenario)
-    margin = float(regions.valid.inside_distance(zmp).min())
-    return margin >= 0.0, None, margin
+    the same constraint as toppra's, so that its optimum bounds this search's), and per
+    limit its least distance inside that region [m] (negative outside): the margins."""
+    zmp, regions, motion = _frozen_zmp(scenario)
+    distance = regions.valid.inside_distance(zmp)
+    return bool(distance.min() >= 0.0), None, _stretch_margins(distance, motion)
 
 
 def _arm_feasible(scenario: Scenario, near: Plan | None = None
-                  ) -> tuple[bool, Plan | None, None]:
+                  ) -> tuple[bool, Plan | None, dict]:
     """The compensated plan of the drive, and whether it is feasible.
 
     A drive whose frozen-arm ZMP reaches the prohibitive boundary is infeasible whatever the
@@ -278,12 +293,13 @@ def _arm_feasible(scenario: Scenario, near: Plan | None = None
     robot, regions, motion, task, force = plan_inputs(scenario)
     # levels 1 and 2: the un-corrected arm is the frozen one
     zmp = free_zmp(scenario, robot, robot.frozen(len(motion.t)), motion, force)
-    margin = float(regions.prohibitive.inside_distance(zmp).min())
-    if margin <= 0.0:
-        return False, None, min(margin, -1e-12)
+    distance = regions.prohibitive.inside_distance(zmp)
+    margins = _stretch_margins(distance, motion)  # the prohibitive test's: > 0 to pass
+    if distance.min() <= 0.0:
+        return False, None, {k: v if v > 0.0 else min(v, -1e-12) for k, v in margins.items()}
     p = plan_motion(scenario, robot, regions, motion, task, force, started=started,
                     zmp_free=zmp, warm_start=None if near is None else warm_start(near, motion))
-    return p.feasible, p, margin
+    return p.feasible, p, margins
 
 
 def warm_start(near: Plan, motion) -> tuple[np.ndarray, np.ndarray] | None:
