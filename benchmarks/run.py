@@ -472,9 +472,11 @@ def bench_others(runs: int, log) -> list[dict]:
 def bench_cli(log) -> dict:
     """Issue 22's command line: ``ballast plan paper --out DIR`` (figures, and
     ``--no-figures``) and ``ballast --help`` end to end, the interpreter's start included,
-    numba's cache warm (median of 5 after one run); and once with numba's cache empty (a
-    new ``NUMBA_CACHE_DIR``): the first run after an install, but for matplotlib's font
-    cache, which this machine has already built."""
+    numba's cache warm (median of 5 after one run); the first run after ``pip install .``
+    of this tree into a new venv (not editable: the wheel carries numba's cache,
+    hatch_build.py); and once with numba's cache empty (a new ``NUMBA_CACHE_DIR``, as on a
+    machine the wheel's cache does not fit). matplotlib's font cache is this machine's,
+    already built."""
     import shutil
     import subprocess
     import tempfile
@@ -499,10 +501,25 @@ def bench_cli(log) -> dict:
         subprocess.run([sys.executable, "-m", "ballast", "plan", "paper", "--out", f"{tmp}/r"],
                        check=True, capture_output=True,
                        env={**os.environ, "NUMBA_CACHE_DIR": f"{tmp}/numba-cache"})
-        out["first_run"] = time.perf_counter() - t0
+        out["first_run_uncached"] = time.perf_counter() - t0
+        venv = Path(tmp) / "venv"
+        t0 = time.perf_counter()
+        made = subprocess.run([sys.executable, "-m", "venv", str(venv)], capture_output=True)
+        if made.returncode == 0:
+            made = subprocess.run([str(venv / "bin" / "pip"), "install", "-q", str(HERE.parent)],
+                                  capture_output=True, text=True)
+        out["install_seconds"] = time.perf_counter() - t0
+        if made.returncode == 0:
+            t0 = time.perf_counter()
+            subprocess.run([str(venv / "bin" / "ballast"), "plan", "paper", "--out", f"{tmp}/s"],
+                           check=True, capture_output=True, cwd=tmp)
+            out["first_run"] = time.perf_counter() - t0
+        else:
+            log(f"cli: pip install into a new venv failed: {made.stderr.strip()[-300:]}")
     log(f"cli: ballast plan paper {out['plan']:.2f} s ({out['plan_no_figures']:.2f} s without "
-        f"figures), ballast --help {out['help']:.2f} s, first run (numba's cache empty) "
-        f"{out['first_run']:.1f} s")
+        f"figures), ballast --help {out['help']:.2f} s, first run after pip install "
+        f"{out.get('first_run', float('nan')):.1f} s (install {out['install_seconds']:.0f} s), "
+        f"numba's cache empty {out['first_run_uncached']:.1f} s")
     return out
 
 
@@ -831,11 +848,17 @@ def targets(results) -> list[dict]:
                              "--no-figures)", "pass": cli["plan"] <= 1.0},
                 {"target": "`ballast --help` without numba, matplotlib or pinocchio (reported)",
                  "before": "—", "measured": f"{cli['help']:.2f} s", "pass": None}]
-        if "first_run" in cli:
+        if "first_run" in cli or "first_run_uncached" in cli:
+            first = cli.get("first_run")
+            uncached = cli.get("first_run_uncached")
+            measured = "not measured (the install failed)" if first is None else (
+                f"{first:.1f} s (`pip install .` into a new venv, {cli['install_seconds']:.0f} s; "
+                "matplotlib's font cache already built)")
+            if uncached is not None:
+                measured += f"; with numba's cache empty {uncached:.1f} s"
             out.append({"target": "the first `ballast plan paper --out DIR` after an install "
-                                  "(numba's cache empty) <= 5 s", "before": "—",
-                        "measured": f"{cli['first_run']:.1f} s (matplotlib's font cache already "
-                                    "built)", "pass": cli["first_run"] <= 5.0})
+                                  "<= 5 s", "before": "—", "measured": measured,
+                        "pass": first is not None and first <= 5.0})
     op = results.get("optimum")
     if op:  # issue 22's peer: the optimum
         for row in op["fastest"]:
