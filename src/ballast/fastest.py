@@ -22,7 +22,9 @@ What earlier plans show makes the later ones fewer and cheaper:
   where the arm gives out first, the steps are bisections again;
 - each plan's loop starts from the nearest feasible drive's solution (its joints and its
   loop's reference less its target, matched by the motion's phases: :func:`warm_start`),
-  which near the limit takes 3 iterations where a cold start takes 12–15;
+  which near the limit takes 3 iterations where a cold start takes 12–15; where the search
+  closes in (a start within 10 % in every limit), a warm plan that fails is planned again
+  cold, so that no verdict there is worse than a cold start's;
 - the frozen-arm search does the same with its own margin, the ZMP's least distance inside
   the valid region (linear in the braking, so two or three steps close its bracket).
 
@@ -66,6 +68,7 @@ __all__ = ["Drive", "drive_profiles", "frozen_toppra", "plan_fastest"]
 _PRECISION = 0.005  # relative bisection width on each limit
 _OUTER = 4  # rounds over the limits at most
 _TOPPRA_GRID = 400  # path gridpoints of the toppra baseline
+_RETRY_WITHIN = 0.1  # a warm plan that fails is planned again cold if its start was this near
 
 
 @dataclass(frozen=True)
@@ -139,7 +142,7 @@ class _Search:
     """Coordinate-wise bisection of the drive's limits against a feasibility oracle.
 
     ``oracle(scenario, near) -> (feasible, result, margin)``, ``near`` the result of the
-    feasible limits tried nearest (a warm start, or None). The result of every feasible
+    feasible limits tried nearest and how far they are (a warm start), or None. The result of every feasible
     limits tried is kept (``found``), so that the answer need not be computed again, and
     every verdict (``tried``), so that no limits are planned twice (the first round asks
     again for the scenario's own limits when all but one are already at them).
@@ -188,12 +191,14 @@ class _Search:
         return root - 0.5 * width  # just below the zero: then the step above closes it
 
     def _nearest(self, key: tuple):
-        """The result of the feasible limits tried nearest ``key`` (in log scale), or None."""
+        """``(result, gap)``: the result of the feasible limits tried nearest ``key``, and the
+        largest relative difference of a limit between them; None if none was feasible."""
         if not self.found:
             return None
         here = np.log([v for _, v in key])
-        return min(self.found.items(),
-                   key=lambda kv: float(np.abs(np.log([v for _, v in kv[0]]) - here).max()))[1]
+        gap, result = min(((float(np.abs(np.log([v for _, v in k]) - here).max()), r)
+                           for k, r in self.found.items()), key=lambda gr: gr[0])
+        return result, math.expm1(gap)
 
     def run(self) -> tuple[dict, int]:
         own = _own_limits(self.scenario)
@@ -279,7 +284,7 @@ def _frozen_feasible(scenario: Scenario, near=None) -> tuple[bool, None, dict]:
     return bool(distance.min() >= 0.0), None, _stretch_margins(distance, motion)
 
 
-def _arm_feasible(scenario: Scenario, near: Plan | None = None
+def _arm_feasible(scenario: Scenario, near: tuple[Plan, float] | None = None
                   ) -> tuple[bool, Plan | None, dict]:
     """The compensated plan of the drive, and whether it is feasible.
 
@@ -287,7 +292,10 @@ def _arm_feasible(scenario: Scenario, near: Plan | None = None
     arm does (the plan's ``prohibitive`` span, from the same un-corrected ZMP and the same
     test): that is known from the frozen ZMP alone, at about a tenth of a plan's cost, and
     no plan is made. Otherwise the plan's loop starts from ``near``'s solution, a feasible
-    neighbouring drive's (:func:`warm_start`).
+    neighbouring drive's (:func:`warm_start`; ``near`` is ``(plan, gap)``, the gap the
+    largest relative difference of a limit). If that plan fails though its start was within
+    ``_RETRY_WITHIN``, where the answer is being closed in on, it is planned again cold: the
+    warm start can miss what a cold one meets.
     """
     started = time.perf_counter()
     robot, regions, motion, task, force = plan_inputs(scenario)
@@ -297,8 +305,12 @@ def _arm_feasible(scenario: Scenario, near: Plan | None = None
     margins = _stretch_margins(distance, motion)  # the prohibitive test's: > 0 to pass
     if distance.min() <= 0.0:
         return False, None, {k: v if v > 0.0 else min(v, -1e-12) for k, v in margins.items()}
+    start = None if near is None else warm_start(near[0], motion)
     p = plan_motion(scenario, robot, regions, motion, task, force, started=started,
-                    zmp_free=zmp, warm_start=None if near is None else warm_start(near, motion))
+                    zmp_free=zmp, warm_start=start)
+    if start is not None and not p.feasible and near[1] <= _RETRY_WITHIN:
+        p = plan_motion(scenario, robot, regions, motion, task, force, started=started,
+                        zmp_free=zmp)
     return p.feasible, p, margins
 
 
