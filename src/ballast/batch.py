@@ -1,9 +1,10 @@
 """Many plans at once: :func:`plan_many`, on threads, with a progress bar.
 
 Threads, not processes: the planner's kernels (numba, ``nogil``) and numpy's loops run
-without the GIL, and a thread hands its Plan back without pickling it. A plan pickles
-whole (its deferred measures and Force-Angle are computed first), but a paper plan is
-1.76 MB and pickling it takes 4.3 ms, most of a plan's 5.7 ms.
+without the GIL, and a thread hands its Plan back without pickling it. A plan does pickle
+(its deferred measures stay deferred; a held posture goes as one sample): a paper plan is
+2.1 MB, 1–2 ms to pickle and 0.6 ms to load. Through a two-process pool (fork) that made
+152 paper plans/s against the threads' 196.
 """
 
 from __future__ import annotations

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import replace
+from functools import partial
 
 import numpy as np
 
@@ -40,7 +41,7 @@ from .motion.path import waypoint_path
 from .motion.trajectory import read_trajectory
 from .result import Plan, Span, spans_of
 from .scenario import Scenario, SCurveMotion, TrajectoryMotion
-from .stability.measures import DeferredMeasures, Measures, measure
+from .stability.measures import DeferredMeasures, measure
 from .stability.potential import Correction, correct_zmp
 from .stability.regions import StabilityRegions
 from .stability.wheel_loads import load_halfplanes
@@ -313,11 +314,8 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
     # SPEC §14: the ground reaction, wheel loads, friction, Force-Angle and the joints
     driven = driven_contacts(scenario, robot)
     polygon = regions.stable.vertices
-
-    def measured() -> Measures:
-        return measure(robot, polygon, driven, kin, motion.position, motion.yaw, motion.dt,
-                       comp.zmp, force_world, moment_world)
-
+    measured = partial(measure, robot, polygon, driven, kin, motion.position, motion.yaw,
+                       motion.dt, comp.zmp, force_world, moment_world)  # picklable
     friction = scenario.stability.friction
     checked = limits_apply(robot, friction)
     # nothing checks the measures when no limit applies: computed when first read
@@ -329,8 +327,8 @@ def plan_motion(scenario: Scenario, robot: RobotModel, regions: StabilityRegions
     if force is not None:
         free_force, free_moment = force.world(
             free_yaw, robot.endpoint_orientation(free_kin) if force.frame == "endpoint" else None)
-    found_free = DeferredMeasures(lambda: measure(  # when first asked for: no check needs them
-        robot, polygon, driven, free_kin, free_position, free_yaw, motion.dt, zmp_free,
+    found_free = DeferredMeasures(partial(  # when first asked for: no check needs them
+        measure, robot, polygon, driven, free_kin, free_position, free_yaw, motion.dt, zmp_free,
         free_force, free_moment, joints=False))
     if checked:
         spans = spans + tuple(limit_spans(motion.t, robot, found, friction))

@@ -303,6 +303,11 @@ class Kinematics:
     frames: tuple | None = field(default=None, repr=False)
     model: RobotModel | None = field(default=None, repr=False)
 
+    def __reduce__(self):  # a held posture (broadcast views) pickles as its one sample
+        frames = None if self.frames is None else tuple(map(_compact, self.frames))
+        return (_kinematics, (_compact(self.q), _compact(self.particles),
+                              _compact(self.endpoint), frames, self.model))
+
     def _frames(self) -> tuple:
         if self.frames is None:
             object.__setattr__(self, "frames", self.model.forward(self.q).frames)
@@ -322,6 +327,25 @@ class Kinematics:
     def rotations(self) -> np.ndarray:
         """(N, n, 3, 3) array: each joint frame's orientation in O'."""
         return self._frames()[2]
+
+
+def _compact(a: np.ndarray):
+    """An array, or ``(its first row, length)`` if it repeats one row (a stride-0 view)."""
+    if a.ndim and a.shape[0] > 1 and a.strides[0] == 0:
+        return (np.ascontiguousarray(a[:1]), a.shape[0])
+    return a
+
+
+def _expand(a):
+    if isinstance(a, tuple):
+        row, n = a
+        return np.broadcast_to(row, (n, *row.shape[1:]))
+    return a
+
+
+def _kinematics(q, particles, endpoint, frames, model) -> Kinematics:
+    return Kinematics(_expand(q), _expand(particles), _expand(endpoint),
+                      None if frames is None else tuple(map(_expand, frames)), model)
 
 
 @dataclass(frozen=True, eq=False)

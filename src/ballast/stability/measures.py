@@ -6,7 +6,7 @@ first differences for rates, central second differences for accelerations, as th
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, partial
 
 import numpy as np
 from numba import njit
@@ -55,17 +55,6 @@ class Measures:
         arccos per edge and sample is most of what the measures cost."""
         return force_angle(*self.force_angle_inputs())
 
-    def __reduce__(self):  # pickled with its Force-Angle computed: its inputs are a closure
-        return (_with_force_angle, (self.ground, self.loads, self.required_friction, self.qd,
-                                    self.qdd, self.effort, self.held_effort, self.force_angle))
-
-
-def _with_force_angle(ground, loads, required_friction, qd, qdd, effort, held_effort,
-                      angle) -> Measures:
-    out = Measures(ground, loads, required_friction, qd, qdd, effort, held_effort)
-    out.__dict__["force_angle"] = angle  # the cached property's value
-    return out
-
 
 class DeferredMeasures:
     """:class:`Measures` computed on first use of any of their attributes: the un-corrected
@@ -94,8 +83,10 @@ class DeferredMeasures:
             raise AttributeError(name)
         return getattr(self._measures(), name)
 
-    def __reduce__(self):  # pickled as what it computes
-        return (_identity, (self._measures(),))
+    def __reduce__(self):  # pickled as computed, or still deferred (``compute`` a partial)
+        if self._value is not None:
+            return (_identity, (self._value,))
+        return (DeferredMeasures, (self._compute,))
 
 
 def _identity(value):
@@ -131,22 +122,8 @@ def measure(robot: RobotModel, polygon: np.ndarray, driven: np.ndarray, kin, pos
     ground = inertial if force is None else inertial - force
     loads = wheel_loads(robot.support, zmp, ground[:, 2])
     friction = required_friction(ground, loads, driven)
-    def angle_inputs() -> tuple:
-        """The Force-Angle measure in O' axes: the net non-ground force −F on the centre of
-        mass, and the moment about it of the bodies' inertia, their spin and the endpoint's
-        force."""
-        total = moment_c
-        if robot.has_inertia:
-            spin = robot.angular_momentum(kin, dt, np.gradient(yaw, dt))
-            c, s = np.cos(yaw), np.sin(yaw)
-            spin_world = np.column_stack([c * spin[:, 0] - s * spin[:, 1],
-                                          s * spin[:, 0] + c * spin[:, 1], spin[:, 2]])
-            total = total - np.gradient(spin_world, dt, axis=0)
-        if force is not None:
-            ee = vehicle_to_world(np.asarray(kin.endpoint)[:, None, :], position, yaw)[:, 0]
-            total = total + np.cross(ee - com, force) + (0.0 if moment is None else moment)
-        com_bar = np.column_stack([world_to_vehicle(com[:, :2], position, yaw), com[:, 2]])
-        return (polygon, com_bar, _rotate_to_vehicle(-ground, yaw), _rotate_to_vehicle(total, yaw))
+    angle_inputs = partial(_angle_inputs, robot, polygon, kin, position, yaw, dt, com, moment_c,
+                           ground, force, moment)  # picklable: a plan crosses processes
 
     n = robot.n_joints
     qd = qdd = effort = np.zeros((len(zmp), n))
@@ -159,6 +136,25 @@ def measure(robot: RobotModel, polygon: np.ndarray, driven: np.ndarray, kin, pos
                              second_derivative(position, dt), yaw, force, moment, kin)
         effort, held = both[:, :n], both[:, n:]
     return Measures(ground, loads, friction, qd, qdd, effort, held, angle_inputs)
+
+
+def _angle_inputs(robot, polygon, kin, position, yaw, dt, com, moment_c, ground, force,
+                  moment) -> tuple:
+    """The Force-Angle measure's inputs in O' axes: the net non-ground force −F on the centre
+    of mass, and the moment about it of the bodies' inertia, their spin and the endpoint's
+    force."""
+    total = moment_c
+    if robot.has_inertia:
+        spin = robot.angular_momentum(kin, dt, np.gradient(yaw, dt))
+        c, s = np.cos(yaw), np.sin(yaw)
+        spin_world = np.column_stack([c * spin[:, 0] - s * spin[:, 1],
+                                      s * spin[:, 0] + c * spin[:, 1], spin[:, 2]])
+        total = total - np.gradient(spin_world, dt, axis=0)
+    if force is not None:
+        ee = vehicle_to_world(np.asarray(kin.endpoint)[:, None, :], position, yaw)[:, 0]
+        total = total + np.cross(ee - com, force) + (0.0 if moment is None else moment)
+    com_bar = np.column_stack([world_to_vehicle(com[:, :2], position, yaw), com[:, 2]])
+    return (polygon, com_bar, _rotate_to_vehicle(-ground, yaw), _rotate_to_vehicle(total, yaw))
 
 
 @njit(cache=True, nogil=True)
