@@ -233,27 +233,34 @@ import sys, time, ballast
 sc = ballast.load_scenario("paper")
 for _ in range(5):
     ballast.plan(sc)
+kept, keep = [], sys.argv[2] == "keep"
 t = time.perf_counter()
 for _ in range(int(sys.argv[1])):
-    ballast.plan(sc)
+    p = ballast.plan(sc)
+    if keep:
+        kept.append(p)
 print(int(sys.argv[1]) / (time.perf_counter() - t))
 """
 
 
-def machine_parallelism(log, plans: int = 150) -> dict:
+def machine_parallelism(log, plans: int = 200) -> dict:
     """The machine's own ceiling for two-way parallel planning: paper plans per second of
-    one process alone, and of two independent processes at once (no shared state)."""
+    one process alone, and of two independent processes at once (no shared state). Each
+    process keeps its plans, as plan_many returns its own (on this VM fresh memory is
+    dear: a paper plan keeps 2.2 MB); the throughput of processes that drop them is
+    reported too."""
     import subprocess
 
-    def run(k: int) -> list[float]:
-        procs = [subprocess.Popen([sys.executable, "-c", _SOLO, str(plans)],
+    def run(k: int, mode: str) -> list[float]:
+        procs = [subprocess.Popen([sys.executable, "-c", _SOLO, str(plans), mode],
                                   stdout=subprocess.PIPE, text=True) for _ in range(k)]
         return [float(p.communicate()[0]) for p in procs]
 
-    alone, both = run(1)[0], sum(run(2))
-    log(f"two independent planning processes: {both:.0f} plans/s together, "
-        f"{alone:.0f} alone = {both / alone:.2f}x")
-    return {"alone": alone, "two": both, "ratio": both / alone}
+    alone, both = run(1, "keep")[0], sum(run(2, "keep"))
+    dropping = sum(run(2, "drop"))
+    log(f"two independent planning processes keeping their plans: {both:.0f} plans/s together, "
+        f"{alone:.0f} alone = {both / alone:.2f}x; dropping them {dropping:.0f} plans/s")
+    return {"alone": alone, "two": both, "ratio": both / alone, "two_dropping": dropping}
 
 
 def profile_plan(runs: int, log, top: int = 12) -> list[dict]:
@@ -837,9 +844,13 @@ def targets(results) -> list[dict]:
     ceiling = results.get("parallelism", {}).get("two")
     if ceiling:  # item 4
         share = results["batch"]["plans_per_second"] / ceiling
-        out.append({"target": "plan_many >= 90 % of this machine's two-process ceiling",
+        dropping = results["parallelism"].get("two_dropping")
+        out.append({"target": "plan_many >= 90 % of this machine's two-process ceiling "
+                              "(processes keeping their plans, as plan_many returns them)",
                     "before": "—", "measured": f"{100 * share:.0f} % "
-                    f"({results['batch']['plans_per_second']:.0f} of {ceiling:.0f} plans/s)",
+                    f"({results['batch']['plans_per_second']:.0f} of {ceiling:.0f} plans/s"
+                    + ("" if dropping is None else
+                       f"; {dropping:.0f} plans/s when they drop them") + ")",
                     "pass": share >= 0.9})
     cli = results.get("cli")
     if cli:  # item 3
