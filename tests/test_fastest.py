@@ -62,7 +62,7 @@ def test_the_fastest_drive_beats_the_frozen_arms_time_optimum(fast):
     summary = plan.summary()
     for key in ("duration", "duration_limits", "duration_frozen", "duration_frozen_toppra"):
         assert summary[key] == pytest.approx(getattr(d, key))
-    assert summary["fastest"]["plans"] > 4 and summary["fastest"]["outer_iterations"] >= 1
+    assert summary["fastest"]["plans"] >= 2 and summary["fastest"]["outer_iterations"] >= 1
 
 
 def test_a_drive_one_percent_faster_where_stability_binds_is_infeasible(fast):

@@ -83,7 +83,8 @@ class Drive:
         The acceleration, braking and lateral limits [m/s²] of the fastest profile, with
         the arm compensating and frozen.
     outer_iterations, plans : int
-        Rounds over the limits, and compensated plans tried.
+        Rounds over the limits, and compensated plans made (limits the frozen ZMP alone
+        rejects make none; a cold retry makes a second).
     profiles : dict
         ``name -> (s, v)``: arc length [m] and speed [m/s] of each drive, for the figure.
     binding : list of (float, float)
@@ -141,7 +142,8 @@ def _drive(scenario: Scenario) -> tuple[float, np.ndarray, np.ndarray]:
 class _Search:
     """Coordinate-wise bisection of the drive's limits against a feasibility oracle.
 
-    ``oracle(scenario, near) -> (feasible, result, margin)``, ``near`` the result of the
+    ``oracle(scenario, near) -> (feasible, result, margin, plans)`` (``plans`` the plans it
+    made, counted in ``plans``), ``near`` the result of the
     feasible limits tried nearest and how far they are (a warm start), or None. The result of every feasible
     limits tried is kept (``found``), so that the answer need not be computed again, and
     every verdict (``tried``), so that no limits are planned twice (the first round asks
@@ -158,6 +160,7 @@ class _Search:
         self.scenario = scenario
         self.oracle = oracle
         self.calls = 0
+        self.plans = 0
         self.found: dict[tuple, object] = {}
         self.tried: dict[tuple, bool] = {}
         self.margins: dict[tuple, dict] = {}
@@ -167,8 +170,9 @@ class _Search:
         if key in self.tried:
             return self.tried[key]
         self.calls += 1
-        feasible, result, margin = self.oracle(_with_limits(self.scenario, limits),
+        feasible, result, margin, planned = self.oracle(_with_limits(self.scenario, limits),
                                                self._nearest(key))
+        self.plans += planned
         if feasible:
             self.found[key] = result
         self.tried[key] = feasible
@@ -275,17 +279,17 @@ def _frozen_zmp(scenario: Scenario) -> tuple[np.ndarray, StabilityRegions, objec
     return zmp, build_regions(scenario, model), motion
 
 
-def _frozen_feasible(scenario: Scenario, near=None) -> tuple[bool, None, dict]:
+def _frozen_feasible(scenario: Scenario, near=None) -> tuple[bool, None, dict, int]:
     """The frozen arm's ZMP stays in the valid region along the whole drive (no tolerance:
     the same constraint as toppra's, so that its optimum bounds this search's), and per
     limit its least distance inside that region [m] (negative outside): the margins."""
     zmp, regions, motion = _frozen_zmp(scenario)
     distance = regions.valid.inside_distance(zmp)
-    return bool(distance.min() >= 0.0), None, _stretch_margins(distance, motion)
+    return bool(distance.min() >= 0.0), None, _stretch_margins(distance, motion), 0
 
 
 def _arm_feasible(scenario: Scenario, near: tuple[Plan, float] | None = None
-                  ) -> tuple[bool, Plan | None, dict]:
+                  ) -> tuple[bool, Plan | None, dict, int]:
     """The compensated plan of the drive, and whether it is feasible.
 
     A drive whose frozen-arm ZMP reaches the prohibitive boundary is infeasible whatever the
@@ -304,14 +308,16 @@ def _arm_feasible(scenario: Scenario, near: tuple[Plan, float] | None = None
     distance = regions.prohibitive.inside_distance(zmp)
     margins = _stretch_margins(distance, motion)  # the prohibitive test's: > 0 to pass
     if distance.min() <= 0.0:
-        return False, None, {k: v if v > 0.0 else min(v, -1e-12) for k, v in margins.items()}
+        return False, None, {k: v if v > 0.0 else min(v, -1e-12) for k, v in margins.items()}, 0
     start = None if near is None else warm_start(near[0], motion)
     p = plan_motion(scenario, robot, regions, motion, task, force, started=started,
                     zmp_free=zmp, warm_start=start)
+    planned = 1
     if start is not None and not p.feasible and near[1] <= _RETRY_WITHIN:
+        planned += 1
         p = plan_motion(scenario, robot, regions, motion, task, force, started=started,
                         zmp_free=zmp)
-    return p.feasible, p, margins
+    return p.feasible, p, margins, planned
 
 
 def warm_start(near: Plan, motion) -> tuple[np.ndarray, np.ndarray] | None:
@@ -362,7 +368,7 @@ def plan_fastest(scenario: Scenario) -> Plan:
         duration_frozen_toppra=profiles["frozen arm, toppra (jerk unlimited)"][0],
         limits={k: float(v) for k, v in limits.items()},
         limits_frozen={k: float(v) for k, v in frozen_limits.items()},
-        outer_iterations=rounds, plans=search.calls + (cached is None),
+        outer_iterations=rounds, plans=search.plans + (cached is None),
         profiles={name: (s_arc, v) for name, (_, s_arc, v) in profiles.items()},
         binding=_binding_spans(s_own, v_own, s_fast, v_fast),
         seconds=time.perf_counter() - started)
