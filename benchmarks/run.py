@@ -243,12 +243,12 @@ print(int(sys.argv[1]) / (time.perf_counter() - t))
 """
 
 
-def machine_parallelism(log, plans: int = 200) -> dict:
-    """The machine's own ceiling for two-way parallel planning: paper plans per second of
-    one process alone, and of two independent processes at once (no shared state). Each
-    process keeps its plans, as plan_many returns its own (on this VM fresh memory is
-    dear: a paper plan keeps 2.2 MB); the throughput of processes that drop them is
-    reported too."""
+def machine_parallelism(log, plans: int = 150) -> dict:
+    """The machine's own ceiling for two-way parallel planning (issue 22's measure): paper
+    plans per second of one process alone, and of two independent processes at once (no
+    shared state), each dropping its plans. Reported beside it: two processes that keep
+    theirs, as plan_many returns its own (on this VM fresh memory is dear, and that number
+    swings by a third from run to run, so it is not the verdict's)."""
     import subprocess
 
     def run(k: int, mode: str) -> list[float]:
@@ -256,11 +256,11 @@ def machine_parallelism(log, plans: int = 200) -> dict:
                                   stdout=subprocess.PIPE, text=True) for _ in range(k)]
         return [float(p.communicate()[0]) for p in procs]
 
-    alone, both = run(1, "keep")[0], sum(run(2, "keep"))
-    dropping = sum(run(2, "drop"))
-    log(f"two independent planning processes keeping their plans: {both:.0f} plans/s together, "
-        f"{alone:.0f} alone = {both / alone:.2f}x; dropping them {dropping:.0f} plans/s")
-    return {"alone": alone, "two": both, "ratio": both / alone, "two_dropping": dropping}
+    alone, both = run(1, "drop")[0], sum(run(2, "drop"))
+    keeping = sum(run(2, "keep"))
+    log(f"two independent planning processes: {both:.0f} plans/s together, {alone:.0f} alone "
+        f"= {both / alone:.2f}x; keeping their plans {keeping:.0f} plans/s")
+    return {"alone": alone, "two": both, "ratio": both / alone, "two_keeping": keeping}
 
 
 def profile_plan(runs: int, log, top: int = 12) -> list[dict]:
@@ -844,13 +844,13 @@ def targets(results) -> list[dict]:
     ceiling = results.get("parallelism", {}).get("two")
     if ceiling:  # item 4
         share = results["batch"]["plans_per_second"] / ceiling
-        dropping = results["parallelism"].get("two_dropping")
-        out.append({"target": "plan_many >= 90 % of this machine's two-process ceiling "
-                              "(processes keeping their plans, as plan_many returns them)",
+        keeping = results["parallelism"].get("two_keeping")
+        out.append({"target": "plan_many >= 90 % of this machine's two-process ceiling",
                     "before": "—", "measured": f"{100 * share:.0f} % "
                     f"({results['batch']['plans_per_second']:.0f} of {ceiling:.0f} plans/s"
-                    + ("" if dropping is None else
-                       f"; {dropping:.0f} plans/s when they drop them") + ")",
+                    + ("" if keeping is None else
+                       f"; two processes keeping their plans, as plan_many does: "
+                       f"{keeping:.0f} plans/s") + ")",
                     "pass": share >= 0.9})
     cli = results.get("cli")
     if cli:  # item 3
