@@ -11,6 +11,10 @@ another CPU or numba the files do not match and numba compiles as before.
 Editable installs skip it (their cache fills in the source tree on first use), and so does
 ``BALLAST_NO_JIT_CACHE=1``. If planning fails, the wheel is built without the cache and
 the build says why.
+
+This module is also the build backend (``pyproject.toml``: ``backend-path``): hatchling's,
+but a wheel's build environment gets numpy, numba, scipy and pydantic too, which planning
+needs; an editable install's does not.
 """
 
 from __future__ import annotations
@@ -23,7 +27,21 @@ import sys
 import tempfile
 from pathlib import Path
 
+import hatchling.build as _hatchling
 from hatchling.builders.hooks.plugin.interface import BuildHookInterface
+
+# the PEP 517 hooks hatchling defines here (its metadata hooks only outside pip), re-exported
+globals().update({name: getattr(_hatchling, name) for name in _hatchling.__all__
+                  if name != "__all__"})
+_hatchling_requires = _hatchling.get_requires_for_build_wheel
+
+# what planning paper imports (a subset of [project] dependencies; keep the same bounds)
+_PLANNING_REQUIRES = ["numpy>=1.26", "numba>=0.60", "scipy>=1.11", "pydantic>=2.5"]
+
+
+def get_requires_for_build_wheel(config_settings: dict | None = None) -> list[str]:
+    """PEP 517: hatchling's requirements, and what the hook needs to plan paper."""
+    return [*_hatchling_requires(config_settings), *_PLANNING_REQUIRES]
 
 _WARM = """
 import sys
