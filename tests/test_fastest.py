@@ -122,6 +122,26 @@ def test_the_frozen_arms_fastest_braking_is_bracketed_to_the_search_precision(fa
     assert front(decel * 1.005) > 0.2
 
 
+def test_limits_the_frozen_zmp_alone_rejects_are_those_a_plan_calls_prohibitive():
+    """The search's oracle rejects paper-fast's own limits (6 m/s² braking) from the
+    frozen-arm ZMP alone, making no plan; planned, those limits have a ``prohibitive`` span
+    (the un-corrected ZMP beyond the prohibitive boundary |x̄| ≤ 0.4 m, recomputed here from
+    the plan's columns), and 3 m/s² braking, which it plans, has none."""
+    from ballast.fastest import _arm_feasible
+
+    sc = ballast.load_scenario("paper-fast")
+    own = _with_limits(sc, {"accel": 6.0, "decel": 6.0})
+    feasible, made, margins, plans = _arm_feasible(own)
+    assert not feasible and made is None and plans == 0 and margins["decel"] < 0.0
+    p = ballast.plan(own)
+    assert "prohibitive" in {s.reason for s in p.spans}
+    outside = np.abs(p.zmp_free[:, 0]) >= 0.4 - 1e-12
+    assert outside.any()
+    feasible, made, margins, plans = _arm_feasible(_with_limits(sc, {"accel": 6.0, "decel": 3.0}))
+    assert feasible and plans == 1 and margins["decel"] > 0.0
+    assert "prohibitive" not in {s.reason for s in made.spans}
+
+
 def test_a_warm_start_maps_a_neighbouring_drive_by_its_phases():
     """A drive's own solution maps onto itself exactly; onto a drive with a longer motion,
     a sample at a given fraction of the motion takes the neighbour's value at that fraction,
