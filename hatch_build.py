@@ -70,12 +70,17 @@ class CustomBuildHook(BuildHookInterface):
             self.app.display_warning(f"ballast: numba's cache not built into the wheel ({last}); "
                                      "the first command will compile its kernels")
             return
+        included = 0
         for package in [src / "ballast", *(p for p in (src / "ballast").rglob("*") if p.is_dir())]:
             # numba's NUMBA_CACHE_DIR layout: <dir name>_<sha1 of the dir's absolute path>
             key = f"{package.name}_{hashlib.sha1(str(package).encode()).hexdigest()}"
             for f in sorted((cache / key).glob("*.nb[ic]")):
                 inside = package.relative_to(src).as_posix()
                 build_data["force_include"][str(f)] = f"{inside}/__pycache__/{f.name}"
+                included += 1
+        if not included:  # numba laid its cache out otherwise: nothing matched
+            self.app.display_warning("ballast: numba's cache was built but none of it matched "
+                                     "the package's folders; the wheel carries no cache")
 
     def finalize(self, version: str, build_data: dict, artifact_path: str) -> None:
         if self._cache is not None:
