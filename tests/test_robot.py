@@ -83,6 +83,26 @@ def test_closed_form_ik_of_the_paper_arm_agrees_with_newton():
     np.testing.assert_allclose(newton.q, q_true, atol=1e-9)
 
 
+def test_the_closed_form_ik_carries_the_mass_through_the_yaw_axis_without_turning():
+    """A mass target sliding backward along X' through the yaw axis (as hard braking asks):
+    the paper's arm reaches it by pitching through upright with its yaw held at 0, not by
+    turning the yaw half a turn (it is limited to ±90°). Checked on the paper's particles
+    written out: link 2's 50 kg and the 60 kg payload at 0.4 m up the pitching link, link 1's
+    30 kg on the axis, so x̄ = 110 · 0.4 sin q₂ / 140 (to 0.1 µm: the radius equation's
+    tolerance, 1e-14 m², is loosest next to the axis)."""
+    from ballast.inverse_kinematics import solve_arm_com
+
+    robot = build_model(ballast.load_scenario("paper"))
+    x = np.linspace(0.08, -0.08, 401)
+    target = np.column_stack([x, np.zeros_like(x)])
+    q = np.tile(robot.q0, (len(x), 1))
+    for _ in range(3):  # the loop's way: each solve starts from the previous one
+        q = solve_arm_com(robot, target, q).q
+    assert np.abs(q[:, 0]).max() < 1e-9
+    np.testing.assert_allclose(110.0 * 0.4 * np.sin(q[:, 1]) / 140.0, x, rtol=0, atol=1e-7)
+    assert np.abs(np.diff(q[:, 1])).max() < 2e-3  # smooth: no jump between the roots
+
+
 @settings(max_examples=20, deadline=None)
 @given(random_robot(), st.integers(1, 1300))
 def test_a_light_forward_pass_gives_the_same_bodies_and_its_frames_on_demand(case, n):

@@ -222,7 +222,8 @@ def _solve_yaw_first(robot: RobotModel, terms, target: np.ndarray, q_start: np.n
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     q, steps = _yaw_first_kernel(np.ascontiguousarray(target, dtype=float),
                                  np.ascontiguousarray(q_start, dtype=float), sigma, theta0,
-                                 base, p, qv, sv, lo, hi, max_steps)
+                                 base, p, qv, sv, lo, hi, max_steps,
+                                 _nearest_axis_angle(p, qv, sv, float(lo[1]), float(hi[1])))
     kin = robot.forward(q, frames=robot.has_inertia)  # particles need no joint frames for the ZMP
     e = target - robot.arm_com(kin)[:, :2]
     at_limit = _at_limit(q, lo, hi)
@@ -230,9 +231,41 @@ def _solve_yaw_first(robot: RobotModel, terms, target: np.ndarray, q_start: np.n
                        iterations=steps, kinematics=kin)
 
 
+@lru_cache(maxsize=32)
+def _axis_angle_cached(p: tuple, qv: tuple, sv: tuple, lo: float, hi: float) -> float:
+    q2 = np.linspace(max(lo, -np.pi), min(hi, np.pi), 3601)
+    h = np.asarray(p)[None, :] + np.outer(np.cos(q2), qv) + np.outer(np.sin(q2), sv)
+    return float(q2[np.argmin(np.hypot(h[:, 0], h[:, 1]))])
+
+
+def _nearest_axis_angle(p, qv, sv, lo: float, hi: float) -> float:
+    """q2* [rad]: joint 2's angle within its limits that brings the moving mass nearest the
+    yaw axis (the least ``|h(q2)|``, on a 0.1° grid): the two roots of ``|h(q2)| = ρ`` lie
+    on either side of it."""
+    return _axis_angle_cached(tuple(p), tuple(qv), tuple(sv), lo, hi)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _radius_root(q2, c, s, rho2, p, qv, sv, max_steps):  # pragma: no cover (jit)
+    """Newton on ``|h(q2)|² = ρ²`` from ``q2`` (its cos ``c`` and sin ``s``), steps clipped
+    to ``MAX_STEP``: the root, its cos and sin."""
+    for _ in range(max_steps):
+        hx = p[0] + qv[0] * c + sv[0] * s
+        hy = p[1] + qv[1] * c + sv[1] * s
+        f = hx * hx + hy * hy - rho2
+        if abs(f) < _RADIUS_TOL2:
+            break
+        df = 2.0 * (hx * (-qv[0] * s + sv[0] * c) + hy * (-qv[1] * s + sv[1] * c))
+        if abs(df) <= 1e-12:
+            df = 1e-12 if df + 1e-300 >= 0.0 else -1e-12
+        q2 -= min(max(f / df, -MAX_STEP), MAX_STEP)
+        c, s = np.cos(q2), np.sin(q2)
+    return q2, c, s
+
+
 @njit(cache=True, nogil=True)
 def _yaw_first_kernel(target, q_start, sigma, theta0, base, p, qv, sv, lo, hi,
-                      max_steps):  # pragma: no cover (jit)
+                      max_steps, q2_axis):  # pragma: no cover (jit)
     """Per sample: Newton on ``f(q2) = |h(q2)|² − ρ²`` from the previous q2 (steps clipped to
     ``MAX_STEP``) until ``|f| < _RADIUS_TOL2``, then ``q1 = σ (atan2(h × t, h · t) − θ0)``
     (the angle from ``h`` to the target's bearing) unwrapped next to the previous q1, both
@@ -284,6 +317,20 @@ def _yaw_first_kernel(target, q_start, sigma, theta0, base, p, qv, sv, lo, hi,
         hy = p[1] + qv[1] * c[i] + sv[1] * s[i]
         q1 = sigma * (np.arctan2(hx * ty[i] - hy * tx[i], hx * tx[i] + hy * ty[i]) - theta0)
         q1 = q_start[i, 0] + (q1 - q_start[i, 0] + np.pi) % (2.0 * np.pi) - np.pi  # no wrap
+        if abs(q1 - q_start[i, 0]) > 0.5 * np.pi:
+            # The target crossed the yaw axis: the root on q2's other side of q2* keeps the
+            # heading (the mass passes through the axis on joint 2) where this one would
+            # turn joint 1 by about π. Take whichever turns joint 1 less.
+            q2b, cb, sb = _radius_root(2.0 * q2_axis - q2[i], np.cos(2.0 * q2_axis - q2[i]),
+                                       np.sin(2.0 * q2_axis - q2[i]), rho2[i], p, qv, sv,
+                                       max_steps)
+            hbx = p[0] + qv[0] * cb + sv[0] * sb
+            hby = p[1] + qv[1] * cb + sv[1] * sb
+            q1b = sigma * (np.arctan2(hbx * ty[i] - hby * tx[i], hbx * tx[i] + hby * ty[i])
+                           - theta0)
+            q1b = q_start[i, 0] + (q1b - q_start[i, 0] + np.pi) % (2.0 * np.pi) - np.pi
+            if abs(q1b - q_start[i, 0]) < abs(q1 - q_start[i, 0]):
+                q1, q2[i] = q1b, q2b
         q[i, 0] = min(max(q1, lo[0]), hi[0])
         q[i, 1] = min(max(q2[i], lo[1]), hi[1])
     return q, sweeps
