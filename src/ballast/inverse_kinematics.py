@@ -185,12 +185,15 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
 
 @lru_cache(maxsize=32)  # per model (read-only, hashed by identity): the loop asks every iteration
 def _yaw_first_terms(robot: RobotModel):
-    """For two revolute joints, the first about the vertical: (σ, θ0, base, P, Q, S), else None.
+    """For two revolute joints, the first about the vertical: (σ, θ0, base, P, Q, S, q2*),
+    else None.
 
     The moving mass's horizontal centre is then ``base + Rz(θ0 + σ q1) h(q2)`` with
     ``h(q2) = P + Q cos q2 + S sin q2`` (Rodrigues' formula for joint 2 applied to the
     mass moment it carries, in joint 1's frame), which the fast path inverts in closed
-    form. ``θ0`` is joint 1's fixed heading in O'.
+    form. ``θ0`` is joint 1's fixed heading in O'. ``q2*`` [rad] is joint 2's angle within
+    its limits that brings the mass nearest the yaw axis (the least ``|h(q2)|``, on a 0.1°
+    grid): the two roots of ``|h(q2)| = ρ`` lie on either side of it.
     """
     if robot.n_joints != 2 or robot.prismatic.any() or tuple(robot.parent) != (-1, 0):
         return None
@@ -208,7 +211,10 @@ def _yaw_first_terms(robot: RobotModel):
     if np.hypot(*q) + np.hypot(*s) < 1e-12:  # joint 2 carries no moment: nothing to invert
         return None
     theta0 = float(np.arctan2(r0[1, 0], r0[0, 0]))
-    return float(np.sign(a0[2])), theta0, robot.placement_position[0][:2], p, q, s
+    grid = np.linspace(max(robot.limits[1, 0], -np.pi), min(robot.limits[1, 1], np.pi), 3601)
+    h = p[None, :] + np.outer(np.cos(grid), q) + np.outer(np.sin(grid), s)
+    axis_angle = float(grid[np.argmin(np.hypot(h[:, 0], h[:, 1]))])
+    return float(np.sign(a0[2])), theta0, robot.placement_position[0][:2], p, q, s, axis_angle
 
 
 def _solve_yaw_first(robot: RobotModel, terms, target: np.ndarray, q_start: np.ndarray,
@@ -218,12 +224,10 @@ def _solve_yaw_first(robot: RobotModel, terms, target: np.ndarray, q_start: np.n
     ``|h(q2)| = |target − base|`` fixes q2 (a scalar Newton iteration from the previous
     solution, which keeps the branch), then q1 turns ``h`` onto the target's bearing.
     """
-    sigma, theta0, base, p, qv, sv = terms
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     q, steps = _yaw_first_kernel(np.ascontiguousarray(target, dtype=float),
-                                 np.ascontiguousarray(q_start, dtype=float), sigma, theta0,
-                                 base, p, qv, sv, lo, hi, max_steps,
-                                 _nearest_axis_angle(p, qv, sv, float(lo[1]), float(hi[1])))
+                                 np.ascontiguousarray(q_start, dtype=float), *terms, lo, hi,
+                                 max_steps)
     kin = robot.forward(q, frames=robot.has_inertia)  # particles need no joint frames for the ZMP
     e = target - robot.arm_com(kin)[:, :2]
     at_limit = _at_limit(q, lo, hi)
@@ -231,41 +235,32 @@ def _solve_yaw_first(robot: RobotModel, terms, target: np.ndarray, q_start: np.n
                        iterations=steps, kinematics=kin)
 
 
-@lru_cache(maxsize=32)
-def _axis_angle_cached(p: tuple, qv: tuple, sv: tuple, lo: float, hi: float) -> float:
-    q2 = np.linspace(max(lo, -np.pi), min(hi, np.pi), 3601)
-    h = np.asarray(p)[None, :] + np.outer(np.cos(q2), qv) + np.outer(np.sin(q2), sv)
-    return float(q2[np.argmin(np.hypot(h[:, 0], h[:, 1]))])
-
-
-def _nearest_axis_angle(p, qv, sv, lo: float, hi: float) -> float:
-    """q2* [rad]: joint 2's angle within its limits that brings the moving mass nearest the
-    yaw axis (the least ``|h(q2)|``, on a 0.1° grid): the two roots of ``|h(q2)| = ρ`` lie
-    on either side of it."""
-    return _axis_angle_cached(tuple(p), tuple(qv), tuple(sv), lo, hi)
+@njit(cache=True, nogil=True, inline="always")
+def _radius_step(c, s, rho2, p, qv, sv):  # pragma: no cover (jit)
+    """``f = |h(q2)|² − ρ²`` [m²] at q2 (its cos ``c`` and sin ``s``), and Newton's step
+    ``f / f'`` clipped to ``MAX_STEP`` [rad] (f' kept off zero)."""
+    hx = p[0] + qv[0] * c + sv[0] * s
+    hy = p[1] + qv[1] * c + sv[1] * s
+    f = hx * hx + hy * hy - rho2
+    df = 2.0 * (hx * (-qv[0] * s + sv[0] * c) + hy * (-qv[1] * s + sv[1] * c))
+    if abs(df) <= 1e-12:
+        df = 1e-12 if df + 1e-300 >= 0.0 else -1e-12
+    return f, min(max(f / df, -MAX_STEP), MAX_STEP)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _radius_root(q2, c, s, rho2, p, qv, sv, max_steps):  # pragma: no cover (jit)
-    """Newton on ``|h(q2)|² = ρ²`` from ``q2`` (its cos ``c`` and sin ``s``), steps clipped
-    to ``MAX_STEP``: the root, its cos and sin."""
-    for _ in range(max_steps):
-        hx = p[0] + qv[0] * c + sv[0] * s
-        hy = p[1] + qv[1] * c + sv[1] * s
-        f = hx * hx + hy * hy - rho2
-        if abs(f) < _RADIUS_TOL2:
-            break
-        df = 2.0 * (hx * (-qv[0] * s + sv[0] * c) + hy * (-qv[1] * s + sv[1] * c))
-        if abs(df) <= 1e-12:
-            df = 1e-12 if df + 1e-300 >= 0.0 else -1e-12
-        q2 -= min(max(f / df, -MAX_STEP), MAX_STEP)
-        c, s = np.cos(q2), np.sin(q2)
-    return q2, c, s
+def _yaw_to(c, s, tx, ty, q1_prev, sigma, theta0, p, qv, sv):  # pragma: no cover (jit)
+    """``q1 = σ (atan2(h × t, h · t) − θ0)``: the yaw turning ``h(q2)`` onto the target's
+    bearing ``t``, unwrapped next to ``q1_prev`` [rad]."""
+    hx = p[0] + qv[0] * c + sv[0] * s
+    hy = p[1] + qv[1] * c + sv[1] * s
+    q1 = sigma * (np.arctan2(hx * ty - hy * tx, hx * tx + hy * ty) - theta0)
+    return q1_prev + (q1 - q1_prev + np.pi) % (2.0 * np.pi) - np.pi
 
 
 @njit(cache=True, nogil=True)
-def _yaw_first_kernel(target, q_start, sigma, theta0, base, p, qv, sv, lo, hi,
-                      max_steps, q2_axis):  # pragma: no cover (jit)
+def _yaw_first_kernel(target, q_start, sigma, theta0, base, p, qv, sv, q2_axis, lo, hi,
+                      max_steps):  # pragma: no cover (jit)
     """Per sample: Newton on ``f(q2) = |h(q2)|² − ρ²`` from the previous q2 (steps clipped to
     ``MAX_STEP``) until ``|f| < _RADIUS_TOL2``, then ``q1 = σ (atan2(h × t, h · t) − θ0)``
     (the angle from ``h`` to the target's bearing) unwrapped next to the previous q1, both
@@ -289,17 +284,11 @@ def _yaw_first_kernel(target, q_start, sigma, theta0, base, p, qv, sv, lo, hi,
         for i in range(n):
             if not active[i]:
                 continue
-            hx = p[0] + qv[0] * c[i] + sv[0] * s[i]
-            hy = p[1] + qv[1] * c[i] + sv[1] * s[i]
-            f = hx * hx + hy * hy - rho2[i]  # [m²]
+            f, d = _radius_step(c[i], s[i], rho2[i], p, qv, sv)
             if abs(f) < _RADIUS_TOL2 or sweeps == max_steps:
                 active[i] = False
                 continue
             stepped = True
-            df = 2.0 * (hx * (-qv[0] * s[i] + sv[0] * c[i]) + hy * (-qv[1] * s[i] + sv[1] * c[i]))
-            if abs(df) <= 1e-12:
-                df = 1e-12 if df + 1e-300 >= 0.0 else -1e-12
-            d = min(max(f / df, -MAX_STEP), MAX_STEP)
             q2[i] -= d
             if abs(d) < 1e-3:  # cos(q2 − d), sin(q2 − d) by the angle-sum formulas
                 d2 = d * d
@@ -313,22 +302,19 @@ def _yaw_first_kernel(target, q_start, sigma, theta0, base, p, qv, sv, lo, hi,
         sweeps += 1
     q = np.empty((n, 2))
     for i in range(n):
-        hx = p[0] + qv[0] * c[i] + sv[0] * s[i]
-        hy = p[1] + qv[1] * c[i] + sv[1] * s[i]
-        q1 = sigma * (np.arctan2(hx * ty[i] - hy * tx[i], hx * tx[i] + hy * ty[i]) - theta0)
-        q1 = q_start[i, 0] + (q1 - q_start[i, 0] + np.pi) % (2.0 * np.pi) - np.pi  # no wrap
+        q1 = _yaw_to(c[i], s[i], tx[i], ty[i], q_start[i, 0], sigma, theta0, p, qv, sv)
         if abs(q1 - q_start[i, 0]) > 0.5 * np.pi:
             # The target crossed the yaw axis: the root on q2's other side of q2* keeps the
             # heading (the mass passes through the axis on joint 2) where this one would
             # turn joint 1 by about π. Take whichever turns joint 1 less.
-            q2b, cb, sb = _radius_root(2.0 * q2_axis - q2[i], np.cos(2.0 * q2_axis - q2[i]),
-                                       np.sin(2.0 * q2_axis - q2[i]), rho2[i], p, qv, sv,
-                                       max_steps)
-            hbx = p[0] + qv[0] * cb + sv[0] * sb
-            hby = p[1] + qv[1] * cb + sv[1] * sb
-            q1b = sigma * (np.arctan2(hbx * ty[i] - hby * tx[i], hbx * tx[i] + hby * ty[i])
-                           - theta0)
-            q1b = q_start[i, 0] + (q1b - q_start[i, 0] + np.pi) % (2.0 * np.pi) - np.pi
+            q2b = 2.0 * q2_axis - q2[i]
+            for _ in range(max_steps):
+                f, d = _radius_step(np.cos(q2b), np.sin(q2b), rho2[i], p, qv, sv)
+                if abs(f) < _RADIUS_TOL2:
+                    break
+                q2b -= d
+            q1b = _yaw_to(np.cos(q2b), np.sin(q2b), tx[i], ty[i], q_start[i, 0], sigma, theta0,
+                          p, qv, sv)
             if abs(q1b - q_start[i, 0]) < abs(q1 - q_start[i, 0]):
                 q1, q2[i] = q1b, q2b
         q[i, 0] = min(max(q1, lo[0]), hi[0])
