@@ -61,7 +61,6 @@ from .planner import build_motion, build_regions, free_zmp, plan, plan_inputs, p
 from .result import Plan
 from .scenario import PathMotion, Scenario
 from .stability.regions import StabilityRegions
-from .stability.zmp import robot_zmp
 
 __all__ = ["Drive", "drive_profiles", "frozen_toppra", "plan_fastest"]
 
@@ -139,12 +138,17 @@ def _drive(scenario: Scenario) -> tuple[float, np.ndarray, np.ndarray]:
     return float(motion.motion_end - motion.motion_start), s, motion.speed
 
 
+def _key(limits: dict) -> tuple:
+    """The search's key of a set of limits: ``((name, value), ...)`` sorted by name."""
+    return tuple(sorted(limits.items()))
+
+
 class _Search:
     """Coordinate-wise bisection of the drive's limits against a feasibility oracle.
 
-    ``oracle(scenario, near) -> (feasible, result, margin, plans)`` (``plans`` the plans it
-    made, counted in ``plans``), ``near`` the result of the
-    feasible limits tried nearest and how far they are (a warm start), or None. The result of every feasible
+    ``oracle(scenario, near) -> (feasible, result, margin, plans)``: ``near`` is the result
+    of the feasible limits tried nearest and how far they are (a warm start), or None;
+    ``plans`` the plans the oracle made (summed in ``plans``). The result of every feasible
     limits tried is kept (``found``), so that the answer need not be computed again, and
     every verdict (``tried``), so that no limits are planned twice (the first round asks
     again for the scenario's own limits when all but one are already at them).
@@ -159,19 +163,17 @@ class _Search:
     def __init__(self, scenario: Scenario, oracle):
         self.scenario = scenario
         self.oracle = oracle
-        self.calls = 0
         self.plans = 0
         self.found: dict[tuple, object] = {}
         self.tried: dict[tuple, bool] = {}
         self.margins: dict[tuple, dict] = {}
 
     def ok(self, limits: dict) -> bool:
-        key = tuple(sorted(limits.items()))
+        key = _key(limits)
         if key in self.tried:
             return self.tried[key]
-        self.calls += 1
         feasible, result, margin, planned = self.oracle(_with_limits(self.scenario, limits),
-                                               self._nearest(key))
+                                                        self._nearest(key))
         self.plans += planned
         if feasible:
             self.found[key] = result
@@ -182,8 +184,8 @@ class _Search:
 
     def _step(self, limits: dict, name: str, lo: float, hi: float, bisect: bool) -> float:
         """The next value of limit ``name`` to try in the bracket [lo (feasible), hi (not)]."""
-        m_lo = self.margins.get(tuple(sorted({**limits, name: lo}.items())), {}).get(name)
-        m_hi = self.margins.get(tuple(sorted({**limits, name: hi}.items())), {}).get(name)
+        m_lo = self.margins.get(_key({**limits, name: lo}), {}).get(name)
+        m_hi = self.margins.get(_key({**limits, name: hi}), {}).get(name)
         if bisect or m_lo is None or m_hi is None or not m_lo >= 0.0 > m_hi:
             return 0.5 * (lo + hi)
         root = lo + (hi - lo) * m_lo / (m_lo - m_hi)
@@ -274,8 +276,7 @@ def _frozen_zmp(scenario: Scenario) -> tuple[np.ndarray, StabilityRegions, objec
     model = build_model(scenario)
     motion = build_motion(scenario)
     force = build_force(scenario.force, motion.t, motion.motion_start)
-    zmp = robot_zmp(model, model.frozen(len(motion.t)), motion.position, motion.yaw, motion.dt,
-                    force)
+    zmp = free_zmp(scenario, model, model.frozen(len(motion.t)), motion, force)
     return zmp, build_regions(scenario, model), motion
 
 
@@ -337,9 +338,14 @@ def warm_start(near: Plan, motion) -> tuple[np.ndarray, np.ndarray] | None:
     tau = np.where(t <= start, t, np.where(t <= end, start + fraction * near.motion_time,
                                            near_end + (t - end)))
     tau = np.clip(tau, near.t[0], near.t[-1])
-    offset = near.zmp_reference - near.zmp_target
-    q = np.column_stack([np.interp(tau, near.t, near.q[:, j]) for j in range(near.q.shape[1])])
-    return q, np.column_stack([np.interp(tau, near.t, offset[:, k]) for k in range(2)])
+    # linear interpolation of every column at once: the bracketing samples and weights
+    i = np.clip(np.searchsorted(near.t, tau, side="right") - 1, 0, len(near.t) - 2)
+    w = ((tau - near.t[i]) / (near.t[i + 1] - near.t[i]))[:, None]
+
+    def at(values: np.ndarray) -> np.ndarray:
+        return values[i] * (1.0 - w) + values[i + 1] * w
+
+    return at(near.q), at(near.zmp_reference - near.zmp_target)
 
 
 def plan_fastest(scenario: Scenario) -> Plan:
@@ -356,7 +362,7 @@ def plan_fastest(scenario: Scenario) -> Plan:
     search = _Search(scenario, _arm_feasible)
     limits, rounds = search.run()
     best = _with_limits(scenario, limits)
-    cached = search.found.get(tuple(sorted(limits.items())))  # the search planned it already
+    cached = search.found.get(_key(limits))  # the search planned it already
     result = cached if cached is not None else plan(best)
     frozen_limits, _ = _Search(scenario, _frozen_feasible).run()
     profiles = drive_profiles(scenario, limits, frozen_limits)
