@@ -44,6 +44,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -415,6 +416,17 @@ def _known_terms(robot: RobotModel, motion: VehicleMotion, beta: np.ndarray, com
     return terms
 
 
+class _Iterate(NamedTuple):
+    """One iteration of the nonlinear loop, as :func:`compensate` keeps it."""
+
+    residual: float
+    q: np.ndarray
+    zmp: np.ndarray
+    mass_target: np.ndarray
+    ik: ComIKResult
+    reference: np.ndarray | None
+
+
 def _tick(stages: dict, name: str, since: float) -> float:
     now = time.perf_counter()
     stages[name] += now - since
@@ -537,12 +549,13 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
             stop = "diverging"
             break
         history.append(residual)
-        if best is None or residual < best[0]:
-            best = (residual, q, zmp, mass_target, ik, reference)
+        here = _Iterate(residual, q, zmp, mass_target, ik, reference)
+        if best is None or residual < best.residual:
+            best = here
         if score is not None and residual > tolerance:  # a converged iterate is kept anyway
             value = score(zmp)
             if best_scored is None or value > best_scored[0]:
-                best_scored = (value, (residual, q, zmp, mass_target, ik, reference))
+                best_scored = (value, here)
         if residual <= tolerance:
             stop = "tolerance"
             break
@@ -559,21 +572,20 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         zmp0 = robot_zmp(robot, kin_first, motion.position, motion.yaw, dt, force)
         ik0 = solve_arm_com(robot, robot.arm_com(kin_first)[:, :2], q_first, max_iterations=0,
                             fast=False, kinematics=kin_first)
-        best = (np.inf, ik0.q, zmp0, np.zeros((n, 2)), ik0, None)
+        best = _Iterate(np.inf, ik0.q, zmp0, np.zeros((n, 2)), ik0, None)
         history.append(float(np.linalg.norm(target - zmp0, axis=1).max()))
     if stop != "tolerance" and best_scored is not None:  # short of the target: the safest
         best = best_scored[1]
-    _, q_best, zmp_best, mass_best, ik_best, reference_best = best
     if stop == "tolerance":
         # a plan that meets the tolerance is judged by its own posture: an earlier iterate
         # that needed a joint beyond its limit is not a reason against it (the samples are
         # kept from every iteration only to explain a loop that falls short)
-        missed = ik_best.error > ik_miss
-        at_limit, unreachable = missed & ik_best.at_limit, missed & ~ik_best.at_limit
-    return Compensation(q=q_best, zmp=zmp_best, mass_target=mass_best, ik=ik_best,
+        missed = best.ik.error > ik_miss
+        at_limit, unreachable = missed & best.ik.at_limit, missed & ~best.ik.at_limit
+    return Compensation(q=best.q, zmp=best.zmp, mass_target=best.mass_target, ik=best.ik,
                         at_limit=at_limit, unreachable=unreachable & ~at_limit,
                         history=np.array(history), converged=stop == "tolerance",
-                        stop_reason=stop, stage_seconds=stages, reference=reference_best)
+                        stop_reason=stop, stage_seconds=stages, reference=best.reference)
 
 
 def held_motion(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, q: np.ndarray,
