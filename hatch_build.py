@@ -46,7 +46,7 @@ def get_requires_for_build_wheel(config_settings: dict | None = None) -> list[st
 _WARM = """
 import sys
 import ballast
-from ballast.io import write_plan
+from ballast import write_plan
 write_plan(ballast.plan(ballast.load_scenario("paper")), sys.argv[1], figures=False)
 """
 

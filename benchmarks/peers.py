@@ -17,7 +17,7 @@ import scipy.linalg
 import scipy.signal
 
 from ballast import G
-from ballast.periodic import fft_step
+from ballast.compensation.periodic import fft_step
 
 __all__ = ["banded_exact", "fft_step", "osqp_mpc", "preview_control"]
 

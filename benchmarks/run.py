@@ -32,13 +32,11 @@ from problems import make_problem  # noqa: E402
 from scenarios import BUILTINS, measure_builtins  # noqa: E402
 
 import ballast  # noqa: E402
-from ballast.compensation import (  # noqa: E402
-    compensate,
-    effective_heights,
-    linear_forcing,
-)
-from ballast.inverse_kinematics import solve_arm_com  # noqa: E402
-from ballast.periodic import fft_step, recursive_step  # noqa: E402
+from ballast.compensation.ik import solve_arm_com  # noqa: E402
+from ballast.compensation.linear import effective_heights, linear_forcing  # noqa: E402
+from ballast.compensation.loop import compensate  # noqa: E402
+from ballast.compensation.periodic import fft_step, recursive_step  # noqa: E402
+from ballast.stability.build import build_regions  # noqa: E402
 from ballast.stability.zmp import zmp_vehicle_frame  # noqa: E402
 
 TOLERANCE = 1e-4  # [m]
@@ -111,7 +109,7 @@ def mpc_step(problem):
     robot-ZMP bounds become time-varying bounds on p.
     """
     r = problem.robot
-    reg = ballast.planner.build_regions(ballast.load_scenario("paper"), r)
+    reg = build_regions(ballast.load_scenario("paper"), r)
     lo, hi = reg.valid.vertices.min(0), reg.valid.vertices.max(0)
     p0 = r.forward(r.q0[None]).particles[0]
     sum_mz = r.masses @ p0[:, 2]
@@ -414,7 +412,7 @@ def bench_export(runs: int, log) -> dict:
     import tempfile
 
     import ballast
-    from ballast.io import write_plan
+    from ballast.output.io import write_plan
     from ballast.ros.bag_writer import export_plan
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -446,7 +444,7 @@ def bench_others(runs: int, log) -> list[dict]:
     ``runs // 3`` (at least 3) after a warm-up."""
     import importlib.util
 
-    import ballast.inverse_kinematics as ik
+    import ballast.compensation.ik as ik
 
     spec = importlib.util.spec_from_file_location(
         "task_priority_reference", HERE.parent / "tests" / "task_priority_reference.py")

@@ -15,7 +15,7 @@ from importlib import resources
 from pathlib import Path
 
 from ballast import plan
-from ballast.io import write_plan
+from ballast.output.io import write_plan
 from ballast.ros.bag_writer import export_plan
 from ballast.validation import scenario_from_dict
 

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from ballast.constants import G
+from ballast.endpoint.world_task import build_world_task
 from ballast.scenario.schema import TaskSpec
-from ballast.world_task import build_world_task
 
 CART_MASS = 30.0  # [kg]
 ROLLING = 0.02  # [1] rolling resistance coefficient

@@ -103,9 +103,10 @@ def value(source: str, key: str):
         data = _columns(run / "plan.csv")[column]
         return {"min": data.min(), "max": data.max(), "start": data[0]}[stat]
     if kind == "model":  # the scenario's robot and regions, as the planner builds them
+        from ballast.stability.build import build_regions
+
         import ballast
         from ballast.model import build_model
-        from ballast.planner import build_regions
 
         scenario = ballast.load_scenario(name)
         robot = build_model(scenario)

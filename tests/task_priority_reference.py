@@ -76,7 +76,7 @@ class NumpyTaskPriority:
         self.posture = np.broadcast_to(posture, (n_samples, robot.n_joints))
 
     def __call__(self, mode, kin, *, target=None, height=None, pull=False):
-        from ballast.task_priority import BALANCE, TASK, TASK_NEAREST
+        from ballast.compensation.task_priority import BALANCE, TASK, TASK_NEAREST
 
         robot = self.robot
         e_t = task_error(robot, self.position, self.rotation, kin)

@@ -18,8 +18,9 @@ import pytest
 import ballast
 from ballast.cli import main
 from ballast.exceptions import ScenarioError
-from ballast.io import read_plan_csv, write_plan
-from ballast.planner import build_motion
+from ballast.model.packages import resolve_uri
+from ballast.motion.build import build_motion
+from ballast.output.io import read_plan_csv, write_plan
 
 rosbags = pytest.importorskip("rosbags")
 from rosbags.highlevel import AnyReader  # noqa: E402
@@ -233,7 +234,7 @@ def test_tiago_bag_tf_puts_the_tool_where_ee_says_and_states_name_every_joint(tm
     t0 = 1_700_000_000_000_000_000
     static = msgs["/tf_static"][0][1]
     urdf = msgs["/robot_description"][0][1].data
-    assert urdf == sc.robot.urdf_path.read_text()
+    assert urdf == resolve_uri(sc.robot.urdf).read_text()
     import json  # the plan keeps the package:// URI: it exports where the package lives
     spec = json.loads((run / "summary.json").read_text())["scenario_spec"]
     assert spec["robot"]["urdf"].startswith("package://example-robot-data/")

@@ -3,7 +3,7 @@
 import json
 
 from ballast.cli import main
-from ballast.io import read_plan_csv
+from ballast.output.io import read_plan_csv
 
 
 def test_plan_writes_the_spec_files(tmp_path, capsys):
@@ -54,12 +54,12 @@ def test_scenarios_lists_the_builtins(capsys):
 
 
 def test_a_failure_while_writing_leaves_no_plan_behind(tmp_path, monkeypatch):
-    import ballast.plots
+    import ballast.output.plots
 
     def broken(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr(ballast.plots, "save_figures", broken)
+    monkeypatch.setattr(ballast.output.plots, "save_figures", broken)
     out = tmp_path / "p"
     assert main(["plan", "paper", "--out", str(out)]) == 2
     assert not out.exists()
@@ -67,12 +67,12 @@ def test_a_failure_while_writing_leaves_no_plan_behind(tmp_path, monkeypatch):
 
 
 def test_a_failed_rerun_keeps_the_previous_plan(tmp_path, monkeypatch):
-    import ballast.plots
+    import ballast.output.plots
 
     out = tmp_path / "p"
     assert main(["plan", "paper", "--out", str(out), "--no-figures"]) == 0
     before = (out / "summary.json").read_text()
-    monkeypatch.setattr(ballast.plots, "save_figures",
+    monkeypatch.setattr(ballast.output.plots, "save_figures",
                         lambda *a, **k: (_ for _ in ()).throw(OSError("disk full")))
     assert main(["plan", "paper", "--out", str(out)]) == 2
     assert (out / "summary.json").read_text() == before

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ballast import G
-from ballast.compensation import periodic_solution
+from ballast.compensation.periodic import periodic_solution
 from ballast.stability.zmp import second_derivative
 
 

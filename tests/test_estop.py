@@ -25,7 +25,7 @@ from ballast.estop.responses import (
     measured_state,
     planned_response,
 )
-from ballast.io import read_plan_csv
+from ballast.output.io import read_plan_csv
 
 BUILTIN = resources.files("ballast.scenario").joinpath("builtin")
 STOP = EStop(4.0, 30.0, 0.02)  # paper-estop's

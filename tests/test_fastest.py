@@ -12,8 +12,8 @@ from reference import G, particles_vehicle, zmp_from_columns
 pytest.importorskip("toppra", reason="needs the 'fastest' extra")
 
 import ballast  # noqa: E402
-from ballast.fastest import _with_limits, frozen_toppra  # noqa: E402
-from ballast.io import read_plan_csv, write_plan  # noqa: E402
+from ballast.level3.fastest import _with_limits, frozen_toppra  # noqa: E402
+from ballast.output.io import read_plan_csv, write_plan  # noqa: E402
 
 
 def _text(name: str) -> str:
@@ -102,7 +102,7 @@ def test_the_frozen_arms_fastest_braking_is_bracketed_to_the_search_precision(fa
     """The frozen-arm search (false position on its ZMP's distance inside the valid region):
     braking at its limit, the frozen robot's ZMP (eqs. 1–2 written out, central second
     differences of the drive) stays in the valid region; 0.5 % harder, it leaves it."""
-    from ballast.planner import build_motion
+    from ballast.motion.build import build_motion
 
     sc, plan, _ = fast
     data = tomllib.loads(_text("paper-fast"))
@@ -127,17 +127,20 @@ def test_limits_the_frozen_zmp_alone_rejects_are_those_a_plan_calls_prohibitive(
     frozen-arm ZMP alone, making no plan; planned, those limits have a ``prohibitive`` span
     (the un-corrected ZMP beyond the prohibitive boundary |x̄| ≤ 0.4 m, recomputed here from
     the plan's columns), and 3 m/s² braking, which it plans, has none."""
-    from ballast.fastest import _arm_feasible
+    from ballast.level3.fastest import _arm_feasible
+    from ballast.planner.problem import build_setting
 
     sc = ballast.load_scenario("paper-fast")
+    setting = build_setting(sc)
     own = _with_limits(sc, {"accel": 6.0, "decel": 6.0})
-    feasible, made, margins, plans = _arm_feasible(own)
+    feasible, made, margins, plans = _arm_feasible(setting, own)
     assert not feasible and made is None and plans == 0 and margins["decel"] < 0.0
     p = ballast.plan(own)
     assert "prohibitive" in {s.reason for s in p.spans}
     outside = np.abs(p.zmp_free[:, 0]) >= 0.4 - 1e-12
     assert outside.any()
-    feasible, made, margins, plans = _arm_feasible(_with_limits(sc, {"accel": 6.0, "decel": 3.0}))
+    feasible, made, margins, plans = _arm_feasible(setting, _with_limits(sc, {"accel": 6.0,
+                                                                           "decel": 3.0}))
     assert feasible and plans == 1 and margins["decel"] > 0.0
     assert "prohibitive" not in {s.reason for s in made.spans}
 
@@ -146,17 +149,19 @@ def test_a_warm_start_maps_a_neighbouring_drive_by_its_phases():
     """A drive's own solution maps onto itself exactly; onto a drive with a longer motion,
     a sample at a given fraction of the motion takes the neighbour's value at that fraction,
     and the rests before and after keep their times."""
-    from ballast.fastest import warm_start
-    from ballast.planner import build_motion
+    from ballast.motion.build import build_motion
+
+    from ballast.level3.fastest import warm_start
 
     sc = ballast.load_scenario("paper-fast")
     near = ballast.plan(_with_limits(sc, {"accel": 6.0, "decel": 4.0}))
     same = build_motion(_with_limits(sc, {"accel": 6.0, "decel": 4.0}))
-    q, offset = warm_start(near, same)
+    start = warm_start(near, same)
+    q, offset = start.q, start.offset
     np.testing.assert_allclose(q, near.q, rtol=0, atol=1e-12)  # the fraction's round-off
     np.testing.assert_allclose(offset, near.zmp_reference - near.zmp_target, rtol=0, atol=1e-12)
     slower = build_motion(_with_limits(sc, {"accel": 6.0, "decel": 2.0}))
-    q, _ = warm_start(near, slower)
+    q = warm_start(near, slower).q
     start, end = slower.motion_start, slower.motion_end
     for fraction in (0.25, 0.5, 0.9):
         i = int(np.argmin(np.abs(slower.t - (start + fraction * (end - start)))))

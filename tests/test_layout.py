@@ -1,14 +1,18 @@
-"""The layout: no import cycles between ballast's modules, lazy imports included, and the
-model layer does not import the scenario parser."""
+"""The layout: every import between ballast's modules, lazy ones included, goes down the
+import table of docs/architecture.md (a module imports its own folder and lower layers
+only), the package root holds at most ten modules, and the tests mirror the folders."""
 
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import ballast
 
 SRC = Path(ballast.__file__).parent
+TABLE = Path(__file__).parents[1] / "docs" / "architecture.md"
+TESTS = Path(__file__).parent
 
 
 def _module_name(path: Path) -> str:
@@ -43,44 +47,73 @@ def _imports() -> dict[str, set[str]]:
     return graph
 
 
-def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
-    state: dict[str, int] = {}
-    stack: list[str] = []
-
-    def visit(n: str) -> list[str] | None:
-        state[n] = 1
-        stack.append(n)
-        for m in sorted(graph[n]):
-            if state.get(m) == 1:
-                return stack[stack.index(m):] + [m]
-            if m not in state and (found := visit(m)):
-                return found
-        state[n] = 2
-        stack.pop()
-        return None
-
-    for n in sorted(graph):
-        if n not in state and (found := visit(n)):
-            return found
-    return None
+def _layers() -> dict[str, int]:
+    """``{unit: layer}`` from the import table: a unit is a folder (``model``) or a root
+    module (``cli``); ``ballast`` is the package's own ``__init__``."""
+    layers = {}
+    for line in TABLE.read_text().splitlines():
+        row = re.match(r"^\|\s*(\d+)\s*\|(.*)\|\s*$", line)
+        if row:
+            for unit in re.findall(r"`([^`]+)`", row.group(2)):
+                layers[unit.rstrip("/")] = int(row.group(1))
+    return layers
 
 
-def _without_package_inits(graph):
-    # a package's __init__ re-exports its modules: an edge into a package means its modules
-    return {n: {d for d in deps if not (n.startswith(d + ".") or d == "ballast")}
-            for n, deps in graph.items() if n != "ballast"}
+def _unit(module: str) -> str:
+    parts = module.split(".")
+    return "ballast" if len(parts) == 1 else parts[1]
 
 
-def test_no_import_cycles_between_modules():
-    cycle = _cycle(_without_package_inits(_imports()))
-    assert cycle is None, " -> ".join(cycle)
+def _violations(graph: dict[str, set[str]], layers: dict[str, int]) -> list[str]:
+    bad = []
+    for name, deps in sorted(graph.items()):
+        here = _unit(name)
+        for dep in sorted(deps):
+            there = _unit(dep)
+            if there == here:
+                continue
+            if not layers[there] < layers[here]:
+                bad.append(f"{name} (layer {layers[here]}) imports {dep} (layer {layers[there]})")
+    return bad
 
 
-def test_the_model_layer_imports_neither_the_parser_nor_what_uses_it():
+def test_every_module_has_a_layer_in_the_table():
+    layers = _layers()
+    units = {_unit(m) for m in _imports()}
+    assert units <= set(layers), sorted(units - set(layers))
+    assert layers["exceptions"] == 0 and layers["ballast"] == max(layers.values())
+
+
+def test_every_import_goes_down_the_table():
+    assert _violations(_imports(), _layers()) == []
+
+
+def test_the_table_check_catches_an_upward_or_sideways_import():
     graph = _imports()
-    for name, deps in graph.items():
-        if name.startswith("ballast.model"):
-            bad = {d for d in deps if d.startswith(("ballast.scenario", "ballast.planner",
-                                                    "ballast.compensation", "ballast.sim",
-                                                    "ballast.validation"))}
-            assert not bad, (name, bad)
+    layers = _layers()
+    upward = {**graph, "ballast.model.tree": graph["ballast.model.tree"] | {"ballast.planner.core"}}
+    sideways = {**graph, "ballast.sim.verify": graph["ballast.sim.verify"] | {"ballast.report.page"}}
+    assert _violations(upward, layers) == [
+        "ballast.model.tree (layer 3) imports ballast.planner.core (layer 8)"]
+    assert _violations(sideways, layers) == [
+        "ballast.sim.verify (layer 12) imports ballast.report.page (layer 12)"]
+
+
+def test_the_scenario_layer_imports_only_the_exceptions():
+    for name, deps in _imports().items():
+        if _unit(name) == "scenario":
+            assert {d for d in deps if _unit(d) != "scenario"} <= {"ballast.exceptions"}, name
+
+
+def test_the_package_root_holds_at_most_ten_modules():
+    root = sorted(p.name for p in SRC.glob("*.py"))
+    assert len(root) <= 10, root
+
+
+def test_the_tests_mirror_the_folders():
+    """Every test file in a folder of tests/ tests a folder of the package of that name."""
+    folders = {p.name for p in SRC.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    for test in TESTS.rglob("test_*.py"):
+        rel = test.relative_to(TESTS)
+        if len(rel.parts) > 1:
+            assert rel.parts[0] in folders, rel

@@ -15,7 +15,7 @@ from toml_writer import dumps
 
 import ballast
 from ballast.cli import main
-from ballast.io import read_plan_csv, write_plan
+from ballast.output.io import read_plan_csv, write_plan
 
 BUILTIN = resources.files("ballast.scenario").joinpath("builtin")
 
@@ -127,7 +127,7 @@ def test_tiago_push_recomputed_with_pinocchio_from_plan_csv(tiago_push):
     cart's force from f_* within 1 mm of the plan's; the drive within TIAGo's limits."""
     from rigid_reference import zmp_from_columns as rigid_zmp
 
-    from ballast.packages import resolve_uri
+    from ballast.model.packages import resolve_uri
 
     plan, cols = tiago_push
     sc = _toml("tiago-push")

@@ -9,15 +9,15 @@ from importlib import resources
 
 import numpy as np
 import pytest
+from ballast.stability.build import build_regions
 from reference import particles_vehicle
 from toml_writer import dumps
 
 import ballast
 from ballast.cli import main
-from ballast.io import read_plan_csv, write_plan
 from ballast.model import build_model
 from ballast.model.dynamics import joint_efforts
-from ballast.planner import build_regions
+from ballast.output.io import read_plan_csv, write_plan
 from ballast.stability import force_angle, load_halfplanes, wheel_loads
 
 G = 9.80665
@@ -247,7 +247,7 @@ def _tiago_planned(pin, name: str, tmp_path, payload: bool):
 def _tiago_free_flyer(pin, scenario: dict, payload: bool):
     """pinocchio's free-flyer model of a TIAGo scenario's URDF (its payload appended), its
     data, the posture (SI) and the ballast and held joints' names to compare."""
-    from ballast.packages import resolve_uri
+    from ballast.model.packages import resolve_uri
 
     ff = pin.buildModelFromUrdf(str(resolve_uri(scenario["robot"]["urdf"])),
                                 pin.JointModelFreeFlyer())
@@ -369,7 +369,7 @@ def test_bad_limit_keys_are_one_line_naming_the_key(tmp_path, capsys, section, k
 def test_bad_limit_tables_are_one_line_naming_the_key(tmp_path, capsys, limits, where):
     pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
     data = _toml("tiago-estop")
-    data["robot"]["urdf"] = str(__import__("ballast.packages", fromlist=["x"]).resolve_uri(
+    data["robot"]["urdf"] = str(__import__("ballast.model.packages", fromlist=["x"]).resolve_uri(
         data["robot"]["urdf"]))
     data["robot"]["limits"] = limits
     code = main(["plan", str(_write(tmp_path, data)), "--out", str(tmp_path / "out")])

@@ -107,7 +107,7 @@ def test_the_fastest_frozen_arm_drive_is_the_quasi_static_bang_bang():
     sc = ballast.scenario_from_dict(data)  # the robot and its regions
     data["motion"]["max_jerk"] = 1e5  # for the transcription only: no jerk limit binds
     model = ballast.build_model(sc)
-    from ballast.planner import build_regions
+    from ballast.stability.build import build_regions
 
     v = build_regions(sc, model).valid
     p = model.frozen().particles[0]

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ballast import G
-from ballast.periodic import fft_step, padded_length, periodic_solution, recursive_step
+from ballast.compensation.periodic import fft_step, padded_length, periodic_solution, recursive_step
 
 
 def _forcing(n: int, dt: float, seed: int, columns: int = 2) -> np.ndarray:

@@ -8,7 +8,7 @@ import pytest
 from reference import zmp_from_columns
 
 import ballast
-from ballast.io import read_plan_csv, write_plan
+from ballast.output.io import read_plan_csv, write_plan
 
 HERE = Path(__file__).parent
 BUILTIN = ["paper", "emergency-stop", "bend"]

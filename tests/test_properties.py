@@ -10,7 +10,7 @@ from toml_writer import dumps
 
 import ballast
 from ballast import ScenarioError
-from ballast.io import write_plan
+from ballast.output.io import write_plan
 
 REASONS = {"prohibitive", "unreachable", "joint_limit", "not_converged", "outside_valid",
            "correction", "frozen_kept"}

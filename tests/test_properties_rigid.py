@@ -19,7 +19,7 @@ from rigid_reference import zmp_from_columns, zmp_of_bodies_from_columns  # noqa
 
 import ballast  # noqa: E402
 from ballast import ScenarioError  # noqa: E402
-from ballast.io import read_plan_csv, write_plan  # noqa: E402
+from ballast.output.io import read_plan_csv, write_plan  # noqa: E402
 
 pytestmark = pytest.mark.urdf
 EXAMPLES = 1000 if os.environ.get("CI") else 120

@@ -17,7 +17,8 @@ import pytest
 pytest.importorskip("plotly", reason="needs the 'report' extra")
 
 import ballast  # noqa: E402
-from ballast.io import write_plan  # noqa: E402
+from ballast.model.packages import resolve_uri  # noqa: E402
+from ballast.output.io import write_plan  # noqa: E402
 from ballast.report import write_report  # noqa: E402
 
 BIN = Path(sys.executable).parent
@@ -407,7 +408,7 @@ def test_an_unreadable_visual_falls_back_to_collision_shapes_then_to_sticks(tmp_
                 "solver": {"dt": 0.01, "rest": 0.2}}
         sc = ballast.scenario_from_dict(data, "r.toml", base_dir=tmp_path)
         model = build_model(sc)
-        moving = [p for p in robot_parts(model, sc.robot.urdf_path) if p.moving]
+        moving = [p for p in robot_parts(model, resolve_uri(sc.robot.urdf)) if p.moving]
         if name == "box.urdf":
             assert len(moving) == 1 and len(moving[0].faces) == 12
             extent = moving[0].vertices.max(axis=0) - moving[0].vertices.min(axis=0)

@@ -69,7 +69,7 @@ def test_rotations_preserve_link_lengths(case):
 
 
 def test_closed_form_ik_of_the_paper_arm_agrees_with_newton():
-    from ballast.inverse_kinematics import solve_arm_com
+    from ballast.compensation.ik import solve_arm_com
 
     robot = build_model(ballast.load_scenario("paper"))
     rng = np.random.default_rng(5)
@@ -90,7 +90,7 @@ def test_the_closed_form_ik_carries_the_mass_through_the_yaw_axis_without_turnin
     written out: link 2's 50 kg and the 60 kg payload at 0.4 m up the pitching link, link 1's
     30 kg on the axis, so x̄ = 110 · 0.4 sin q₂ / 140 (to 0.1 µm: the radius equation's
     tolerance, 1e-14 m², is loosest next to the axis)."""
-    from ballast.inverse_kinematics import solve_arm_com
+    from ballast.compensation.ik import solve_arm_com
 
     robot = build_model(ballast.load_scenario("paper"))
     x = np.linspace(0.08, -0.08, 401)

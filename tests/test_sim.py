@@ -9,8 +9,8 @@ import pytest
 
 import ballast
 from ballast import G
-from ballast.io import write_plan
 from ballast.model import build_model
+from ballast.output.io import write_plan
 
 pytest.importorskip("mujoco")
 

@@ -14,7 +14,7 @@ from toml_writer import dumps
 
 import ballast
 from ballast.cli import main
-from ballast.io import read_plan_csv, write_plan
+from ballast.output.io import read_plan_csv, write_plan
 
 
 def _builtin(name: str) -> str:
@@ -138,7 +138,7 @@ def test_tiago_tray_holds_the_tool_position_and_orientation(tmp_path):
     pin = pytest.importorskip("pinocchio")
     from rigid_reference import configuration
 
-    from ballast.packages import resolve_uri
+    from ballast.model.packages import resolve_uri
 
     text = _builtin("tiago-tray")
     sc = tomllib.loads(text)
@@ -182,8 +182,8 @@ def test_null_space_shift_is_the_largest_an_optimiser_finds():
     tests/reference.py, times m_a / M."""
     from scipy.optimize import minimize
 
-    from ballast.inverse_kinematics import null_space_shift
-    from ballast.task import EndpointTask
+    from ballast.compensation.ik import null_space_shift
+    from ballast.endpoint.task import EndpointTask
 
     data = tomllib.loads(_builtin("paper"))
     data["arm"]["joints"] = [

@@ -16,12 +16,12 @@ from test_properties import level_2_scenarios
 from toml_writer import dumps
 
 import ballast
-import ballast.inverse_kinematics
-from ballast import ScenarioError
+import ballast.compensation.ik
+from ballast import ScenarioError, load_scenario
+from ballast.compensation.task_priority import BALANCE, TASK_NEAREST, TaskPriority
+from ballast.endpoint.task import EndpointTask
+from ballast.frames import rotation_vector
 from ballast.model import build_model
-from ballast.scenario import read_scenario
-from ballast.task import EndpointTask
-from ballast.task_priority import BALANCE, TASK_NEAREST, TaskPriority, rotation_vector
 
 
 def test_rotation_vector_is_scipys_at_every_angle():
@@ -98,7 +98,7 @@ def test_kernel_step_is_the_numpy_step_on_random_arms(data, seed, orientation):
 @pytest.mark.parametrize("orientation", [False, True])
 def test_kernel_step_is_the_numpy_step_on_tiago(orientation):
     pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
-    robot = build_model(read_scenario("tiago-tray"))
+    robot = build_model(load_scenario("tiago-tray"))
     _compare(robot, np.random.default_rng(7), n_samples=200, orientation=orientation)
 
 
@@ -132,9 +132,9 @@ def test_plans_with_the_kernel_are_the_plans_with_numpy(name, monkeypatch):
     solution): the same ZMP to 1e-9 m, the same joints to 1e-9 rad, the same iterations."""
     if name == "tiago-tray":
         pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
-    sc = read_scenario(name)
+    sc = load_scenario(name)
     fast = ballast.plan(sc)
-    monkeypatch.setattr(ballast.inverse_kinematics, "TaskPriority", NumpyTaskPriority)
+    monkeypatch.setattr(ballast.compensation.ik, "TaskPriority", NumpyTaskPriority)
     slow = ballast.plan(sc)
     assert fast.iterations == slow.iterations
     assert np.abs(fast.zmp - slow.zmp).max() < 1e-9

@@ -18,9 +18,9 @@ from rigid_reference import zmp_from_columns  # noqa: E402
 from toml_writer import dumps  # noqa: E402
 
 import ballast  # noqa: E402
-from ballast.io import read_plan_csv, write_plan  # noqa: E402
 from ballast.model import build_model  # noqa: E402
-from ballast.packages import resolve_uri  # noqa: E402
+from ballast.model.packages import resolve_uri  # noqa: E402
+from ballast.output.io import read_plan_csv, write_plan  # noqa: E402
 from ballast.stability.zmp import robot_zmp  # noqa: E402
 
 pytestmark = pytest.mark.urdf

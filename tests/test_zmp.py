@@ -4,14 +4,9 @@ import numpy as np
 import pytest
 
 from ballast import G
+from ballast.frames import vehicle_to_world, world_to_vehicle
 from ballast.model import build_model
-from ballast.stability.zmp import (
-    second_derivative,
-    vehicle_to_world,
-    world_to_vehicle,
-    zmp_of_particles,
-    zmp_vehicle_frame,
-)
+from ballast.stability.zmp import second_derivative, zmp_of_particles, zmp_vehicle_frame
 
 
 def test_static_robot_zmp_is_the_ground_projection_of_its_com():

@@ -4,8 +4,8 @@ While the vehicle drives, ballast plans the arm's motion so that the ZMP stays
 inside the valid stable region of the wheels' support polygon (Huang & Sugano,
 1995). The names below are imported on first use (PEP 562), so that ``import
 ballast`` and the command line's ``--help`` load neither numba nor matplotlib;
-plotting (:mod:`ballast.plots`) and simulation (:mod:`ballast.sim`) are modules of
-their own.
+plotting (:mod:`ballast.output.plots`, also ``from ballast import plots``) and
+simulation (:mod:`ballast.sim`) are modules of their own.
 """
 
 from __future__ import annotations
@@ -40,11 +40,12 @@ __all__ = [
 ]
 
 _LAZY = {  # name → the module that defines it
-    "plan_many": "batch", "Brake": "estop", "react": "estop", "plan": "levels",
-    "RobotModel": "model", "build_model": "model", "Plan": "result", "Span": "result",
+    "plan_many": "sweeps.many", "Brake": "estop", "react": "estop", "plan": "levels",
+    "RobotModel": "model", "build_model": "model", "Plan": "planner.result", "Span": "spans",
     "Scenario": "scenario", "builtin_scenarios": "scenario", "sweep": "sweeps",
-    "load_scenario": "validation", "scenario_from_dict": "validation", "write_plan": "io",
+    "load_scenario": "validation", "scenario_from_dict": "validation", "write_plan": "output.io",
 }
+_MODULES = {"io": "output.io", "plots": "output.plots", "labels": "output.labels"}  # short names
 
 try:
     __version__ = version("ballast")
@@ -57,7 +58,11 @@ def __getattr__(name: str):
         value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
         globals()[name] = value
         return value
-    try:  # a submodule: ballast.io, ballast.plots, ...
+    if name in _MODULES:  # from ballast import plots
+        module = importlib.import_module(f".{_MODULES[name]}", __name__)
+        globals()[name] = module
+        return module
+    try:  # a submodule: ballast.model, ballast.sim, ...
         return importlib.import_module(f".{name}", __name__)
     except ModuleNotFoundError as exc:
         if exc.name != f"{__name__}.{name}":

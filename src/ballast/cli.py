@@ -17,7 +17,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from .exceptions import BallastError, MissingExtraError, OutputError, ScenarioError
-from .labels import format_pair, format_value, label
+from .output.labels import format_pair, format_value, label
 
 __all__ = ["app", "main", "run"]
 
@@ -139,8 +139,9 @@ def _spans_table(spans: list[dict]) -> Table:
 
 def _plan_and_write(scenario: str, out: Path | None, figures: bool):
     """Load, plan and write a scenario; returns the plan and its directory."""
-    from . import load_scenario, plan
-    from .io import write_plan
+    from .levels import plan
+    from .validation import load_scenario
+    from .output.io import write_plan
 
     sc = load_scenario(scenario)
     out_dir = out if out is not None else Path("runs") / sc.name
@@ -215,7 +216,7 @@ def verify_command(
         the_push: bool | object = push or push_accel is not None
         if the_push and push_accel is not None:
             from .model import build_model
-            from .planner import build_regions
+            from .stability.build import build_regions
 
             robot = build_model(record.scenario)
             base = default_push(record, build_regions(record.scenario, robot), robot)
@@ -235,7 +236,8 @@ def _estop_record(scenario: str, t_trigger: float, out: Path | None):
     the compensated motion, the frozen arm as the un-corrected one)."""
     import numpy as np
 
-    from . import load_scenario, plan
+    from .levels import plan
+    from .validation import load_scenario
     from .estop.analysis import analyse, response_plan, write_estop
     from .estop.responses import EStop
     from .sim.verify import MotionRecord
@@ -451,7 +453,8 @@ def estop_command(
     frozen, reactive (causal) and planned arm at every trigger; estop.csv, estop.json,
     figures/estop.png, worst/<response>/plan.csv. Exit 3 when the reactive arm tips."""
     try:
-        from . import load_scenario, plan
+        from .levels import plan
+        from .validation import load_scenario
         from .estop.analysis import analyse, write_estop
         from .estop.responses import EStop
 

@@ -1,19 +1,50 @@
-"""The entry point: plan a scenario at its level (the paper's §1 and ours, SPEC §9–10).
+"""The entry point: plan a scenario with its level's strategy (the paper's §1 and ours,
+SPEC §9–12).
 
-Levels 1 and 2 (the arm free, or keeping its endpoint to a task in O') are one plan of the
-given drive (:func:`ballast.planner.plan`); the fastest drive (``[motion] fastest = true``,
-level 3's timing special case) is the search around it (:func:`ballast.fastest.plan_fastest`);
-level 3 (a world task, ``[motion] kind = "derived"``) derives the vehicle's motion with the
-arm's (:func:`ballast.cooperative.plan_world_task`).
+Every strategy is a loop around the planner's core (:func:`ballast.planner.core.plan_motion`)
+that keeps the better of a plan and doing nothing:
+
+========== ======================================================= ==============================
+strategy   what is given                                           module
+========== ======================================================= ==============================
+given      the drive (level 1), and an endpoint task in O'         :mod:`ballast.planner.core`
+           (level 2)
+fastest    the path; the fastest drive the arm stabilises is       :mod:`ballast.level3.fastest`
+           searched (``[motion] fastest = true``)
+derived    the endpoint's task in the world (level 3); the         :mod:`ballast.level3.derived`
+           vehicle's drive is derived with the arm's
+========== ======================================================= ==============================
 """
 
 from __future__ import annotations
 
-from . import planner
-from .result import Plan
-from .scenario import Scenario
+import importlib
+from collections.abc import Callable
 
-__all__ = ["plan"]
+from .planner.result import Plan
+from .scenario import PathMotion, Scenario, SCurveMotion
+
+__all__ = ["STRATEGIES", "plan", "strategy_of"]
+
+STRATEGIES: dict[str, tuple[str, str]] = {  # name → (module, function), imported when used
+    "given": ("ballast.planner.core", "plan"),
+    "fastest": ("ballast.level3.fastest", "plan_fastest"),
+    "derived": ("ballast.level3.derived", "plan_world_task"),
+}
+
+
+def strategy_of(scenario: Scenario) -> str:
+    """The name of the strategy that plans ``scenario``, a key of :data:`STRATEGIES`."""
+    if scenario.level == 3:
+        return "derived"
+    if isinstance(scenario.motion, SCurveMotion | PathMotion) and scenario.motion.fastest:
+        return "fastest"
+    return "given"
+
+
+def _strategy(name: str) -> Callable[[Scenario], Plan]:
+    module, function = STRATEGIES[name]
+    return getattr(importlib.import_module(module), function)
 
 
 def plan(scenario: Scenario) -> Plan:
@@ -30,12 +61,4 @@ def plan(scenario: Scenario) -> Plan:
         Always a plan; where it falls short, ``plan.spans`` says when and why. With
         ``fastest = true``, ``plan.drive`` records the search and its baselines.
     """
-    if scenario.level == 3:
-        from .cooperative import plan_world_task
-
-        return plan_world_task(scenario)
-    if getattr(scenario.motion, "fastest", False):
-        from .fastest import plan_fastest
-
-        return plan_fastest(scenario)
-    return planner.plan(scenario)
+    return _strategy(strategy_of(scenario))(scenario)

@@ -14,13 +14,24 @@ from typing import Any
 
 import numpy as np
 
+from .endpoint.force import read_force_file
+from .endpoint.task import read_task_trajectory
+from .endpoint.world_task import check_world_trajectory
 from .exceptions import ScenarioError
 from .model import RobotModel, build_model
-from .scenario import Scenario, parse_scenario, read_toml
+from .model.packages import resolve_uri
+from .motion.path import waypoint_path
+from .motion.trajectory import read_trajectory
+from .scenario import FileChecks, Scenario, parse_scenario, read_toml
 from .stability.regions import ConvexRegion
 
-__all__ = ["check_can_stand", "check_support_keys", "check_task", "driven_contacts",
-           "load_scenario", "scenario_from_dict"]
+__all__ = ["FILE_CHECKS", "check_can_stand", "check_support_keys", "check_task",
+           "driven_contacts", "load_scenario", "scenario_from_dict"]
+
+FILE_CHECKS = FileChecks(trajectory=read_trajectory, task_trajectory=read_task_trajectory,
+                         world_trajectory=check_world_trajectory, force=read_force_file,
+                         waypoints=waypoint_path, urdf=resolve_uri)
+"""How a scenario's files are read while it is parsed (the scenario layer's checks)."""
 
 
 def check_can_stand(scenario: Scenario, model: RobotModel, source: str) -> None:
@@ -130,7 +141,7 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>",
     ScenarioError
         One line naming ``source``, the field and what is allowed.
     """
-    scenario = parse_scenario(data, source, base_dir)
+    scenario = parse_scenario(data, source, base_dir, checks=FILE_CHECKS)
     model = build_model(scenario, source)
     check_can_stand(scenario, model, source)
     check_task(scenario, model, source)

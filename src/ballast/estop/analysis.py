@@ -15,7 +15,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..result import Plan, Span, spans_of
+from ..planner.result import Plan
+from ..spans import Span, spans_of
 from .responses import RESPONSES, EStop, Response, _Context, frozen_response, planned_response, react
 
 __all__ = ["EStopAnalysis", "analyse", "hardest_decel", "respond", "response_plan",
@@ -239,7 +240,7 @@ def write_estop(analysis: EStopAnalysis, plan: Plan, directory, *, figures: bool
     import tempfile
     from pathlib import Path
 
-    from ..io import _json_ready, _replace_directory, write_plan
+    from ..output.io import _json_ready, _replace_directory, write_plan
 
     directory = Path(directory)
     directory.parent.mkdir(parents=True, exist_ok=True)
@@ -261,7 +262,7 @@ def write_estop(analysis: EStopAnalysis, plan: Plan, directory, *, figures: bool
             folder = staging / (name if at is not None else Path("worst") / name)
             write_plan(response_plan(resp, plan, base, analysis.stop), folder, figures=False)
         if figures:
-            from ..plots import estop as estop_figure
+            from ..output.plots import estop as estop_figure
 
             (staging / "figures").mkdir()
             estop_figure(analysis, plan.scenario_name).savefig(staging / "figures" / "estop.png",

@@ -34,25 +34,24 @@ back into the reference (Takanishi's iteration); the most stable iterate is kept
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, partial
 
 import numpy as np
 from scipy import sparse
 
-from ..compensation import (
-    effective_heights,
-    reachable_direction,
-    task_null_space,
-)
+from ..compensation.bspline_lp import ClampedSpline, LinearProgramme, worst_in_windows
+from ..compensation.ik import solve_arm_com
+from ..compensation.linear import effective_heights
 from ..constants import G
-from ..force import build_force
-from ..inverse_kinematics import solve_arm_com
+from ..endpoint.force import build_force
+from ..endpoint.null_space import reachable_direction, task_null_space
+from ..endpoint.task import EndpointTask, build_task
 from ..motion import VehicleMotion
-from ..programme import ClampedSpline, LinearProgramme, worst_in_windows
-from ..result import Plan
+from ..planner.core import keep_better, plan_motion, unbalanced_plan
+from ..planner.problem import Drive, Setting, build_setting, frozen_baseline
+from ..planner.result import Plan
 from ..stability.potential import correct_zmp
 from ..stability.zmp import robot_zmp
-from ..task import EndpointTask, build_task
 from .brake import Brake, DrivePath, brake_profile, brake_state, braked_motion, continued_motion
 
 __all__ = ["EStop", "ReactiveArm", "Response", "frozen_response", "measured_state",
@@ -164,6 +163,11 @@ class _Context:
         self.rest = float(plan.scenario.solver.rest)
 
     @cached_property
+    def setting(self) -> Setting:
+        """The plan's robot as the planner's core takes it (:class:`~ballast.planner.problem.Setting`)."""
+        return build_setting(self.scenario)
+
+    @cached_property
     def reach(self) -> np.ndarray:
         """(2, 2) array: the box [lower; upper] of the moving mass's horizontal centre over
         joint values within their limits (4096 random ones, seeded) [m]."""
@@ -220,13 +224,15 @@ def frozen_response(context: _Context, t_trigger: float, stop: EStop) -> Respons
 
 
 def planned_response(context: _Context, t_trigger: float, stop: EStop) -> Response:
-    """The oracle: the compensated plan of the braked drive, known from the start."""
-    from ..planner import plan_motion
-
+    """The oracle: the compensated plan of the braked drive, known from the start (never
+    worse than the arm doing nothing)."""
     k = context.sample(t_trigger)
     motion = braked_motion(context.drive, k, stop.brake, context.rest, context.path)
-    p = plan_motion(context.scenario, context.robot, context.regions, motion,
-                    context.task(motion), context.force(motion))
+    setting = context.setting
+    drive = Drive(motion=motion, task=context.task(motion), force=context.force(motion))
+    baseline = frozen_baseline(setting, drive)
+    p = keep_better(plan_motion(setting, drive, baseline=baseline),
+                    partial(unbalanced_plan, setting, drive, baseline))
     limit = bool(any(s.reason in ("joint_limit", "task_error") for s in p.spans))
     return context.response("planned", k * motion.dt, k, 0, motion, p.q, p.zmp, p.zmp_target,
                             limit)

@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from ..exceptions import MissingExtraError, ScenarioError
-from ..packages import package_roots
+from .packages import package_roots, resolve_uri
 from .support import Shape, ground_points, support_polygon
 from .tree import HeldJoint, LinkFrame, RobotModel
 
@@ -112,7 +112,7 @@ def urdf_model(spec, source: str = "<scenario>") -> RobotModel:
 
 def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, checked in order
     pin = require_pinocchio()
-    path = spec.urdf_path
+    path = resolve_uri(spec.urdf)
 
     def fail(key: str, message: str) -> ScenarioError:
         return ScenarioError(f"{source}: robot.{key}: {message}")

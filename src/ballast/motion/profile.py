@@ -248,7 +248,7 @@ class VehicleMotion:
     @property
     def acceleration_vehicle(self) -> np.ndarray:
         """(N, 2) array: the vehicle's world acceleration expressed in O' [m/s²]."""
-        from ..stability.zmp import rotate_to_vehicle
+        from ..frames import rotate_to_vehicle
 
         return rotate_to_vehicle(self.acceleration, self.yaw)
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import OutputError
-from ..labels import format_value, label
+from ..output.labels import format_value, label
 from .common import document, figure_html
 from .tables import quantity_table, scalars
 
@@ -113,7 +113,7 @@ def compare_page(run_a: Path, run_b: Path) -> str:
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
-    from ..io import read_plan_directory
+    from ..output.io import read_plan_directory
 
     runs = []
     for run in (run_a, run_b):

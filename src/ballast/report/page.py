@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.packages import resolve_uri
 from . import sections
 from .common import document, figure_html, require_plotly
 from .tables import quantity_table, scalars
@@ -29,8 +30,8 @@ MAX_FRAMES = 120  # animation frames at most
 
 
 def _read(run_dir: Path):
-    from ..io import read_plan_directory
     from ..model import build_model
+    from ..output.io import read_plan_directory
     from ..validation import scenario_from_dict
 
     summary, cols = read_plan_directory(run_dir)
@@ -80,14 +81,14 @@ def _mesh(go, vertices, parts, name, legend=True):
 def _scene(fig, go, scenario, model, cols, frames_idx):
     """The 3D view: static ground regions, the robot's two motions (its meshes where they
     can be read, else sticks), ZMP and CoM markers."""
-    from ..planner import build_regions
+    from ..stability.build import build_regions
     from .shapes import pose_parts, robot_parts
 
     regions = build_regions(scenario, model)
     q = np.column_stack([cols[f"q_{n}"] for n in model.joint_names])
     urdf = scenario.robot is not None
     try:
-        parts = robot_parts(model, scenario.robot.urdf_path if urdf else None)
+        parts = robot_parts(model, resolve_uri(scenario.robot.urdf) if urdf else None)
     except (OSError, ValueError):  # the URDF is gone since the plan: sticks
         parts = []
     here = np.zeros(3)

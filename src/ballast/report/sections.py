@@ -16,7 +16,7 @@ import html
 import numpy as np
 
 from ..exceptions import MissingExtraError
-from ..labels import format_value
+from ..output.labels import format_value
 from .common import figure_html
 
 __all__ = ["fastest", "limits", "world_task"]
@@ -30,7 +30,7 @@ def fastest(go, summary: dict, scenario) -> str:
     drive = summary.get("fastest")
     if drive is None:
         return ""
-    from ..fastest import drive_profiles
+    from ..level3.fastest import drive_profiles
 
     try:
         profiles = drive_profiles(scenario, drive["limits"], drive["limits_frozen"])

@@ -89,7 +89,7 @@ def _color(element, materials: dict) -> str:
 
 def _geometry(trimesh, element, base_dir):
     """The mesh of a ``<visual>`` or ``<collision>``'s geometry, in its link's frame."""
-    from ..packages import resolve_uri
+    from ..model.packages import resolve_uri
 
     origin = element.find("origin")
     xyz = _numbers(origin.get("xyz") if origin is not None else None, (0, 0, 0))

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import html
 
-from ..labels import format_value, label
+from ..output.labels import format_value, label
 
 __all__ = ["quantity_table", "scalars"]
 

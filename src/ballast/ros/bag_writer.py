@@ -44,9 +44,9 @@ class _Plan:
     """What a plan directory says, with the robot's model and its regions."""
 
     def __init__(self, run_dir: Path):
-        from ..io import read_plan_directory
         from ..model import build_model
-        from ..planner import build_regions
+        from ..output.io import read_plan_directory
+        from ..stability.build import build_regions
         from ..validation import scenario_from_dict
 
         if not (run_dir / "plan.csv").is_file() or not (run_dir / "summary.json").is_file():

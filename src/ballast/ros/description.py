@@ -17,6 +17,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from ..model.packages import resolve_uri
 from ..model.particles import BASE_LINK, ENDPOINT_LINK, joint_link
 
 __all__ = ["SPHERE_RADIUS", "particle_urdf", "robot_description"]
@@ -29,7 +30,7 @@ _NO_LIMIT = 1e4  # what a URDF's required effort and velocity say where the mode
 def robot_description(scenario, model) -> str:
     """The URDF text of a scenario's robot: its file's, or :func:`particle_urdf`."""
     if scenario.robot is not None:
-        return scenario.robot.urdf_path.read_text()
+        return resolve_uri(scenario.robot.urdf).read_text()
     return particle_urdf(model, scenario.name)
 
 

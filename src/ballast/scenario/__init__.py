@@ -1,13 +1,16 @@
 """Scenarios: the schema of SPEC §6 and §8–9 (:mod:`.schema`) and reading files (:mod:`.files`).
 
 A scenario is a description, with no physics: the model layer builds a robot from
-it (:func:`ballast.model.build_model`).
+it (:func:`ballast.model.build_model`). This layer imports nothing of ballast but its
+exceptions; what a file names (a trajectory, a URDF) is read by the checks that
+:mod:`ballast.validation` hands in (:class:`~.schema.FileChecks`).
 """
 
 from .files import builtin_scenarios, parse_scenario, read_scenario, read_toml
 from .schema import (
     DerivedMotion,
     EStopSpec,
+    FileChecks,
     ForceSpec,
     PathMotion,
     RobotSpec,
@@ -19,6 +22,7 @@ from .schema import (
 __all__ = [
     "DerivedMotion",
     "EStopSpec",
+    "FileChecks",
     "ForceSpec",
     "PathMotion",
     "RobotSpec",

@@ -17,7 +17,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from ..exceptions import ScenarioError
-from .schema import Scenario
+from .schema import FileChecks, Scenario
 
 __all__ = ["builtin_scenarios", "describe_builtins", "parse_scenario", "read_scenario", "read_toml"]
 
@@ -78,7 +78,7 @@ def _format_error(source: str, err: ValidationError) -> str:
 
 
 def parse_scenario(data: dict[str, Any], source: str = "<scenario>",
-                       base_dir: str | Path | None = None) -> Scenario:
+                   base_dir: str | Path | None = None, *, checks: FileChecks) -> Scenario:
     """Validate a scenario given as a nested mapping (the parsed TOML).
 
     Parameters
@@ -89,6 +89,9 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>",
         Where it came from, used in error messages.
     base_dir : path, optional
         What relative file names (a trajectory's ``file``) are relative to.
+    checks : FileChecks
+        How the files it names are read and its paths built
+        (:data:`ballast.validation.FILE_CHECKS`).
 
     Raises
     ------
@@ -98,7 +101,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>",
     if "name" not in data:
         data = {**data, "name": Path(source).stem or "scenario"}
     try:
-        return Scenario.model_validate(data, context={"base_dir": base_dir})
+        return Scenario.model_validate(data, context={"base_dir": base_dir, "checks": checks})
     except ValidationError as err:
         raise ScenarioError(_format_error(source, err)) from None
 
@@ -156,8 +159,9 @@ def read_toml(name_or_path: str | Path) -> tuple[dict[str, Any], str, Path | Non
         raise ScenarioError(f"{source}: invalid TOML: {exc}") from None
 
 
-def read_scenario(name_or_path: str | Path) -> Scenario:
-    """Read and validate a built-in scenario by name, or a scenario file by path.
+def read_scenario(name_or_path: str | Path, *, checks: FileChecks) -> Scenario:
+    """Read and validate a built-in scenario by name, or a scenario file by path
+    (:func:`ballast.load_scenario` also checks that its robot can stand).
 
     Raises
     ------
@@ -165,4 +169,4 @@ def read_scenario(name_or_path: str | Path) -> Scenario:
         If the file does not exist, is not valid TOML, or fails the schema.
     """
     data, source, base_dir = read_toml(name_or_path)
-    return parse_scenario(data, source, base_dir)
+    return parse_scenario(data, source, base_dir, checks=checks)

@@ -14,8 +14,10 @@ works in radians; the model layer converts.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import (
@@ -30,6 +32,7 @@ from pydantic import (
 
 __all__ = [
     "ArmSpec",
+    "FileChecks",
     "DerivedMotion",
     "EStopSpec",
     "ForceSpec",
@@ -81,6 +84,41 @@ def _check_driven(driven, count: int | None, key: str) -> None:
         bad = [i for i in driven if not 0 <= i < count]
         raise ValueError(f"{key}: index {bad[0]} is out of range; the support has {count} "
                          f"contacts (0 to {count - 1})")
+
+
+@dataclass(frozen=True)
+class FileChecks:
+    """What the schema checks that needs more than the file's own text, handed in by the
+    caller of :func:`~ballast.scenario.parse_scenario` (:data:`ballast.validation.FILE_CHECKS`),
+    so that this layer imports nothing of ballast's physics. Each raises ``ValueError``
+    (or :class:`~ballast.exceptions.ScenarioError`) with the reason.
+
+    Attributes
+    ----------
+    trajectory : callable
+        ``(path, topic)``: a drive's recorded poses can be read (CSV or a bag's topic).
+    task_trajectory : callable
+        ``(path, topic)``: an endpoint task in O' can be read.
+    world_trajectory : callable
+        ``(path, topic)``: a world task can be read, at rest at both ends.
+    force : callable
+        ``(path)``: a force file can be read.
+    waypoints : callable
+        ``(waypoints (K, 2), corner_radius)``: the path through them can be built.
+    urdf : callable
+        ``(value, base_dir) -> Path``: a URDF path or ``package://`` URI resolves.
+    """
+
+    trajectory: Callable[[Path, str | None], Any]
+    task_trajectory: Callable[[Path, str | None], Any]
+    world_trajectory: Callable[[Path, str | None], Any]
+    force: Callable[[Path], Any]
+    waypoints: Callable[[Any, float], Any]
+    urdf: Callable[[str, Any], Path]
+
+
+def _checks(info: ValidationInfo) -> FileChecks:
+    return info.context["checks"]
 
 
 def _checked_file(value: str, info: ValidationInfo, reader) -> str:
@@ -208,10 +246,8 @@ class PathMotion(_Limits):
     max_lateral_accel: Positive | None = None  # [m/s²] v²κ limit, default max_accel
 
     @model_validator(mode="after")
-    def _geometry(self) -> PathMotion:
-        from ..motion.path import waypoint_path
-
-        waypoint_path(self.waypoints, self.corner_radius)  # raises with the reason
+    def _geometry(self, info: ValidationInfo) -> PathMotion:
+        _checks(info).waypoints(self.waypoints, self.corner_radius)  # raises with the reason
         return self
 
     @property
@@ -231,10 +267,8 @@ class TrajectoryMotion(_Section):
     @field_validator("file")
     @classmethod
     def _readable(cls, value: str, info: ValidationInfo) -> str:
-        from ..motion.trajectory import read_trajectory
-
         topic = info.data.get("topic")
-        return _checked_file(value, info, lambda path: read_trajectory(path, topic))
+        return _checked_file(value, info, lambda path: _checks(info).trajectory(path, topic))
 
 
 
@@ -315,17 +349,8 @@ class RobotSpec(_Section):
     @field_validator("urdf")
     @classmethod
     def _resolvable(cls, value: str, info: ValidationInfo) -> str:
-        from ..packages import resolve_uri
-
-        path = str(resolve_uri(value, (info.context or {}).get("base_dir")))
+        path = str(_checks(info).urdf(value, (info.context or {}).get("base_dir")))
         return value if value.startswith("package://") else path
-
-    @property
-    def urdf_path(self) -> Path:
-        """The URDF file: ``urdf`` resolved (a ``package://`` URI where this machine has it)."""
-        from ..packages import resolve_uri
-
-        return resolve_uri(self.urdf)
 
     @model_validator(mode="after")
     def _joints_once(self) -> RobotSpec:
@@ -389,16 +414,13 @@ class TaskSpec(_Section):
         if value is None:
             return None
         topic = info.data.get("topic")
+        checks = _checks(info)
         if info.data.get("frame") == "world":  # level 3: at rest at both ends too
-            from ..world_task import check_world_trajectory
-
-            return _checked_file(value, info, lambda path: check_world_trajectory(path, topic))
-        from ..task import read_task_trajectory
-
-        return _checked_file(value, info, lambda path: read_task_trajectory(path, topic))
+            return _checked_file(value, info, lambda path: checks.world_trajectory(path, topic))
+        return _checked_file(value, info, lambda path: checks.task_trajectory(path, topic))
 
     @model_validator(mode="after")
-    def _file_for_a_trajectory(self) -> TaskSpec:
+    def _file_for_a_trajectory(self, info: ValidationInfo) -> TaskSpec:
         where = "O-XYZ" if self.frame == "world" else "O'"
         if self.kind == "trajectory" and self.file is None:
             raise ValueError(f'file: kind = "trajectory" needs file = "task.csv" (columns t, x, '
@@ -423,10 +445,8 @@ class TaskSpec(_Section):
                     raise ValueError(f"{key}: a path task derives the endpoint's timing from "
                                      "its own max_speed [m/s], max_accel [m/s²] and max_jerk "
                                      "[m/s³]")
-            from ..motion.path import waypoint_path
-
             try:
-                waypoint_path([w[:2] for w in self.waypoints], self.corner_radius)
+                _checks(info).waypoints([w[:2] for w in self.waypoints], self.corner_radius)
             except ValueError as exc:
                 raise ValueError(f"{exc} (in the x-y plane)") from None
         elif self.waypoints is not None:
@@ -495,9 +515,7 @@ class ForceSpec(_Section):
     def _readable(cls, value: str | None, info: ValidationInfo) -> str | None:
         if value is None:
             return None
-        from ..force import read_force_file
-
-        return _checked_file(value, info, read_force_file)
+        return _checked_file(value, info, _checks(info).force)
 
     @model_validator(mode="after")
     def _one_source(self) -> ForceSpec:

@@ -20,8 +20,8 @@ from scipy.interpolate import CubicSpline
 
 from ..constants import G
 from ..exceptions import NumericalError
+from ..frames import world_to_vehicle
 from ..model import RobotModel
-from ..stability.zmp import world_to_vehicle
 from . import require_mujoco
 from .model import DRIVE_JOINTS, FREE_JOINTS, mjcf
 

@@ -16,15 +16,15 @@ from typing import Any
 import numpy as np
 
 from ..constants import G
+from ..endpoint.force import build_force
 from ..exceptions import OutputError
-from ..force import build_force
-from ..io import read_plan_directory
+from ..frames import world_to_vehicle
 from ..model import RobotModel, build_model
-from ..planner import build_regions
-from ..result import Plan
+from ..output.io import read_plan_directory
+from ..planner.result import Plan
 from ..scenario import Scenario
+from ..stability.build import build_regions
 from ..stability.regions import StabilityRegions
-from ..stability.zmp import world_to_vehicle
 from ..validation import scenario_from_dict
 from .replay import Push, Replay, replay
 
@@ -214,7 +214,7 @@ class Verification:
         os.chmod(tmp, 0o666 & ~umask)  # not mkstemp's 0600: a result to share
         os.replace(tmp, directory / "verify.json")
         if figures:
-            from ..plots import verification
+            from ..output.plots import verification
 
             (directory / "figures").mkdir(exist_ok=True)
             fig_tmp = directory / "figures" / ".verify.png.tmp.png"

@@ -12,12 +12,13 @@ import numpy as np
 from numba import njit
 
 from ..constants import G
+from ..frames import vehicle_to_world, world_to_vehicle
 from ..model import RobotModel
 from ..model.dynamics import joint_efforts
 from .force_angle import force_angle
 from .friction import required_friction
 from .wheel_loads import wheel_loads
-from .zmp import second_derivative, vehicle_to_world, world_to_vehicle
+from .zmp import second_derivative
 
 __all__ = ["DeferredMeasures", "Measures", "measure"]
 

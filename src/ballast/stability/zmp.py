@@ -32,14 +32,12 @@ from numba import njit
 
 from ..constants import G
 from ..exceptions import NumericalError
+from ..frames import vehicle_to_world
 
 __all__ = [
     "external_terms",
     "robot_zmp",
-    "rotate_to_vehicle",
     "second_derivative",
-    "vehicle_to_world",
-    "world_to_vehicle",
     "zmp_of_particles",
     "zmp_vehicle_frame",
 ]
@@ -95,38 +93,10 @@ def zmp_of_particles(mass: np.ndarray, p: np.ndarray, pdd: np.ndarray) -> np.nda
     return np.stack([x, y], axis=1)
 
 
-def vehicle_to_world(points: np.ndarray, position: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """Eq. 3: ``p = q + R(yaw) p̄``.
-
-    Parameters
-    ----------
-    points : (N, P, 3) or (N, 2) array
-        Points in O' [m].
-    position : (N, 2) array
-        Origin of O' in the world [m] (on flat ground, z = 0).
-    yaw : (N,) array
-        [rad]
-    """
-    c, s = np.cos(yaw), np.sin(yaw)
-    if points.ndim == 2:
-        x, y = points[:, 0], points[:, 1]
-        return np.stack([position[:, 0] + c * x - s * y, position[:, 1] + s * x + c * y], axis=1)
-    c, s = c[:, None], s[:, None]
-    x, y, z = points[..., 0], points[..., 1], points[..., 2]
-    return np.stack([position[:, None, 0] + c * x - s * y,
-                     position[:, None, 1] + s * x + c * y, z], axis=-1)
 
 
-def rotate_to_vehicle(vectors: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """World vectors (N, 2) expressed in O': ``R(yaw)ᵀ v``."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.stack([c * vectors[:, 0] + s * vectors[:, 1],
-                     -s * vectors[:, 0] + c * vectors[:, 1]], axis=1)
 
 
-def world_to_vehicle(points: np.ndarray, position: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """Eq. 3 inverted: ``p̄ = R(yaw)ᵀ (p − q)`` for points (N, 2) [m]."""
-    return rotate_to_vehicle(points - position, yaw)
 
 
 def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position: np.ndarray,
@@ -284,7 +254,7 @@ def external_terms(model, kin, position: np.ndarray, yaw: np.ndarray, force) -> 
     (:func:`ballast.force.zmp_terms`, with the endpoint placed in the world by eq. 3)."""
     if force is None:
         return None
-    from ..force import zmp_terms
+    from ..endpoint.force import zmp_terms
 
     rot = model.endpoint_orientation(kin) if force.frame == "endpoint" else None
     f, tau = force.world(yaw, rot)

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .motion.trajectory import read_time_series
+from ..motion.trajectory import read_time_series
 
 __all__ = ["EndpointForce", "FORCE_COLUMNS", "build_force", "read_force_file", "zmp_terms"]
 

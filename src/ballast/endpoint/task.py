@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from .motion.bag import read_if_bag
-from .motion.trajectory import read_time_series
-from .task_priority import rotation_vector
+from ..frames import rotation_vector
+from ..motion.bag import read_if_bag
+from ..motion.trajectory import read_time_series
 
 __all__ = ["EndpointTask", "build_task", "read_task_trajectory", "task_error"]
 

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .exceptions import NumericalError, OutputError, ScenarioError
-from .result import Plan
+from ..exceptions import NumericalError, OutputError, ScenarioError
+from ..planner.result import Plan
 
 __all__ = ["read_plan_csv", "read_plan_directory", "write_plan"]
 

@@ -25,7 +25,7 @@ import numpy as np
 import scipy.fft
 from numba import njit
 
-from .constants import G
+from ..constants import G
 
 __all__ = ["fft_step", "padded_length", "periodic_solution", "recursive_step"]
 

@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from .motion import path_profile, time_grid
-from .motion.path import waypoint_path
-from .motion.trajectory import REST_SPEED
+from ..motion import path_profile, time_grid
+from ..motion.path import waypoint_path
+from ..motion.trajectory import REST_SPEED
 from .task import read_task_trajectory
 
 __all__ = ["WorldTask", "build_world_task", "check_world_trajectory"]

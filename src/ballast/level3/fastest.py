@@ -49,20 +49,22 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 
-from .constants import G
-from .exceptions import MissingExtraError
-from .force import build_force
-from .model import RobotModel, build_model
-from .motion.path import PlanarPath, waypoint_path
-from .planner import build_motion, build_regions, free_zmp, plan, plan_inputs, plan_motion
-from .result import Plan
-from .scenario import PathMotion, Scenario
-from .stability.regions import StabilityRegions
+from ..constants import G
+from ..exceptions import MissingExtraError
+from ..model import RobotModel, build_model
+from ..motion.build import build_motion
+from ..motion.path import PlanarPath, waypoint_path
+from ..planner.core import keep_better, plan, plan_motion, unbalanced_plan
+from ..planner.problem import Setting, Start, build_drive, build_setting, frozen_baseline
+from ..planner.result import Plan
+from ..scenario import PathMotion, Scenario
+from ..stability.build import build_regions
 
-__all__ = ["Drive", "drive_profiles", "frozen_toppra", "plan_fastest"]
+__all__ = ["FastestDrive", "drive_profiles", "frozen_toppra", "plan_fastest"]
 
 _PRECISION = 0.005  # relative bisection width on each limit
 _OUTER = 4  # rounds over the limits at most
@@ -71,7 +73,7 @@ _RETRY_WITHIN = 0.1  # a warm plan that fails is planned again cold if its start
 
 
 @dataclass(frozen=True)
-class Drive:
+class FastestDrive:
     """How the fastest drive was found, and its baselines (SPEC §10).
 
     Attributes
@@ -270,26 +272,18 @@ def _stretch_margins(distance: np.ndarray, motion) -> dict[str, float]:
             "lateral": least(np.abs(motion.lateral_accel) > 0.0)}
 
 
-def _frozen_zmp(scenario: Scenario) -> tuple[np.ndarray, StabilityRegions, object]:
-    """The frozen arm's ZMP (N, 2) in O' [m] along the scenario's drive, its regions and
-    the drive (VehicleMotion)."""
-    model = build_model(scenario)
-    motion = build_motion(scenario)
-    force = build_force(scenario.force, motion.t, motion.motion_start)
-    zmp = free_zmp(scenario, model, model.frozen(len(motion.t)), motion, force)
-    return zmp, build_regions(scenario, model), motion
-
-
-def _frozen_feasible(scenario: Scenario, near=None) -> tuple[bool, None, dict, int]:
+def _frozen_feasible(setting: Setting, scenario: Scenario, near=None
+                     ) -> tuple[bool, None, dict, int]:
     """The frozen arm's ZMP stays in the valid region along the whole drive (no tolerance:
     the same constraint as toppra's, so that its optimum bounds this search's), and per
     limit its least distance inside that region [m] (negative outside): the margins."""
-    zmp, regions, motion = _frozen_zmp(scenario)
-    distance = regions.valid.inside_distance(zmp)
-    return bool(distance.min() >= 0.0), None, _stretch_margins(distance, motion), 0
+    drive = build_drive(scenario, setting)
+    zmp = frozen_baseline(setting, drive).zmp
+    distance = setting.regions.valid.inside_distance(zmp)
+    return bool(distance.min() >= 0.0), None, _stretch_margins(distance, drive.motion), 0
 
 
-def _arm_feasible(scenario: Scenario, near: tuple[Plan, float] | None = None
+def _arm_feasible(setting: Setting, scenario: Scenario, near: tuple[Plan, float] | None = None
                   ) -> tuple[bool, Plan | None, dict, int]:
     """The compensated plan of the drive, and whether it is feasible.
 
@@ -300,30 +294,30 @@ def _arm_feasible(scenario: Scenario, near: tuple[Plan, float] | None = None
     neighbouring drive's (:func:`warm_start`; ``near`` is ``(plan, gap)``, the gap the
     largest relative difference of a limit). If that plan fails though its start was within
     ``_RETRY_WITHIN``, where the answer is being closed in on, it is planned again cold: the
-    warm start can miss what a cold one meets.
+    warm start can miss what a cold one meets. Each plan is never worse than doing nothing
+    (:func:`~ballast.planner.core.keep_better`).
     """
     started = time.perf_counter()
-    robot, regions, motion, task, force = plan_inputs(scenario)
-    # levels 1 and 2: the un-corrected arm is the frozen one
-    zmp = free_zmp(scenario, robot, robot.frozen(len(motion.t)), motion, force)
-    distance = regions.prohibitive.inside_distance(zmp)
-    margins = _stretch_margins(distance, motion)  # the prohibitive test's: > 0 to pass
+    setting = replace(setting, scenario=scenario)  # the same robot; this drive's description
+    drive = build_drive(scenario, setting)
+    baseline = frozen_baseline(setting, drive)  # levels 1 and 2: the frozen arm
+    distance = setting.regions.prohibitive.inside_distance(baseline.zmp)
+    margins = _stretch_margins(distance, drive.motion)  # the prohibitive test's: > 0 to pass
     if distance.min() <= 0.0:
         return False, None, {k: v if v > 0.0 else min(v, -1e-12) for k, v in margins.items()}, 0
-    start = None if near is None else warm_start(near[0], motion)
-    p = plan_motion(scenario, robot, regions, motion, task, force, started=started,
-                    zmp_free=zmp, warm_start=start)
+    nothing = partial(unbalanced_plan, setting, drive, baseline)
+    start = None if near is None else warm_start(near[0], drive.motion)
+    p = keep_better(plan_motion(setting, drive, baseline=baseline, start=start), nothing)
     planned = 1
     if start is not None and not p.feasible and near[1] <= _RETRY_WITHIN:
         planned += 1
-        p = plan_motion(scenario, robot, regions, motion, task, force, started=started,
-                        zmp_free=zmp)
-    return p.feasible, p, margins, planned
+        p = keep_better(plan_motion(setting, drive, baseline=baseline), nothing)
+    return p.feasible, replace(p, seconds=time.perf_counter() - started), margins, planned
 
 
-def warm_start(near: Plan, motion) -> tuple[np.ndarray, np.ndarray] | None:
+def warm_start(near: Plan, motion) -> Start | None:
     """A neighbouring drive's solution on ``motion``'s samples: its joints (N, n) [rad] and
-    its loop's reference less its target (N, 2) [m] (:func:`ballast.planner.plan`).
+    its loop's reference less its target (N, 2) [m], as the loop's :class:`Start`.
 
     The two drives share the path and the rest before and after; their motions differ in
     length. A sample is matched to ``near``'s at the same time in the rest before, at the
@@ -345,7 +339,7 @@ def warm_start(near: Plan, motion) -> tuple[np.ndarray, np.ndarray] | None:
     def at(values: np.ndarray) -> np.ndarray:
         return values[i] * (1.0 - w) + values[i + 1] * w
 
-    return at(near.q), at(near.zmp_reference - near.zmp_target)
+    return Start(at(near.q), at(near.zmp_reference - near.zmp_target))
 
 
 def plan_fastest(scenario: Scenario) -> Plan:
@@ -354,21 +348,22 @@ def plan_fastest(scenario: Scenario) -> Plan:
     Returns
     -------
     Plan
-        The plan of the fastest feasible profile, with ``plan.drive`` (a :class:`Drive`)
+        The plan of the fastest feasible profile, with ``plan.drive`` (a :class:`FastestDrive`)
         recording the search and the baselines. If not even a slow drive is feasible, the
         plan of the slowest one tried, with its spans.
     """
     started = time.perf_counter()
-    search = _Search(scenario, _arm_feasible)
+    setting = build_setting(scenario)  # the robot once; each drive is built anew
+    search = _Search(scenario, partial(_arm_feasible, setting))
     limits, rounds = search.run()
     best = _with_limits(scenario, limits)
     cached = search.found.get(_key(limits))  # the search planned it already
     result = cached if cached is not None else plan(best)
-    frozen_limits, _ = _Search(scenario, _frozen_feasible).run()
+    frozen_limits, _ = _Search(scenario, partial(_frozen_feasible, setting)).run()
     profiles = drive_profiles(scenario, limits, frozen_limits)
     t_own, s_own, v_own = profiles["limits"]
     t_fast, s_fast, v_fast = profiles["fastest (ballast arm)"]
-    drive = Drive(
+    drive = FastestDrive(
         duration=t_fast, duration_limits=t_own,
         duration_frozen=profiles["frozen arm"][0],
         duration_frozen_toppra=profiles["frozen arm, toppra (jerk unlimited)"][0],

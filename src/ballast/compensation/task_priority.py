@@ -33,8 +33,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..frames import rotation_vector_into
+
 __all__ = ["BALANCE", "ERRORS", "MAX_STEP", "POSTURE_GAIN", "TASK", "TASK_NEAREST",
-           "rotation_vector", "step_scale", "task_priority"]
+           "step_scale", "task_priority"]
 
 ERRORS, BALANCE, TASK, TASK_NEAREST = 0, 1, 2, 3
 
@@ -60,49 +62,10 @@ def step_scale(size2):  # pragma: no cover (jit)
     return (1.0 + r2 * r2) ** 0.25
 
 
-@njit(cache=True, nogil=True)
-def _rotation_vector(r, out):  # pragma: no cover (jit)
-    """The rotation vector [rad] of a rotation matrix ``r`` (3, 3) into ``out`` (3,), by its
-    quaternion (Shepperd's choice of the largest diagonal term, exact at every angle)."""
-    tr = r[0, 0] + r[1, 1] + r[2, 2]
-    if tr >= r[0, 0] and tr >= r[1, 1] and tr >= r[2, 2]:
-        w = 0.5 * np.sqrt(1.0 + tr)
-        f = 0.25 / w
-        x, y, z = (r[2, 1] - r[1, 2]) * f, (r[0, 2] - r[2, 0]) * f, (r[1, 0] - r[0, 1]) * f
-    elif r[0, 0] >= r[1, 1] and r[0, 0] >= r[2, 2]:
-        x = 0.5 * np.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2])
-        f = 0.25 / x
-        w, y, z = (r[2, 1] - r[1, 2]) * f, (r[0, 1] + r[1, 0]) * f, (r[0, 2] + r[2, 0]) * f
-    elif r[1, 1] >= r[2, 2]:
-        y = 0.5 * np.sqrt(1.0 - r[0, 0] + r[1, 1] - r[2, 2])
-        f = 0.25 / y
-        w, x, z = (r[0, 2] - r[2, 0]) * f, (r[0, 1] + r[1, 0]) * f, (r[1, 2] + r[2, 1]) * f
-    else:
-        z = 0.5 * np.sqrt(1.0 - r[0, 0] - r[1, 1] + r[2, 2])
-        f = 0.25 / z
-        w, x, y = (r[1, 0] - r[0, 1]) * f, (r[0, 2] + r[2, 0]) * f, (r[1, 2] + r[2, 1]) * f
-    if w < 0.0:
-        w, x, y, z = -w, -x, -y, -z
-    s = np.sqrt(x * x + y * y + z * z)
-    if s < 1e-8:  # 2 atan2(s, w) / s by its series: 2/w (1 − s²/(3 w²)), exact to rounding
-        scale = 2.0 / w * (1.0 - s * s / (3.0 * w * w))
-    else:
-        scale = 2.0 * np.arctan2(s, w) / s
-    out[0], out[1], out[2] = scale * x, scale * y, scale * z
 
 
-def rotation_vector(r: np.ndarray) -> np.ndarray:
-    """(N, 3) array: the rotation vectors [rad] of rotation matrices ``r`` (N, 3, 3)."""
-    r = np.ascontiguousarray(r, dtype=float)
-    out = np.empty((r.shape[0], 3))
-    _rotation_vectors(r, out)
-    return out
 
 
-@njit(cache=True, nogil=True)
-def _rotation_vectors(r, out):  # pragma: no cover (jit)
-    for i in range(r.shape[0]):
-        _rotation_vector(r[i], out[i])
 
 
 @njit(cache=True, nogil=True)
@@ -207,7 +170,7 @@ def task_priority(mode, q, posture, lo, hi, prismatic, moves_endpoint, endpoint,
                     r_err[r, c] = (task_rotation[i, r, 0] * rot_e[c, 0]
                                    + task_rotation[i, r, 1] * rot_e[c, 1]
                                    + task_rotation[i, r, 2] * rot_e[c, 2])
-            _rotation_vector(r_err, rv)
+            rotation_vector_into(r_err, rv)
             e[3], e[4], e[5] = rv[0], rv[1], rv[2]
             orientation_error[i] = np.sqrt(rv[0] * rv[0] + rv[1] * rv[1] + rv[2] * rv[2])
         ex = ey = w0 = w1 = w2 = 0.0

@@ -13,9 +13,9 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
-from .result import Plan
-from .stability.regions import ConvexRegion
-from .stability.zmp import vehicle_to_world
+from ..frames import vehicle_to_world
+from ..planner.result import Plan
+from ..stability.regions import ConvexRegion
 
 __all__ = [
     "carry",

@@ -19,8 +19,8 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
-from .model import Kinematics, RobotModel
-from .task import EndpointTask, task_error
+from ..endpoint.task import EndpointTask, task_error
+from ..model import Kinematics, RobotModel
 from .task_priority import (
     BALANCE,
     ERRORS,

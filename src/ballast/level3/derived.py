@@ -50,21 +50,24 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy import sparse
 
+from ..compensation.bspline_lp import ClampedSpline, LinearProgramme, worst_in_windows
+from ..compensation.ik import solve_task
+from ..constants import G
+from ..endpoint.force import build_force
+from ..endpoint.task import EndpointTask
+from ..endpoint.world_task import WorldTask, build_world_task
+from ..frames import rotate_to_vehicle
+from ..model import RobotModel
+from ..motion import VehicleMotion
+from ..planner.core import plan_motion
+from ..planner.problem import Baseline, Drive, Start, build_setting, uncorrected_zmp
+from ..planner.result import Plan
+from ..scenario import Scenario
+from ..spans import Span
+from ..stability.limits import vehicle_limits
+from ..stability.potential import correct_zmp
+from ..stability.regions import StabilityRegions
 from .carry import LOOK_AHEAD_MIN, carried_motion
-from .constants import G
-from .force import build_force
-from .inverse_kinematics import solve_task
-from .model import RobotModel, build_model
-from .motion import VehicleMotion
-from .planner import build_regions, free_zmp, plan_motion
-from .programme import ClampedSpline, LinearProgramme, worst_in_windows
-from .result import Plan, Span, spans_of
-from .scenario import Scenario
-from .stability.potential import correct_zmp
-from .stability.regions import StabilityRegions
-from .stability.zmp import rotate_to_vehicle
-from .task import EndpointTask
-from .world_task import WorldTask, build_world_task
 
 __all__ = ["Carry", "plan_world_task", "vehicle_limit_spans"]
 
@@ -80,7 +83,6 @@ _REACH_MAX = 1.0  # [m] searched each way
 _W_VALID = 20.0  # weight of the valid region's slack against the target's L1 error
 _W_JERK = 2e-4  # [m / (m/s³)] weight of δ's jerk
 _W_LIMIT = 100.0  # [m / (m/s²)] weight of a vehicle limit's excess (soft, far above the ZMP's)
-_FEASIBLE_TOL = 1e-6  # relative tolerance of the vehicle's limits in its spans
 
 
 @dataclass(frozen=True)
@@ -306,32 +308,10 @@ def _solve_offset(basis: ClampedSpline, coef: np.ndarray, zmp: np.ndarray, t: np
 
 def vehicle_limit_spans(motion: VehicleMotion, limits) -> list[Span]:
     """Where the derived drive breaks the vehicle's limits (SPEC §12), as spans with their
-    peak: speed, acceleration, braking, jerk, lateral acceleration, yaw rate along and
-    across the heading, and for a differential drive a velocity across its heading."""
-    t, dt = motion.t, motion.dt
-    tol = 1.0 + _FEASIBLE_TOL
-    checks = [  # (name, |value| or signed excess measure, bound, unit)
-        ("speed", np.abs(motion.speed), limits.max_speed, "m/s"),
-        ("acceleration", motion.path_accel, limits.max_accel, "m/s²"),
-        ("braking", -motion.path_accel, limits.decel, "m/s²"),
-        ("jerk", np.abs(np.gradient(motion.path_accel, dt)), limits.max_jerk, "m/s³"),
-        ("lateral acceleration", np.abs(motion.lateral_accel), limits.lateral_limit, "m/s²"),
-    ]
-    if limits.max_yaw_rate is not None:
-        checks.append(("yaw rate", np.degrees(np.abs(motion.yaw_rate)), limits.max_yaw_rate,
-                       "deg/s"))
-    if not limits.holonomic:
-        across = -np.sin(motion.yaw) * motion.velocity[:, 0] \
-            + np.cos(motion.yaw) * motion.velocity[:, 1]
-        checks.append(("sideways speed (a differential drive)", np.abs(across), 1e-3, "m/s"))
-    spans = []
-    for name, measure, bound, unit in checks:
-        for a, b in spans_of(measure > bound * tol, np.arange(len(t))):
-            a, b = int(a), int(b)
-            spans.append(Span("vehicle_limit", float(t[a]), float(t[b]),
-                              f"the derived drive's {name} exceeds {bound:g} {unit} (up to "
-                              f"{measure[a:b + 1].max():.3g})"))
-    return spans
+    peak (:func:`~ballast.stability.limits.vehicle_limits`): speed, acceleration, braking,
+    jerk, lateral acceleration, yaw rate along and across the heading, and for a
+    differential drive a velocity across its heading."""
+    return [span for limit in vehicle_limits(limits) for span in limit.spans(motion)]
 
 
 def _grade(regions: StabilityRegions, zmp: np.ndarray, motion: VehicleMotion,
@@ -359,8 +339,8 @@ def plan_world_task(scenario: Scenario) -> Plan:
     """
     started = time.perf_counter()
     spec, limits = scenario.task, scenario.motion
-    robot = build_model(scenario)
-    regions = build_regions(scenario, robot)
+    setting = build_setting(scenario)
+    robot, regions = setting.robot, setting.regions
     task = build_world_task(spec, scenario.solver.dt, scenario.solver.rest)
     n = len(task.t)
     force = build_force(scenario.force, task.t, task.motion_start)
@@ -378,7 +358,9 @@ def plan_world_task(scenario: Scenario) -> Plan:
     else:  # no rigid carry: the arm meets the task's height, the vehicle where it would be
         ik0 = solve_task(robot, task0, q_home, max_iterations=60)
         q_free, kin_free = ik0.q, ik0.kinematics
-    zmp_free = free_zmp(scenario, robot, kin_free, rigid_motion, force)
+    zmp_free = uncorrected_zmp(setting, kin_free, rigid_motion, force)
+    rigid_pose = np.column_stack([rigid_motion.position, rigid_motion.yaw])
+    baseline = Baseline(zmp=zmp_free, kinematics=kin_free, pose=rigid_pose)
     degree_rigid = regions.degree(zmp_free)
     feasible_rigid = rigid and bool(regions.valid.contains(zmp_free,
                                                            tol=scenario.solver.tolerance).all())
@@ -388,21 +370,22 @@ def plan_world_task(scenario: Scenario) -> Plan:
     if heading == "look-ahead" and e0[0] >= LOOK_AHEAD_MIN:  # keep the endpoint ahead, steering
         reach[0] = max(reach[0], LOOK_AHEAD_MIN - e0[0])
 
-    rigid_pose = np.column_stack([rigid_motion.position, rigid_motion.yaw])
-
     def carry_record(offset, chosen):
         return Carry(task_world=task.position, pose_free=rigid_pose, q_free=q_free, rigid=rigid,
             feasible_rigid=feasible_rigid,
             min_degree_rigid=float(degree_rigid.min()) if rigid else None,
             reach_offset=offset, reach_limits=reach, chosen=chosen)
 
-    def candidate(offset, q, balance, chosen):
+    def candidate(motion, o_task, q, balance, record):
+        drive = Drive(motion=motion, task=o_task, force=force, derived=True)
+        p = plan_motion(setting, drive, baseline=baseline, start=Start(q), balance=balance)
+        return replace(p, spans=p.spans + tuple(vehicle_limit_spans(motion, limits)),
+                       carry=record)
+
+    def carried(offset, q, balance, chosen):
         motion = carried_motion(task, e0[0] + offset, float(e0[1]), heading)
         o_task = _task_in_vehicle(robot, spec, task, e0[0] + offset, float(e0[1]))
-        p = plan_motion(scenario, robot, regions, motion, o_task, force, started=started,
-                        free=(zmp_free, kin_free), q_start=q, balance=balance,
-                        free_pose=rigid_pose, carry=carry_record(offset, chosen))
-        return replace(p, spans=p.spans + tuple(vehicle_limit_spans(motion, limits)))
+        return candidate(motion, o_task, q, balance, carry_record(offset, chosen))
 
     # the reach offset: linear programmes about the true ZMP, a few times
     basis = ClampedSpline.build(float(task.t[-1]), _KNOT)
@@ -411,7 +394,7 @@ def plan_world_task(scenario: Scenario) -> Plan:
     motion = carried_motion(task, reach0, float(e0[1]), heading)
     ik = solve_task(robot, task0, q_home, max_iterations=60)
     q = ik.q
-    zmp = free_zmp(scenario, robot, ik.kinematics, motion, force)
+    zmp = uncorrected_zmp(setting, ik.kinematics, motion, force)
     c, h = _linear_model(robot, spec, motion)
     best = (_grade(regions, zmp, motion, limits), offset, q)
     for _ in range(_ITERATIONS):
@@ -427,21 +410,17 @@ def plan_world_task(scenario: Scenario) -> Plan:
         ik = solve_task(robot, _task_in_vehicle(robot, spec, task, e0[0] + offset,
                                                 float(e0[1])), q, max_iterations=60)
         q = ik.q
-        zmp = free_zmp(scenario, robot, ik.kinematics, motion, force)
+        zmp = uncorrected_zmp(setting, ik.kinematics, motion, force)
         grade = _grade(regions, zmp, motion, limits)
         if grade > best[0]:
             best = (grade, offset, q)
     _, offset, q = best
-    candidates = [candidate(offset, q, False, "reach")]
+    candidates = [carried(offset, q, False, "reach")]
     free_joints = robot.n_joints - spec.dimensions
     if free_joints > 0 and not candidates[0].feasible and np.any(correction.moved):
-        candidates.append(candidate(offset, q, True, "reach+null_space"))
+        candidates.append(carried(offset, q, True, "reach+null_space"))
     best = max(candidates, key=_score)
     if rigid and float(best.degree.min()) < float(degree_rigid.min()):
         # never worse than doing nothing: the rigid carry itself
-        best = plan_motion(scenario, robot, regions, rigid_motion, task0, force,
-                           started=started, free=(zmp_free, kin_free), q_start=q_free,
-                           balance=False, free_pose=rigid_pose,
-                           carry=carry_record(np.zeros(n), "rigid"))
-        best = replace(best, spans=best.spans + tuple(vehicle_limit_spans(rigid_motion, limits)))
+        best = candidate(rigid_motion, task0, q_free, False, carry_record(np.zeros(n), "rigid"))
     return replace(best, seconds=time.perf_counter() - started)

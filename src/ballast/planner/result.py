@@ -7,43 +7,16 @@ from typing import Any
 
 import numpy as np
 
-from .model import RobotModel
-from .scenario import Scenario
-from .stability.regions import StabilityRegions
+from ..model import RobotModel
+from ..scenario import Scenario
+from ..spans import Span
+from ..stability.regions import StabilityRegions
 
-__all__ = ["Plan", "Span", "spans_of"]
-
-
-@dataclass(frozen=True)
-class Span:
-    """A time span over which the plan fails a requirement.
-
-    Attributes
-    ----------
-    reason : str
-        ``"prohibitive"``, ``"unreachable"``, ``"joint_limit"``, ``"not_converged"``,
-        ``"outside_valid"`` or ``"correction"``.
-    t_start, t_end : float
-        [s]
-    detail : str
-        A sentence for a human.
-    """
-
-    reason: str
-    t_start: float
-    t_end: float
-    detail: str
-
-    def as_dict(self) -> dict[str, Any]:
-        return {"reason": self.reason, "t_start": self.t_start, "t_end": self.t_end,
-                "detail": self.detail}
+__all__ = ["Plan"]
 
 
-def spans_of(mask: np.ndarray, t: np.ndarray) -> list[tuple[float, float]]:
-    """Contiguous runs of True in ``mask`` (N,) as ``(t_start, t_end)`` pairs [s]."""
-    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
-    edges = np.flatnonzero(np.diff(m.astype(np.int8)))
-    return [(float(t[a]), float(t[b - 1])) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
 
 
 @dataclass(frozen=True)
@@ -102,7 +75,7 @@ class Plan:
         Wall time [s] of each stage of the planner.
     motion_time : float
         The vehicle's motion time, rest excluded [s].
-    drive : ballast.fastest.Drive or None
+    drive : ballast.level3.fastest.FastestDrive or None
         The fastest drive: how it was found, and its baselines.
     force, moment : (N, 3) arrays or None
         The endpoint's force [N] and moment [N m] on the robot, in O-XYZ (SPEC §12).
@@ -171,14 +144,14 @@ class Plan:
     @property
     def zmp_world(self) -> np.ndarray:
         """(N, 2) array: the achieved ZMP in the world frame [m] (eq. 3)."""
-        from .stability.zmp import vehicle_to_world
+        from ..frames import vehicle_to_world
 
         return vehicle_to_world(self.zmp, self.position, self.yaw)
 
     @property
     def endpoint_world(self) -> np.ndarray:
         """(N, 3) array: the endpoint in O-XYZ [m] (eq. 3)."""
-        from .stability.zmp import vehicle_to_world
+        from ..frames import vehicle_to_world
 
         return vehicle_to_world(self.endpoint[:, None, :], self.position, self.yaw)[:, 0]
 

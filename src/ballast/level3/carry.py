@@ -21,8 +21,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .motion import VehicleMotion, motion_from_pose
-from .world_task import WorldTask
+from ..endpoint.world_task import WorldTask
+from ..motion import VehicleMotion, motion_from_pose
 
 __all__ = ["LOOK_AHEAD_MIN", "carried_motion"]
 

@@ -13,9 +13,9 @@ import os
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 
-from .levels import plan
-from .result import Plan
-from .scenario import Scenario
+from ..levels import plan
+from ..planner.result import Plan
+from ..scenario import Scenario
 
 __all__ = ["plan_many"]
 

@@ -1,0 +1,7 @@
+"""Level 3 (SPEC §10, §12): the drive derived, not given.
+
+- :mod:`.fastest`: the fastest drive along a path that the arm stabilises;
+- :mod:`.derived`: the vehicle's motion derived with the arm's from the endpoint's world
+  task;
+- :mod:`.carry`: the vehicle's motion that carries the endpoint along that task.
+"""

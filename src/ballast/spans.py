@@ -1,0 +1,78 @@
+"""Spans: the stretches of time where a plan falls short, each with its reason.
+
+Every check in ballast is a boolean mask over the samples; :func:`mask_spans` turns one
+into :class:`Span` records with a detail written from the stretch's own samples (its
+peak, say), so that no check builds its spans by hand.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Span", "mask_spans", "spans_of"]
+
+
+@dataclass(frozen=True)
+class Span:
+    """A time span over which the plan fails a requirement.
+
+    Attributes
+    ----------
+    reason : str
+        ``"prohibitive"``, ``"unreachable"``, ``"joint_limit"``, ``"not_converged"``,
+        ``"outside_valid"`` or ``"correction"``.
+    t_start, t_end : float
+        [s]
+    detail : str
+        A sentence for a human.
+    """
+
+    reason: str
+    t_start: float
+    t_end: float
+    detail: str
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"reason": self.reason, "t_start": self.t_start, "t_end": self.t_end,
+                "detail": self.detail}
+
+
+def spans_of(mask: np.ndarray, t: np.ndarray) -> list[tuple[float, float]]:
+    """Contiguous runs of True in ``mask`` (N,) as ``(t_start, t_end)`` pairs [s]."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(np.diff(m.astype(np.int8)))
+    return [(float(t[a]), float(t[b - 1])) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def mask_spans(reason: str, mask: np.ndarray, t: np.ndarray,
+               detail: str | Callable[[int, int], str]) -> list[Span]:
+    """One :class:`Span` per contiguous run of True in ``mask``.
+
+    Parameters
+    ----------
+    reason : str
+    mask : (N,) bool array
+        Where the check fails.
+    t : (N,) array
+        The samples' times [s].
+    detail : str or callable
+        The span's sentence, or ``detail(a, b) -> str`` written from the run's first and
+        last sample indices ``a``, ``b`` (inclusive), e.g. to name its peak.
+
+    Returns
+    -------
+    list of Span
+        In time order.
+    """
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(np.diff(m.astype(np.int8)))
+    out = []
+    for a, b in zip(edges[::2], edges[1::2] - 1, strict=True):
+        a, b = int(a), int(b)
+        text = detail if isinstance(detail, str) else detail(a, b)
+        out.append(Span(reason, float(t[a]), float(t[b]), text))
+    return out

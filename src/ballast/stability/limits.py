@@ -1,0 +1,184 @@
+"""Physical limits (SPEC §12, §14), one class per limit, each finding where a plan breaks
+it as spans.
+
+A robot's joint limits and its contacts' friction are checked on the plan's measures
+(:mod:`ballast.stability.measures`): :class:`Slip`, :class:`JointSpeed`,
+:class:`JointAccel`, :class:`JointEffort` and :class:`HeldEffort`; :func:`joint_limits`
+lists those that apply, once per robot. A derived drive (level 3) is checked against
+the vehicle's limits: :class:`VehicleLimit`, listed by :func:`vehicle_limits`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from ..model import RobotModel
+from ..motion import VehicleMotion
+from ..spans import Span, mask_spans
+
+__all__ = ["HeldEffort", "JointAccel", "JointEffort", "JointSpeed", "Limit", "Slip",
+           "VehicleLimit", "joint_limits", "limit_spans", "limits_apply", "vehicle_limits"]
+
+_VEHICLE_TOLERANCE = 1e-6  # relative tolerance of the vehicle's limits in its spans
+
+
+class Limit(Protocol):
+    """A limit on a plan's measures: its spans over the samples ``t`` (N,) [s]."""
+
+    reason: str
+
+    def spans(self, t: np.ndarray, measures) -> list[Span]: ...
+
+
+@dataclass(frozen=True)
+class Slip:
+    """The driven contacts need no more friction than ``mu`` (SPEC §14)."""
+
+    mu: float
+    reason: str = "slip"
+
+    def spans(self, t: np.ndarray, measures) -> list[Span]:
+        need = measures.required_friction  # (N,)
+        return mask_spans(self.reason, need > self.mu, t, lambda a, b: (
+            f"the motion needs friction {need[a:b + 1].max():.3g} > μ = {self.mu:g}: the "
+            "driven wheels slip"))
+
+
+@dataclass(frozen=True)
+class _JointBound:
+    """|a joint's value| within its limit; ``column`` is the joint's index in the measure."""
+
+    name: str
+    column: int
+    limit: float  # [rad/s, rad/s², N m] or [m/s, m/s², N] for a prismatic joint
+    unit: str
+    reason = ""
+    measure = ""  # the measures' attribute, (N, n) array
+
+    def spans(self, t: np.ndarray, measures) -> list[Span]:
+        size = np.abs(getattr(measures, self.measure)[:, self.column])
+        return mask_spans(self.reason, size > self.limit, t, lambda a, b: (
+            f"{self.name}: {size[a:b + 1].max():.4g} {self.unit} > its limit "
+            f"{self.limit:.4g} {self.unit}"))
+
+
+class JointSpeed(_JointBound):
+    """A ballast joint's speed within its limit."""
+
+    reason, measure = "joint_speed", "qd"
+
+
+class JointAccel(_JointBound):
+    """A ballast joint's acceleration within its limit."""
+
+    reason, measure = "joint_accel", "qdd"
+
+
+class JointEffort(_JointBound):
+    """A ballast joint's effort (inverse dynamics) within its limit."""
+
+    reason, measure = "joint_effort", "effort"
+
+
+class HeldEffort(_JointBound):
+    """A joint held at its posture: its effort within its limit (its name says held)."""
+
+    reason, measure = "joint_effort", "held_effort"
+
+
+def joint_limits(robot: RobotModel, friction: float | None) -> tuple[Limit, ...]:
+    """The limits of SPEC §14 that apply to ``robot``: slip where a friction coefficient
+    is given, and every finite joint limit, in the order their spans are reported."""
+    found: list[Limit] = [] if friction is None else [Slip(friction)]
+    units = {JointSpeed: ("rad/s", "m/s"), JointAccel: ("rad/s²", "m/s²"),
+             JointEffort: ("N m", "N")}
+    for kind, limits in ((JointSpeed, robot.speed_limit), (JointAccel, robot.accel_limit),
+                         (JointEffort, robot.effort_limit)):
+        for j, name in enumerate(robot.joint_names):
+            if np.isfinite(limits[j]):
+                unit = units[kind][1 if robot.prismatic[j] else 0]
+                found.append(kind(name, j, float(limits[j]), unit))
+    for h, joint in enumerate(robot.held):
+        if np.isfinite(joint.effort_limit):
+            found.append(HeldEffort(f"{joint.name} (held)", h, float(joint.effort_limit),
+                                    "N" if joint.prismatic else "N m"))
+    return tuple(found)
+
+
+def limits_apply(robot: RobotModel, friction: float | None) -> bool:
+    """Whether any of SPEC §14's checks has a limit to check: a friction coefficient, or a
+    finite speed, acceleration or effort limit of a ballast or held joint."""
+    return bool(joint_limits(robot, friction))
+
+
+def limit_spans(t: np.ndarray, limits: tuple[Limit, ...], measures) -> list[Span]:
+    """Every span of ``limits`` on a plan's measures, limit by limit."""
+    return [span for limit in limits for span in limit.spans(t, measures)]
+
+
+@dataclass(frozen=True)
+class VehicleLimit:
+    """A bound on a derived drive (level 3, SPEC §12): ``measure(motion)`` (N,) at most
+    ``bound`` (with a relative tolerance of 1e-6)."""
+
+    name: str
+    bound: float
+    unit: str
+    measure: Callable[[VehicleMotion], np.ndarray]
+    reason: str = "vehicle_limit"
+
+    def spans(self, motion: VehicleMotion) -> list[Span]:
+        value = self.measure(motion)
+        return mask_spans(self.reason, value > self.bound * (1.0 + _VEHICLE_TOLERANCE),
+                          motion.t, lambda a, b: (
+                              f"the derived drive's {self.name} exceeds {self.bound:g} "
+                              f"{self.unit} (up to {value[a:b + 1].max():.3g})"))
+
+
+def _speed(m: VehicleMotion) -> np.ndarray:
+    return np.abs(m.speed)
+
+
+def _acceleration(m: VehicleMotion) -> np.ndarray:
+    return m.path_accel
+
+
+def _braking(m: VehicleMotion) -> np.ndarray:
+    return -m.path_accel
+
+
+def _jerk(m: VehicleMotion) -> np.ndarray:
+    return np.abs(np.gradient(m.path_accel, m.dt))
+
+
+def _lateral(m: VehicleMotion) -> np.ndarray:
+    return np.abs(m.lateral_accel)
+
+
+def _yaw_rate(m: VehicleMotion) -> np.ndarray:
+    return np.degrees(np.abs(m.yaw_rate))
+
+
+def _sideways(m: VehicleMotion) -> np.ndarray:
+    return np.abs(-np.sin(m.yaw) * m.velocity[:, 0] + np.cos(m.yaw) * m.velocity[:, 1])
+
+
+def vehicle_limits(limits) -> tuple[VehicleLimit, ...]:
+    """The bounds of a derived drive's ``[motion]`` (:class:`~ballast.scenario.DerivedMotion`):
+    speed, acceleration, braking, jerk, lateral acceleration, yaw rate where given, and for
+    a differential drive a velocity across its heading."""
+    found = [VehicleLimit("speed", limits.max_speed, "m/s", _speed),
+             VehicleLimit("acceleration", limits.max_accel, "m/s²", _acceleration),
+             VehicleLimit("braking", limits.decel, "m/s²", _braking),
+             VehicleLimit("jerk", limits.max_jerk, "m/s³", _jerk),
+             VehicleLimit("lateral acceleration", limits.lateral_limit, "m/s²", _lateral)]
+    if limits.max_yaw_rate is not None:
+        found.append(VehicleLimit("yaw rate", limits.max_yaw_rate, "deg/s", _yaw_rate))
+    if not limits.holonomic:
+        found.append(VehicleLimit("sideways speed (a differential drive)", 1e-3, "m/s",
+                                  _sideways))
+    return tuple(found)
