@@ -10,7 +10,7 @@ from reference import zmp_from_columns
 import ballast
 from ballast.output.io import read_plan_csv, write_plan
 
-HERE = Path(__file__).parent
+HERE = Path(__file__).parents[1]  # tests/
 BUILTIN = ["paper", "emergency-stop", "bend"]
 OTHERS = sorted((HERE / "scenarios").glob("*.toml"))
 

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from random_scenarios import level_2_scenarios
 from scipy.spatial.transform import Rotation
 from task_priority_reference import NumpyTaskPriority, balance_step, nearest_step
-from test_properties import level_2_scenarios
 from toml_writer import dumps
 
 import ballast

@@ -149,9 +149,8 @@ def test_a_warm_start_maps_a_neighbouring_drive_by_its_phases():
     """A drive's own solution maps onto itself exactly; onto a drive with a longer motion,
     a sample at a given fraction of the motion takes the neighbour's value at that fraction,
     and the rests before and after keep their times."""
-    from ballast.motion.build import build_motion
-
     from ballast.level3.fastest import warm_start
+    from ballast.motion.build import build_motion
 
     sc = ballast.load_scenario("paper-fast")
     near = ballast.plan(_with_limits(sc, {"accel": 6.0, "decel": 4.0}))

@@ -321,7 +321,7 @@ def test_a_support_that_cannot_be_derived_asks_for_contacts(tmp_path, capsys):
 
 
 # -- other robots of example-robot-data, in files written as a user would ------------------
-OTHER_ROBOTS = sorted((Path(__file__).parent / "scenarios_urdf").glob("*.toml"))
+OTHER_ROBOTS = sorted((Path(__file__).parents[1] / "scenarios_urdf").glob("*.toml"))
 
 
 @pytest.mark.parametrize("path", OTHER_ROBOTS, ids=lambda p: p.stem)

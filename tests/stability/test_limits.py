@@ -9,7 +9,6 @@ from importlib import resources
 
 import numpy as np
 import pytest
-from ballast.stability.build import build_regions
 from reference import particles_vehicle
 from toml_writer import dumps
 
@@ -19,6 +18,7 @@ from ballast.model import build_model
 from ballast.model.dynamics import joint_efforts
 from ballast.output.io import read_plan_csv, write_plan
 from ballast.stability import force_angle, load_halfplanes, wheel_loads
+from ballast.stability.build import build_regions
 
 G = 9.80665
 BUILTIN = resources.files("ballast.scenario").joinpath("builtin")

@@ -85,9 +85,8 @@ def test_scenario_is_immutable():
 
 
 def test_disturbance_gives_the_quasi_static_safety_room(paper_toml):
-    from ballast.stability.build import build_regions
-
     from ballast.model import build_model
+    from ballast.stability.build import build_regions
 
     sc = scenario_from_dict(_variant(paper_toml, "safety_room = 0.1", "disturbance_accel = 2.0"))
     robot = build_model(sc)

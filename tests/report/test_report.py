@@ -334,8 +334,8 @@ def test_the_page_is_one_file_under_15_mb_for_paper(tmp_path):
     assert parser.external == []  # every script, style and image is inlined
 
 
-OTHERS = sorted((Path(__file__).parent / "scenarios_urdf").glob("*.toml")) + sorted(
-    (Path(__file__).parent / "scenarios").glob("*.toml"))
+OTHERS = sorted((Path(__file__).parents[1] / "scenarios_urdf").glob("*.toml")) + sorted(
+    (Path(__file__).parents[1] / "scenarios").glob("*.toml"))
 
 
 @pytest.mark.parametrize("path", OTHERS, ids=[p.stem for p in OTHERS])

@@ -5,11 +5,11 @@ from importlib import resources
 
 import numpy as np
 import pytest
-from ballast.motion.build import build_motion
 
 import ballast
 from ballast import G, ScenarioError
 from ballast.model import build_model
+from ballast.motion.build import build_motion
 from ballast.stability.zmp import zmp_vehicle_frame
 
 

@@ -17,7 +17,7 @@ pytest.importorskip("mujoco")
 from ballast.sim import verify  # noqa: E402
 from ballast.sim.replay import replay  # noqa: E402
 
-HERE = Path(__file__).parent
+HERE = Path(__file__).parents[1]  # tests/
 
 
 @pytest.fixture(scope="module")
