@@ -1,9 +1,9 @@
 """The "before" side of the bench's before/after table: ``benchmarks/before.json``.
 
-Run against the commit before the speed work (issue 13), with that commit's package on
-the path, on the machine that runs ``make bench``::
+Run against the commit before the redesign (issue 29; before it, the speed work's
+e2ef14d), with that commit's package on the path, on the machine that runs ``make bench``::
 
-    git worktree add /tmp/ballast-before e2ef14d
+    git worktree add /tmp/ballast-before 4b404a0
     PYTHONPATH=/tmp/ballast-before/src .venv/bin/python benchmarks/baseline.py
 
 It keeps that commit's own ``make bench`` results (its ``benchmarks/results.json``) and
@@ -22,9 +22,9 @@ from pathlib import Path
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
 
-from scenarios import BUILTINS, measure_builtins  # noqa: E402
+from scenarios import BUILTINS, measure_batch, measure_builtins  # noqa: E402
 
-COMMIT = "e2ef14d"
+COMMIT = "4b404a0"  # the last commit before the redesign (issue 29)
 
 
 def main(argv=None) -> int:
@@ -35,7 +35,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=HERE / "before.json")
     ap.add_argument("--only", action="append", help="these built-ins only (repeatable)")
+    ap.add_argument("--batch", type=int, help="plan_many of this many paper plans instead")
     args = ap.parse_args(argv)
+    if args.batch:
+        args.out.write_text(json.dumps(measure_batch(args.batch), indent=2) + "\n")
+        return 0
 
     source = Path(ballast.__file__).resolve()
     old = json.loads(subprocess.run(["git", "show", f"{COMMIT}:benchmarks/results.json"],

@@ -29,7 +29,7 @@ sys.path.insert(0, str(HERE))
 
 from peers import banded_exact, osqp_mpc, preview_control  # noqa: E402
 from problems import make_problem  # noqa: E402
-from scenarios import BUILTINS, measure_builtins  # noqa: E402
+from scenarios import BUILTINS, measure_batch, measure_builtins  # noqa: E402
 
 import ballast  # noqa: E402
 from ballast.compensation.ik import solve_arm_com  # noqa: E402
@@ -44,7 +44,7 @@ BALLAST = "ballast (recursive)"  # the shipped linear step, ballast.periodic.rec
 LINEAR_PEERS = {BALLAST: recursive_step, "ballast FFT": fft_step, "exact banded": banded_exact,
                 "preview control": preview_control}
 LOOP = "ballast (nonlinear loop)"  # the shipped solver, compensate with its default step
-BEFORE_COMMIT = "e2ef14d"  # the last commit before the speed work (issue 13)
+BEFORE_COMMIT = "4b404a0"  # the last commit before the redesign (issue 29)
 
 
 def median_time(fn, runs: int, warmup: int = 1) -> tuple[float, object]:
@@ -205,24 +205,11 @@ def python_calls(dt: float) -> int:
 
 
 def bench_batch(count, log, repeats: int = 3) -> dict:
-    """plan_many of ``count`` paper plans on every core: the median of ``repeats`` batches
-    (each with its process pool's start)."""
-    sc = ballast.load_scenario("paper")
-    items = [sc] * count
-    ballast.plan_many(items[:8], workers=1)
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        ballast.plan_many(items, progress=False)
-        times.append(time.perf_counter() - t0)
-    t = float(np.median(times))
-    t0 = time.perf_counter()
-    ballast.plan_many(items, workers=1, progress=False)
-    serial = time.perf_counter() - t0
-    out = {"plans": count, "seconds": t, "plans_per_second": count / t, "repeats": repeats,
-           "workers": os.cpu_count(), "serial_plans_per_second": count / serial}
-    log(f"plan_many: {count} paper plans in {t:.2f} s = {count / t:.1f} plans/s "
-        f"({count / serial:.1f} plans/s on one thread)")
+    """plan_many of ``count`` paper plans on every core (:func:`scenarios.measure_batch`)."""
+    out = measure_batch(count, repeats)
+    log(f"plan_many: {count} paper plans in {out['seconds']:.2f} s = "
+        f"{out['plans_per_second']:.1f} plans/s ({out['serial_plans_per_second']:.1f} plans/s "
+        "on one thread)")
     return out
 
 
@@ -315,6 +302,15 @@ def measure_paired(runs: int, log) -> tuple[dict | None, list[dict]]:
                     else:
                         before["builtins"] += one["builtins"]
                 now += measure_builtins(runs, log, names=(name,))
+            if before is not None:  # plan_many, the two back to back too
+                out = Path(tmp) / "batch.json"
+                old = subprocess.run([sys.executable, str(HERE / "baseline.py"), "--out",
+                                      str(out), "--batch", "400"], cwd=HERE,
+                                     env={**os.environ, "PYTHONPATH": str(tree / "src")},
+                                     capture_output=True, text=True)
+                if old.returncode == 0:
+                    before["batch"] = json.loads(out.read_text())
+                    before["batch_now"] = bench_batch(400, log)
             return before, now
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=HERE,
@@ -653,6 +649,8 @@ def _main(args) -> int:
                                   "measured in this run, each just before today's, its other "
                                   "numbers from its own last `make bench`")
     results["before_builtins"] = before["builtins"]
+    if "batch" in before:
+        results["before_batch"], results["batch_paired"] = before["batch"], before["batch_now"]
     results["before_headline"] = headline(before["bench"])
     results["plan_paper"] = bench_plan(runs, log)
     results["plan_tiago"] = bench_plan(runs, log, "tiago-estop")
@@ -913,7 +911,7 @@ def targets(results) -> list[dict]:
 
 def markdown(results) -> str:
     before_note = results.get("before_note", "")
-    lines = [f"Targets of issues 13, 18–22; *before* is {before_note}.", "",
+    lines = [f"Targets of issues 13, 18–22 and 29; *before* is {before_note}.", "",
              "| target | before | now | result |", "|---|---|---|---|"]
     for t in results["targets"]:
         verdict = "—" if t["pass"] is None else ("PASS" if t["pass"] else "FAIL")
@@ -934,9 +932,14 @@ def markdown(results) -> str:
             + (f"{b['seconds'] / r['seconds']:.1f}× | {b['iterations']} → " if b else "— | ")
             + f"{r['iterations']} | " + (f"{b['residual']:.3e} → " if b else "")
             + f"{r['residual']:.3e} | {r['min_degree']:.4f} | {per_sample:.1f}× |")
-    lines += ["", "The built-ins of issue 18 (paper-push, tray-carry, tiago-push) are newer than "
-              "the *before* commit. A level-3 plan's residual is to the rigid carry's "
-              "correction, which is not its requirement (README, Level 3)."]
+    lines += ["", "A level-3 plan's residual is to the rigid carry's correction, which is not "
+              "its requirement (README, Level 3)."]
+    if "batch_paired" in results:
+        b, n = results["before_batch"], results["batch_paired"]
+        lines += ["", f"`plan_many` of {n['plans']} paper plans, before and now back to back in "
+                  f"this run: {b['plans_per_second']:.0f} → {n['plans_per_second']:.0f} plans/s "
+                  f"on {n['workers']} threads ({b['serial_plans_per_second']:.0f} → "
+                  f"{n['serial_plans_per_second']:.0f} plans/s on one)."]
     st, tg = results["plan_paper"], results["plan_tiago"]
     lines += ["", f"`plan(paper)`: median {st['median_seconds'] * 1e3:.2f} ms over "
               f"{st['runs']} runs ({st['samples']} samples); `plan(tiago-estop)`: "

@@ -39,3 +39,27 @@ def measure_builtins(runs: int, log=print, names=BUILTINS) -> list[dict]:
             f"{plan.iterations} it  residual {plan.residual:.3e} m  "
             f"min degree {summary['min_degree']:.4f}")
     return rows
+
+
+def measure_batch(count: int, repeats: int = 3) -> dict:
+    """plan_many of ``count`` paper plans on every core: the median of ``repeats`` batches,
+    and one batch on one thread."""
+    import os
+
+    import ballast
+
+    sc = ballast.load_scenario("paper")
+    items = [sc] * count
+    ballast.plan_many(items[:8], workers=1)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        ballast.plan_many(items, progress=False)
+        times.append(time.perf_counter() - t0)
+    t = float(np.median(times))
+    t0 = time.perf_counter()
+    ballast.plan_many(items, workers=1, progress=False)
+    serial = time.perf_counter() - t0
+    return {"plans": count, "seconds": t, "plans_per_second": count / t, "repeats": repeats,
+            "workers": os.cpu_count(), "serial_plans_per_second": count / serial}
+

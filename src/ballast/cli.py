@@ -140,8 +140,8 @@ def _spans_table(spans: list[dict]) -> Table:
 def _plan_and_write(scenario: str, out: Path | None, figures: bool):
     """Load, plan and write a scenario; returns the plan and its directory."""
     from .levels import plan
-    from .validation import load_scenario
     from .output.io import write_plan
+    from .validation import load_scenario
 
     sc = load_scenario(scenario)
     out_dir = out if out is not None else Path("runs") / sc.name
@@ -236,11 +236,11 @@ def _estop_record(scenario: str, t_trigger: float, out: Path | None):
     the compensated motion, the frozen arm as the un-corrected one)."""
     import numpy as np
 
-    from .levels import plan
-    from .validation import load_scenario
     from .estop.analysis import analyse, response_plan, write_estop
     from .estop.responses import EStop
+    from .levels import plan
     from .sim.verify import MotionRecord
+    from .validation import load_scenario
 
     sc = load_scenario(scenario)
     values = _estop_parameters(sc, None, None, None, None, t_trigger)
@@ -453,10 +453,10 @@ def estop_command(
     frozen, reactive (causal) and planned arm at every trigger; estop.csv, estop.json,
     figures/estop.png, worst/<response>/plan.csv. Exit 3 when the reactive arm tips."""
     try:
-        from .levels import plan
-        from .validation import load_scenario
         from .estop.analysis import analyse, write_estop
         from .estop.responses import EStop
+        from .levels import plan
+        from .validation import load_scenario
 
         sc = load_scenario(scenario)
         values = _estop_parameters(sc, decel, jerk, latency, triggers, at)

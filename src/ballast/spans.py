@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Span", "mask_spans", "spans_of"]
+__all__ = ["Span", "mask_spans"]
 
 
 @dataclass(frozen=True)
@@ -23,8 +23,9 @@ class Span:
     Attributes
     ----------
     reason : str
-        ``"prohibitive"``, ``"unreachable"``, ``"joint_limit"``, ``"not_converged"``,
-        ``"outside_valid"`` or ``"correction"``.
+        Why: one of :data:`ballast.planner.feasibility.REASONS` for a plan
+        (``"prohibitive"``, ``"not_converged"``, ``"joint_speed"``, ...), or an e-stop
+        response's ``"outside_valid"`` and ``"tipped"``.
     t_start, t_end : float
         [s]
     detail : str
@@ -39,13 +40,6 @@ class Span:
     def as_dict(self) -> dict[str, Any]:
         return {"reason": self.reason, "t_start": self.t_start, "t_end": self.t_end,
                 "detail": self.detail}
-
-
-def spans_of(mask: np.ndarray, t: np.ndarray) -> list[tuple[float, float]]:
-    """Contiguous runs of True in ``mask`` (N,) as ``(t_start, t_end)`` pairs [s]."""
-    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
-    edges = np.flatnonzero(np.diff(m.astype(np.int8)))
-    return [(float(t[a]), float(t[b - 1])) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
 def mask_spans(reason: str, mask: np.ndarray, t: np.ndarray,

@@ -35,6 +35,14 @@ __all__ = ["LinearStep", "effective_heights", "known_terms", "linear_forcing",
            "rise_per_shift", "vehicle_acceleration"]
 
 
+@lru_cache(maxsize=32)  # per model (read-only, hashed by identity): the model-only set-up
+def _at_rest(robot: RobotModel) -> tuple[float, float]:
+    """At the initial posture: Σ m_i z_i of every particle [kg m] and the arm's centre-of-mass
+    height [m]."""
+    kin = robot.forward(robot.q0[None, :])
+    return float(robot.masses @ kin.particles[0][:, 2]), float(robot.arm_com(kin)[0, 2])
+
+
 def vehicle_acceleration(motion: VehicleMotion) -> np.ndarray:
     """(N, 2) array: the vehicle's acceleration in O' [m/s²], by the same finite differences
     as the nonlinear ZMP, so that a target the frozen arm already meets asks for no motion."""
@@ -74,8 +82,7 @@ def linear_forcing(robot: RobotModel, motion: VehicleMotion, reference: np.ndarr
     (N, 2) array
         ψ_x, ψ_y [m].
     """
-    p0 = robot.forward(robot.q0[None, :]).particles[0]  # (P, 3) at the initial posture
-    sum_mz = robot.masses @ p0[:, 2]  # [kg m], z held constant
+    sum_mz = _at_rest(robot)[0]  # [kg m], z held constant
     fixed = robot.vehicle_mass * robot.vehicle_com[:2]  # [kg m]
     acc = vehicle_acceleration(motion) if acceleration is None else acceleration
     psi = G * fixed - acc * sum_mz - robot.total_mass * G * reference
@@ -222,8 +229,7 @@ def known_terms(robot: RobotModel, motion: VehicleMotion, beta: np.ndarray, com0
     omega = np.gradient(motion.yaw, dt)
     alpha = second_derivative(motion.yaw, dt)
     turning = bool(np.abs(omega).max() > 0.0 or np.abs(alpha).max() > 0.0)
-    kin0 = robot.forward(robot.q0[None, :])
-    z_arm = robot.arm_com(kin0)[0, 2]
+    z_arm = _at_rest(robot)[1]
     m_v, pv = robot.vehicle_mass, robot.vehicle_com
     m_a = robot.arm_mass
 

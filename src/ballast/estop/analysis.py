@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..planner.result import Plan
-from ..spans import Span, spans_of
+from ..spans import mask_spans
 from .responses import RESPONSES, EStop, Response, _Context, frozen_response, planned_response, react
 
 __all__ = ["EStopAnalysis", "analyse", "hardest_decel", "respond", "response_plan",
@@ -203,11 +203,10 @@ def response_plan(response: Response, plan: Plan, frozen: Response, stop: EStop)
                                               else 0.0)
     regions = plan.regions
     spans = tuple(
-        [Span("outside_valid", a, b, f"{response.response} arm: ZMP outside the valid region")
-         for a, b in spans_of(after & ~regions.valid.contains(zmp), motion.t)]
-        + [Span("tipped", a, b, f"{response.response} arm: ZMP outside the stable region (it "
-                                "tips)") for a, b in spans_of(after & ~regions.stable.contains(zmp),
-                                                             motion.t)])
+        mask_spans("outside_valid", after & ~regions.valid.contains(zmp), motion.t,
+                   f"{response.response} arm: ZMP outside the valid region")
+        + mask_spans("tipped", after & ~regions.stable.contains(zmp), motion.t,
+                     f"{response.response} arm: ZMP outside the stable region (it tips)"))
     residual = float(np.linalg.norm(zmp - response.target, axis=1).max())
     return Plan(scenario=plan.scenario, t=motion.t, position=motion.position, yaw=motion.yaw,
                 speed=motion.speed, path_accel=motion.path_accel,

@@ -108,11 +108,10 @@ class Drive:
     derived: bool = False
 
 
-def build_drive(scenario: Scenario, setting: Setting, motion: VehicleMotion | None = None
-                ) -> Drive:
-    """The per-drive part of a scenario: its motion (or ``motion``, a drive built
-    elsewhere: a braked one, say), its endpoint task and force on that motion's samples."""
-    motion = build_motion(scenario) if motion is None else motion
+def build_drive(scenario: Scenario, setting: Setting) -> Drive:
+    """The per-drive part of a scenario: its motion, its endpoint task and force on that
+    motion's samples."""
+    motion = build_motion(scenario)
     task = None if scenario.task is None else build_task(scenario.task, setting.robot,
                                                          motion.t, motion.motion_start)
     return Drive(motion=motion, task=task,
