@@ -271,13 +271,26 @@ def profile_plan(runs: int, log, top: int = 12) -> list[dict]:
 
 
 def measure_paired(runs: int, log) -> tuple[dict | None, list[dict]]:
-    """Every built-in scenario planned by the commit before the speed work and by today's,
-    one scenario at a time, the two back to back (this shared machine's speed drifts over
-    minutes): the old one by ``baseline.py`` in a subprocess over a temporary git worktree,
-    the new one here. Returns the before side (with that commit's own last ``make bench``
-    from git), or None without git history, and today's rows."""
+    """Every built-in scenario planned by the commit before (``BEFORE_COMMIT``) and by
+    today's, one scenario at a time and each side in a fresh process (``baseline.py``, the
+    old one over a temporary git worktree): old, new, new, old, each side's time the mean
+    of its two medians, so that neither the order nor a long-lived process's state (this
+    VM's fresh memory is expensive) favours one. ``plan_many`` likewise. Returns the before
+    side (with that commit's own last ``make bench`` from git), or None without git history,
+    and today's rows."""
     import subprocess
     import tempfile
+
+    def side(src: Path, out: Path, *args: str) -> dict | None:
+        done = subprocess.run([sys.executable, str(HERE / "baseline.py"), "--out", str(out),
+                               *args], cwd=HERE, env={**os.environ, "PYTHONPATH": str(src)},
+                              capture_output=True, text=True)
+        return json.loads(out.read_text()) if done.returncode == 0 else None
+
+    def mean_rows(a: dict, b: dict) -> dict:
+        row = dict(a["builtins"][0])
+        row["seconds"] = 0.5 * (a["builtins"][0]["seconds"] + b["builtins"][0]["seconds"])
+        return row
 
     with tempfile.TemporaryDirectory() as tmp:
         tree = Path(tmp) / "before"
@@ -287,30 +300,35 @@ def measure_paired(runs: int, log) -> tuple[dict | None, list[dict]]:
             log(f"before: no worktree of {BEFORE_COMMIT} ({made.stderr.strip()}); "
                 "using benchmarks/before.json")
             return None, measure_builtins(runs, log)
+        old_src, new_src = tree / "src", HERE.parent / "src"
         try:
             before, now = None, []
             for name in BUILTINS:
-                out = Path(tmp) / f"{name}.json"
-                old = subprocess.run([sys.executable, str(HERE / "baseline.py"), "--out",
-                                      str(out), "--only", name], cwd=HERE,
-                                     env={**os.environ, "PYTHONPATH": str(tree / "src")},
-                                     capture_output=True, text=True)
-                if old.returncode == 0:  # a built-in newer than that commit has no before
-                    one = json.loads(out.read_text())
+                out = [Path(tmp) / f"{name}-{i}.json" for i in range(4)]
+                o1 = side(old_src, out[0], "--only", name)
+                n1 = side(new_src, out[1], "--only", name)
+                n2 = side(new_src, out[2], "--only", name)
+                o2 = side(old_src, out[3], "--only", name)
+                new = mean_rows(n1, n2)
+                now.append(new)
+                if o1 is not None and o2 is not None:  # a built-in newer than it has none
+                    one = {**o1, "builtins": [mean_rows(o1, o2)]}
                     if before is None:
                         before = one
                     else:
                         before["builtins"] += one["builtins"]
-                now += measure_builtins(runs, log, names=(name,))
-            if before is not None:  # plan_many, the two back to back too
-                out = Path(tmp) / "batch.json"
-                old = subprocess.run([sys.executable, str(HERE / "baseline.py"), "--out",
-                                      str(out), "--batch", "400"], cwd=HERE,
-                                     env={**os.environ, "PYTHONPATH": str(tree / "src")},
-                                     capture_output=True, text=True)
-                if old.returncode == 0:
-                    before["batch"] = json.loads(out.read_text())
-                    before["batch_now"] = bench_batch(400, log)
+                old = "—" if o1 is None else f"{before['builtins'][-1]['seconds'] * 1e3:.2f}"
+                log(f"builtin {name:15s} before {old} ms, now {new['seconds'] * 1e3:.2f} ms "
+                    f"({new['iterations']} it, residual {new['residual']:.3e} m)")
+            if before is not None:  # plan_many, the same way
+                batch = [side(src, Path(tmp) / f"batch-{i}.json", "--batch", "400")
+                         for i, src in enumerate((old_src, new_src, new_src, old_src))]
+                if all(b is not None for b in batch):
+                    def mean(a, b):
+                        return {**a, **{k: 0.5 * (a[k] + b[k]) for k in (
+                            "seconds", "plans_per_second", "serial_plans_per_second")}}
+                    before["batch"] = mean(batch[0], batch[3])
+                    before["batch_now"] = mean(batch[1], batch[2])
             return before, now
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=HERE,

@@ -53,9 +53,7 @@ def plan(scenario: Scenario) -> Plan:
     started = time.perf_counter()
     setting = build_setting(scenario)
     drive = build_drive(scenario, setting)
-    baseline = frozen_baseline(setting, drive)
-    best = keep_better(plan_motion(setting, drive, baseline=baseline),
-                       partial(unbalanced_plan, setting, drive, baseline))
+    best = keep_better(plan_motion(setting, drive), partial(unbalanced_plan, setting, drive))
     return replace(best, seconds=time.perf_counter() - started)
 
 
