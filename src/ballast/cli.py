@@ -128,12 +128,18 @@ def _drive_table(summary: dict) -> Table:
     return table
 
 
+SPANS_SHOWN = 10  # rows of the terminal's span table; summary.json keeps every span
+
+
 def _spans_table(spans: list[dict]) -> Table:
     table = Table(title="where the plan falls short")
     for col in ("reason", "from [s]", "to [s]", "detail"):
         table.add_column(col)
-    for s in spans:
+    for s in spans[:SPANS_SHOWN]:
         table.add_row(s["reason"], f"{s['t_start']:.3f}", f"{s['t_end']:.3f}", s["detail"])
+    if len(spans) > SPANS_SHOWN:
+        table.caption = (f"and {len(spans) - SPANS_SHOWN} more span"
+                         f"{'s' if len(spans) - SPANS_SHOWN > 1 else ''} in summary.json")
     return table
 
 

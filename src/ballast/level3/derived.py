@@ -6,11 +6,13 @@ What chooses the vehicle's motion
 The endpoint's path fixes where the vehicle can be up to one freedom along it: how far the
 arm reaches ahead, ``x̄(t) = x̄₀ + δ(t)`` in O' (its sideways place ȳ₀ and its height are
 the task's and the initial posture's). The vehicle follows at
-``P = e − R(ψ)(x̄, ȳ₀)`` with its heading from :mod:`ballast.carry` (a differential
-drive's along its own velocity). The **reach offset δ is ballast's new ballast**: when the
-vehicle brakes harder than the endpoint can, the heavy vehicle decelerates less than the
-payload while the arm pulls the payload back over the wheels, and both shift the ZMP
-backward. Linearised about a motion (:func:`_linear_model`),
+``P = e − R(ψ)(x̄, ȳ₀)`` with its heading from :mod:`ballast.level3.carry`: a
+differential drive's along its own velocity (its kinematics), a holonomic base's held
+through the whole task (it need not turn where its endpoint does: a heading that follows
+the endpoint's tangent swings the base around it, at rates no vehicle has). The **reach
+offset δ is ballast's new ballast**: when the vehicle brakes harder than the endpoint
+can, the heavy vehicle decelerates less than the payload while the arm pulls the payload
+back over the wheels, and both shift the ZMP backward. Linearised about a motion (:func:`_linear_model`),
 
 .. math:: \\bar p_{zmp} \\approx \\bar p^{(k)}_{zmp} + c(t)\\,(δ − δ^{(k)})
           + h\\,(\\ddot δ − \\ddot δ^{(k)}),
@@ -24,22 +26,33 @@ resonance, so δ comes from a linear programme over knots 40 ms apart
 - follows the rigid carry's potential-field correction where that was moved (eq. 4's
   target, the paper's step 2), as closely as it can (L1),
 - keeps the ZMP inside the valid region everywhere (a heavily weighted slack),
-- keeps the vehicle's speed, acceleration, braking and jerk within its limits (hard, with
-  a few per cent of margin for what the linearisation leaves out) and the reach within
-  what the arm can do at the initial posture's height (found by inverse kinematics),
+- keeps the vehicle's speed, acceleration, braking and jerk along its own path, its lateral
+  acceleration across it and (a differential drive's) its yaw rate within its limits:
+  hard constraints, at 95 % of each for what the linearisation leaves out; only where no
+  offset keeps them (the endpoint's own task asks more of the vehicle) are they soft,
+  weighted far above the ZMP, and the plan says which limit, where and by how much,
+- keeps the reach within what the arm can do at the initial posture's height (found by
+  inverse kinematics),
 - starts and ends at rest with the arm at its initial place, and prefers a smooth δ (a
   small weight on its jerk).
 
 Takanishi's iteration then re-linearises about the true nonlinear ZMP of the last δ (the
-arm meeting the task by inverse kinematics) a few times. Last, where the arm has joints
-beyond the task, its null space balances what is left (level 2's compensation, with the
-task in O' that δ gives). Each candidate is a whole plan; the best one is kept
-(feasibility, then the minimum stability degree), and never one less stable than the
-rigid carry: where neither helps, the plan is the rigid carry and says so.
+arm meeting the task by inverse kinematics) a few times, keeping the iterate whose drive
+keeps the limits, then whose ZMP stays valid, then the most stable. Last, where the arm
+has joints beyond the task, its null space balances what is left (level 2's compensation,
+with the task in O' that δ gives). Each candidate is a whole plan; the best one is kept
+(feasibility, then the minimum stability degree), and it is never less stable than the
+rigid carry unless it is feasible (:func:`~ballast.planner.core.keep_better`): where
+neither helps, the plan is the rigid carry and says so.
 
-The **rigid carry** (SPEC §12) is the comparison: the arm frozen at its initial posture
-and the vehicle alone carrying the endpoint along its task, heading along the endpoint
-path's tangent. Its ZMP is the plan's ``zmp_free``, its correction ``zmp_target``.
+A plan is feasible when its own ZMP stays in the valid region and its own limits hold
+(the joints', the contacts' friction, the vehicle's). The **rigid carry** (SPEC §12) is the
+comparison, not a requirement: the arm frozen at its initial posture and the vehicle alone
+carrying the endpoint along its task, heading along the endpoint path's tangent
+(:func:`~ballast.level3.carry.carry_heading`: held at rest and below 0.05 m/s, turning
+within the yaw-rate limit). Its ZMP is the plan's ``zmp_free``, its correction
+``zmp_target``; where it falls short (beyond the prohibitive boundary, beyond the
+potential field's reach, beyond the vehicle's limits) is summary.json's ``rigid.spans``.
 """
 
 from __future__ import annotations
@@ -58,8 +71,9 @@ from ..endpoint.task import EndpointTask
 from ..endpoint.world_task import WorldTask, build_world_task
 from ..frames import rotate_to_vehicle
 from ..model import RobotModel
-from ..motion import VehicleMotion
-from ..planner.core import plan_motion
+from ..motion import VehicleMotion, path_frame
+from ..planner.core import keep_better, plan_motion
+from ..planner.feasibility import baseline_spans
 from ..planner.problem import Baseline, Drive, Start, build_setting, uncorrected_zmp
 from ..planner.result import Plan
 from ..scenario import Scenario
@@ -67,7 +81,7 @@ from ..spans import Span
 from ..stability.limits import vehicle_limits
 from ..stability.potential import correct_zmp
 from ..stability.regions import StabilityRegions
-from .carry import LOOK_AHEAD_MIN, carried_motion
+from .carry import LOOK_AHEAD_MIN, carried_motion, carry_heading, look_ahead_heading
 
 __all__ = ["Carry", "plan_world_task", "vehicle_limit_spans"]
 
@@ -109,6 +123,10 @@ class Carry:
     chosen : str
         Which candidate the plan is: ``"reach"`` (the vehicle's offset alone),
         ``"reach+null_space"`` or ``"rigid"`` (nothing helped).
+    spans_rigid : tuple of Span
+        Where the rigid carry falls short: its un-corrected ZMP beyond the prohibitive
+        boundary or beyond the potential field's reach, its drive beyond the vehicle's
+        limits. They are the baseline's, not the plan's.
     """
 
     task_world: np.ndarray
@@ -120,10 +138,14 @@ class Carry:
     reach_offset: np.ndarray
     reach_limits: np.ndarray
     chosen: str
+    spans_rigid: tuple = ()
 
     def summary(self) -> dict:
         return {"min_degree_rigid": self.min_degree_rigid,
                 "feasible_rigid": bool(self.feasible_rigid),
+                "rigid": {"exists": bool(self.rigid), "min_degree": self.min_degree_rigid,
+                          "feasible": bool(self.feasible_rigid),
+                          "spans": [span.as_dict() for span in self.spans_rigid]},
                 "level3": {"chosen": self.chosen,
                            "reach_offset_min": float(self.reach_offset.min()),
                            "reach_offset_max": float(self.reach_offset.max()),
@@ -236,32 +258,44 @@ def _points(t: np.ndarray, zmp: np.ndarray, regions: StabilityRegions) -> np.nda
 def _solve_offset(basis: ClampedSpline, coef: np.ndarray, zmp: np.ndarray, t: np.ndarray,
                   c: np.ndarray, h: np.ndarray, target: np.ndarray, moved: np.ndarray,
                   regions: StabilityRegions, current: VehicleMotion, limits,
-                  reach: np.ndarray) -> np.ndarray | None:
+                  reach: np.ndarray, home: float, hard: bool) -> np.ndarray | None:
     """One linear programme for the reach offset's coefficients (see the module's text),
     linearised about the motion of ``coef`` (``current``, the vehicle's drive) whose true ZMP
     is ``zmp`` (N, 2); returns the new coefficients, or None when it has no solution.
+    ``reach`` (2,) bounds the offset [m]; ``home`` is the endpoint's x̄ at the initial
+    posture [m].
 
     Variables: the K coefficients (the first and last ``_CLAMPED`` zero), the target's L1
     error at the moved points (τ), the valid region's slack per point (σ), each vehicle
-    limit's slack per point (acceleration, speed, lateral acceleration) and the jerk's per
-    knot interval (μ), and |δ⃛| per interval (ω). The
-    limits are soft, weighted far above the ZMP's slack: where no reach offset meets them
-    (the endpoint's own task asks for more), the plan still balances and its spans say so.
+    limit's slack per point (acceleration, speed, lateral acceleration, yaw rate) and the
+    jerk's per knot interval (μ), and |δ⃛| per interval (ω). ``hard``: the limits' slacks
+    are zero, the vehicle keeps every limit (at ``_LIMIT_MARGIN`` of it, room for what the
+    linearisation leaves out); else they are soft, weighted far above the ZMP's slack, for
+    a task that asks more of the vehicle than its limits (the plan then says by how much).
+
+    The vehicle's limits are along and across its own path (:func:`path_frame`). In the
+    heading's frame a change δ of the reach moves the vehicle by ``−(δ, 0)``, turning at
+    ψ̇: its velocity by ``−(δ̇, ψ̇ δ)``, its acceleration by ``−(δ̈ − ψ̇² δ, ψ̈ δ + 2 ψ̇ δ̇)``;
+    with ``(α, β)`` the path's direction in that frame (α = 1, β = 0 for a differential
+    drive), the path's speed, acceleration along and across follow by projection. A
+    differential drive's yaw rate is ``ψ̇ = ė · n̂ / x̄``: linearised, ``δψ̇ = −ψ̇ δ / x̄``.
     """
     pts = _points(t, zmp, regions)
     value, rate, accel = basis.design(pts)
     m, k, n_j = len(pts), basis.size, basis.jerk.shape[0]
 
     def at(values: np.ndarray) -> np.ndarray:
+        if values.ndim == 1:
+            return np.interp(pts, t, values)
         return np.column_stack([np.interp(pts, t, values[:, j]) for j in range(values.shape[1])])
 
     z0, c_p, tgt = at(zmp), at(c), at(target)
     tracked = np.flatnonzero(np.interp(pts, t, moved.astype(float)) > 0.5)
-    d_cur, v_cur, a_cur = value @ coef, rate @ coef, accel @ coef
+    d_cur, a_cur = value @ coef, accel @ coef
     base = z0 - c_p * d_cur[:, None] - np.outer(a_cur, h)  # ZMP_lin = base + lin @ coef
     lin = [(sparse.diags(c_p[:, j]) @ value + h[j] * accel).tocsr() for j in range(2)]
     lp = LinearProgramme({"coef": k, "tau": len(tracked), "sigma": m, "accel": m, "speed": m,
-                     "lateral": m, "mu": n_j, "omega": n_j})
+                          "lateral": m, "yaw": m, "mu": n_j, "omega": n_j})
     if len(tracked):  # ±û·(ZMP_lin − target) ≤ τ, û the way the offset moves the ZMP
         u = c_p[tracked] / np.maximum(np.linalg.norm(c_p[tracked], axis=1), 1e-12)[:, None]
         a = sparse.diags(u[:, 0]) @ lin[0][tracked] + sparse.diags(u[:, 1]) @ lin[1][tracked]
@@ -271,57 +305,75 @@ def _solve_offset(basis: ClampedSpline, coef: np.ndarray, zmp: np.ndarray, t: np
     for normal, offset in zip(regions.valid.normals, regions.valid.offsets, strict=True):
         lp.add(normal[0] * lin[0] + normal[1] * lin[1],
                offset - _VALID_MARGIN - base @ normal, "sigma")
-    # the vehicle about the current motion, along its heading: a = a₀ − δ̈, v = v₀ − δ̇,
-    # j = j₀ − δ⃛ (a₀ = a_cur + δ̈_cur, ...); across it, a carried point's lateral
-    # acceleration a_lat = a_lat₀ − ψ̈ δ − 2 ψ̇ δ̇ (the heading's own dependence on δ left to
-    # the iteration)
-    yaw_rate = np.interp(pts, current.t, current.yaw_rate)
-    yaw_accel = np.interp(pts, current.t, np.gradient(current.yaw_rate, current.dt))
-    lateral = np.interp(pts, current.t, current.lateral_accel) + yaw_accel * d_cur \
-        + 2 * yaw_rate * v_cur
-    lateral_design = sparse.diags(yaw_accel) @ value + sparse.diags(2 * yaw_rate) @ rate
-    for name, design, v0, (upper, lower) in (
-            ("accel", accel, np.interp(pts, current.t, current.path_accel) + a_cur,
-             (limits.max_accel, limits.decel)),
-            ("speed", rate, np.interp(pts, current.t, current.speed) + v_cur,
-             (limits.max_speed, limits.max_speed)),
-            ("lateral", lateral_design, lateral, (limits.lateral_limit, limits.lateral_limit))):
+    # the vehicle about the current motion: each quantity is q = q₀ − D c, with q₀ the
+    # current value plus D c_cur (its value without the offset)
+    frame = path_frame(current, limits.holonomic)
+    yaw = current.yaw
+    alpha = at(frame.tangent[:, 0] * np.cos(yaw) + frame.tangent[:, 1] * np.sin(yaw))
+    beta = at(-frame.tangent[:, 0] * np.sin(yaw) + frame.tangent[:, 1] * np.cos(yaw))
+    w = at(current.yaw_rate)
+    w_dot = at(np.gradient(current.yaw_rate, current.dt))
+
+    def diag(v: np.ndarray):
+        return sparse.diags(v)
+
+    d_speed = diag(alpha) @ rate + diag(beta * w) @ value
+    d_accel = diag(alpha) @ accel - diag(alpha * w**2 - beta * w_dot) @ value \
+        + diag(2 * beta * w) @ rate
+    d_lateral = -diag(beta) @ accel + diag(beta * w**2 + alpha * w_dot) @ value \
+        + diag(2 * alpha * w) @ rate
+    checks = [("accel", d_accel, at(frame.accel), (limits.max_accel, limits.decel)),
+              ("speed", d_speed, at(frame.speed), (limits.max_speed, limits.max_speed)),
+              ("lateral", d_lateral, at(frame.lateral),
+               (limits.lateral_limit, limits.lateral_limit))]
+    if limits.max_yaw_rate is not None and not limits.holonomic:
+        bound = np.radians(limits.max_yaw_rate)
+        checks.append(("yaw", diag(w / (home + d_cur)) @ value, w, (bound, bound)))
+    for name, design, now, (upper, lower) in checks:
+        v0 = now + design @ coef
         lp.add(-design, _LIMIT_MARGIN * upper - v0, name)
         lp.add(design, _LIMIT_MARGIN * lower + v0, name)
     # δ⃛ is constant on each knot interval; the drive's own jerk steps inside one: bound its
     # extremes over the interval
-    jerk = np.gradient(current.path_accel, current.dt)
     starts = np.minimum(np.searchsorted(current.t, basis.knots[3:-4]), len(current.t) - 1)
-    j_cur = basis.jerk @ coef
+    along = np.add.reduceat(np.interp(current.t, pts, alpha), starts) \
+        / np.maximum(np.diff(np.append(starts, len(current.t))), 1)  # α over each interval
+    d_jerk = diag(along) @ basis.jerk
+    j_cur = d_jerk @ coef
     j_max = _LIMIT_MARGIN * limits.max_jerk
-    lp.add(-basis.jerk, j_max - np.maximum.reduceat(jerk, starts) - j_cur, "mu")
-    lp.add(basis.jerk, j_max + np.minimum.reduceat(jerk, starts) + j_cur, "mu")
+    lp.add(-d_jerk, j_max - np.maximum.reduceat(frame.jerk, starts) - j_cur, "mu")
+    lp.add(d_jerk, j_max + np.minimum.reduceat(frame.jerk, starts) + j_cur, "mu")
     lp.add(basis.jerk, np.zeros(n_j), "omega")
     lp.add(-basis.jerk, np.zeros(n_j), "omega")
     bounds = [(reach[0], reach[1])] * k + [(0.0, None)] * (lp.n - k)
     for i in (*range(_CLAMPED), *range(k - _CLAMPED, k)):  # at rest, the arm home, at both ends
         bounds[i] = (0.0, 0.0)
+    if hard:
+        for name in ("accel", "speed", "lateral", "yaw", "mu"):
+            start, size = lp.offsets[name]
+            bounds[start:start + size] = [(0.0, 0.0)] * size
     x = lp.solve({"tau": _W_TRACK, "sigma": _W_VALID, "accel": _W_LIMIT, "speed": _W_LIMIT,
-                  "lateral": _W_LIMIT, "mu": _W_LIMIT, "omega": _W_JERK}, bounds)
+                  "lateral": _W_LIMIT, "yaw": _W_LIMIT, "mu": _W_LIMIT, "omega": _W_JERK},
+                 bounds)
     return None if x is None else x[:k]
 
 
-def vehicle_limit_spans(motion: VehicleMotion, limits) -> list[Span]:
+def vehicle_limit_spans(motion: VehicleMotion, limits, whose: str = "the derived drive"
+                        ) -> list[Span]:
     """Where the derived drive breaks the vehicle's limits (SPEC §12), as spans with their
     peak (:func:`~ballast.stability.limits.vehicle_limits`): speed, acceleration, braking,
     jerk, lateral acceleration, yaw rate along and across the heading, and for a
     differential drive a velocity across its heading."""
-    return [span for limit in vehicle_limits(limits) for span in limit.spans(motion)]
+    return [span for limit in vehicle_limits(limits) for span in limit.spans(motion, whose)]
 
 
 def _grade(regions: StabilityRegions, zmp: np.ndarray, motion: VehicleMotion,
            limits) -> tuple:
-    """How good an iterate of the reach offset is, to compare by: whether its ZMP is in the
-    valid region and its drive within the limits, then how far inside the valid region its
-    ZMP stays [m] (an iterate that trades stability for a limit it still breaks is not
-    better)."""
+    """How good an iterate of the reach offset is, to compare by: whether its drive is
+    within the vehicle's limits (they are hard), whether its ZMP is in the valid region,
+    then how far inside the valid region its ZMP stays [m]."""
     inside = float(regions.valid.signed_distance(zmp).min())
-    return (inside >= 0.0 and not vehicle_limit_spans(motion, limits), inside)
+    return (not vehicle_limit_spans(motion, limits), inside >= 0.0, inside)
 
 
 def _score(plan: Plan) -> tuple:
@@ -346,9 +398,10 @@ def plan_world_task(scenario: Scenario) -> Plan:
     force = build_force(scenario.force, task.t, task.motion_start)
     e0 = robot.frozen().endpoint[0]
     reach0 = np.full(n, e0[0])
-    heading = "tangent" if limits.holonomic else "look-ahead"
-    # the rigid carry: the arm frozen, heading along the endpoint path's tangent
-    rigid_motion = carried_motion(task, reach0, float(e0[1]), "tangent")
+    # the rigid carry: the arm frozen, heading along the endpoint path's tangent (held at
+    # rest, turning within the yaw-rate limit)
+    rigid_yaw = carry_heading(task, limits.max_yaw_rate)
+    rigid_motion = carried_motion(task, reach0, float(e0[1]), rigid_yaw)
     rigid = bool(np.abs(task.position[:, 2] - e0[2]).max() <= spec.tolerance)
     task0 = _task_in_vehicle(robot, spec, task, reach0, float(e0[1]))
     q_home = np.broadcast_to(robot.q0, (n, robot.n_joints))
@@ -362,19 +415,30 @@ def plan_world_task(scenario: Scenario) -> Plan:
     rigid_pose = np.column_stack([rigid_motion.position, rigid_motion.yaw])
     baseline = Baseline(zmp=zmp_free, kinematics=kin_free, pose=rigid_pose)
     degree_rigid = regions.degree(zmp_free)
-    feasible_rigid = rigid and bool(regions.valid.contains(zmp_free,
-                                                           tol=scenario.solver.tolerance).all())
     correction = correct_zmp(zmp_free, regions, scenario.stability.step)
+    spans_rigid = tuple(baseline_spans(correction, task.t)
+                        + vehicle_limit_spans(rigid_motion, limits, "the rigid carry"))
+    feasible_rigid = rigid and bool(regions.valid.contains(
+        zmp_free, tol=scenario.solver.tolerance).all()) and not spans_rigid
     heights = (float(task.position[:, 2].min()), float(task.position[:, 2].max()))
     reach = _reach_limits(robot, spec, heights)
-    if heading == "look-ahead" and e0[0] >= LOOK_AHEAD_MIN:  # keep the endpoint ahead, steering
+    if not limits.holonomic and e0[0] >= LOOK_AHEAD_MIN:  # keep the endpoint ahead, steering
         reach[0] = max(reach[0], LOOK_AHEAD_MIN - e0[0])
+
+    def heading(offset: np.ndarray) -> np.ndarray:
+        """The derived drive's heading: a holonomic base holds the rigid carry's first one
+        (it need not turn: corners are its endpoint's, not its own); a differential drive's
+        follows from its kinematics."""
+        if limits.holonomic:
+            return np.full(n, rigid_yaw[0])
+        return look_ahead_heading(task, e0[0] + offset, rigid_yaw)
 
     def carry_record(offset, chosen):
         return Carry(task_world=task.position, pose_free=rigid_pose, q_free=q_free, rigid=rigid,
-            feasible_rigid=feasible_rigid,
-            min_degree_rigid=float(degree_rigid.min()) if rigid else None,
-            reach_offset=offset, reach_limits=reach, chosen=chosen)
+                     feasible_rigid=feasible_rigid,
+                     min_degree_rigid=float(degree_rigid.min()) if rigid else None,
+                     reach_offset=offset, reach_limits=reach, chosen=chosen,
+                     spans_rigid=spans_rigid)
 
     def candidate(motion, o_task, q, balance, record):
         drive = Drive(motion=motion, task=o_task, force=force, derived=True)
@@ -383,30 +447,36 @@ def plan_world_task(scenario: Scenario) -> Plan:
                        carry=record)
 
     def carried(offset, q, balance, chosen):
-        motion = carried_motion(task, e0[0] + offset, float(e0[1]), heading)
+        motion = carried_motion(task, e0[0] + offset, float(e0[1]), heading(offset))
         o_task = _task_in_vehicle(robot, spec, task, e0[0] + offset, float(e0[1]))
         return candidate(motion, o_task, q, balance, carry_record(offset, chosen))
 
-    # the reach offset: linear programmes about the true ZMP, a few times
+    # the reach offset: linear programmes about the true ZMP, a few times; the vehicle's
+    # limits hard, or, where no offset keeps them, as little beyond them as it can
     basis = ClampedSpline.build(float(task.t[-1]), _KNOT)
     coef = np.zeros(basis.size)
     offset = np.zeros(n)
-    motion = carried_motion(task, reach0, float(e0[1]), heading)
+    motion = carried_motion(task, reach0, float(e0[1]), heading(offset))
     ik = solve_task(robot, task0, q_home, max_iterations=60)
     q = ik.q
     zmp = uncorrected_zmp(setting, ik.kinematics, motion, force)
     c, h = _linear_model(robot, spec, motion)
     best = (_grade(regions, zmp, motion, limits), offset, q)
     for _ in range(_ITERATIONS):
-        if best[0][0]:
+        if best[0][0] and best[0][1]:
             break  # inside the valid region, within the vehicle's limits
         new = _solve_offset(basis, coef, zmp, task.t, c, h, correction.target,
-                            correction.moved, regions, motion, limits, reach)
+                            correction.moved, regions, motion, limits, reach, float(e0[0]),
+                            hard=True)
+        if new is None:  # no offset keeps every limit (by the linear model): the least beyond
+            new = _solve_offset(basis, coef, zmp, task.t, c, h, correction.target,
+                                correction.moved, regions, motion, limits, reach,
+                                float(e0[0]), hard=False)
         if new is None:
             break
         coef = new
         offset = basis.sample(coef, task.t)
-        motion = carried_motion(task, e0[0] + offset, float(e0[1]), heading)
+        motion = carried_motion(task, e0[0] + offset, float(e0[1]), heading(offset))
         ik = solve_task(robot, _task_in_vehicle(robot, spec, task, e0[0] + offset,
                                                 float(e0[1])), q, max_iterations=60)
         q = ik.q
@@ -420,7 +490,7 @@ def plan_world_task(scenario: Scenario) -> Plan:
     if free_joints > 0 and not candidates[0].feasible and np.any(correction.moved):
         candidates.append(carried(offset, q, True, "reach+null_space"))
     best = max(candidates, key=_score)
-    if rigid and float(best.degree.min()) < float(degree_rigid.min()):
-        # never worse than doing nothing: the rigid carry itself
-        best = candidate(rigid_motion, task0, q_free, False, carry_record(np.zeros(n), "rigid"))
+    if rigid:  # never worse than doing nothing: the rigid carry itself
+        best = keep_better(best, lambda: candidate(rigid_motion, task0, q_free, False,
+                                                   carry_record(np.zeros(n), "rigid")))
     return replace(best, seconds=time.perf_counter() - started)

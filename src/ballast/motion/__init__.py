@@ -5,10 +5,12 @@ trajectories (:mod:`.trajectory`: CSV files, and ROS bags' poses by :mod:`.bag`)
 from .path import Corner, PlanarPath, waypoint_path
 from .profile import (
     JerkProfile,
+    PathFrame,
     VehicleMotion,
     motion_along_path,
     motion_from_pose,
     motion_from_samples,
+    path_frame,
     path_profile,
     s_curve,
     time_grid,
@@ -16,6 +18,7 @@ from .profile import (
 )
 from .trajectory import read_time_series, read_trajectory
 
-__all__ = ["Corner", "JerkProfile", "PlanarPath", "VehicleMotion", "motion_along_path",
-           "motion_from_pose", "motion_from_samples", "path_profile", "read_time_series",
+__all__ = ["Corner", "JerkProfile", "PathFrame", "PlanarPath", "VehicleMotion",
+           "motion_along_path", "motion_from_pose", "motion_from_samples", "path_frame",
+           "path_profile", "read_time_series",
            "read_trajectory", "s_curve", "time_grid", "vehicle_motion", "waypoint_path"]

@@ -22,8 +22,11 @@ from scipy.optimize import brentq
 
 from .path import PlanarPath, waypoint_path
 
-__all__ = ["JerkProfile", "VehicleMotion", "motion_along_path", "motion_from_pose",
-           "motion_from_samples", "path_profile", "s_curve", "time_grid", "vehicle_motion"]
+__all__ = ["JerkProfile", "PathFrame", "VehicleMotion", "motion_along_path", "motion_from_pose",
+           "motion_from_samples", "path_frame", "path_profile", "s_curve", "time_grid",
+           "vehicle_motion"]
+
+_BLEND_SPEED = 0.05  # [m/s] a holonomic base's path turns from its heading to its velocity
 
 
 @dataclass(frozen=True)
@@ -382,3 +385,52 @@ def motion_from_pose(t: np.ndarray, position: np.ndarray, yaw: np.ndarray, motio
         yaw_rate=np.gradient(yaw, dt), speed=c * v[:, 0] + s * v[:, 1],
         path_accel=c * a[:, 0] + s * a[:, 1], lateral_accel=-s * a[:, 0] + c * a[:, 1],
         motion_start=motion_start, motion_end=motion_end)
+
+
+@dataclass(frozen=True)
+class PathFrame:
+    """A motion along and across the vehicle's own path (SPEC §12's limits: "accelerations
+    and jerk along the path, max_lateral_accel across it").
+
+    Attributes
+    ----------
+    speed : (N,) array
+        Along the path [m/s].
+    tangent : (N, 2) array
+        The path's direction in the world.
+    accel, lateral : (N,) arrays
+        The acceleration along the tangent and across it (to its left) [m/s²].
+    jerk : (N,) array
+        The rate of ``accel`` [m/s³].
+    """
+
+    speed: np.ndarray
+    tangent: np.ndarray
+    accel: np.ndarray
+    lateral: np.ndarray
+    jerk: np.ndarray
+
+
+def path_frame(motion: VehicleMotion, holonomic: bool) -> PathFrame:
+    """The motion in its own path's frame (:class:`PathFrame`).
+
+    A differential drive moves along its heading: the path's tangent is the heading and its
+    speed is signed (negative backing up), so that nothing jumps where it reverses. A
+    holonomic base's path is its velocity's direction, blended into its heading below
+    5 cm/s (a C¹ smoothstep in the speed), where that direction is not defined.
+    """
+    v, a = motion.velocity, motion.acceleration
+    heading = np.column_stack([np.cos(motion.yaw), np.sin(motion.yaw)])
+    if holonomic:
+        speed = np.hypot(v[:, 0], v[:, 1])
+        u = np.clip(speed / _BLEND_SPEED, 0.0, 1.0)
+        w = (u * u * (3.0 - 2.0 * u))[:, None]
+        mix = w * v / np.maximum(speed, 1e-12)[:, None] + (1.0 - w) * heading
+        tangent = mix / np.maximum(np.hypot(mix[:, 0], mix[:, 1]), 1e-12)[:, None]
+    else:
+        tangent = heading
+        speed = np.einsum("ij,ij->i", v, tangent)
+    along = np.einsum("ij,ij->i", a, tangent)
+    across = tangent[:, 0] * a[:, 1] - tangent[:, 1] * a[:, 0]
+    return PathFrame(speed=speed, tangent=tangent, accel=along, lateral=across,
+                     jerk=np.gradient(along, motion.dt))

@@ -68,10 +68,11 @@ def keep_better(plan: Plan, baseline_plan: Callable[[], Plan]) -> Plan:
     """Never worse than doing nothing: ``plan``, or the baseline's plan where ``plan`` would
     lower the minimum stability degree.
 
-    A plan that met its tolerance stands. Otherwise ``baseline_plan()`` is made, and kept
-    if its minimum degree is higher; it then says so (stop reason ``"frozen_kept"``, a
-    ``frozen_kept`` span, and ``not_converged`` where it misses the target) and carries
-    the loop's history.
+    A plan that met its tolerance, or is feasible, stands. Otherwise ``baseline_plan()`` is
+    made, and kept if its minimum degree is higher; it then says so (stop reason
+    ``"frozen_kept"``, the loop's history) and, where it falls short itself, a
+    ``frozen_kept`` span beside its own (with a given drive, ``not_converged`` where it
+    misses the target; a derived drive's convergence is not judged).
 
     Parameters
     ----------
@@ -80,21 +81,26 @@ def keep_better(plan: Plan, baseline_plan: Callable[[], Plan]) -> Plan:
         ``() -> Plan``: the plan of doing nothing (:func:`unbalanced_plan`), made only
         when needed.
     """
-    if plan.converged:
+    if plan.converged or plan.feasible:
         return plan
     nothing = baseline_plan()
     before, after = float(nothing.degree.min()), float(plan.degree.min())
     if not after < before:
         return plan
-    what = "the task's own motion (its null space at rest)" if plan.task is not None \
-        else "the frozen arm's motion"
-    kept = Span("frozen_kept", float(plan.t[0]), float(plan.t[-1]),
-                f"the compensation's best would lower the minimum stability degree "
-                f"({after:.3f} < {before:.3f}): {what} is kept")
-    missed = not_converged(nothing.t, nothing.zmp, nothing.zmp_target, nothing.tolerance,
-                           "frozen_kept")
+    spans = list(nothing.spans)
+    if plan.carry is None:
+        what = "the task's own motion (its null space at rest)" if plan.task is not None \
+            else "the frozen arm's motion"
+        spans += not_converged(nothing.t, nothing.zmp, nothing.zmp_target, nothing.tolerance,
+                               "frozen_kept")
+    else:
+        what = "the rigid carry"
+    if spans:
+        spans.append(Span("frozen_kept", float(plan.t[0]), float(plan.t[-1]),
+                          f"the compensation's best would lower the minimum stability degree "
+                          f"({after:.3f} < {before:.3f}): {what} is kept"))
     return replace(nothing, history=plan.history, stop_reason="frozen_kept",
-                   spans=by_reason((*nothing.spans, *missed, kept)))
+                   spans=by_reason(spans))
 
 
 def plan_motion(setting: Setting, drive: Drive, *, baseline: Baseline | None = None,

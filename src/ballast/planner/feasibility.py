@@ -15,7 +15,8 @@ from ..spans import Span, mask_spans
 from ..stability.potential import Correction
 from .problem import Drive, Setting
 
-__all__ = ["REASONS", "by_reason", "feasibility", "not_converged", "unbalanced"]
+__all__ = ["REASONS", "baseline_spans", "by_reason", "feasibility", "not_converged",
+           "unbalanced"]
 
 REASONS = ("task", "task_error", "prohibitive", "correction", "joint_limit", "unreachable",
            "not_converged", "outside_valid", "frozen_kept", "slip", "joint_speed",
@@ -38,7 +39,9 @@ def feasibility(setting: Setting, drive: Drive, correction: Correction, comp: Co
     setting : Setting
     drive : Drive
         With a task (level 2), the task's spans replace the arm's own (its joint limits,
-        its reach, the valid region): the task is met first.
+        its reach, the valid region): the task is met first. A derived drive (level 3) is
+        judged by its own ZMP alone: the baseline's correction and prohibitive spans are
+        the rigid carry's (:func:`baseline_spans`), not the plan's.
     correction : Correction
         The potential field's correction of the baseline's ZMP.
     comp : Compensation
@@ -53,10 +56,8 @@ def feasibility(setting: Setting, drive: Drive, correction: Correction, comp: Co
         spans += _task_spans(setting, drive, correction, zmp, outside)
         spans += mask_spans("task_error", task_miss, t, f"the endpoint leaves its task by more "
                             f"than {drive.task.tolerance:g} m (a joint limit)")
-    spans += mask_spans("prohibitive", correction.prohibitive, t, "un-corrected ZMP at or "
-                        "beyond the prohibitive boundary: cannot be recovered")
-    spans += mask_spans("correction", ~correction.converged, t,
-                        "the potential field did not bring the ZMP into the valid region")
+    if not drive.derived:
+        spans += baseline_spans(correction, t)
     if drive.task is None:
         spans += mask_spans("joint_limit", comp.at_limit, t,
                             "the arm needs a posture beyond its joint limits")
@@ -68,6 +69,15 @@ def feasibility(setting: Setting, drive: Drive, correction: Correction, comp: Co
         spans += mask_spans("outside_valid", outside, t,
                             "achieved ZMP outside the valid stable region")
     return tuple(spans)
+
+
+def baseline_spans(correction: Correction, t: np.ndarray) -> list[Span]:
+    """Where the baseline's (un-corrected) ZMP is beyond recovery, or the potential field
+    did not bring it into the valid region."""
+    return (mask_spans("prohibitive", correction.prohibitive, t, "un-corrected ZMP at or "
+                       "beyond the prohibitive boundary: cannot be recovered")
+            + mask_spans("correction", ~correction.converged, t,
+                         "the potential field did not bring the ZMP into the valid region"))
 
 
 def not_converged(t: np.ndarray, zmp: np.ndarray, target: np.ndarray, tolerance: float,
