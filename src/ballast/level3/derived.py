@@ -69,12 +69,13 @@ from ..constants import G
 from ..endpoint.force import build_force
 from ..endpoint.task import EndpointTask
 from ..endpoint.world_task import WorldTask, build_world_task
+from ..exceptions import NumericalError, ScenarioError
 from ..frames import rotate_to_vehicle
 from ..model import RobotModel
 from ..motion import VehicleMotion, path_frame
 from ..planner.core import keep_better, plan_motion
 from ..planner.feasibility import baseline_spans
-from ..planner.problem import Baseline, Drive, Start, build_setting, uncorrected_zmp
+from ..planner.problem import Baseline, Drive, Setting, Start, build_setting, uncorrected_zmp
 from ..planner.result import Plan
 from ..scenario import Scenario
 from ..spans import Span
@@ -123,6 +124,10 @@ class Carry:
     chosen : str
         Which candidate the plan is: ``"reach"`` (the vehicle's offset alone),
         ``"reach+null_space"`` or ``"rigid"`` (nothing helped).
+    heading : str
+        The derived drive's heading: ``"held"`` or ``"turned"`` (a holonomic base: its first
+        heading, or turning as the rigid carry does), ``"kinematic"`` (a differential drive),
+        ``"tangent"`` (the rigid carry itself).
     spans_rigid : tuple of Span
         Where the rigid carry falls short: its un-corrected ZMP beyond the prohibitive
         boundary or beyond the potential field's reach, its drive beyond the vehicle's
@@ -139,6 +144,7 @@ class Carry:
     reach_limits: np.ndarray
     chosen: str
     spans_rigid: tuple = ()
+    heading: str = "tangent"
 
     def summary(self) -> dict:
         return {"min_degree_rigid": self.min_degree_rigid,
@@ -146,7 +152,7 @@ class Carry:
                 "rigid": {"exists": bool(self.rigid), "min_degree": self.min_degree_rigid,
                           "feasible": bool(self.feasible_rigid),
                           "spans": [span.as_dict() for span in self.spans_rigid]},
-                "level3": {"chosen": self.chosen,
+                "level3": {"chosen": self.chosen, "heading": self.heading,
                            "reach_offset_min": float(self.reach_offset.min()),
                            "reach_offset_max": float(self.reach_offset.max()),
                            "reach_limits": [float(v) for v in self.reach_limits]}}
@@ -425,20 +431,21 @@ def plan_world_task(scenario: Scenario) -> Plan:
     if not limits.holonomic and e0[0] >= LOOK_AHEAD_MIN:  # keep the endpoint ahead, steering
         reach[0] = max(reach[0], LOOK_AHEAD_MIN - e0[0])
 
-    def heading(offset: np.ndarray) -> np.ndarray:
-        """The derived drive's heading: a holonomic base holds the rigid carry's first one
-        (it need not turn: corners are its endpoint's, not its own); a differential drive's
-        follows from its kinematics."""
-        if limits.holonomic:
-            return np.full(n, rigid_yaw[0])
-        return look_ahead_heading(task, e0[0] + offset, rigid_yaw)
+    # the derived drive's heading: a holonomic base holds the rigid carry's first one (it
+    # need not turn: corners are its endpoint's, not its own), or, where holding it leaves
+    # the valid region or a limit, turns as the rigid carry does (smoothly, within the
+    # yaw-rate limit); a differential drive's follows from its kinematics
+    headings = ({"held": lambda offset: np.full(n, rigid_yaw[0]),
+                 "turned": lambda offset: rigid_yaw} if limits.holonomic else
+                {"kinematic": lambda offset: look_ahead_heading(task, e0[0] + offset,
+                                                                rigid_yaw)})
 
-    def carry_record(offset, chosen):
+    def carry_record(offset, chosen, heading="tangent"):
         return Carry(task_world=task.position, pose_free=rigid_pose, q_free=q_free, rigid=rigid,
                      feasible_rigid=feasible_rigid,
                      min_degree_rigid=float(degree_rigid.min()) if rigid else None,
                      reach_offset=offset, reach_limits=reach, chosen=chosen,
-                     spans_rigid=spans_rigid)
+                     spans_rigid=spans_rigid, heading=heading)
 
     def candidate(motion, o_task, q, balance, record):
         drive = Drive(motion=motion, task=o_task, force=force, derived=True)
@@ -446,20 +453,46 @@ def plan_world_task(scenario: Scenario) -> Plan:
         return replace(p, spans=p.spans + tuple(vehicle_limit_spans(motion, limits)),
                        carry=record)
 
-    def carried(offset, q, balance, chosen):
-        motion = carried_motion(task, e0[0] + offset, float(e0[1]), heading(offset))
+    def carried(name, offset, q, balance, chosen):
+        motion = carried_motion(task, e0[0] + offset, float(e0[1]), headings[name](offset))
         o_task = _task_in_vehicle(robot, spec, task, e0[0] + offset, float(e0[1]))
-        return candidate(motion, o_task, q, balance, carry_record(offset, chosen))
+        return candidate(motion, o_task, q, balance, carry_record(offset, chosen, name))
 
-    # the reach offset: linear programmes about the true ZMP, a few times; the vehicle's
-    # limits hard, or, where no offset keeps them, as little beyond them as it can
+    ik0 = solve_task(robot, task0, q_home, max_iterations=60)
+    found = None
+    for name, heading in headings.items():
+        grade, offset, q = _reach_offset(setting, spec, task, force, correction, limits, reach,
+                                         e0, heading, ik0.q)
+        if found is None or grade > found[0]:
+            found = (grade, name, offset, q)
+        if grade[0] and grade[1]:
+            break  # within the limits and the valid region: no need to turn
+    _, name, offset, q = found
+    candidates = [carried(name, offset, q, False, "reach")]
+    free_joints = robot.n_joints - spec.dimensions
+    if free_joints > 0 and not candidates[0].feasible and np.any(correction.moved):
+        candidates.append(carried(name, offset, q, True, "reach+null_space"))
+    best = max(candidates, key=_score)
+    if rigid:  # never worse than doing nothing: the rigid carry itself
+        best = keep_better(best, lambda: candidate(rigid_motion, task0, q_free, False,
+                                                   carry_record(np.zeros(n), "rigid")))
+    return replace(best, seconds=time.perf_counter() - started)
+
+
+def _reach_offset(setting: Setting, spec, task: WorldTask, force, correction, limits,
+                  reach: np.ndarray, e0: np.ndarray, heading, q0: np.ndarray) -> tuple:
+    """The reach offset δ (N,) for one heading (``heading(δ) -> ψ (N,)``): linear programmes
+    about the true ZMP, a few times; the vehicle's limits hard, or, where no offset keeps
+    them, as little beyond them as it can. Returns ``(grade, δ, q)``, the best iterate by
+    :func:`_grade`, ``q`` (N, n) the arm meeting the task there, from ``q0``."""
+    robot, regions = setting.robot, setting.regions
+    n = len(task.t)
     basis = ClampedSpline.build(float(task.t[-1]), _KNOT)
     coef = np.zeros(basis.size)
     offset = np.zeros(n)
-    motion = carried_motion(task, reach0, float(e0[1]), heading(offset))
-    ik = solve_task(robot, task0, q_home, max_iterations=60)
-    q = ik.q
-    zmp = uncorrected_zmp(setting, ik.kinematics, motion, force)
+    motion = carried_motion(task, e0[0] + offset, float(e0[1]), heading(offset))
+    q = q0
+    zmp = uncorrected_zmp(setting, robot.forward(q), motion, force)
     c, h = _linear_model(robot, spec, motion)
     best = (_grade(regions, zmp, motion, limits), offset, q)
     for _ in range(_ITERATIONS):
@@ -480,17 +513,11 @@ def plan_world_task(scenario: Scenario) -> Plan:
         ik = solve_task(robot, _task_in_vehicle(robot, spec, task, e0[0] + offset,
                                                 float(e0[1])), q, max_iterations=60)
         q = ik.q
-        zmp = uncorrected_zmp(setting, ik.kinematics, motion, force)
+        try:
+            zmp = uncorrected_zmp(setting, ik.kinematics, motion, force)
+        except (NumericalError, ScenarioError):  # an iterate that lifts the robot: no ZMP
+            break  # (the best so far stands)
         grade = _grade(regions, zmp, motion, limits)
         if grade > best[0]:
             best = (grade, offset, q)
-    _, offset, q = best
-    candidates = [carried(offset, q, False, "reach")]
-    free_joints = robot.n_joints - spec.dimensions
-    if free_joints > 0 and not candidates[0].feasible and np.any(correction.moved):
-        candidates.append(carried(offset, q, True, "reach+null_space"))
-    best = max(candidates, key=_score)
-    if rigid:  # never worse than doing nothing: the rigid carry itself
-        best = keep_better(best, lambda: candidate(rigid_motion, task0, q_free, False,
-                                                   carry_record(np.zeros(n), "rigid")))
-    return replace(best, seconds=time.perf_counter() - started)
+    return best
