@@ -342,13 +342,20 @@ def _solve_offset(basis: ClampedSpline, coef: np.ndarray, zmp: np.ndarray, t: np
     # δ⃛ is constant on each knot interval; the drive's own jerk steps inside one: bound its
     # extremes over the interval
     starts = np.minimum(np.searchsorted(current.t, basis.knots[3:-4]), len(current.t) - 1)
-    along = np.add.reduceat(np.interp(current.t, pts, alpha), starts) \
-        / np.maximum(np.diff(np.append(starts, len(current.t))), 1)  # α over each interval
-    d_jerk = diag(along) @ basis.jerk
-    j_cur = d_jerk @ coef
     j_max = _LIMIT_MARGIN * limits.max_jerk
-    lp.add(-d_jerk, j_max - np.maximum.reduceat(frame.jerk, starts) - j_cur, "mu")
-    lp.add(d_jerk, j_max + np.minimum.reduceat(frame.jerk, starts) + j_cur, "mu")
+    j_cur = basis.jerk @ coef
+    if limits.holonomic:
+        # the whole jerk vector in the heading's frame, (j_x − δ⃛, j_y) (the turn's own terms
+        # left to the iteration): |j_x − δ⃛| ≤ √(J² − j_y²) over each interval
+        jerk = np.gradient(current.acceleration, current.dt, axis=0)
+        c, s = np.cos(current.yaw), np.sin(current.yaw)
+        j_x, j_y = c * jerk[:, 0] + s * jerk[:, 1], -s * jerk[:, 0] + c * jerk[:, 1]
+        room = np.sqrt(np.maximum(j_max**2 - np.maximum.reduceat(j_y**2, starts), 0.0))
+        lp.add(-basis.jerk, room - np.maximum.reduceat(j_x, starts) - j_cur, "mu")
+        lp.add(basis.jerk, room + np.minimum.reduceat(j_x, starts) + j_cur, "mu")
+    else:  # along the heading: j = j₀ − δ⃛
+        lp.add(-basis.jerk, j_max - np.maximum.reduceat(frame.jerk, starts) - j_cur, "mu")
+        lp.add(basis.jerk, j_max + np.minimum.reduceat(frame.jerk, starts) + j_cur, "mu")
     lp.add(basis.jerk, np.zeros(n_j), "omega")
     lp.add(-basis.jerk, np.zeros(n_j), "omega")
     bounds = [(reach[0], reach[1])] * k + [(0.0, None)] * (lp.n - k)
@@ -473,7 +480,10 @@ def plan_world_task(scenario: Scenario) -> Plan:
     if free_joints > 0 and not candidates[0].feasible and np.any(correction.moved):
         candidates.append(carried(name, offset, q, True, "reach+null_space"))
     best = max(candidates, key=_score)
-    if rigid:  # never worse than doing nothing: the rigid carry itself
+    drivable = not any(s.reason == "vehicle_limit" for s in spans_rigid)
+    if rigid and drivable:  # never worse than doing nothing: the rigid carry itself, where
+        # the vehicle can drive it (else it is the comparison only: a differential drive
+        # cannot follow the tangent's heading sideways)
         best = keep_better(best, lambda: candidate(rigid_motion, task0, q_free, False,
                                                    carry_record(np.zeros(n), "rigid")))
     return replace(best, seconds=time.perf_counter() - started)

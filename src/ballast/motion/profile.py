@@ -401,7 +401,9 @@ class PathFrame:
     accel, lateral : (N,) arrays
         The acceleration along the tangent and across it (to its left) [m/s²].
     jerk : (N,) array
-        The rate of ``accel`` [m/s³].
+        A differential drive's: the rate of ``accel`` [m/s³]; a holonomic base's: the size
+        of its whole jerk vector, |ȧ|, which bounds the jerk along any path, also where the
+        path's direction is not defined (a stop in a sharp corner, where it turns).
     """
 
     speed: np.ndarray
@@ -417,7 +419,8 @@ def path_frame(motion: VehicleMotion, holonomic: bool) -> PathFrame:
     A differential drive moves along its heading: the path's tangent is the heading and its
     speed is signed (negative backing up), so that nothing jumps where it reverses. A
     holonomic base's path is its velocity's direction, blended into its heading below
-    5 cm/s (a C¹ smoothstep in the speed), where that direction is not defined.
+    5 cm/s (a C¹ smoothstep in the speed), where that direction is not defined; its speed
+    is |v| and its jerk |ȧ|.
     """
     v, a = motion.velocity, motion.acceleration
     heading = np.column_stack([np.cos(motion.yaw), np.sin(motion.yaw)])
@@ -432,5 +435,6 @@ def path_frame(motion: VehicleMotion, holonomic: bool) -> PathFrame:
         speed = np.einsum("ij,ij->i", v, tangent)
     along = np.einsum("ij,ij->i", a, tangent)
     across = tangent[:, 0] * a[:, 1] - tangent[:, 1] * a[:, 0]
-    return PathFrame(speed=speed, tangent=tangent, accel=along, lateral=across,
-                     jerk=np.gradient(along, motion.dt))
+    jerk = np.hypot(*np.gradient(a, motion.dt, axis=0).T) if holonomic \
+        else np.gradient(along, motion.dt)
+    return PathFrame(speed=speed, tangent=tangent, accel=along, lateral=across, jerk=jerk)
