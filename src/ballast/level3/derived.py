@@ -42,8 +42,9 @@ keeps the limits, then whose ZMP stays valid, then the most stable. Last, where 
 has joints beyond the task, its null space balances what is left (level 2's compensation,
 with the task in O' that δ gives). Each candidate is a whole plan; the best one is kept
 (feasibility, then the minimum stability degree), and it is never less stable than the
-rigid carry unless it is feasible (:func:`~ballast.planner.core.keep_better`): where
-neither helps, the plan is the rigid carry and says so.
+rigid carry unless it is feasible (:func:`~ballast.planner.core.keep_better`), where the
+vehicle can drive the rigid carry: where neither helps, the plan is the rigid carry and
+says so. A rigid carry beyond the vehicle's limits is the comparison only.
 
 A plan is feasible when its own ZMP stays in the valid region and its own limits hold
 (the joints', the contacts' friction, the vehicle's). The **rigid carry** (SPEC §12) is the
