@@ -96,11 +96,16 @@ def test_a_holonomic_base_carries_its_endpoint_around_a_sharp_corner_within_ever
     assert np.linalg.norm(ee - task, axis=1).max() <= sc["task"]["tolerance"]
 
 
-def test_a_differential_drive_keeps_its_limits_or_says_which_and_by_how_much(tmp_path):
+@pytest.mark.parametrize("yaw_rate", [90.0, 40.0])
+def test_a_differential_drive_keeps_its_limits_or_says_which_and_by_how_much(tmp_path,
+                                                                             yaw_rate):
     """The same corner for a differential drive: it must turn where its endpoint does.
     Every limit its drive breaks (by finite differences) is a vehicle_limit span naming
-    that limit and its peak; none is broken silently."""
+    that limit and its peak; none is broken silently. At 40°/s it cannot turn in time: the
+    plan is still a drive it can do (along its heading), not the rigid carry, which would
+    move sideways."""
     sc = _corner(holonomic=False)
+    sc["motion"]["max_yaw_rate"] = yaw_rate
     plan, cols = _plan(sc, tmp_path, "differential")
     drive = _drive(cols, holonomic=False)
     names = {"speed": "speed", "accel": "acceleration", "braking": "braking", "jerk": "jerk",
@@ -116,6 +121,7 @@ def test_a_differential_drive_keeps_its_limits_or_says_which_and_by_how_much(tmp
         assert said == pytest.approx(peak, rel=0.02)
     assert plan.feasible == (not plan.spans)
     assert drive["sideways"].max() < 1e-3
+    assert plan.carry.chosen != "rigid"
 
 
 def test_at_rest_the_rigid_carry_holds_its_heading_and_its_zmp_is_the_static_one(tmp_path):
