@@ -378,7 +378,8 @@ def vehicle_limit_spans(motion: VehicleMotion, limits, whose: str = "the derived
     peak (:func:`~ballast.stability.limits.vehicle_limits`): speed, acceleration, braking,
     jerk, lateral acceleration, yaw rate along and across the heading, and for a
     differential drive a velocity across its heading."""
-    return [span for limit in vehicle_limits(limits) for span in limit.spans(motion, whose)]
+    frame = path_frame(motion, limits.holonomic)
+    return [span for limit in vehicle_limits(limits) for span in limit.spans(motion, frame, whose)]
 
 
 def _grade(regions: StabilityRegions, zmp: np.ndarray, motion: VehicleMotion,

@@ -17,7 +17,7 @@ from typing import Protocol
 import numpy as np
 
 from ..model import RobotModel
-from ..motion import VehicleMotion, path_frame
+from ..motion import PathFrame, VehicleMotion
 from ..spans import Span, mask_spans
 
 __all__ = ["HeldEffort", "JointAccel", "JointEffort", "JointSpeed", "Limit", "Slip",
@@ -122,43 +122,51 @@ def limit_spans(t: np.ndarray, limits: tuple[Limit, ...], measures) -> list[Span
 
 @dataclass(frozen=True)
 class VehicleLimit:
-    """A bound on a derived drive (level 3, SPEC §12): ``measure(motion)`` (N,) at most
-    ``bound`` (with a relative tolerance of 1e-6), ``holonomic`` saying which path frame
+    """A bound on a derived drive (level 3, SPEC §12): ``measure(motion, frame)`` (N,) at most
+    ``bound`` (with a relative tolerance of 1e-6), ``frame`` the motion along its own path
     (:func:`~ballast.motion.path_frame`)."""
 
     name: str
     bound: float
     unit: str
-    measure: Callable[[VehicleMotion, bool], np.ndarray]
-    holonomic: bool
+    measure: Callable[[VehicleMotion, PathFrame], np.ndarray]
     reason: str = "vehicle_limit"
 
-    def spans(self, motion: VehicleMotion, whose: str = "the derived drive") -> list[Span]:
+    def spans(self, motion: VehicleMotion, frame: PathFrame,
+              whose: str = "the derived drive") -> list[Span]:
         """Where ``motion`` (``whose``, for the sentence) breaks the bound."""
-        value = self.measure(motion, self.holonomic)
+        value = self.measure(motion, frame)
         return mask_spans(self.reason, value > self.bound * (1.0 + _VEHICLE_TOLERANCE),
                           motion.t, lambda a, b: (
                               f"{whose}'s {self.name} exceeds {self.bound:g} "
                               f"{self.unit} (up to {value[a:b + 1].max():.3g})"))
 
 
-def _along(quantity: str, sign: float = 1.0) -> Callable[[VehicleMotion, bool], np.ndarray]:
-    def measure(m: VehicleMotion, holonomic: bool) -> np.ndarray:
-        value = sign * getattr(path_frame(m, holonomic), quantity)
-        return np.abs(value) if quantity in ("speed", "jerk", "lateral") else value
-
-    return measure
+def _speed(m: VehicleMotion, frame: PathFrame) -> np.ndarray:
+    return np.abs(frame.speed)
 
 
-_speed, _acceleration, _braking = _along("speed"), _along("accel"), _along("accel", -1.0)
-_jerk, _lateral = _along("jerk"), _along("lateral")
+def _acceleration(m: VehicleMotion, frame: PathFrame) -> np.ndarray:
+    return frame.accel
 
 
-def _yaw_rate(m: VehicleMotion, holonomic: bool) -> np.ndarray:
+def _braking(m: VehicleMotion, frame: PathFrame) -> np.ndarray:
+    return -frame.accel
+
+
+def _jerk(m: VehicleMotion, frame: PathFrame) -> np.ndarray:
+    return np.abs(frame.jerk)
+
+
+def _lateral(m: VehicleMotion, frame: PathFrame) -> np.ndarray:
+    return np.abs(frame.lateral)
+
+
+def _yaw_rate(m: VehicleMotion, frame: PathFrame) -> np.ndarray:
     return np.degrees(np.abs(m.yaw_rate))
 
 
-def _sideways(m: VehicleMotion, holonomic: bool) -> np.ndarray:
+def _sideways(m: VehicleMotion, frame: PathFrame) -> np.ndarray:
     return np.abs(-np.sin(m.yaw) * m.velocity[:, 0] + np.cos(m.yaw) * m.velocity[:, 1])
 
 
@@ -167,15 +175,14 @@ def vehicle_limits(limits) -> tuple[VehicleLimit, ...]:
     speed, acceleration, braking and jerk along the vehicle's own path, lateral acceleration
     across it (:func:`~ballast.motion.path_frame`), yaw rate where given, and for a
     differential drive a velocity across its heading."""
-    h = bool(limits.holonomic)
-    found = [VehicleLimit("speed", limits.max_speed, "m/s", _speed, h),
-             VehicleLimit("acceleration", limits.max_accel, "m/s²", _acceleration, h),
-             VehicleLimit("braking", limits.decel, "m/s²", _braking, h),
-             VehicleLimit("jerk", limits.max_jerk, "m/s³", _jerk, h),
-             VehicleLimit("lateral acceleration", limits.lateral_limit, "m/s²", _lateral, h)]
+    found = [VehicleLimit("speed", limits.max_speed, "m/s", _speed),
+             VehicleLimit("acceleration", limits.max_accel, "m/s²", _acceleration),
+             VehicleLimit("braking", limits.decel, "m/s²", _braking),
+             VehicleLimit("jerk", limits.max_jerk, "m/s³", _jerk),
+             VehicleLimit("lateral acceleration", limits.lateral_limit, "m/s²", _lateral)]
     if limits.max_yaw_rate is not None:
-        found.append(VehicleLimit("yaw rate", limits.max_yaw_rate, "deg/s", _yaw_rate, h))
+        found.append(VehicleLimit("yaw rate", limits.max_yaw_rate, "deg/s", _yaw_rate))
     if not limits.holonomic:
         found.append(VehicleLimit("sideways speed (a differential drive)", 1e-3, "m/s",
-                                  _sideways, h))
+                                  _sideways))
     return tuple(found)
