@@ -62,7 +62,7 @@ def _fail(exc: BaseException, debug: bool) -> None:
 
 
 def _summary_table(summary: dict, out: Path) -> Table:
-    """The plan's summary: names, units and digits from :mod:`ballast.labels` (the report's)."""
+    """The plan's summary: names, units and digits from :mod:`ballast.output.labels` (the report's)."""
     table = Table(title=f"ballast plan: {summary['scenario']}", show_header=False)
     table.add_column(style="bold")
     table.add_column()

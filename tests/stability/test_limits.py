@@ -399,3 +399,26 @@ def test_tiago_push_efforts_with_the_carts_force_equal_pinocchio_rnea(tmp_path):
         for name in names + held:
             j = ff.joints[ff.getJointId(name)]
             assert cols[f"effort_{name}"][k] == pytest.approx(tau[j.idx_v], abs=1e-6), name
+
+
+def test_a_vehicle_backing_up_speeds_up_against_max_accel_and_brakes_against_max_decel():
+    """A differential drive facing +x backs up at 1 m/s² from rest, then brakes at 2 m/s² to
+    rest: along its path it speeds up at 1 and brakes at 2, whichever way it faces; a
+    holonomic base's path is its velocity's, also against its heading."""
+    from ballast.motion import motion_from_pose, path_frame
+    from ballast.stability.limits import _acceleration, _braking
+
+    dt = 0.001
+    t = np.arange(0.0, 3.0 + dt / 2, dt)
+    x = np.where(t < 2.0, -0.5 * t**2, -2.0 - 2.0 * (t - 2.0) + (t - 2.0) ** 2)  # v: 0→-2→0
+    motion = motion_from_pose(t, np.column_stack([x, np.zeros_like(t)]), np.zeros_like(t),
+                              0.0, 3.0)
+    inner = slice(5, -5)
+    for holonomic in (False, True):
+        frame = path_frame(motion, holonomic)
+        up, down = _acceleration(motion, frame), _braking(motion, frame)
+        speeding = (t > 0.05) & (t < 1.95)
+        braking = (t > 2.05) & (t < 2.95)
+        assert np.allclose(up[speeding], 1.0, atol=1e-6), holonomic
+        assert np.allclose(down[braking], 2.0, atol=1e-6), holonomic
+        assert up[inner].max() <= 1.0 + 1e-6 and down[inner].max() <= 2.0 + 1e-6

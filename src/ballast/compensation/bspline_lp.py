@@ -1,5 +1,5 @@
 """Linear programmes over clamped cubic B-splines: the tool of level 3's reach offset
-(:mod:`ballast.cooperative`) and of the reactive arm (:mod:`ballast.estop.responses`).
+(:mod:`ballast.level3.derived`) and of the reactive arm (:mod:`ballast.estop.responses`).
 
 A trajectory is a clamped cubic B-spline (:class:`ClampedSpline`), so its value and
 derivatives at any time are sparse rows times its coefficients, and every constraint of the

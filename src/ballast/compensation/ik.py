@@ -121,7 +121,7 @@ def _newton_step(jac, e, q, q0, lo, hi, redundant):  # pragma: no cover (jit)
 @njit(cache=True, nogil=True)
 def _take_step(q, dq, lo, hi):  # pragma: no cover (jit)
     """``clip(q + δq / step_scale(|δq|²), lo, hi)`` per sample: the smooth step limit
-    (:func:`ballast.task_priority.step_scale`)."""
+    (:func:`ballast.compensation.task_priority.step_scale`)."""
     n_samples, n = q.shape
     out = np.empty((n_samples, n))
     for i in range(n_samples):
@@ -150,7 +150,7 @@ def _solve_with_task(robot: RobotModel, target: np.ndarray, q: np.ndarray, task:
     so the centre of mass moves only in the task's null space, and each level below only
     in what those above leave free: the task, the mass's horizontal target, its height
     (held at the initial one: a null space's motion is often mostly vertical), the
-    posture (:mod:`ballast.task_priority`, one fused kernel). The task is met to a tenth of
+    posture (:mod:`ballast.compensation.task_priority`, one fused kernel). The task is met to a tenth of
     its tolerance first.
     """
     n, m = robot.n_joints, task.dimensions

@@ -63,7 +63,7 @@ def linear_forcing(robot: RobotModel, motion: VehicleMotion, reference: np.ndarr
                   - (M g - f_z) \bar x^* - \bar x_e f_z + z_e \bar f_x + \bar\tau_y}{m_a}
 
     and likewise in ȳ (``−ȳ_e f_z + z_e f̄_y − τ̄_x``): the force's terms of
-    :func:`ballast.force.zmp_terms` in O' axes.
+    :func:`ballast.endpoint.force.zmp_terms` in O' axes.
 
     Parameters
     ----------
@@ -201,7 +201,7 @@ def _shift_map(robot: RobotModel, kin, null: np.ndarray | None) -> np.ndarray:
     """(n, 2) array: the joint motion the inverse kinematics makes per horizontal shift of the
     moving mass, at the initial posture: ``J_xy⁺`` without a task; with one, the same
     least-squares step within its null space that also holds the mass's height
-    (:func:`ballast.inverse_kinematics._solve_with_task`)."""
+    (:func:`ballast.compensation.ik._solve_with_task`)."""
     jac = robot.arm_com_jacobian(kin)[0]  # (3, n)
     if null is None:
         return _pinv(jac[:2])

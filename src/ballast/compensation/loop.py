@@ -213,7 +213,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     max_iterations : int
     linear_step : callable, optional
         ``(ψ (N, 2), z_a, dt) -> x (N, 2)``: the solver of the linearised eqs. 9–10.
-        Default :func:`ballast.periodic.recursive_step`; the benchmarks plug in their
+        Default :func:`ballast.compensation.periodic.recursive_step`; the benchmarks plug in their
         peers here.
     active : (N,) bool array, optional
         The samples whose target was moved (where the arm has to work); they set the
@@ -221,7 +221,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     task : EndpointTask, optional
         Level 2: the endpoint's task in O', which the inverse kinematics meets first.
     force : EndpointForce, optional
-        The endpoint's force (:mod:`ballast.force`): in ψ, at the task's place (else the
+        The endpoint's force (:mod:`ballast.endpoint.force`): in ψ, at the task's place (else the
         initial posture's), and in the nonlinear ZMP.
     q_start : (N, n) array, optional
         The joint trajectory the loop starts from [rad]; default the initial posture held.

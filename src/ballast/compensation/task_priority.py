@@ -52,7 +52,7 @@ MAX_STEP = 0.6  # [rad] about the largest joint change per step (smooth limit), 
 def step_scale(size2):  # pragma: no cover (jit)
     """``(1 + (|δq| / s)⁴)^¼`` of a step with ``|δq|² = size2``, ``s =`` :data:`MAX_STEP`:
     the divisor of the smooth step limit (every IK step here and in
-    :mod:`ballast.inverse_kinematics`).
+    :mod:`ballast.compensation.ik`).
 
     A clipped step (``max(1, |δq| / s)``) would leave a kink in q wherever samples cross
     the clip, and the ZMP, which sees q̈, a spike; this one is smooth, keeps steps below

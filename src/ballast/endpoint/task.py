@@ -9,7 +9,7 @@ A task is a target for the endpoint over the whole sampled horizon, in O':
   its first and after its last sample the endpoint holds there (through the rest
   padding). The orientation, if held, is the initial one.
 
-The inverse kinematics (:mod:`ballast.inverse_kinematics`) meets the task first and
+The inverse kinematics (:mod:`ballast.compensation.ik`) meets the task first and
 moves the arm's mass toward the linear step's target only in the task's null space.
 """
 

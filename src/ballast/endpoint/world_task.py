@@ -63,7 +63,7 @@ class WorldTask:
 
 
 def check_world_trajectory(path, topic: str | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """A world task file, read (:func:`ballast.task.read_task_trajectory`) and checked to be
+    """A world task file, read (:func:`ballast.endpoint.task.read_task_trajectory`) and checked to be
     at rest at both ends.
 
     Raises

@@ -13,7 +13,8 @@ further behind. What is left is the heading ψ, an (N,) array handed to
   where it turns the yaw rate is the tangent's turn per metre times the endpoint's speed,
   bounded. (The raw tangent of a slow or stopping endpoint swings at any rate: its yaw
   acceleration put the rigid carry's ZMP metres outside the support.)
-- a constant heading, a holonomic base's (it need not turn to follow the endpoint);
+- a constant heading, a holonomic base's first choice (it need not turn to follow the
+  endpoint; :mod:`ballast.level3.derived` turns it as the rigid carry's where holding fails);
 - :func:`look_ahead_heading`, a differential drive's, which moves along its heading,
   ``Ṗ ∥ (cos ψ, sin ψ)``. Differentiating ``e = P + R(ψ)(x̄, ȳ₀)`` and taking the component
   across the heading, ``ė · n̂(ψ) = ψ̇ x̄``: the heading turns at ``ψ̇ = ė · n̂ / x̄``, the

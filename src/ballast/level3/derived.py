@@ -8,8 +8,9 @@ arm reaches ahead, ``x̄(t) = x̄₀ + δ(t)`` in O' (its sideways place ȳ₀ a
 the task's and the initial posture's). The vehicle follows at
 ``P = e − R(ψ)(x̄, ȳ₀)`` with its heading from :mod:`ballast.level3.carry`: a
 differential drive's along its own velocity (its kinematics), a holonomic base's held
-through the whole task (it need not turn where its endpoint does: a heading that follows
-the endpoint's tangent swings the base around it, at rates no vehicle has). The **reach
+through the task (it need not turn where its endpoint does: a heading that follows the
+endpoint's raw tangent swings the base around it, at rates no vehicle has), or, where
+holding it breaks a limit or leaves the valid region, turned as the rigid carry's. The **reach
 offset δ is ballast's new ballast**: when the vehicle brakes harder than the endpoint
 can, the heavy vehicle decelerates less than the payload while the arm pulls the payload
 back over the wheels, and both shift the ZMP backward. Linearised about a motion (:func:`_linear_model`),
@@ -329,7 +330,10 @@ def _solve_offset(basis: ClampedSpline, coef: np.ndarray, zmp: np.ndarray, t: np
         + diag(2 * beta * w) @ rate
     d_lateral = -diag(beta) @ accel + diag(beta * w**2 + alpha * w_dot) @ value \
         + diag(2 * alpha * w) @ rate
-    checks = [("accel", d_accel, at(frame.accel), (limits.max_accel, limits.decel)),
+    forward = at(frame.direction) >= 0.0  # backing up, speeding up is the negative side
+    checks = [("accel", d_accel, at(frame.accel),
+               (np.where(forward, limits.max_accel, limits.decel),
+                np.where(forward, limits.decel, limits.max_accel))),
               ("speed", d_speed, at(frame.speed), (limits.max_speed, limits.max_speed)),
               ("lateral", d_lateral, at(frame.lateral),
                (limits.lateral_limit, limits.lateral_limit))]
@@ -375,9 +379,10 @@ def _solve_offset(basis: ClampedSpline, coef: np.ndarray, zmp: np.ndarray, t: np
 def vehicle_limit_spans(motion: VehicleMotion, limits, whose: str = "the derived drive"
                         ) -> list[Span]:
     """Where the derived drive breaks the vehicle's limits (SPEC §12), as spans with their
-    peak (:func:`~ballast.stability.limits.vehicle_limits`): speed, acceleration, braking,
-    jerk, lateral acceleration, yaw rate along and across the heading, and for a
-    differential drive a velocity across its heading."""
+    peak (:func:`~ballast.stability.limits.vehicle_limits`): speed, acceleration, braking
+    and jerk along the vehicle's own path, lateral acceleration across it
+    (:func:`~ballast.motion.path_frame`), yaw rate, and for a differential drive a velocity
+    across its heading."""
     frame = path_frame(motion, limits.holonomic)
     return [span for limit in vehicle_limits(limits) for span in limit.spans(motion, frame, whose)]
 

@@ -400,6 +400,10 @@ class PathFrame:
         The path's direction in the world.
     accel, lateral : (N,) arrays
         The acceleration along the tangent and across it (to its left) [m/s²].
+    direction : (N,) array
+        +1 where the vehicle moves along the tangent, −1 where it moves against it (a
+        differential drive backing up); at rest, the sign of ``accel`` (it starts that way):
+        ``accel · direction`` is speeding up where positive, braking where negative.
     jerk : (N,) array
         A differential drive's: the rate of ``accel`` [m/s³]; a holonomic base's: the size
         of its whole jerk vector, |ȧ|, which bounds the jerk along any path, also where the
@@ -411,6 +415,7 @@ class PathFrame:
     accel: np.ndarray
     lateral: np.ndarray
     jerk: np.ndarray
+    direction: np.ndarray
 
 
 def path_frame(motion: VehicleMotion, holonomic: bool) -> PathFrame:
@@ -428,7 +433,8 @@ def path_frame(motion: VehicleMotion, holonomic: bool) -> PathFrame:
         speed = np.hypot(v[:, 0], v[:, 1])
         u = np.clip(speed / _BLEND_SPEED, 0.0, 1.0)
         w = (u * u * (3.0 - 2.0 * u))[:, None]
-        mix = w * v / np.maximum(speed, 1e-12)[:, None] + (1.0 - w) * heading
+        facing = np.where(np.einsum("ij,ij->i", v, heading) < 0.0, -1.0, 1.0)[:, None]
+        mix = w * v / np.maximum(speed, 1e-12)[:, None] + (1.0 - w) * facing * heading
         tangent = mix / np.maximum(np.hypot(mix[:, 0], mix[:, 1]), 1e-12)[:, None]
     else:
         tangent = heading
@@ -437,4 +443,7 @@ def path_frame(motion: VehicleMotion, holonomic: bool) -> PathFrame:
     across = tangent[:, 0] * a[:, 1] - tangent[:, 1] * a[:, 0]
     jerk = np.hypot(*np.gradient(a, motion.dt, axis=0).T) if holonomic \
         else np.gradient(along, motion.dt)
-    return PathFrame(speed=speed, tangent=tangent, accel=along, lateral=across, jerk=jerk)
+    moving = np.abs(speed) > _BLEND_SPEED * 1e-3
+    direction = np.where(moving, np.sign(speed), np.where(along < 0.0, -1.0, 1.0))
+    return PathFrame(speed=speed, tangent=tangent, accel=along, lateral=across, jerk=jerk,
+                     direction=direction)

@@ -1,4 +1,4 @@
-"""Figures of a :class:`~ballast.result.Plan`, as in the paper (Figs. 4–7).
+"""Figures of a :class:`~ballast.planner.result.Plan`, as in the paper (Figs. 4–7).
 
 Plots never recompute physics: they draw what the plan carries. They use
 :class:`matplotlib.figure.Figure` directly, so they work headless and do not

@@ -68,7 +68,8 @@ def keep_better(plan: Plan, baseline_plan: Callable[[], Plan]) -> Plan:
     """Never worse than doing nothing: ``plan``, or the baseline's plan where ``plan`` would
     lower the minimum stability degree.
 
-    A plan that met its tolerance, or is feasible, stands. Otherwise ``baseline_plan()`` is
+    A feasible plan stands, and so does one that met its tolerance on a given drive (a
+    derived drive's convergence is not judged: level 3's carry). Otherwise ``baseline_plan()`` is
     made, and kept if its minimum degree is higher; it then says so (stop reason
     ``"frozen_kept"``, the loop's history) and, where it falls short itself, a
     ``frozen_kept`` span beside its own (with a given drive, ``not_converged`` where it
@@ -81,7 +82,7 @@ def keep_better(plan: Plan, baseline_plan: Callable[[], Plan]) -> Plan:
         ``() -> Plan``: the plan of doing nothing (:func:`unbalanced_plan`), made only
         when needed.
     """
-    if plan.converged or plan.feasible:
+    if plan.feasible or (plan.converged and plan.carry is None):  # (level 3: not judged)
         return plan
     nothing = baseline_plan()
     before, after = float(nothing.degree.min()), float(plan.degree.min())

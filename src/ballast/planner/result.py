@@ -79,7 +79,7 @@ class Plan:
         The fastest drive: how it was found, and its baselines.
     force, moment : (N, 3) arrays or None
         The endpoint's force [N] and moment [N m] on the robot, in O-XYZ (SPEC §12).
-    carry : ballast.cooperative.Carry or None
+    carry : ballast.level3.derived.Carry or None
         Level 3: the world task and the rigid carry it is compared with.
     estop : dict or None
         An emergency stop's response (``ballast estop``): which, when, and its measures.

@@ -4,7 +4,7 @@
   plan has, its summary and MuJoCo's);
 - :mod:`.shapes`: the robot as it looks (URDF meshes, particle spheres);
 - :mod:`.sections`: the plots of each analysis (fastest drive, world task, limits);
-- :mod:`.tables`: numbers with their units (:mod:`ballast.labels`);
+- :mod:`.tables`: numbers with their units (:mod:`ballast.output.labels`);
 - :mod:`.other`: the pages of an e-stop analysis, a sweep, and two runs compared;
 - :mod:`.write`: which page a directory gets, written atomically.
 """

@@ -1,5 +1,5 @@
 """HTML tables of numbers with their units: names, units and digits from
-:mod:`ballast.labels`, the same as the terminal's. Each value cell keeps its key in
+:mod:`ballast.output.labels`, the same as the terminal's. Each value cell keeps its key in
 ``data-key``."""
 
 from __future__ import annotations

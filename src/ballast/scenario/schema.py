@@ -118,7 +118,11 @@ class FileChecks:
 
 
 def _checks(info: ValidationInfo) -> FileChecks:
-    return info.context["checks"]
+    checks = (info.context or {}).get("checks")
+    if checks is None:
+        raise ValueError("the file checks were not handed in: parse scenarios with "
+                         "ballast.load_scenario or ballast.scenario_from_dict")
+    return checks
 
 
 def _checked_file(value: str, info: ValidationInfo, reader) -> str:

@@ -21,7 +21,7 @@ from ..motion import PathFrame, VehicleMotion
 from ..spans import Span, mask_spans
 
 __all__ = ["HeldEffort", "JointAccel", "JointEffort", "JointSpeed", "Limit", "Slip",
-           "VehicleLimit", "joint_limits", "limit_spans", "limits_apply", "vehicle_limits"]
+           "VehicleLimit", "joint_limits", "limit_spans", "vehicle_limits"]
 
 _VEHICLE_TOLERANCE = 1e-6  # relative tolerance of the vehicle's limits in its spans
 
@@ -109,12 +109,6 @@ def joint_limits(robot: RobotModel, friction: float | None) -> tuple[Limit, ...]
     return tuple(found)
 
 
-def limits_apply(robot: RobotModel, friction: float | None) -> bool:
-    """Whether any of SPEC §14's checks has a limit to check: a friction coefficient, or a
-    finite speed, acceleration or effort limit of a ballast or held joint."""
-    return bool(joint_limits(robot, friction))
-
-
 def limit_spans(t: np.ndarray, limits: tuple[Limit, ...], measures) -> list[Span]:
     """Every span of ``limits`` on a plan's measures, limit by limit."""
     return [span for limit in limits for span in limit.spans(t, measures)]
@@ -147,11 +141,11 @@ def _speed(m: VehicleMotion, frame: PathFrame) -> np.ndarray:
 
 
 def _acceleration(m: VehicleMotion, frame: PathFrame) -> np.ndarray:
-    return frame.accel
+    return frame.accel * frame.direction  # speeding up, forward or backing up
 
 
 def _braking(m: VehicleMotion, frame: PathFrame) -> np.ndarray:
-    return -frame.accel
+    return -frame.accel * frame.direction
 
 
 def _jerk(m: VehicleMotion, frame: PathFrame) -> np.ndarray:

@@ -123,7 +123,7 @@ def zmp_vehicle_frame(mass: np.ndarray, particles_vehicle: np.ndarray, position:
         general form. None for particles.
     external : tuple of three (N,) arrays, optional
         An external force's terms of the general form, in the world frame
-        (:func:`ballast.force.zmp_terms`): added to the numerators [N m] and the
+        (:func:`ballast.endpoint.force.zmp_terms`): added to the numerators [N m] and the
         denominator [N].
     strict : bool
         Raise where the total vertical force is not positive; False: NaN there.
@@ -172,8 +172,8 @@ def _zmp_kernel(mass, particles, position, yaw, dt, rate_x, rate_y, ext_x, ext_y
     """Eqs. 1–3 sample by sample: world positions (eq. 3), their second differences
     (:func:`second_derivative`), the ZMP in the world, back to O'. ``rate_x``, ``rate_y``
     (N,) are L̇ in world axes, or empty for particles; ``ext_x``, ``ext_y``, ``ext_den`` (N,)
-    an external force's terms (:func:`ballast.force.zmp_terms`), or empty. Returns the ZMP (N, 2) and the
-    smallest total vertical force [N] with its sample (the first one
+    an external force's terms (:func:`ballast.endpoint.force.zmp_terms`), or empty. Returns
+    the ZMP (N, 2) and the smallest total vertical force [N] with its sample (the first one
     that is not positive, if any)."""
     n, n_p = particles.shape[0], particles.shape[1]
     c, s = np.cos(yaw), np.sin(yaw)
@@ -234,7 +234,7 @@ def robot_zmp(model, kin, position: np.ndarray, yaw: np.ndarray, dt: float,
     yaw : (N,) array
         [rad]
     force : EndpointForce, optional
-        What the environment exerts on the endpoint (:mod:`ballast.force`), SPEC §3's
+        What the environment exerts on the endpoint (:mod:`ballast.endpoint.force`), SPEC §3's
         general form.
     strict : bool
         False: NaN where the robot has no ZMP, instead of raising.
@@ -251,7 +251,7 @@ def robot_zmp(model, kin, position: np.ndarray, yaw: np.ndarray, dt: float,
 
 def external_terms(model, kin, position: np.ndarray, yaw: np.ndarray, force) -> tuple | None:
     """The endpoint force's terms of the general ZMP form for a motion, or None without one
-    (:func:`ballast.force.zmp_terms`, with the endpoint placed in the world by eq. 3)."""
+    (:func:`ballast.endpoint.force.zmp_terms`, with the endpoint placed in the world by eq. 3)."""
     if force is None:
         return None
     from ..endpoint.force import zmp_terms
