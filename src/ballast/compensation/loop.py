@@ -35,7 +35,7 @@ from ..exceptions import NumericalError
 from ..model import RobotModel
 from ..motion import VehicleMotion
 from ..stability.zmp import external_terms, robot_zmp
-from .ik import ComIKResult, solve_arm_com
+from .ik import ComIKResult, _at_limit, solve_arm_com
 from .linear import (
     LinearStep,
     effective_heights,
@@ -352,8 +352,6 @@ def held_motion(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, q:
     """The :class:`Compensation` record of a joint trajectory taken as it is, with no loop:
     its nonlinear ZMP and its distance to ``target`` (level 3's candidates that are not
     balanced by the arm's null space, and the rigid carry)."""
-    from .ik import _at_limit
-
     q = np.asarray(q, dtype=float)
     kin = robot.forward(q)
     zmp = robot_zmp(robot, kin, motion.position, motion.yaw, motion.dt, force)

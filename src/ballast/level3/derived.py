@@ -243,7 +243,7 @@ def _linear_model(robot: RobotModel, spec, motion: VehicleMotion) -> tuple[np.nd
     d = (robot.forward(robot.q0[None] + eps * dq[None]).particles[0] - p0) / eps  # (B, 3)
     mass, total = robot.masses, robot.total_mass
 
-    acc = rotate_to_vehicle(motion.acceleration, motion.yaw)  # (N, 2)
+    acc = motion.acceleration_vehicle  # (N, 2)
     rise = (mass @ d[:, 2]) / (total * G)
     c = (mass @ d[:, :2])[None, :] / total - rise * acc
     w = d.copy()
@@ -316,9 +316,7 @@ def _solve_offset(basis: ClampedSpline, coef: np.ndarray, zmp: np.ndarray, t: np
     # the vehicle about the current motion: each quantity is q = q₀ − D c, with q₀ the
     # current value plus D c_cur (its value without the offset)
     frame = path_frame(current, limits.holonomic)
-    yaw = current.yaw
-    alpha = at(frame.tangent[:, 0] * np.cos(yaw) + frame.tangent[:, 1] * np.sin(yaw))
-    beta = at(-frame.tangent[:, 0] * np.sin(yaw) + frame.tangent[:, 1] * np.cos(yaw))
+    alpha, beta = at(rotate_to_vehicle(frame.tangent, current.yaw)).T  # the path in O'
     w = at(current.yaw_rate)
     w_dot = at(np.gradient(current.yaw_rate, current.dt))
 
@@ -353,8 +351,7 @@ def _solve_offset(basis: ClampedSpline, coef: np.ndarray, zmp: np.ndarray, t: np
         # the whole jerk vector in the heading's frame, (j_x − δ⃛, j_y) (the turn's own terms
         # left to the iteration): |j_x − δ⃛| ≤ √(J² − j_y²) over each interval
         jerk = np.gradient(current.acceleration, current.dt, axis=0)
-        c, s = np.cos(current.yaw), np.sin(current.yaw)
-        j_x, j_y = c * jerk[:, 0] + s * jerk[:, 1], -s * jerk[:, 0] + c * jerk[:, 1]
+        j_x, j_y = rotate_to_vehicle(jerk, current.yaw).T
         room = np.sqrt(np.maximum(j_max**2 - np.maximum.reduceat(j_y**2, starts), 0.0))
         lp.add(-basis.jerk, room - np.maximum.reduceat(j_x, starts) - j_cur, "mu")
         lp.add(basis.jerk, room + np.minimum.reduceat(j_x, starts) + j_cur, "mu")

@@ -20,6 +20,7 @@ from numba import njit
 from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
+from ..frames import rotate_to_vehicle
 from .path import PlanarPath, waypoint_path
 
 __all__ = ["JerkProfile", "PathFrame", "VehicleMotion", "motion_along_path", "motion_from_pose",
@@ -251,8 +252,6 @@ class VehicleMotion:
     @property
     def acceleration_vehicle(self) -> np.ndarray:
         """(N, 2) array: the vehicle's world acceleration expressed in O' [m/s²]."""
-        from ..frames import rotate_to_vehicle
-
         return rotate_to_vehicle(self.acceleration, self.yaw)
 
 

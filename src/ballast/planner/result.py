@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from ..frames import vehicle_to_world
 from ..model import RobotModel
 from ..scenario import Scenario
 from ..spans import Span
@@ -144,15 +145,11 @@ class Plan:
     @property
     def zmp_world(self) -> np.ndarray:
         """(N, 2) array: the achieved ZMP in the world frame [m] (eq. 3)."""
-        from ..frames import vehicle_to_world
-
         return vehicle_to_world(self.zmp, self.position, self.yaw)
 
     @property
     def endpoint_world(self) -> np.ndarray:
         """(N, 3) array: the endpoint in O-XYZ [m] (eq. 3)."""
-        from ..frames import vehicle_to_world
-
         return vehicle_to_world(self.endpoint[:, None, :], self.position, self.yaw)[:, 0]
 
     @property

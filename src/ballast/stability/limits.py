@@ -16,6 +16,7 @@ from typing import Protocol
 
 import numpy as np
 
+from ..frames import rotate_to_vehicle
 from ..model import RobotModel
 from ..motion import PathFrame, VehicleMotion
 from ..spans import Span, mask_spans
@@ -161,7 +162,7 @@ def _yaw_rate(m: VehicleMotion, frame: PathFrame) -> np.ndarray:
 
 
 def _sideways(m: VehicleMotion, frame: PathFrame) -> np.ndarray:
-    return np.abs(-np.sin(m.yaw) * m.velocity[:, 0] + np.cos(m.yaw) * m.velocity[:, 1])
+    return np.abs(rotate_to_vehicle(m.velocity, m.yaw)[:, 1])
 
 
 def vehicle_limits(limits) -> tuple[VehicleLimit, ...]:
