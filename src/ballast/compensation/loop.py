@@ -199,7 +199,10 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
                task: EndpointTask | None = None,
                force=None, q_start: np.ndarray | None = None,
                reference_start: np.ndarray | None = None,
-               score: Callable[[np.ndarray], float] | None = None) -> Compensation:
+               score: Callable[[np.ndarray], float] | None = None,
+               pin: Callable[[np.ndarray], np.ndarray] | None = None,
+               judged: np.ndarray | None = None,
+               posture: np.ndarray | None = None) -> Compensation:
     """Arm motion whose nonlinear ZMP follows ``target`` (Takanishi's iterative method).
 
     Parameters
@@ -232,6 +235,17 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         ``score(zmp) -> float``, larger is better (the planner's: the minimum stability
         degree). When the loop does not reach the tolerance, the iterate it keeps is the
         best scored one rather than the one nearest the target.
+    pin : callable, optional
+        ``pin(q) -> q``: joints the loop does not choose, set on every iterate's joints
+        before its nonlinear ZMP (the online stabiliser's measured state at the cycle's
+        start: :mod:`ballast.online.stabiliser`).
+    judged : (N,) bool array, optional
+        The samples whose ZMP error the loop answers for (its residual and its reference
+        update); default all. The online stabiliser leaves out a horizon's ends, where the
+        ZMP's finite differences reach past what the cycle decides.
+    posture : (n,) or (N, n) array, optional
+        The posture a redundant arm's null space is pulled toward
+        (:func:`~ballast.compensation.ik.solve_arm_com`); default the initial posture.
 
     Returns
     -------
@@ -290,9 +304,13 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         clock = _tick(stages, "linear_step", clock)
         ik = solve_arm_com(robot, mass_target, q, tol=ik_tolerance, task=task,
                            max_iterations=_IK_STEPS,
-                           min_iterations=1, kinematics=kin)
+                           min_iterations=1, kinematics=kin, posture=posture)
         clock = _tick(stages, "inverse_kinematics", clock)
         q, kin = ik.q, ik.kinematics
+        if pin is not None:
+            q = pin(q)
+            kin = robot.forward(q)
+            ik = replace(ik, q=q, kinematics=kin)
         missed = ik.error > ik_miss
         at_limit |= missed & ik.at_limit
         unreachable |= missed & ~ik.at_limit
@@ -303,6 +321,8 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
             break
         _tick(stages, "nonlinear_zmp", clock)
         error = target - zmp
+        if judged is not None:  # the samples the loop does not answer for: no error
+            error[~judged] = 0.0
         residual = float(np.hypot(error[:, 0], error[:, 1]).max())
         if not np.isfinite(residual):  # the arm's solution blew up: keep the best so far
             stop = "diverging"

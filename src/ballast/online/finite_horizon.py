@@ -1,0 +1,141 @@
+"""The online stabiliser's linear step: eqs. 9–10 over a finite horizon from a given state.
+
+The paper's periodic solution (:mod:`ballast.compensation.periodic`) wraps around its
+horizon: the arm moves before the vehicle does, and the last sample joins the first. On
+line, the past is fixed and the future ends at ``t + H``. Per axis, the moving mass's
+positions ``x_0 … x_L`` on the horizon's samples (step ``dt``, ``x_1`` at the cycle) start from the
+arm's measured mass: ``x_1`` and its rate ``ẋ_1 = (x_2 − x_0) / (2 dt)`` are given, and
+``x_2 … x_L`` minimise
+
+.. math:: \\sum_{i=1}^{L-1} \\left(\\frac{m_a}{M g}\\right)^2
+          \\left(z_a \\ddot x_i - g x_i - ψ_i\\right)^2 + ρ^2 \\ddot x_i^2
+          + w_T^2 \\left(x_L + \\frac{\\dot x_L}{ω} - \\bar x\\right)^2,
+   \\qquad \\ddot x_i = \\frac{x_{i+1} - 2 x_i + x_{i-1}}{dt^2}, \\; ω = \\sqrt{g / z_a}
+
+- the first term is the ZMP's error by the linear model, in metres (``ψ`` carries the
+  reference: the corrected target less what the linear model leaves out);
+- the second a small price on the mass's acceleration (``ρ`` [m per m/s²]: an arm does
+  not throw its mass about for a fraction of a millimetre);
+- the third is the unstable mode, handled: the mass's divergent component of motion (its
+  capture point, Englsberger 2015) must end the horizon on ``x̄ = −ψ_L / g``, the place
+  where the mass balances the horizon's last sample at rest. Beyond ``t + H`` the drive is
+  assumed to go on as it is at ``t + H`` and the target to hold: from a capture point on
+  ``x̄`` the mass can then stay balanced without diverging. Without it, a least-squares
+  fit of the horizon alone would leave the mass running away just past its end
+  (``e^{ω t}``), which the next cycles could not catch.
+
+This is the finite-horizon LQ problem of Kajita's preview control (a tracking cost and an
+input price) written as one least-squares problem over the horizon, as Wieber's linear
+MPC does, with a terminal condition on the divergent mode instead of an infinite tail.
+Its normal equations are banded (half-bandwidth 2): O(L) per axis.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+from ..constants import G
+
+__all__ = ["ACCEL_PRICE", "TERMINAL_WEIGHT", "finite_horizon_step"]
+
+ACCEL_PRICE = 1e-4  # ρ [m per m/s²]: 1 m/s² of the mass costs as much as 0.1 mm of ZMP
+TERMINAL_WEIGHT = 10.0  # w_T per metre of the mass's capture point, relative to 1 m of ZMP
+
+
+def _rows(stencil: np.ndarray, b: np.ndarray, x1: float, v1: float, dt: float
+          ) -> tuple[np.ndarray, np.ndarray]:
+    """The rows ``stencil · (x_{i−1}, x_i, x_{i+1}) = b_i``, i = 1 … L − 1, on the unknowns
+    ``u = x_2 … x_L``: coefficients (L − 1, 3) on ``u_{i−3}, u_{i−2}, u_{i−1}`` and their
+    right-hand sides, the given state folded in (``x_0 = x_2 − 2 dt v_1``: the rate at t_k
+    is the central difference there)."""
+    rows = len(b)
+    coef = np.broadcast_to(stencil, (rows, 3)).copy()
+    rhs = np.array(b, dtype=float)
+    # i = 1: x_0 → x_2 − 2 dt v_1, x_1 given, x_2 = u_0
+    rhs[0] -= stencil[1] * x1 - stencil[0] * 2.0 * dt * v1
+    coef[0] = [0.0, 0.0, stencil[0] + stencil[2]]
+    if rows > 1:  # i = 2: x_1 given
+        rhs[1] -= stencil[0] * x1
+        coef[1, 0] = 0.0
+    return coef, rhs
+
+
+def _add_normal(coef: np.ndarray, rhs: np.ndarray, bands: np.ndarray, aty: np.ndarray) -> None:
+    """Add rows (``coef`` (R, 3) on ``u_{r−2}, u_{r−1}, u_r`` for row r) to the normal
+    equations: ``bands[d, p]`` is the entry (p, p + d), ``aty`` Aᵀb."""
+    m = len(aty)
+    first = np.arange(len(rhs)) - 2  # the unknown of coef[:, 0]
+    for a in range(3):
+        col = first + a
+        ok = (col >= 0) & (col < m)
+        np.add.at(aty, col[ok], coef[ok, a] * rhs[ok])
+        for c in range(a, 3):
+            both = ok & (first + c < m)
+            np.add.at(bands[c - a], col[both], coef[both, a] * coef[both, c])
+
+
+def _column(psi: np.ndarray, height: float, dt: float, start: tuple[float, float],
+            lever: float) -> np.ndarray:
+    """One axis: ψ (L + 1,), z_a [m], dt [s], (x_1 [m], ẋ_1 [m/s]); x (L + 1,) [m]."""
+    n = len(psi)
+    x1, v1 = start
+    if n < 3:
+        return np.array([x1 - v1 * dt, x1][:n], dtype=float)
+    w = lever / G  # [m of ZMP per (m/s²)] of the linear equation's residual
+    c = height / dt**2
+    m = n - 2  # unknowns x_2 … x_L
+    bands = np.zeros((3, m))
+    aty = np.zeros(m)
+    _add_normal(*_rows(w * np.array([c, -2.0 * c - G, c]), w * psi[1:-1], x1, v1, dt),
+                bands, aty)
+    _add_normal(*_rows(ACCEL_PRICE / dt**2 * np.array([1.0, -2.0, 1.0]), np.zeros(n - 2), x1,
+                       v1, dt), bands, aty)
+    # the capture point at the end: x_L + (x_L − x_{L−1}) / (dt ω) = x̄
+    k = 1.0 / (dt * np.sqrt(G / height))
+    wt = TERMINAL_WEIGHT * lever
+    target = wt * (-psi[-1] / G)
+    if m > 1:
+        row = wt * np.array([-k, 1.0 + k])  # on x_{L−1}, x_L
+        aty[-2:] += row * target
+        bands[0, -2:] += row**2
+        bands[1, -2] += row[0] * row[1]
+    else:  # x_{L−1} = x_1 is given
+        aty[-1] += wt * (1.0 + k) * (target + wt * k * x1)
+        bands[0, -1] += (wt * (1.0 + k))**2
+    upper = np.zeros((3, m))  # solveh_banded's upper form: row 2 the diagonal
+    upper[2] = bands[0]
+    upper[1, 1:] = bands[1, :-1]
+    upper[0, 2:] = bands[2, :-2]
+    u = scipy.linalg.solveh_banded(upper, aty)
+    return np.concatenate([[u[0] - 2.0 * dt * v1, x1], u])
+
+
+def finite_horizon_step(psi: np.ndarray, height: np.ndarray, dt: float, start: np.ndarray,
+                        lever: float) -> np.ndarray:
+    """The moving mass's positions on a horizon from a given state (see the module's text).
+
+    Parameters
+    ----------
+    psi : (L + 1, 2) array
+        The linearised equation's forcing per axis [m/s² · m]: ``z ẍ − g x = ψ``.
+    height : (2,) array
+        z_a per axis [m].
+    dt : float
+        [s]
+    start : (2, 2) array
+        The mass's given state at the cycle: row 0 its position [m], row 1 its rate [m/s].
+    lever : float
+        m_a / M: the ZMP's shift per metre of the moving mass.
+
+    Returns
+    -------
+    (L + 1, 2) array
+        [m]: row 1 is ``start[0]``, row 0 ``x_2 − 2 dt ẋ_1`` (the rate's central
+        difference).
+    """
+    psi = np.asarray(psi, dtype=float)
+    height = np.broadcast_to(np.asarray(height, dtype=float), (2,))
+    return np.column_stack([_column(psi[:, j], float(height[j]), dt,
+                                    (float(start[0, j]), float(start[1, j])), lever)
+                            for j in range(2)])
