@@ -96,7 +96,7 @@ def test_the_table_check_catches_an_upward_or_sideways_import():
     assert _violations(upward, layers) == [
         "ballast.model.tree (layer 3) imports ballast.planner.core (layer 8)"]
     assert _violations(sideways, layers) == [
-        "ballast.sim.verify (layer 12) imports ballast.report.page (layer 12)"]
+        "ballast.sim.verify (layer 13) imports ballast.report.page (layer 13)"]
 
 
 def test_the_scenario_layer_imports_only_the_exceptions():

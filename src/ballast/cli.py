@@ -516,6 +516,77 @@ def _estop_table(summary: dict, analysis, out: Path) -> Table:
     return table
 
 
+@app.command("online")
+def online_command(
+    scenario: ScenarioArg = "paper-online",
+    out: OutOpt = None,
+    horizon: Annotated[float | None, typer.Option(
+        "--horizon", help="How far ahead the drive is known [s] [default: [online] horizon, "
+                          "1.6].")] = None,
+    rate: Annotated[float | None, typer.Option(
+        "--rate", help="Cycles per second [Hz] [default: [online] rate, 100].")] = None,
+    controller: Annotated[str, typer.Option(
+        "--controller", help="online: the stabiliser; preview: Kajita's preview control in "
+                             "its place.")] = "online",
+    verify: Annotated[bool, typer.Option(
+        "--verify", help="MuJoCo is the plant, in a closed loop (extra 'sim'); writes "
+                         "verify.json.")] = False,
+    figures: Annotated[bool, typer.Option(help="Write the figures.")] = True,
+    debug: DebugOpt = False,
+) -> None:
+    """Run the drive through the online stabiliser, cycle by cycle, the drive revealed a
+    horizon ahead (SPEC §16): plan.csv of the executed motion, online.json (per-cycle solve
+    times, the frozen arm, preview control and the offline plan compared), figures/.
+    Exit 3 when the robot tips."""
+    try:
+        from .online.outputs import write_online
+        from .online.run import run_online
+        from .validation import load_scenario
+
+        sc = load_scenario(scenario)
+        out_dir = out if out is not None else Path("runs") / sc.name / "online"
+        if out_dir.exists() and not out_dir.is_dir():
+            raise OutputError(f"--out {out_dir}: is a file; give a directory path")
+        plant = None
+        if verify:
+            from .sim.closed_loop import MujocoPlant
+
+            plant = MujocoPlant.for_scenario(sc)
+        result = run_online(sc, horizon=horizon, rate=rate, controller=controller, plant=plant)
+        write_online(result, out_dir, figures=figures)
+        ver = None
+        if verify:
+            ver = plant.verification(result)
+            ver.write(out_dir, figures=figures)
+    except (BallastError, OSError) as exc:
+        _fail(exc, debug)
+    summary = result.summary()
+    console.print(_online_table(summary, out_dir))
+    tipped = summary["tipped"] if ver is None else ver.summary()["compensated"]["tipped"]
+    if tipped:
+        raise typer.Exit(EXIT_INFEASIBLE)
+
+
+def _online_table(summary: dict, out: Path) -> Table:
+    table = Table(title=f"ballast online {summary['scenario']}: H = {summary['horizon']:g} s, "
+                        f"{summary['rate']:g} Hz, {summary['cycles']} cycles")
+    for col in ("arm", "min stability degree", label("max_outside_valid"), "tipped",
+                "cycle p50 / p99"):
+        table.add_column(col)
+    rows = {summary["controller"]: summary} | summary["compare"]
+    for name in ("frozen", "preview", "online", "offline"):
+        if name not in rows:
+            continue
+        r = rows[name]
+        cyc = r.get("cycle_seconds")
+        table.add_row(name, format_value("min_degree", r["min_degree"]),
+                      format_value("max_outside_valid", r["max_outside_valid"]),
+                      "[red]yes[/]" if r["tipped"] else "no",
+                      "—" if cyc is None else f"{cyc['p50'] * 1e3:.1f} / {cyc['p99'] * 1e3:.1f} ms")
+    table.caption = f"written to {out}"
+    return table
+
+
 @app.command("scenarios")
 def scenarios_command() -> None:
     """List the built-in scenarios, one line each."""

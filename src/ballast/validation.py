@@ -21,7 +21,7 @@ from .exceptions import ScenarioError
 from .model import RobotModel, build_model
 from .model.packages import resolve_uri
 from .motion.path import waypoint_path
-from .motion.trajectory import read_trajectory
+from .motion.trajectory import read_announced, read_trajectory
 from .scenario import FileChecks, Scenario, parse_scenario, read_toml
 from .stability.regions import ConvexRegion
 
@@ -30,7 +30,7 @@ __all__ = ["FILE_CHECKS", "check_can_stand", "check_support_keys", "check_task",
 
 FILE_CHECKS = FileChecks(trajectory=read_trajectory, task_trajectory=read_task_trajectory,
                          world_trajectory=check_world_trajectory, force=read_force_file,
-                         waypoints=waypoint_path, urdf=resolve_uri)
+                         waypoints=waypoint_path, urdf=resolve_uri, announced=read_announced)
 """How a scenario's files are read while it is parsed (the scenario layer's checks)."""
 
 

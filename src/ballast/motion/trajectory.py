@@ -15,7 +15,7 @@ import numpy as np
 
 from .bag import read_if_bag
 
-__all__ = ["REQUIRED_COLUMNS", "read_time_series", "read_trajectory"]
+__all__ = ["REQUIRED_COLUMNS", "read_announced", "read_time_series", "read_trajectory"]
 
 REQUIRED_COLUMNS = ("t", "x", "y", "yaw")
 MIN_SAMPLES = 4
@@ -98,3 +98,24 @@ def read_trajectory(path: str | Path, topic: str | None = None) -> tuple[np.ndar
                 f"m/s, yaw rate {rate[2]:.3g} rad/s); record it from and to a standstill, "
                 "ballast pads [solver] rest seconds of standstill around it")
     return t, pose
+
+
+def read_announced(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """An announced drive (SPEC §16, ``[online] announced``): a ``t, x, y, yaw`` CSV file on
+    the plan's time axis, not necessarily at rest at its ends (a drive as a local planner
+    announced it).
+
+    Returns
+    -------
+    t : (M,) array
+        [s]
+    pose : (M, 3) array
+        x, y [m], yaw [rad] (unwrapped).
+
+    Raises
+    ------
+    ValueError
+        One line saying what is wrong with the file.
+    """
+    data = read_time_series(path, REQUIRED_COLUMNS, "s, m, m, rad")
+    return data[:, 0], np.column_stack([data[:, 1:3], np.unwrap(data[:, 3])])

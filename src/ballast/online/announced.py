@@ -10,31 +10,17 @@ must agree up to ``reveal`` (the vehicle has driven what was announced until the
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ..exceptions import ScenarioError
 from ..motion import VehicleMotion
-from ..motion.trajectory import REQUIRED_COLUMNS, read_time_series
 
-__all__ = ["AGREE_POSITION", "AGREE_YAW", "Announcements", "read_announced"]
+__all__ = ["AGREE_POSITION", "AGREE_YAW", "Announcements"]
 
 AGREE_POSITION = 1e-3  # [m] the announced drive agrees with the executed one before reveal
 AGREE_YAW = 1e-3  # [rad]
-
-
-def read_announced(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """The announced drive's samples: times (M,) [s] and poses (M, 3) [m, m, rad].
-
-    Raises
-    ------
-    ValueError
-        One line saying what is wrong with the file.
-    """
-    data = read_time_series(path, REQUIRED_COLUMNS, "s, m, m, rad")
-    return data[:, 0], np.column_stack([data[:, 1:3], np.unwrap(data[:, 3])])
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ import math
 import os
 import shutil
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -36,8 +37,12 @@ def _json_ready(value):
 
 
 def write_plan(plan: Plan, directory: str | Path, *, figures: bool = True,
-               extra_summary: dict | None = None) -> Path:
+               extra_summary: dict | None = None,
+               extra: Callable[[Path], None] | None = None) -> Path:
     """Write ``plan.csv``, ``summary.json`` and (optionally) ``figures/`` into ``directory``.
+
+    ``extra(staging)`` writes more files beside them (``ballast online``'s ``online.json``),
+    in the same all-or-nothing replacement of the directory.
 
     Raises
     ------
@@ -71,6 +76,8 @@ def write_plan(plan: Plan, directory: str | Path, *, figures: bool = True,
             from .plots import save_figures
 
             save_figures(plan, staging / "figures")
+        if extra is not None:
+            extra(staging)
         _replace_directory(staging, directory)
     except OSError as exc:
         shutil.rmtree(staging, ignore_errors=True)

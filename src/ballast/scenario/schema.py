@@ -107,6 +107,8 @@ class FileChecks:
         ``(waypoints (K, 2), corner_radius)``: the path through them can be built.
     urdf : callable
         ``(value, base_dir) -> Path``: a URDF path or ``package://`` URI resolves.
+    announced : callable
+        ``(path)``: an announced drive (``t, x, y, yaw``) can be read.
     """
 
     trajectory: Callable[[Path, str | None], Any]
@@ -115,6 +117,7 @@ class FileChecks:
     force: Callable[[Path], Any]
     waypoints: Callable[[Any, float], Any]
     urdf: Callable[[str, Any], Path]
+    announced: Callable[[Path], Any]
 
 
 def _checks(info: ValidationInfo) -> FileChecks:
@@ -482,6 +485,32 @@ class EStopSpec(_Section):
     triggers: Annotated[int, Strict(), Field(ge=1, le=100_000)] = 60  # over the moving part
 
 
+class OnlineSpec(_Section):
+    """``[online]`` (SPEC §16): the drive known only a horizon ahead, for ``ballast online``."""
+
+    horizon: Positive = 1.6  # [s] H: how far ahead the drive is known
+    rate: Positive = 100.0  # [Hz] one cycle every 1/rate s
+    announced: Annotated[str, Field(min_length=1)] | None = None  # t, x, y, yaw on plan.csv's t
+    reveal: Positive | None = None  # [s] from then on the executed drive is announced
+
+    @field_validator("announced")
+    @classmethod
+    def _readable(cls, value: str | None, info: ValidationInfo) -> str | None:
+        if value is None:
+            return None
+        return _checked_file(value, info, _checks(info).announced)
+
+    @model_validator(mode="after")
+    def _reveal_with_announced(self) -> OnlineSpec:
+        if (self.announced is None) != (self.reveal is None):
+            given, missing = ("announced", "reveal") if self.reveal is None else \
+                ("reveal", "announced")
+            raise ValueError(f"{missing}: online.{given} needs online.{missing} too (the drive "
+                             "as first announced, and the time [s] from which the executed "
+                             "one is announced)")
+        return self
+
+
 class DerivedMotion(_Section):
     """``[motion] kind = "derived"`` (SPEC §12): the vehicle's limits; its motion comes
     from the world task."""
@@ -546,6 +575,7 @@ class Scenario(_Section):
     task: TaskSpec | None = None
     force: ForceSpec | None = None
     estop: EStopSpec | None = None
+    online: OnlineSpec | None = None
     motion: MotionSpec
     stability: StabilitySpec = StabilitySpec()
     solver: SolverSpec = SolverSpec()
