@@ -80,6 +80,10 @@ class VehicleState:
         ẋ, ẏ [m/s], yaw rate [rad/s].
     acceleration : (3,) array
         ẍ, ÿ [m/s²], yaw acceleration [rad/s²].
+
+    The stabiliser takes the acceleration at ``t_k`` from here, and the poses from ``t_k``
+    on from the announced drive (the navigation stack tracks it; only the acceleration and
+    the yaw move the ZMP in O').
     """
 
     pose: np.ndarray
@@ -230,8 +234,12 @@ class OnlineStabiliser:
         robot, regions = self.robot, self.setting.regions
         pick = self._loop_samples(drive)
         h = float(drive.t[pick[1]] - drive.t[0]) if len(pick) > 1 else self.dt
-        # the loop's samples: one step before t_k (from the measured state), then t_k, …
-        before = vehicle.pose - vehicle.velocity * h + 0.5 * vehicle.acceleration * h**2
+        # the loop's samples: one step before t_k, then t_k, … on the announced drive; the
+        # step before is placed so that the acceleration at t_k (a central difference) is
+        # the measured one. Only the acceleration moves the ZMP in O': a measured pose or
+        # velocity a little off the announced drive, mixed with it, would differentiate to
+        # a spurious acceleration (1 mm off over 10 ms is 10 m/s²)
+        before = 2.0 * drive.pose[0] - drive.pose[pick[1]] + vehicle.acceleration * h**2
         pose = np.vstack([before, drive.pose[0], drive.pose[pick[1:]]])
         t_loop = np.concatenate([[drive.t[0] - h], drive.t[pick]])
         q_now = np.asarray(arm.q, dtype=float)

@@ -1,14 +1,8 @@
 """Replay a motion in MuJoCo and measure what the ground feels.
 
-The vehicle's drive joints and the arm's joints follow reference trajectories by
-computed-torque control: ``mj_inverse`` on a copy of the state gives the
-generalized forces for the reference acceleration plus a PD correction, so the
-feed-forward carries the dynamics and the PD only trims. The vehicle's lift,
-pitch and roll are free: wheel contacts alone hold it up, and it may tip.
-
-After each ``mj_step`` (semi-implicit Euler) the contact forces in ``data`` are
-those of the state at the start of the step, with the controls of that step:
-that state and those forces are recorded together.
+The robot (:class:`ballast.sim.rig.Rig`: computed torque on the vehicle's drive joints and
+the arm, the vehicle's lift, pitch and roll free) follows a reference known in advance: the
+vehicle's poses and the arm's joints, interpolated by a cubic spline.
 """
 
 from __future__ import annotations
@@ -19,24 +13,16 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ..constants import G
-from ..exceptions import NumericalError
-from ..frames import world_to_vehicle
 from ..model import RobotModel
 from . import require_mujoco
-from .model import DRIVE_JOINTS, FREE_JOINTS, mjcf
+from .rig import Rig
 
 __all__ = ["Push", "Replay", "replay"]
 
-MAX_SIM_STEP = 0.001  # [s]
-TRACKING_BANDWIDTH = 2 * np.pi * 4.0  # [rad/s] of the PD on top of the feed-forward; with
-# the tipping joints free, faster gains can destabilise explicit integration (seen at 15 Hz)
 SETTLE_TIME = 1.0  # [s] standing still before t = 0, to load the soft contacts
 LIFT_OFF_LOAD = 1.0  # [N] a wheel carrying less is unloaded
 LIFT_OFF_DURATION = 0.020  # [s] unloaded for this long is a lift-off
 TIP_ANGLE = np.radians(10.0)  # [rad] pitch or roll beyond this is a tip-over
-FALLEN_ANGLE = np.radians(30.0)  # [rad] beyond this the robot is falling over: the replay ends
-# (a robot lying on its side turns the drive joints' axes, and tracking them there only
-# drives the integrator unstable)
 PINNED_DURATION = 0.5  # [s] CoP pinned on an edge with a wheel unloaded this long: tipping
 PINNED_DISTANCE = 0.002  # [m] "on the edge"
 
@@ -64,6 +50,15 @@ class Push:
     duration: float
     accel: float
     direction_vehicle: np.ndarray
+
+    def accel_world(self, time: float, yaw: float) -> np.ndarray:
+        """The pulse's acceleration (3,) in O-XYZ at ``time`` [s], the vehicle at ``yaw``."""
+        if not self.t_start <= time < self.t_start + self.duration:
+            return np.zeros(3)
+        c, sn = np.cos(yaw), np.sin(yaw)
+        dx, dy = self.direction_vehicle
+        shape = np.sin(np.pi * (time - self.t_start) / self.duration)
+        return self.accel * shape * np.array([c * dx - sn * dy, sn * dx + c * dy, 0.0])
 
 
 @dataclass(frozen=True)
@@ -179,142 +174,68 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
     NumericalError
         If MuJoCo reports an instability (a warning fired; auto-reset is disabled).
     """
-    mujoco = require_mujoco()
     dt = float(t[1] - t[0])
-    substeps = max(1, int(np.ceil(dt / MAX_SIM_STEP - 1e-9)))
-    h = dt / substeps
-    model = mujoco.MjModel.from_xml_string(mjcf(robot, support, h))
-    data = mujoco.MjData(model)
-    inv = mujoco.MjData(model)
-
-    names = [*DRIVE_JOINTS, *(f"q_{n}" for n in robot.joint_names)]
-    ctrl = np.array([model.jnt_dofadr[model.joint(n).id] for n in names])
-    qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in names])
-    free_q = np.array([model.jnt_qposadr[model.joint(n).id] for n in FREE_JOINTS])
-    wheel_geoms = np.array([model.geom(f"wheel{i}").id for i in range(len(support))])
-    body_mass = model.body_mass.copy()
-
+    n = len(t)
+    rig = Rig(robot, support, dt, n, _MESSAGES)
+    substeps, h = rig.substeps, rig.h
     reference = CubicSpline(t, np.column_stack([pose, q]), axis=0)
     d_ref, dd_ref = reference.derivative(1), reference.derivative(2)
-    kp, kd = TRACKING_BANDWIDTH**2, 2.0 * TRACKING_BANDWIDTH
-
-    n = len(t)
-    cop = np.full((n, 2), np.nan)
-    loads = np.zeros((n, len(support)))
-    tilt = np.zeros((n, 2))
-    com = np.zeros((n, 3))
-    endpoint = np.zeros((n, 3))
-    endpoint_site = model.site("endpoint").id
-    endpoint_body = int(model.site_bodyid[endpoint_site])
-    generalized = np.zeros(model.nv)
-    vehicle_body = model.body("vehicle").id
-    err = np.zeros((n, len(names)))
-
     # references at every simulation step, evaluated once
     times = (t[:, None] + h * np.arange(substeps)[None, :]).ravel()
     r_all, rd_all, rdd_all = reference(times), d_ref(times), dd_ref(times)
-
-    def control(i: int | None, ref: tuple | None = None) -> None:
-        """Computed torque toward reference step ``i``, or toward ``ref = (r, ṙ, r̈)``."""
-        r, rd, rdd = ref if i is None else (r_all[i], rd_all[i], rdd_all[i])
-        inv.qpos[:] = data.qpos
-        inv.qvel[:] = data.qvel
-        inv.qacc[:] = 0.0
-        inv.qacc[ctrl] = rdd + kp * (r - data.qpos[qadr]) + kd * (rd - data.qvel[ctrl])
-        mujoco.mj_inverse(model, inv)
-        data.qfrc_applied[:] = 0.0
-        data.qfrc_applied[ctrl] = inv.qfrc_inverse[ctrl]
-
-    def apply_force(k: int) -> None:
-        """Sample ``k``'s endpoint force on the endpoint's body, with its moment about the
-        body's centre of mass."""
-        if force is None:
-            return
-        lever = data.site_xpos[endpoint_site] - data.xipos[endpoint_body]
-        data.xfrc_applied[endpoint_body, :3] += force[k, :3]
-        data.xfrc_applied[endpoint_body, 3:] += force[k, 3:] + np.cross(lever, force[k, :3])
-        # the plan knows the force: the controlled joints carry it feed-forward (Jᵀ f less),
-        # the free tipping joints feel it
-        generalized[:] = 0.0
-        mujoco.mj_applyFT(model, data, force[k, :3], force[k, 3:],
-                          data.site_xpos[endpoint_site], endpoint_body, generalized)
-        data.qfrc_applied[ctrl] -= generalized[ctrl]
-
-    def step() -> None:
-        mujoco.mj_step(model, data)
-        fired = [w.number for w in data.warning]
-        if any(fired):
-            bad = [mujoco.mjtWarning(i).name for i, c in enumerate(fired) if c]
-            raise NumericalError(f"MuJoCo became unstable at t = {data.time:.4f} s: "
-                                 f"{', '.join(bad)} ({' '.join(_MESSAGES)})")
-
-    # Lead-in before t = 0: at rest first, to load the soft contacts, then joining the
-    # plan's position and velocity smoothly (an exponential with the precursor's τ).
     if lead_in is None:
-        z_a = robot.arm_com(robot.forward(robot.q0[None]))[0, 2]
-        lead_in = float(np.sqrt(max(z_a, 1e-3) / G))
-    settle_t = -h * np.arange(int(round(SETTLE_TIME / h)), 0, -1)  # (S,) [s], before t[0]
-    grow = np.exp(settle_t / lead_in)[:, None]
-    lead_r = r_all[0] + rd_all[0] * lead_in * (grow - 1.0)
-    lead_rd = rd_all[0] * grow
-    lead_rdd = rd_all[0] / lead_in * grow
-    data.qpos[qadr] = lead_r[0]
-    mujoco.mj_forward(model, data)
-    for j in range(len(settle_t)):  # the force is there from the start, as in the plan
-        control(None, (lead_r[j], lead_rd[j], lead_rdd[j]))
-        data.xfrc_applied[:] = 0.0
-        apply_force(0)
-        step()
+        lead_in = precursor_time(robot)
+    settle(rig, r_all[0], rd_all[0], lead_in, None if force is None else force[0])
 
-    fallen_at = None
     for k in range(n):  # the simulation is sequential by nature
-        if fallen_at is not None:
+        if rig.fallen_at is not None:
             break
         for s in range(substeps):
             i = k * substeps + s
-            time = times[i]
-            control(i)
-            data.xfrc_applied[:] = 0.0
-            if push is not None and push.t_start <= time < push.t_start + push.duration:
-                yaw = data.qpos[qadr[2]]
-                c, sn = np.cos(yaw), np.sin(yaw)
-                dx, dy = push.direction_vehicle
-                direction = np.array([c * dx - sn * dy, sn * dx + c * dy, 0.0])
-                shape = np.sin(np.pi * (time - push.t_start) / push.duration)
-                data.xfrc_applied[:, :3] = body_mass[:, None] * push.accel * shape * direction
-            apply_force(k)
-            state = data.qpos.copy()
-            step()
+            rig.control(r_all[i], rd_all[i], rdd_all[i])
+            if push is not None:
+                rig.apply_push(push.accel_world(times[i], rig.data.qpos[rig.qadr[2]]))
+            if force is not None:
+                rig.apply_force(force[k])
+            state = rig.data.qpos.copy()
+            rig.step()
             if s == 0:  # the forces and positions now in data belong to ``state`` at t[k]
-                com_world = data.subtree_com[vehicle_body]
-                ncon = data.ncon
-                geoms = data.contact.geom[:ncon]
-                fn = data.efc_force[data.contact.efc_address[:ncon]]
-                pos = data.contact.pos[:ncon, :2]
-                wheel = np.argmax(geoms[:, :, None] == wheel_geoms[None, None, :], axis=2).max(1)
-                np.add.at(loads[k], wheel, fn)
-                total = fn.sum()
-                if total > 0.0:
-                    cop_world = (fn @ pos) / total
-                    cop[k] = world_to_vehicle(cop_world[None], state[qadr[:2]][None],
-                                              state[qadr[2:3]])[0]
-                tilt[k] = state[free_q[1:]]
-                com[k, :2] = world_to_vehicle(com_world[None, :2], state[qadr[:2]][None],
-                                              state[qadr[2:3]])[0]
-                com[k, 2] = com_world[2]
-                site = data.site_xpos[endpoint_site]
-                endpoint[k, :2] = world_to_vehicle(site[None, :2], state[qadr[:2]][None],
-                                                   state[qadr[2:3]])[0]
-                endpoint[k, 2] = site[2]
-                err[k] = state[qadr] - r_all[i]
-                if np.abs(tilt[k]).max() > FALLEN_ANGLE:
-                    fallen_at = k  # it is falling over: what follows is not a replay of the plan
-                    break
-    if fallen_at is not None:
-        rest = slice(fallen_at + 1, None)
-        cop[rest], loads[rest], err[rest] = np.nan, 0.0, np.nan
-        tilt[rest], com[rest], endpoint[rest] = tilt[fallen_at], com[fallen_at], np.nan
+                rig.record(k, state, r_all[i])
+                if rig.fallen_at is not None:
+                    break  # it is falling over: what follows is not a replay of the plan
+    return measured_replay(rig, t, support)
 
+
+def precursor_time(robot: RobotModel) -> float:
+    """``√(z_a / g)`` [s]: the time constant of the arm's mass over the ground."""
+    z_a = robot.arm_com(robot.forward(robot.q0[None]))[0, 2]
+    return float(np.sqrt(max(z_a, 1e-3) / G))
+
+
+def settle(rig: Rig, r0: np.ndarray, rd0: np.ndarray, lead_in: float,
+           force: np.ndarray | None) -> None:
+    """Before t = 0: at rest first, to load the soft contacts, then joining the reference's
+    first position ``r0`` and velocity ``rd0`` smoothly (an exponential with time constant
+    ``lead_in`` [s]), under the endpoint's first force (6,) where there is one."""
+    h = rig.h
+    settle_t = -h * np.arange(int(round(SETTLE_TIME / h)), 0, -1)  # (S,) [s], before t[0]
+    grow = np.exp(settle_t / lead_in)[:, None]
+    lead_r = r0 + rd0 * lead_in * (grow - 1.0)
+    lead_rd = rd0 * grow
+    lead_rdd = rd0 / lead_in * grow
+    rig.place(lead_r[0])
+    for j in range(len(settle_t)):  # the force is there from the start, as in the plan
+        rig.control(lead_r[j], lead_rd[j], lead_rdd[j])
+        if force is not None:
+            rig.apply_force(force)
+        rig.step()
+
+
+def measured_replay(rig: Rig, t: np.ndarray, support: np.ndarray) -> Replay:
+    """What the rig recorded along ``t`` (N,), with its lift-off and tip-over judged."""
+    rig.end()
+    dt = float(t[1] - t[0])
+    loads, cop, tilt = rig.loads, rig.cop, rig.tilt
     unloaded = loads < LIFT_OFF_LOAD
     lift_idx = _runs(unloaded.any(axis=1), max(1, int(round(LIFT_OFF_DURATION / dt))))
     lift_off = lift_idx.size > 0
@@ -323,9 +244,9 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
     pinned = unloaded.any(axis=1) & (edge < PINNED_DISTANCE)
     tipped = bool(np.nanmax(np.abs(tilt)) > TIP_ANGLE) or \
         _runs(pinned, max(1, int(round(PINNED_DURATION / dt)))).size > 0
-    return Replay(t=np.asarray(t), cop=cop, wheel_load=loads, tilt=tilt, com=com,
-                  q_error=err[:, 3:], endpoint=endpoint, pose_error=err[:, :3], lift_off=lift_off,
-                  lift_off_time=lift_time, tipped=tipped)
+    return Replay(t=np.asarray(t), cop=cop, wheel_load=loads, tilt=tilt, com=rig.com,
+                  q_error=rig.error[:, 3:], endpoint=rig.endpoint, pose_error=rig.error[:, :3],
+                  lift_off=lift_off, lift_off_time=lift_time, tipped=tipped)
 
 
 def _distance_to_edge(p: np.ndarray, support: np.ndarray) -> np.ndarray:

@@ -1,0 +1,186 @@
+"""The simulated robot, stepped one reference sample at a time.
+
+The vehicle's drive joints and the arm's joints follow a reference by computed-torque
+control: ``mj_inverse`` on a copy of the state gives the generalized forces for the
+reference acceleration plus a PD correction, so the feed-forward carries the dynamics and
+the PD only trims. The vehicle's lift, pitch and roll are free: wheel contacts alone hold it
+up, and it may tip.
+
+After each ``mj_step`` (semi-implicit Euler) the contact forces in ``data`` are those of the
+state at the start of the step, with the controls of that step: that state and those forces
+are recorded together, once per reference sample (its first simulation step).
+
+:func:`ballast.sim.replay.replay` steps it along a whole motion known in advance;
+:class:`ballast.sim.closed_loop.MujocoPlant` one control cycle at a time, each cycle's
+reference made from what the simulation measured.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..exceptions import NumericalError
+from ..frames import world_to_vehicle
+from ..model import RobotModel
+from . import require_mujoco
+from .model import DRIVE_JOINTS, FREE_JOINTS, mjcf
+
+__all__ = ["MAX_SIM_STEP", "Rig"]
+
+MAX_SIM_STEP = 0.001  # [s]
+TRACKING_BANDWIDTH = 2 * np.pi * 4.0  # [rad/s] of the PD on top of the feed-forward; with
+# the tipping joints free, faster gains can destabilise explicit integration (seen at 15 Hz)
+FALLEN_ANGLE = np.radians(30.0)  # [rad] beyond this the robot is falling over: the motion
+# ends (a robot lying on its side turns the drive joints' axes, and tracking them there only
+# drives the integrator unstable)
+
+
+class Rig:
+    """The robot in MuJoCo under computed-torque control, with what it measured per sample.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    support : (K, 2) array
+        Wheel contacts in O' [m].
+    dt : float
+        The reference's sample period [s]; each sample is ``substeps`` simulation steps of
+        at most ``MAX_SIM_STEP``.
+    samples : int
+        N, the reference's samples (the rows of what is recorded).
+    messages : list of str
+        MuJoCo's warning texts (filled by the caller's warning callback), quoted when it
+        becomes unstable.
+
+    Attributes
+    ----------
+    cop : (N, 2) array
+        Centre of pressure of the wheel normal forces, in O' [m] (NaN when airborne).
+    loads : (N, K) array
+        Normal force on each wheel [N].
+    tilt : (N, 2) array
+        Vehicle pitch and roll [rad].
+    com, endpoint : (N, 3) arrays
+        The robot's centre of mass and the endpoint as simulated: horizontal part in O',
+        height above the ground [m].
+    joints : (N, 3 + n) array
+        Vehicle x, y, yaw and the arm's joints as simulated [m, rad].
+    error : (N, 3 + n) array
+        Their tracking errors [m, rad].
+    fallen_at : int or None
+        The sample at which the robot was falling over (tilt beyond 30°).
+    """
+
+    def __init__(self, robot: RobotModel, support: np.ndarray, dt: float, samples: int,
+                 messages: list[str]):
+        self.mujoco = mujoco = require_mujoco()
+        self.substeps = max(1, int(np.ceil(dt / MAX_SIM_STEP - 1e-9)))
+        self.h = dt / self.substeps
+        self.model = model = mujoco.MjModel.from_xml_string(mjcf(robot, support, self.h))
+        self.data = mujoco.MjData(model)
+        self._inv = mujoco.MjData(model)
+        self._messages = messages
+        names = [*DRIVE_JOINTS, *(f"q_{n}" for n in robot.joint_names)]
+        self.dof = np.array([model.jnt_dofadr[model.joint(n).id] for n in names])
+        self.qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in names])
+        self._free_q = np.array([model.jnt_qposadr[model.joint(n).id] for n in FREE_JOINTS])
+        self._wheel_geoms = np.array([model.geom(f"wheel{i}").id for i in range(len(support))])
+        self.body_mass = model.body_mass.copy()
+        self._endpoint_site = model.site("endpoint").id
+        self._endpoint_body = int(model.site_bodyid[self._endpoint_site])
+        self._vehicle_body = model.body("vehicle").id
+        self._generalized = np.zeros(model.nv)
+        self._kp, self._kd = TRACKING_BANDWIDTH**2, 2.0 * TRACKING_BANDWIDTH
+        self.cop = np.full((samples, 2), np.nan)
+        self.loads = np.zeros((samples, len(support)))
+        self.tilt = np.zeros((samples, 2))
+        self.com = np.zeros((samples, 3))
+        self.endpoint = np.zeros((samples, 3))
+        self.joints = np.zeros((samples, len(names)))
+        self.error = np.zeros((samples, len(names)))
+        self.fallen_at: int | None = None
+
+    def place(self, r: np.ndarray) -> None:
+        """Put the controlled joints at ``r`` (3 + n,) and compute the state."""
+        self.data.qpos[self.qadr] = r
+        self.mujoco.mj_forward(self.model, self.data)
+
+    def control(self, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray) -> None:
+        """Computed torque toward the reference ``(r, ṙ, r̈)``, each (3 + n,)."""
+        data, inv = self.data, self._inv
+        inv.qpos[:] = data.qpos
+        inv.qvel[:] = data.qvel
+        inv.qacc[:] = 0.0
+        inv.qacc[self.dof] = rdd + self._kp * (r - data.qpos[self.qadr]) \
+            + self._kd * (rd - data.qvel[self.dof])
+        self.mujoco.mj_inverse(self.model, inv)
+        data.qfrc_applied[:] = 0.0
+        data.qfrc_applied[self.dof] = inv.qfrc_inverse[self.dof]
+        data.xfrc_applied[:] = 0.0
+
+    def apply_force(self, force: np.ndarray) -> None:
+        """The endpoint's force and moment (6,) in O-XYZ on its body, with the force's
+        moment about the body's centre of mass; the controlled joints carry it
+        feed-forward (the plan knows it), the free tipping joints feel it."""
+        data, body, site = self.data, self._endpoint_body, self._endpoint_site
+        lever = data.site_xpos[site] - data.xipos[body]
+        data.xfrc_applied[body, :3] += force[:3]
+        data.xfrc_applied[body, 3:] += force[3:] + np.cross(lever, force[:3])
+        self._generalized[:] = 0.0
+        self.mujoco.mj_applyFT(self.model, data, force[:3], force[3:], data.site_xpos[site],
+                               body, self._generalized)
+        data.qfrc_applied[self.dof] -= self._generalized[self.dof]
+
+    def apply_push(self, accel_world: np.ndarray) -> None:
+        """Every body gets ``m_i a``: ``accel_world`` (3,) [m/s²]."""
+        self.data.xfrc_applied[:, :3] = self.body_mass[:, None] * accel_world
+
+    def step(self) -> None:
+        """One simulation step; a MuJoCo warning is a :class:`NumericalError`."""
+        self.mujoco.mj_step(self.model, self.data)
+        fired = [w.number for w in self.data.warning]
+        if any(fired):
+            bad = [self.mujoco.mjtWarning(i).name for i, c in enumerate(fired) if c]
+            raise NumericalError(f"MuJoCo became unstable at t = {self.data.time:.4f} s: "
+                                 f"{', '.join(bad)} ({' '.join(self._messages)})")
+
+    def record(self, k: int, state: np.ndarray, r: np.ndarray) -> None:
+        """Sample ``k``: the contact forces now in ``data`` belong to ``state`` (the qpos
+        before the step); ``r`` is the reference there. Marks ``fallen_at``."""
+        data, qadr = self.data, self.qadr
+        ncon = data.ncon
+        geoms = data.contact.geom[:ncon]
+        fn = data.efc_force[data.contact.efc_address[:ncon]]
+        pos = data.contact.pos[:ncon, :2]
+        wheel = np.argmax(geoms[:, :, None] == self._wheel_geoms[None, None, :], axis=2).max(1)
+        np.add.at(self.loads[k], wheel, fn)
+        xy, yaw = state[qadr[:2]][None], state[qadr[2:3]]
+        total = fn.sum()
+        if total > 0.0:
+            self.cop[k] = world_to_vehicle(((fn @ pos) / total)[None], xy, yaw)[0]
+        self.tilt[k] = state[self._free_q[1:]]
+        com_world = data.subtree_com[self._vehicle_body]
+        self.com[k, :2] = world_to_vehicle(com_world[None, :2], xy, yaw)[0]
+        self.com[k, 2] = com_world[2]
+        site = data.site_xpos[self._endpoint_site]
+        self.endpoint[k, :2] = world_to_vehicle(site[None, :2], xy, yaw)[0]
+        self.endpoint[k, 2] = site[2]
+        self.joints[k] = state[qadr]
+        self.error[k] = state[qadr] - r
+        if np.abs(self.tilt[k]).max() > FALLEN_ANGLE:
+            self.fallen_at = k
+
+    def end(self) -> None:
+        """After a fall: what follows is not the motion's (NaN, no load, the last tilt)."""
+        k = self.fallen_at
+        if k is None:
+            return
+        rest = slice(k + 1, None)
+        self.cop[rest], self.loads[rest], self.error[rest] = np.nan, 0.0, np.nan
+        self.tilt[rest], self.com[rest], self.endpoint[rest] = self.tilt[k], self.com[k], np.nan
+        self.joints[rest] = self.joints[k]
+
+    @property
+    def measured(self) -> tuple[np.ndarray, np.ndarray]:
+        """The controlled joints' positions and velocities now, each (3 + n,)."""
+        return self.data.qpos[self.qadr].copy(), self.data.qvel[self.dof].copy()
