@@ -579,6 +579,9 @@ def _online_table(summary: dict, out: Path) -> Table:
             continue
         r = rows[name]
         cyc = r.get("cycle_seconds")
+        if r.get("failed"):
+            table.add_row(name, "[red]no ZMP[/]", "—", "[red]yes[/]", "—")
+            continue
         table.add_row(name, format_value("min_degree", r["min_degree"]),
                       format_value("max_outside_valid", r["max_outside_valid"]),
                       "[red]yes[/]" if r["tipped"] else "no",

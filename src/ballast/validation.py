@@ -20,6 +20,8 @@ from .endpoint.world_task import check_world_trajectory
 from .exceptions import ScenarioError
 from .model import RobotModel, build_model
 from .model.packages import resolve_uri
+from .motion.announced import Announcements
+from .motion.build import build_motion
 from .motion.path import waypoint_path
 from .motion.trajectory import read_announced, read_trajectory
 from .scenario import FileChecks, Scenario, parse_scenario, read_toml
@@ -145,7 +147,24 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>",
     model = build_model(scenario, source)
     check_can_stand(scenario, model, source)
     check_task(scenario, model, source)
+    check_announced(scenario, source)
     return scenario
+
+
+def check_announced(scenario: Scenario, source: str) -> None:
+    """``[online] announced`` and ``reveal`` (SPEC §16): ``reveal`` inside the drive, and the
+    announced drive the executed one until then.
+
+    Raises
+    ------
+    ScenarioError
+        One line naming ``source``, the key and what is allowed.
+    """
+    spec = scenario.online
+    if spec is None or spec.announced is None or scenario.level == 3:
+        return
+    Announcements.of(build_motion(scenario), read_announced(spec.announced), spec.reveal,
+                     name=source)
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

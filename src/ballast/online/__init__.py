@@ -7,7 +7,7 @@
 - :mod:`.loop`: the control loop on a plant; :mod:`.run` and :mod:`.outputs`: ``ballast online``.
 """
 
-from .announced import Announcements
+from ..motion.announced import Announcements
 from .loop import IdealPlant, OnlineRun, run_loop
 from .run import OnlineResult, run_online
 from .stabiliser import ArmState, Cycle, DriveAhead, OnlineStabiliser, VehicleState

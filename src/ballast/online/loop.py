@@ -2,7 +2,7 @@
 
 Every ``1 / rate`` seconds the plant is measured (the vehicle's state, the arm's angles and
 rates), the drive ahead over ``[t_k, t_k + H]`` is taken as announced at ``t_k``
-(:class:`~ballast.online.announced.Announcements`), and the stabiliser's joints are executed
+(:class:`~ballast.motion.announced.Announcements`), and the stabiliser's joints are executed
 until the next cycle. The plant is :class:`IdealPlant` (the joints executed as commanded,
 the vehicle on its drive) or MuJoCo's closed loop (:mod:`ballast.sim.closed_loop`).
 """
@@ -19,7 +19,7 @@ from ..endpoint.force import EndpointForce
 from ..endpoint.task import EndpointTask
 from ..motion import VehicleMotion
 from ..planner.problem import Drive, Setting
-from .announced import Announcements
+from ..motion.announced import Announcements
 from .stabiliser import ArmState, Cycle, DriveAhead, OnlineStabiliser, VehicleState
 
 __all__ = ["IdealPlant", "OnlineRun", "Plant", "cycle_samples", "horizon_samples", "run_loop"]

@@ -27,7 +27,8 @@ def online_figure(result: OnlineResult) -> Figure:
     online stabiliser and the offline plan (the valid region's band shaded)."""
     fig = Figure(figsize=(8.0, 6.0), layout="constrained")
     axs = fig.subplots(2, 1, sharex=True)
-    plans = {result.controller: result.plan} | result.compare
+    plans = {name: p for name, p in ({result.controller: result.plan} | result.compare).items()
+             if not isinstance(p, str)}
     reg = result.plan.regions
     lo, hi = reg.valid.vertices[:, 0].min(), reg.valid.vertices[:, 0].max()
     axs[0].axhspan(lo, hi, color="0.9", label="valid region")

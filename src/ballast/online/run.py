@@ -20,13 +20,13 @@ from functools import partial
 
 import numpy as np
 
-from ..exceptions import ScenarioError
+from ..exceptions import NumericalError, ScenarioError
 from ..motion.trajectory import read_announced
 from ..planner.core import keep_better, plan_motion, unbalanced_plan
 from ..planner.problem import Drive, Setting, Start, build_drive, build_setting
 from ..planner.result import Plan
 from ..scenario import Scenario
-from .announced import Announcements
+from ..motion.announced import Announcements
 from .loop import OnlineRun, Plant, run_loop
 from .stabiliser import CONTROLLERS
 
@@ -97,7 +97,9 @@ class OnlineResult:
     run : OnlineRun
         Per-cycle wall times and predictions.
     compare : dict
-        ``frozen``, the other controller and ``offline``: each a :class:`Plan`.
+        ``frozen``, the other controller and ``offline``: each a :class:`Plan`, or for the
+        other controller a str saying why its motion has no ZMP (its arm thrown about so
+        hard that the ground would have to pull: preview control at short horizons).
     other_run : OnlineRun or None
         The other controller's loop.
     announcements : Announcements
@@ -123,7 +125,8 @@ class OnlineResult:
             out["reveal"] = a.reveal
         compare = {}
         for name, p in self.compare.items():
-            compare[name] = measures(p)
+            compare[name] = measures(p) if isinstance(p, Plan) else \
+                {"min_degree": None, "max_outside_valid": None, "tipped": True, "failed": p}
             if name in CONTROLLERS and self.other_run is not None:
                 compare[name]["cycle_seconds"] = cycle_seconds(self.other_run.seconds)
         out["compare"] = compare
@@ -179,7 +182,11 @@ def run_online(scenario: Scenario, *, horizon: float | None = None, rate: float 
         other = CONTROLLERS[1 - CONTROLLERS.index(controller)]
         others["frozen"] = unbalanced_plan(setting, drive)
         other_run = loop(controller=other)
-        others[other] = executed_plan(setting, drive, other_run.q)
+        try:
+            others[other] = executed_plan(setting, drive, other_run.q)
+        except NumericalError as exc:  # its arm thrown about: the ground cannot hold it
+            others[other] = f"its motion has no ZMP: {exc}"
+
         others["offline"] = keep_better(plan_motion(setting, drive),
                                         partial(unbalanced_plan, setting, drive))
     return OnlineResult(controller=controller, horizon=h, rate=r, plan=executed, run=run,

@@ -15,7 +15,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ..exceptions import ScenarioError
-from ..motion import VehicleMotion
+from .profile import VehicleMotion
 
 __all__ = ["AGREE_POSITION", "AGREE_YAW", "Announcements"]
 
