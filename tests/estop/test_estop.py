@@ -179,6 +179,26 @@ def test_paper_estop_frozen_tips_reactive_and_planned_do_not(analysis):
     assert s["planned"]["min_degree"] >= s["reactive"]["min_degree"]
 
 
+@pytest.mark.parametrize("name, triggers", [("paper-estop", None), ("tiago-estop", 12)])
+def test_the_planned_response_is_never_less_stable_than_the_frozen_arm(name, triggers,
+                                                                       analysis):
+    """The oracle knows the stop in advance: it can always hold the arm at the trigger, as
+    the frozen arm does; each trigger's planned minimum degree is at least the frozen one's
+    (on TIAGo the braked drive's plan alone was below it at most triggers: -0.3211 against
+    -0.3203 at 1.541 s)."""
+    if triggers is None:
+        rows = analysis.rows
+    else:
+        plan = ballast.plan(ballast.load_scenario(name))
+        rows = analyse(plan, EStop(3.0, 30.0, 0.05), triggers,
+                       responses=("frozen", "planned")).rows
+    frozen = {r["t_trigger"]: r["min_degree"] for r in rows if r["response"] == "frozen"}
+    planned = {r["t_trigger"]: r["min_degree"] for r in rows if r["response"] == "planned"}
+    assert planned.keys() == frozen.keys() and len(planned) > 5
+    assert all(planned[t] >= frozen[t] for t in frozen), \
+        [(t, frozen[t], planned[t]) for t in frozen if planned[t] < frozen[t]]
+
+
 def test_triggers_lie_inside_the_moving_part(drive):
     t = trigger_times(drive, 60)
     assert len(t) == 60 and t.min() > 1.0 and t.max() < 1.0 + drive.motion_time

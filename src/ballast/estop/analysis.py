@@ -199,8 +199,7 @@ def response_plan(response: Response, plan: Plan, frozen: Response, stop: EStop)
         return z[np.maximum.accumulate(np.where(ok, np.arange(len(z)), 0))]
 
     zmp, zmp_free = filled(response.zmp), filled(frozen.zmp)
-    after = motion.t >= response.t_trigger + (2 * motion.dt if response.response == "frozen"
-                                              else 0.0)
+    after = motion.t >= response.t_trigger + response.left_out * motion.dt
     regions = plan.regions
     spans = tuple(
         mask_spans("outside_valid", after & ~regions.valid.contains(zmp), motion.t,

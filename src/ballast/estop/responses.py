@@ -33,7 +33,7 @@ back into the reference (Takanishi's iteration); the most stable iterate is kept
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property, partial
 
 import numpy as np
@@ -117,6 +117,9 @@ class Response:
     degree : (N,) array
     joint_limit : bool
         A joint sat on its limit after the switch.
+    left_out : int
+        Samples after the trigger not judged: 2 where the arm's rates drop to zero at the
+        trigger (the frozen arm: the ZMP of the 2 samples around it carries that step).
     """
 
     response: str
@@ -130,12 +133,12 @@ class Response:
     degree: np.ndarray
     joint_limit: bool
     regions: object
+    left_out: int = 0
 
     @property
     def judged(self) -> slice:
-        """The samples the response is judged on: from the trigger on (the frozen arm's rates
-        drop to zero at the trigger, so the 2 samples around it carry that step: left out)."""
-        return slice(self.trigger + (2 if self.response == "frozen" else 0), None)
+        """The samples the response is judged on: from the trigger on, ``left_out`` after."""
+        return slice(self.trigger + self.left_out, None)
 
     @cached_property
     def measures(self) -> dict:
@@ -207,9 +210,10 @@ class _Context:
         filled = zmp[np.maximum.accumulate(np.where(ok, np.arange(len(zmp)), 0))]
         return correct_zmp(filled, self.regions, self.scenario.stability.step).target
 
-    def response(self, name, t, k, switch, motion, q, zmp, target, limit) -> Response:
+    def response(self, name, t, k, switch, motion, q, zmp, target, limit, left_out=0
+                 ) -> Response:
         return Response(name, t, k, switch, motion, q, zmp, target, self.regions.degree(zmp),
-                        limit, self.regions)
+                        limit, self.regions, left_out)
 
 
 def frozen_response(context: _Context, t_trigger: float, stop: EStop) -> Response:
@@ -220,12 +224,13 @@ def frozen_response(context: _Context, t_trigger: float, stop: EStop) -> Respons
     q = context.held(motion, context.plan.q[:k + 1])
     zmp = context.zmp(motion, q, force)
     return context.response("frozen", k * motion.dt, k, k, motion, q, zmp, context.target(zmp),
-                            False)
+                            False, left_out=2)
 
 
 def planned_response(context: _Context, t_trigger: float, stop: EStop) -> Response:
-    """The oracle: the compensated plan of the braked drive, known from the start (never
-    worse than the arm doing nothing)."""
+    """The oracle: the compensated plan of the braked drive, known from the start, or, where
+    that is less stable after the trigger, the frozen arm's motion (which the oracle could
+    choose as well): never worse than the arm doing nothing, judged as the responses are."""
     k = context.sample(t_trigger)
     motion = braked_motion(context.drive, k, stop.brake, context.rest, context.path)
     setting = context.setting
@@ -234,8 +239,12 @@ def planned_response(context: _Context, t_trigger: float, stop: EStop) -> Respon
     p = keep_better(plan_motion(setting, drive, baseline=baseline),
                     partial(unbalanced_plan, setting, drive, baseline))
     limit = bool(any(s.reason in ("joint_limit", "task_error") for s in p.spans))
-    return context.response("planned", k * motion.dt, k, 0, motion, p.q, p.zmp, p.zmp_target,
-                            limit)
+    planned = context.response("planned", k * motion.dt, k, 0, motion, p.q, p.zmp,
+                               p.zmp_target, limit)
+    frozen = frozen_response(context, t_trigger, stop)
+    if planned.measures["min_degree"] < frozen.measures["min_degree"]:
+        return replace(frozen, response="planned")
+    return planned
 
 
 class ReactiveArm:
