@@ -314,10 +314,11 @@ def _servo_after(first: np.ndarray, mass: np.ndarray, rate: np.ndarray, h: float
     """The preview servo's states (M − 1, 2, 4) to carry to the next cycle: its integral from
     the cycle's first run (on the target itself: the nonlinear loop's corrections are derived
     again each cycle and would wind the integral up), its acceleration over the first segment
-    the one the arm executes (from the kept iterate's ``mass`` (M, 2) and the measured rate
-    (2,) [m/s])."""
+    the one the arm executes, from the loop's at t_k to the loop's at the next knot (from the
+    kept iterate's ``mass`` (M, 2) and the measured rate (2,) [m/s])."""
     out = first.copy()
-    out[:2, :, 3] = 2.0 * (mass[2] - mass[1] - rate * h) / h**2
+    out[0, :, 3] = 2.0 * (mass[2] - mass[1] - rate * h) / h**2
+    out[1, :, 3] = (mass[3] - 2.0 * mass[2] + mass[1]) / h**2 if len(mass) > 3 else out[0, :, 3]
     return out
 
 
@@ -379,22 +380,38 @@ def _sampled_force(force: EndpointForce | None, pick: np.ndarray) -> EndpointFor
 
 def _hermite(t_knots: np.ndarray, q_knots: np.ndarray, rate_now: np.ndarray, t: np.ndarray,
              limits: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Joints at ``t`` (L + 1,) by cubic Hermite segments through ``q_knots`` (M, n) at
-    ``t_knots``, their rates central differences, the first the measured ``rate_now``;
-    within the joint limits (n, 2). The first segment has no cubic term: its acceleration
-    is constant."""
+    """Joints at ``t`` (L + 1,) through ``q_knots`` (M, n) at ``t_knots`` from the measured
+    rate ``rate_now``, within the joint limits (n, 2).
+
+    The first segment is the one a cycle executes: its acceleration goes linearly from the
+    loop's at t_k (the second difference through the measured state, which the loop's ZMP
+    at t_k was computed with) to the loop's at the next knot, so that the executed ZMP
+    follows the loop's from knot to knot (with the acceleration held over the segment, a
+    vehicle's jerk of 8 m/s³ moves the ZMP ~3 mm between 10 ms knots, unanswered). It ends
+    a fraction of a microradian off the next knot, ``(a_2 − a_1) h² / 6``; from there cubic
+    Hermite segments go through the knots, their rates central differences."""
     if len(t_knots) < 2:
         q = np.broadcast_to(q_knots[0], (len(t), q_knots.shape[1])).copy()
         return q, np.zeros_like(q), np.zeros_like(q)
-    rates = np.gradient(q_knots, t_knots, axis=0)
-    rates[0] = rate_now
-    # the first segment at constant acceleration, the loop's own (the second difference at
-    # t_k through the measured state): what the cycle executes is what its ZMP predicted
-    rates[1] = 2.0 * (q_knots[1] - q_knots[0]) / (t_knots[1] - t_knots[0]) - rate_now
-    spline = CubicHermiteSpline(t_knots, q_knots, rates, axis=0)
-    tt = np.clip(t, t_knots[0], t_knots[-1])
-    q = spline(tt)
-    rate, accel = spline(tt, 1), spline(tt, 2)
+    h = t_knots[1] - t_knots[0]
+    a1 = 2.0 * (q_knots[1] - q_knots[0] - h * rate_now) / h**2
+    a2 = (q_knots[2] - 2.0 * q_knots[1] + q_knots[0]) / h**2 if len(t_knots) > 2 else a1
+    jerk = (a2 - a1) / h
+    tau = np.clip(t - t_knots[0], 0.0, h)[:, None]
+    q = q_knots[0] + rate_now * tau + a1 * tau**2 / 2 + jerk * tau**3 / 6
+    rate = rate_now + a1 * tau + jerk * tau**2 / 2
+    accel = a1 + jerk * tau
+    if len(t_knots) > 2:
+        knots = q_knots[1:].copy()
+        knots[0] = q_knots[0] + rate_now * h + a1 * h**2 / 2 + jerk * h**3 / 6
+        rates = np.gradient(q_knots, t_knots, axis=0)[1:]
+        rates[0] = rate_now + a1 * h + jerk * h**2 / 2
+        spline = CubicHermiteSpline(t_knots[1:], knots, rates, axis=0)
+        later = t > t_knots[1]
+        tt = np.clip(t[later], t_knots[1], t_knots[-1])
+        q[later], rate[later], accel[later] = spline(tt), spline(tt, 1), spline(tt, 2)
+    beyond = t > t_knots[-1]  # past the horizon: held
+    rate[beyond], accel[beyond] = 0.0, 0.0
     lo, hi = limits[:, 0], limits[:, 1]
     outside = (q < lo) | (q > hi)
     q = np.clip(q, lo, hi)
