@@ -417,6 +417,47 @@ def bench_estop(runs: int, log) -> dict:
     return out
 
 
+def bench_online(log) -> dict:
+    """Issue 31's numbers: one cycle of the online stabiliser at H = 1.6 s and 100 Hz, every
+    cycle of paper-online's and tiago-online's drive on the ideal plant (p50, p99, max),
+    the loop's wall time against the drive's duration, and ``ballast online paper-online``
+    as a command (the interpreter's start, the frozen arm, preview control and the offline
+    plan included)."""
+    import subprocess
+
+    import ballast
+    from ballast.online.loop import run_loop
+    from ballast.online.run import announcements_of
+    from ballast.planner.problem import build_drive, build_setting
+
+    out = {}
+    for name in ("paper-online", "tiago-online"):
+        sc = ballast.load_scenario(name)
+        setting = build_setting(sc)
+        drive = build_drive(sc, setting)
+        ann = announcements_of(sc, drive)
+        run_loop(setting, drive, ann, horizon=1.6, rate=100.0)  # warm up
+        t0 = time.perf_counter()
+        run = run_loop(setting, drive, ann, horizon=1.6, rate=100.0)
+        loop = time.perf_counter() - t0
+        sec = run.seconds
+        duration = float(drive.motion.t[-1] - drive.motion.t[0])
+        out[name] = {"cycles": int(len(sec)), "p50": float(np.percentile(sec, 50)),
+                     "p99": float(np.percentile(sec, 99)), "max": float(sec.max()),
+                     "loop_seconds": loop, "drive_seconds": duration}
+        log(f"online {name}: {len(sec)} cycles, p50 {out[name]['p50'] * 1e3:.1f} ms, p99 "
+            f"{out[name]['p99'] * 1e3:.1f} ms; the loop {loop:.1f} s for a {duration:.1f} s drive")
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "ballast", "online", "paper-online", "--out",
+                    str(HERE / ".online-bench")], check=True, capture_output=True)
+    out["command_seconds"] = time.perf_counter() - t0
+    import shutil
+
+    shutil.rmtree(HERE / ".online-bench", ignore_errors=True)
+    log(f"online: ballast online paper-online {out['command_seconds']:.1f} s")
+    return out
+
+
 def bench_export(runs: int, log) -> dict:
     """Issue 21's numbers: ``export_plan`` of tiago-estop's plan (median, in process) and
     ``ballast export`` as a command (the interpreter's start included, median of 3), and the
@@ -697,6 +738,7 @@ def _main(args) -> int:
     results["sweep"] = bench_sweep(log)
     results["estop"] = bench_estop(runs, log)
     results["export"] = bench_export(runs, log)
+    results["online"] = bench_online(log)
     results["optimum"] = bench_optimum(runs, log)
     results["cli"] = bench_cli(log)
     results["others"] = bench_others(runs, log)
@@ -813,6 +855,23 @@ def targets(results) -> list[dict]:
                 {"target": "`ballast estop paper-estop`, 60 triggers, <= 10 s", "before": "—",
                  "measured": f"{es['estop_command_seconds']:.1f} s",
                  "pass": es["estop_command_seconds"] <= 10.0}]
+    on = results.get("online")
+    if on:  # issue 31
+        p, t = on["paper-online"], on["tiago-online"]
+        out += [{"target": "one online cycle at H = 1.6 s, paper: p99 <= 5 ms", "before": "—",
+                 "measured": f"p99 {p['p99'] * 1e3:.1f} ms (p50 {p['p50'] * 1e3:.1f}, max "
+                             f"{p['max'] * 1e3:.1f}, {p['cycles']} cycles)",
+                 "pass": p["p99"] <= 0.005},
+                {"target": "one online cycle at H = 1.6 s, TIAGo: p99 <= 10 ms", "before": "—",
+                 "measured": f"p99 {t['p99'] * 1e3:.1f} ms (p50 {t['p50'] * 1e3:.1f}, max "
+                             f"{t['max'] * 1e3:.1f}, {t['cycles']} cycles)",
+                 "pass": t["p99"] <= 0.010},
+                {"target": "the online loop on paper-online no slower than real time",
+                 "before": "—",
+                 "measured": f"{p['loop_seconds']:.1f} s for a {p['drive_seconds']:.1f} s drive; "
+                             f"`ballast online paper-online` with its comparisons "
+                             f"{on['command_seconds']:.1f} s",
+                 "pass": p["loop_seconds"] <= p["drive_seconds"]}]
     ex = results.get("export")
     if ex:  # issue 21
         ratio = ex["bag_bytes"] / ex["plan_csv_bytes"]

@@ -43,72 +43,45 @@ ACCEL_PRICE = 1e-4  # ρ [m per m/s²]: 1 m/s² of the mass costs as much as 0.1
 TERMINAL_WEIGHT = 10.0  # w_T per metre of the mass's capture point, relative to 1 m of ZMP
 
 
-def _rows(stencil: np.ndarray, b: np.ndarray, x1: float, v1: float, dt: float
+def _rows(stencil: np.ndarray, b: np.ndarray, x1: np.ndarray, v1: np.ndarray, dt: float
           ) -> tuple[np.ndarray, np.ndarray]:
-    """The rows ``stencil · (x_{i−1}, x_i, x_{i+1}) = b_i``, i = 1 … L − 1, on the unknowns
-    ``u = x_2 … x_L``: coefficients (L − 1, 3) on ``u_{i−3}, u_{i−2}, u_{i−1}`` and their
-    right-hand sides, the given state folded in (``x_0 = x_2 − 2 dt v_1``: the rate at t_k
-    is the central difference there)."""
-    rows = len(b)
-    coef = np.broadcast_to(stencil, (rows, 3)).copy()
+    """Per axis, the rows ``stencil · (x_{i−1}, x_i, x_{i+1}) = b_i``, i = 1 … L − 1, on the
+    unknowns ``u = x_2 … x_L``: coefficients (A, L − 1, 3) on ``u_{i−3}, u_{i−2}, u_{i−1}``
+    and their right-hand sides (A, L − 1), from ``stencil`` (A, 3), ``b`` (A, L − 1) and the
+    given state ``x1``, ``v1`` (A,) folded in (``x_0 = x_2 − 2 dt v_1``: the rate at t_k is
+    the central difference there)."""
+    axes, rows = b.shape
+    coef = np.repeat(stencil[:, None, :], rows, axis=1)
     rhs = np.array(b, dtype=float)
     # i = 1: x_0 → x_2 − 2 dt v_1, x_1 given, x_2 = u_0
-    rhs[0] -= stencil[1] * x1 - stencil[0] * 2.0 * dt * v1
-    coef[0] = [0.0, 0.0, stencil[0] + stencil[2]]
+    rhs[:, 0] -= stencil[:, 1] * x1 - stencil[:, 0] * 2.0 * dt * v1
+    coef[:, 0, :2] = 0.0
+    coef[:, 0, 2] = stencil[:, 0] + stencil[:, 2]
     if rows > 1:  # i = 2: x_1 given
-        rhs[1] -= stencil[0] * x1
-        coef[1, 0] = 0.0
+        rhs[:, 1] -= stencil[:, 0] * x1
+        coef[:, 1, 0] = 0.0
     return coef, rhs
 
 
 def _add_normal(coef: np.ndarray, rhs: np.ndarray, bands: np.ndarray, aty: np.ndarray) -> None:
-    """Add rows (``coef`` (R, 3) on ``u_{r−2}, u_{r−1}, u_r`` for row r) to the normal
-    equations: ``bands[d, p]`` is the entry (p, p + d), ``aty`` Aᵀb."""
-    m = len(aty)
-    first = np.arange(len(rhs)) - 2  # the unknown of coef[:, 0]
+    """Add rows to the normal equations: ``coef`` (A, R, 3), per axis row r on ``u_{r−2},
+    u_{r−1}, u_r`` (R ≤ m), ``rhs`` (A, R); ``bands[:, d, p]`` (A, 3, m) is the entry
+    (p, p + d), ``aty`` (A, m) Aᵀb. Unknown p is met by row ``p + 2 − a`` in its slot a:
+    every band is three shifted products of the rows."""
+    axes, m = aty.shape
+    count = rhs.shape[1]
+    full = np.zeros((axes, m + 2, 3))
+    full[:, :count] = coef
+    b = np.zeros((axes, m + 2))
+    b[:, :count] = rhs
     for a in range(3):
-        col = first + a
-        ok = (col >= 0) & (col < m)
-        np.add.at(aty, col[ok], coef[ok, a] * rhs[ok])
-        for c in range(a, 3):
-            both = ok & (first + c < m)
-            np.add.at(bands[c - a], col[both], coef[both, a] * coef[both, c])
-
-
-def _column(psi: np.ndarray, height: float, dt: float, start: tuple[float, float],
-            lever: float) -> np.ndarray:
-    """One axis: ψ (L + 1,), z_a [m], dt [s], (x_1 [m], ẋ_1 [m/s]); x (L + 1,) [m]."""
-    n = len(psi)
-    x1, v1 = start
-    if n < 3:
-        return np.array([x1 - v1 * dt, x1][:n], dtype=float)
-    w = lever / G  # [m of ZMP per (m/s²)] of the linear equation's residual
-    c = height / dt**2
-    m = n - 2  # unknowns x_2 … x_L
-    bands = np.zeros((3, m))
-    aty = np.zeros(m)
-    _add_normal(*_rows(w * np.array([c, -2.0 * c - G, c]), w * psi[1:-1], x1, v1, dt),
-                bands, aty)
-    _add_normal(*_rows(ACCEL_PRICE / dt**2 * np.array([1.0, -2.0, 1.0]), np.zeros(n - 2), x1,
-                       v1, dt), bands, aty)
-    # the capture point at the end: x_L + (x_L − x_{L−1}) / (dt ω) = x̄
-    k = 1.0 / (dt * np.sqrt(G / height))
-    wt = TERMINAL_WEIGHT * lever
-    target = wt * (-psi[-1] / G)
-    if m > 1:
-        row = wt * np.array([-k, 1.0 + k])  # on x_{L−1}, x_L
-        aty[-2:] += row * target
-        bands[0, -2:] += row**2
-        bands[1, -2] += row[0] * row[1]
-    else:  # x_{L−1} = x_1 is given
-        aty[-1] += wt * (1.0 + k) * (target + wt * k * x1)
-        bands[0, -1] += (wt * (1.0 + k))**2
-    upper = np.zeros((3, m))  # solveh_banded's upper form: row 2 the diagonal
-    upper[2] = bands[0]
-    upper[1, 1:] = bands[1, :-1]
-    upper[0, 2:] = bands[2, :-2]
-    u = scipy.linalg.solveh_banded(upper, aty)
-    return np.concatenate([[u[0] - 2.0 * dt * v1, x1], u])
+        r = slice(2 - a, m + 2 - a)  # the row meeting p in slot a
+        f = full[:, r, a]
+        aty += f * b[:, r]
+        bands[:, 0] += f * f
+        if a < 2:
+            bands[:, 1] += f * full[:, r, a + 1]
+    bands[:, 2] += full[:, 2:, 0] * full[:, 2:, 2]
 
 
 def finite_horizon_step(psi: np.ndarray, height: np.ndarray, dt: float, start: np.ndarray,
@@ -136,6 +109,37 @@ def finite_horizon_step(psi: np.ndarray, height: np.ndarray, dt: float, start: n
     """
     psi = np.asarray(psi, dtype=float)
     height = np.broadcast_to(np.asarray(height, dtype=float), (2,))
-    return np.column_stack([_column(psi[:, j], float(height[j]), dt,
-                                    (float(start[0, j]), float(start[1, j])), lever)
-                            for j in range(2)])
+    x1, v1 = np.asarray(start[0], dtype=float), np.asarray(start[1], dtype=float)
+    n = len(psi)
+    if n < 3:
+        return np.vstack([x1 - v1 * dt, x1])[:n]
+    w = lever / G  # [m of ZMP per (m/s²)] of the linear equation's residual
+    c = height / dt**2
+    m = n - 2  # unknowns x_2 … x_L per axis
+    bands = np.zeros((2, 3, m))
+    aty = np.zeros((2, m))
+    zmp = _rows(w * np.column_stack([c, -2.0 * c - G, c]), w * psi[1:-1].T, x1, v1, dt)
+    _add_normal(*zmp, bands, aty)
+    price = _rows(np.tile(ACCEL_PRICE / dt**2 * np.array([1.0, -2.0, 1.0]), (2, 1)),
+                  np.zeros((2, n - 2)), x1, v1, dt)
+    _add_normal(*price, bands, aty)
+    # the capture point at the end: x_L + (x_L − x_{L−1}) / (dt ω) = x̄
+    k = 1.0 / (dt * np.sqrt(G / height))  # (2,)
+    wt = TERMINAL_WEIGHT * lever
+    target = wt * (-psi[-1] / G)  # (2,)
+    if m > 1:
+        row = wt * np.column_stack([-k, 1.0 + k])  # (2, 2) on x_{L−1}, x_L
+        aty[:, -2:] += row * target[:, None]
+        bands[:, 0, -2:] += row**2
+        bands[:, 1, -2] += row[:, 0] * row[:, 1]
+    else:  # x_{L−1} = x_1 is given
+        aty[:, -1] += wt * (1.0 + k) * (target + wt * k * x1)
+        bands[:, 0, -1] += (wt * (1.0 + k))**2
+    # both axes in one solve: block-diagonal, the blocks' bands meet nothing across
+    upper = np.zeros((3, 2, m))  # solveh_banded's upper form: row 2 the diagonal
+    upper[2] = bands[:, 0]
+    upper[1, :, 1:] = bands[:, 1, :-1]
+    upper[0, :, 2:] = bands[:, 2, :-2]
+    u = scipy.linalg.solveh_banded(upper.reshape(3, 2 * m), aty.reshape(2 * m),
+                                   check_finite=False).reshape(2, m).T
+    return np.vstack([u[0] - 2.0 * dt * v1, x1, u])

@@ -397,21 +397,25 @@ def _hermite(t_knots: np.ndarray, q_knots: np.ndarray, rate_now: np.ndarray, t: 
     a1 = 2.0 * (q_knots[1] - q_knots[0] - h * rate_now) / h**2
     a2 = (q_knots[2] - 2.0 * q_knots[1] + q_knots[0]) / h**2 if len(t_knots) > 2 else a1
     jerk = (a2 - a1) / h
-    tau = np.clip(t - t_knots[0], 0.0, h)[:, None]
-    q = q_knots[0] + rate_now * tau + a1 * tau**2 / 2 + jerk * tau**3 / 6
-    rate = rate_now + a1 * tau + jerk * tau**2 / 2
-    accel = a1 + jerk * tau
-    if len(t_knots) > 2:
+    first, last = np.searchsorted(t, [t_knots[1], t_knots[-1]], side="right")
+    q = np.empty((len(t), q_knots.shape[1]))
+    rate, accel = np.zeros_like(q), np.zeros_like(q)
+    tau = np.clip(t[:first] - t_knots[0], 0.0, h)[:, None]  # the first segment
+    q[:first] = q_knots[0] + rate_now * tau + a1 * tau**2 / 2 + jerk * tau**3 / 6
+    rate[:first] = rate_now + a1 * tau + jerk * tau**2 / 2
+    accel[:first] = a1 + jerk * tau
+    end_q = q_knots[0] + rate_now * h + a1 * h**2 / 2 + jerk * h**3 / 6
+    if len(t_knots) > 2 and last > first:
         knots = q_knots[1:].copy()
-        knots[0] = q_knots[0] + rate_now * h + a1 * h**2 / 2 + jerk * h**3 / 6
+        knots[0] = end_q
         rates = np.gradient(q_knots, t_knots, axis=0)[1:]
         rates[0] = rate_now + a1 * h + jerk * h**2 / 2
         spline = CubicHermiteSpline(t_knots[1:], knots, rates, axis=0)
-        later = t > t_knots[1]
-        tt = np.clip(t[later], t_knots[1], t_knots[-1])
-        q[later], rate[later], accel[later] = spline(tt), spline(tt, 1), spline(tt, 2)
-    beyond = t > t_knots[-1]  # past the horizon: held
-    rate[beyond], accel[beyond] = 0.0, 0.0
+        tt = t[first:last]
+        q[first:last], rate[first:last], accel[first:last] = \
+            spline(tt), spline(tt, 1), spline(tt, 2)
+        end_q = q_knots[-1]
+    q[max(first, last):] = end_q  # past the horizon: held
     lo, hi = limits[:, 0], limits[:, 1]
     outside = (q < lo) | (q > hi)
     q = np.clip(q, lo, hi)
