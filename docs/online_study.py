@@ -10,7 +10,9 @@ the ideal plant, from 0.1 s to the whole drive, gives the figure.
 
 Usage: ``python docs/online_study.py [--out runs/online-study]``; writes ``study.json`` and
 ``figures/min_degree_vs_horizon.png`` there. ``make demo`` runs it; ``make readme`` reads
-``study.json`` into the README.
+``study.json`` into the README. In ``study.json``, ``table.DRIVE.online.400ms`` is the
+stabiliser at H = 0.4 s with MuJoCo the plant; ``table.DRIVE.preview.400ms`` preview
+control beside it on the ideal plant, except ``1600ms``, run with MuJoCo the plant too.
 """
 
 from __future__ import annotations
@@ -58,14 +60,14 @@ def study_drive(name: str) -> dict:
     offline = None
     for h in TABLE_HORIZONS:
         run = closed_loop(sc, h, "online")
-        key = f"{h:g}"
+        key = f"{round(h * 1000)}ms"  # no dot: the README's markers walk dotted keys
         row["online"][key] = run["online"]
         row["preview"][key] = run["compare"]["preview"]  # ideal plant
         row["frozen"] = run["compare"]["frozen"] | {"mujoco": run["frozen_mujoco"]}
         offline = run["offline_plan"]
         row["offline"] = run["compare"]["offline"]
     pv = closed_loop(sc, 1.6, "preview")
-    row["preview"]["1.6"] = pv["preview"]
+    row["preview"]["1600ms"] = pv["preview"]
     row["offline"]["mujoco"] = _lift(verify(offline))
     return row
 

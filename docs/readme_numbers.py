@@ -9,6 +9,7 @@ SOURCE
     ``NAME/envelope`` for the sweep ``runs/NAME/results.parquet`` (see KEY), ``bench`` for
     ``benchmarks/results.json``, ``NAME/plan`` for ``runs/NAME/plan.csv`` (see KEY),
     ``derived`` for a ratio of two of a run's numbers (``DERIVED``),
+    ``NAME/study`` for ``runs/NAME/study.json`` (``docs/online_study.py``),
     ``NAME/estop`` for ``runs/NAME/estop/estop.json`` and ``NAME/estop-verify`` for
     ``runs/NAME/estop-worst/verify.json`` (``make demo``'s e-stop runs),
     ``NAME/bag`` for ``runs/NAME/bag`` (``ballast export``: ``size_mb``, and
@@ -88,6 +89,8 @@ def value(source: str, key: str):
         return _walk(_json(run / "summary.json"), key)
     if kind == "verify":
         return _walk(_json(run / "verify.json"), key)
+    if kind == "study":  # docs/online_study.py --out runs/NAME
+        return _walk(_json(run / "study.json"), key)
     if kind == "estop":  # ballast estop NAME --out runs/NAME/estop
         return _walk(_json(run / "estop" / "estop.json"), key)
     if kind == "estop-verify":  # ballast verify NAME --estop T --out runs/NAME/estop-worst
@@ -156,7 +159,9 @@ def render(source: str, key: str, fmt: str) -> str:
     v = value(source, key)
     if isinstance(v, str):
         return v
-    if isinstance(v, bool) or v is None:
+    if v is None:  # a measure that does not exist (preview control's motion with no ZMP)
+        return "—"
+    if isinstance(v, bool):
         return str(v).lower()
     x = float(v) * (float(scale) if scale else 1.0)
     return format(int(round(x)), spec) if spec.endswith("d") else format(x, spec)

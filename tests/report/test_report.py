@@ -470,3 +470,36 @@ def test_a_long_tiago_plan_stays_under_15_mb(tmp_path):
     assert plan.samples > 19_000
     page = write_report(write_plan(plan, tmp_path / "long", figures=False))
     assert page.stat().st_size < 15e6
+
+
+def test_an_online_run_gets_its_section_with_the_numbers_of_online_json(tmp_path):
+    """``ballast online`` then ``ballast report``: the online section's table names the four
+    arms with online.json's minimum degrees, to the digits shown; a plain plan has none."""
+    import re
+
+    from ballast.cli import main
+
+    from importlib import resources
+
+    text = resources.files("ballast.scenario").joinpath("builtin",
+                                                       "paper-online.toml").read_text()
+    text = re.sub(r"(?m)^dt = .*$", "dt = 0.005", text)
+    text = re.sub(r"(?m)^rest = .*$", "rest = 0.5", text)
+    path = tmp_path / "short.toml"
+    path.write_text(text)
+    out = tmp_path / "run"
+    assert main(["online", str(path), "--horizon", "0.8", "--no-figures", "--out", str(out)]) == 0
+    assert main(["report", str(out)]) == 0
+    page = (out / "report.html").read_text()
+    assert page.count("id='section-online'") == 1
+    record = json.loads((out / "online.json").read_text())
+    arms = {"online": record} | record["compare"]
+    shown = dict(re.findall(r"<tr><th>(\w+)</th><td data-key='min_degree'>([-0-9.]+)</td>",
+                            page))
+    assert set(shown) == {"frozen", "preview", "online", "offline"}
+    for name, value in shown.items():
+        assert abs(float(value) - arms[name]["min_degree"]) <= 0.0005, name
+    plain = tmp_path / "plain"
+    assert main(["plan", str(path), "--no-figures", "--out", str(plain)]) == 0
+    assert main(["report", str(plain)]) == 0
+    assert "section-online" not in (plain / "report.html").read_text()

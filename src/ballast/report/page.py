@@ -36,10 +36,12 @@ def _read(run_dir: Path):
 
     summary, cols = read_plan_directory(run_dir)
     scenario = scenario_from_dict(summary["scenario_spec"], f"{run_dir}/summary.json")
-    verify = None
+    verify = online = None
     if (run_dir / "verify.json").is_file():
         verify = json.loads((run_dir / "verify.json").read_text())
-    return summary, cols, scenario, build_model(scenario), verify
+    if (run_dir / "online.json").is_file():
+        online = json.loads((run_dir / "online.json").read_text())
+    return summary, cols, scenario, build_model(scenario), verify, online
 
 
 def _sticks(model, kin) -> np.ndarray:
@@ -202,13 +204,14 @@ s.on('plotly_animatingframe',function(e){at(parseFloat(e.name));});})();"""
 
 
 def build_report(run_dir: str | Path) -> str:
-    """The HTML page of a plan directory (``plan.csv``, ``summary.json``, ``verify.json``)."""
+    """The HTML page of a plan directory (``plan.csv``, ``summary.json``, ``verify.json``,
+    ``online.json``)."""
     require_plotly()
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
     run_dir = Path(run_dir)
-    summary, cols, scenario, model, verify = _read(run_dir)
+    summary, cols, scenario, model, verify, online = _read(run_dir)
     n = len(cols["t"])
     frames_idx = np.unique(np.linspace(0, n - 1, min(MAX_FRAMES, n)).round().astype(int))
     scene = go.Figure()
@@ -231,7 +234,8 @@ def build_report(run_dir: str | Path) -> str:
     if verify is not None:
         verify_html = ("<section id='section-verify'><h2>MuJoCo (verify.json)</h2>"
                        + quantity_table(scalars(verify, flatten=True), "verify") + "</section>")
-    analyses = (sections.fastest(go, summary, scenario) + sections.world_task(go, summary, light)
+    analyses = (sections.online(go, online) + sections.fastest(go, summary, scenario)
+                + sections.world_task(go, summary, light)
                 + sections.limits(go, make_subplots, summary, light, model, scenario))
     state = '<span class="ok">feasible</span>' if summary["feasible"] else \
         '<span class="bad">infeasible</span>'

@@ -6,7 +6,8 @@ when the plan has no data for it:
 - :func:`world_task`: the world plane, with the vehicle's derived path, the endpoint's
   task and the rigid carry (SPEC §12);
 - :func:`limits`: the wheels' loads against ``min_wheel_load``, the friction required
-  against μ, and the joints' speeds and efforts as fractions of their limits (SPEC §14).
+  against μ, and the joints' speeds and efforts as fractions of their limits (SPEC §14);
+- :func:`online`: ``ballast online``'s comparisons (``online.json``, SPEC §16).
 """
 
 from __future__ import annotations
@@ -19,7 +20,9 @@ from ..exceptions import MissingExtraError
 from ..output.labels import format_value
 from .common import figure_html
 
-__all__ = ["fastest", "limits", "world_task"]
+__all__ = ["fastest", "limits", "online", "world_task"]
+
+_ARMS = ("frozen", "preview", "online", "offline")
 
 def fastest(go, summary: dict, scenario) -> str:
     """The fastest drive (``summary["fastest"]``): the speed profiles [m/s] against arc
@@ -174,3 +177,43 @@ def _envelope(t: np.ndarray, y: np.ndarray, points: int = MAX_POINTS) -> dict:
 
 def _num(value, digits: int) -> str:
     return "—" if value is None else f"{value:.{digits}f}"
+
+
+def online(go, record: dict | None) -> str:
+    """``online.json`` (SPEC §16): the executed controller, the frozen arm, the other
+    controller at the same horizon and the offline plan, each's minimum stability degree,
+    largest excursion outside the valid region and whether it tipped, with the cycles' wall
+    times; a bar chart of the minimum degrees."""
+    if record is None:
+        return ""
+    arms = {record["controller"]: record} | record.get("compare", {})
+    names = [a for a in _ARMS if a in arms]
+    rows = []
+    for name in names:
+        r = arms[name]
+        cyc = r.get("cycle_seconds")
+        times = "—" if cyc is None else (f"{cyc['p50'] * 1e3:.2f} / {cyc['p99'] * 1e3:.2f} / "
+                                         f"{cyc['max'] * 1e3:.2f}")
+        if r.get("failed"):
+            cells = "<td>—</td><td>—</td><td class='bad'>no ZMP</td>"
+        else:
+            cells = (f"<td data-key='min_degree'>{_num(r['min_degree'], 3)}</td>"
+                     f"<td data-key='max_outside_valid'>"
+                     f"{format_value('max_outside_valid', r['max_outside_valid'])}</td>"
+                     f"<td class='{'bad' if r['tipped'] else 'ok'}'>"
+                     f"{'yes' if r['tipped'] else 'no'}</td>")
+        rows.append(f"<tr><th>{html.escape(name)}</th>{cells}<td>{times}</td></tr>")
+    degrees = [arms[n].get("min_degree") for n in names]
+    fig = go.Figure(go.Bar(x=names, y=[np.nan if d is None else d for d in degrees],
+                           marker={"color": ["#d62728", "#ff7f0e", "#1f77b4", "#7f7f7f"]
+                                   [:len(names)]}))
+    fig.update_layout(height=300, yaxis_title="min stability degree",
+                      margin={"l": 60, "r": 20, "t": 30, "b": 40})
+    reveal = f"; the drive's change revealed at {record['reveal']:g} s" \
+        if record.get("reveal") is not None else ""
+    return (f"<section id='section-online'><h2>Online (online.json)</h2><p>The drive known "
+            f"{record['horizon']:g} s ahead, {record['rate']:g} cycles per second, "
+            f"{record['cycles']} cycles{reveal}.</p><table id='online'><tr><th>arm</th>"
+            "<th>min stability degree</th><th>ZMP outside the valid region, max</th>"
+            "<th>tipped</th><th>cycle p50 / p99 / max [ms]</th></tr>" + "".join(rows)
+            + f"</table>{figure_html(fig, 'online-plot')}</section>")
