@@ -49,6 +49,15 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast report runs/lane-change-bag
 	$(BIN)/ballast sweep paper-envelope --out runs/paper-envelope
 	$(BIN)/ballast report runs/paper-envelope
+	# online (SPEC §16): the drive known a horizon ahead; the late brake with MuJoCo the plant
+	$(BIN)/ballast online paper-online --out runs/paper-online
+	$(BIN)/ballast report runs/paper-online
+	$(BIN)/ballast online late-brake --verify --out runs/late-brake
+	$(BIN)/ballast report runs/late-brake
+	$(BIN)/ballast online tiago-online --out runs/tiago-online
+	$(BIN)/ballast report runs/tiago-online
+	# the README's online table and figure: three drives, H = 0.4 to the whole drive
+	$(BIN)/python docs/online_study.py --out runs/online-study
 	# two runs on one page: the paper's braking without and with a push
 	$(BIN)/ballast report runs/paper runs/paper-push
 
@@ -95,6 +104,8 @@ figures: demo readme
 	cp runs/paper-estop/estop/figures/estop.png docs/figures/paper_estop.png
 	cp runs/paper-estop/estop-worst/figures/verify.png docs/figures/paper_estop_verify.png
 	cp runs/tiago-estop/figures/limits.png docs/figures/tiago_estop_limits.png
+	cp runs/online-study/figures/min_degree_vs_horizon.png docs/figures/online_horizon.png
+	cp runs/late-brake/figures/online.png docs/figures/late_brake_online.png
 	$(BIN)/python docs/screenshot_report.py runs/tiago-estop/report.html \
 	  docs/figures/report_tiago_estop.png
 
