@@ -61,9 +61,10 @@ def paper_problem(paper_file):
 # ---------------------------------------------------------------- the linear step
 
 
-def _dense(psi, z, dt, x1, v1, lever):
+def _dense(psi, z, dt, x1, v1, lever, a1=None):
     """The finite-horizon problem written out as one dense least-squares system (its own
-    unknowns x_0 … x_L, the start as two hard rows weighted heavily)."""
+    unknowns x_0 … x_L, the start as hard rows weighted heavily: position, rate, and the
+    acceleration where it is given)."""
     n = len(psi)
     w = lever / G
     rows, rhs = [], []
@@ -90,21 +91,30 @@ def _dense(psi, z, dt, x1, v1, lever):
     v[[0, 2]] = big * np.array([-1.0, 1.0]) / (2 * dt)
     rows.append(v)
     rhs.append(big * v1)
+    if a1 is not None:
+        acc = np.zeros(n)
+        acc[:3] = big * np.array([1.0, -2.0, 1.0]) / dt**2 * dt  # scaled: well conditioned
+        rows.append(acc)
+        rhs.append(big * a1 * dt)
     return np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)[0]
 
 
-@pytest.mark.parametrize("n", [3, 4, 41])
-def test_the_banded_step_is_the_dense_least_squares_solution(n):
+@pytest.mark.parametrize("n", [3, 4, 5, 41])
+@pytest.mark.parametrize("accel", [None, np.array([1.5, -0.7])])
+def test_the_banded_step_is_the_dense_least_squares_solution(n, accel):
     rng = np.random.default_rng(n)
     psi = rng.normal(0.0, 2.0, (n, 2))
     dt, z, lever = 0.01, np.array([0.45, 0.5]), 80.0 / 160.0
     start = np.array([[0.05, -0.02], [0.3, 0.1]])
-    got = finite_horizon_step(psi, z, dt, start, lever)
+    got = finite_horizon_step(psi, z, dt, start, lever, accel)
     for j in range(2):
-        want = _dense(psi[:, j], z[j], dt, start[0, j], start[1, j], lever)
+        want = _dense(psi[:, j], z[j], dt, start[0, j], start[1, j], lever,
+                      None if accel is None else accel[j])
         np.testing.assert_allclose(got[:, j], want, atol=1e-7)
     assert np.array_equal(got[1], start[0])  # the measured position, exactly
     np.testing.assert_allclose((got[2] - got[0]) / (2 * dt), start[1], atol=1e-12)
+    if accel is not None:
+        np.testing.assert_allclose((got[2] - 2 * got[1] + got[0]) / dt**2, accel, atol=1e-8)
 
 
 def test_a_mass_at_rest_where_it_balances_stays_there():

@@ -24,6 +24,10 @@ arm's measured mass: ``x_1`` and its rate ``ẋ_1 = (x_2 − x_0) / (2 dt)`` are
   fit of the horizon alone would leave the mass running away just past its end
   (``e^{ω t}``), which the next cycles could not catch.
 
+With the mass's acceleration at t_k given as well (the stabiliser carries it from the
+previous cycle, as a preview servo carries its state), ``x_0`` and ``x_2`` are given too and
+the sum runs from i = 2: the ZMP at t_k is then where the previous cycle took it.
+
 This is the finite-horizon LQ problem of Kajita's preview control (a tracking cost and an
 input price) written as one least-squares problem over the horizon, as Wieber's linear
 MPC does, with a terminal condition on the divergent mode instead of an infinite tail.
@@ -84,8 +88,52 @@ def _add_normal(coef: np.ndarray, rhs: np.ndarray, bands: np.ndarray, aty: np.nd
     bands[:, 2] += full[:, 2:, 0] * full[:, 2:, 2]
 
 
+def _rows_from(stencil: np.ndarray, b: np.ndarray, x1: np.ndarray, x2: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """As :func:`_rows` with ``x_0, x_1, x_2`` all given (the acceleration at t_k too): the
+    rows i = 2 … L − 1 on the unknowns ``u = x_3 … x_L``, ``b`` (A, L − 2); row i = 1 is
+    constant and left out."""
+    axes, rows = b.shape
+    coef = np.repeat(stencil[:, None, :], rows, axis=1)
+    rhs = np.array(b, dtype=float)
+    rhs[:, 0] -= stencil[:, 0] * x1 + stencil[:, 1] * x2  # i = 2: x_1, x_2 given
+    coef[:, 0, :2] = 0.0
+    if rows > 1:  # i = 3: x_2 given
+        rhs[:, 1] -= stencil[:, 0] * x2
+        coef[:, 1, 0] = 0.0
+    return coef, rhs
+
+
+def _solve(bands: np.ndarray, aty: np.ndarray) -> np.ndarray:
+    """Both axes' banded normal equations, ``bands`` (2, 3, m), ``aty`` (2, m), in one
+    solve (block-diagonal: the blocks' bands meet nothing across); (m, 2)."""
+    m = aty.shape[1]
+    upper = np.zeros((3, 2, m))  # solveh_banded's upper form: row 2 the diagonal
+    upper[2] = bands[:, 0]
+    upper[1, :, 1:] = bands[:, 1, :-1]
+    upper[0, :, 2:] = bands[:, 2, :-2]
+    return scipy.linalg.solveh_banded(upper.reshape(3, 2 * m), aty.reshape(2 * m),
+                                      check_finite=False).reshape(2, m).T
+
+
+def _terminal(bands, aty, psi_last, height, dt, lever, known_last) -> None:
+    """The capture point at the end, ``x_L + (x_L − x_{L−1}) / (dt ω) = x̄``; with one
+    unknown, ``x_{L−1}`` is ``known_last`` (2,)."""
+    k = 1.0 / (dt * np.sqrt(G / height))  # (2,)
+    wt = TERMINAL_WEIGHT * lever
+    target = wt * (-psi_last / G)  # (2,)
+    if aty.shape[1] > 1:
+        row = wt * np.column_stack([-k, 1.0 + k])  # (2, 2) on x_{L−1}, x_L
+        aty[:, -2:] += row * target[:, None]
+        bands[:, 0, -2:] += row**2
+        bands[:, 1, -2] += row[:, 0] * row[:, 1]
+    else:
+        aty[:, -1] += wt * (1.0 + k) * (target + wt * k * known_last)
+        bands[:, 0, -1] += (wt * (1.0 + k))**2
+
+
 def finite_horizon_step(psi: np.ndarray, height: np.ndarray, dt: float, start: np.ndarray,
-                        lever: float) -> np.ndarray:
+                        lever: float, accel: np.ndarray | None = None) -> np.ndarray:
     """The moving mass's positions on a horizon from a given state (see the module's text).
 
     Parameters
@@ -100,6 +148,10 @@ def finite_horizon_step(psi: np.ndarray, height: np.ndarray, dt: float, start: n
         The mass's given state at the cycle: row 0 its position [m], row 1 its rate [m/s].
     lever : float
         m_a / M: the ZMP's shift per metre of the moving mass.
+    accel : (2,) array, optional
+        The mass's acceleration at the cycle [m/s²], where it is a state (the previous
+        cycle's, carried): then ``x_0`` and ``x_2`` are given as well,
+        ``x_1 ∓ dt ẋ_1 + dt² ẍ_1 / 2``, and ``x_3 … x_L`` minimise the same sum from i = 2.
 
     Returns
     -------
@@ -111,35 +163,27 @@ def finite_horizon_step(psi: np.ndarray, height: np.ndarray, dt: float, start: n
     height = np.broadcast_to(np.asarray(height, dtype=float), (2,))
     x1, v1 = np.asarray(start[0], dtype=float), np.asarray(start[1], dtype=float)
     n = len(psi)
-    if n < 3:
-        return np.vstack([x1 - v1 * dt, x1])[:n]
     w = lever / G  # [m of ZMP per (m/s²)] of the linear equation's residual
     c = height / dt**2
+    zmp_stencil = w * np.column_stack([c, -2.0 * c - G, c])
+    price_stencil = np.tile(ACCEL_PRICE / dt**2 * np.array([1.0, -2.0, 1.0]), (2, 1))
+    if accel is not None:
+        a1 = np.asarray(accel, dtype=float)
+        x0, x2 = x1 - dt * v1 + 0.5 * dt**2 * a1, x1 + dt * v1 + 0.5 * dt**2 * a1
+        if n < 4:
+            return np.vstack([x0, x1, x2])[:n]
+        m = n - 3  # unknowns x_3 … x_L per axis
+        bands, aty = np.zeros((2, 3, m)), np.zeros((2, m))
+        _add_normal(*_rows_from(zmp_stencil, w * psi[2:-1].T, x1, x2), bands, aty)
+        _add_normal(*_rows_from(price_stencil, np.zeros((2, n - 3)), x1, x2), bands, aty)
+        _terminal(bands, aty, psi[-1], height, dt, lever, x2)
+        return np.vstack([x0, x1, x2, _solve(bands, aty)])
+    if n < 3:
+        return np.vstack([x1 - v1 * dt, x1])[:n]
     m = n - 2  # unknowns x_2 … x_L per axis
-    bands = np.zeros((2, 3, m))
-    aty = np.zeros((2, m))
-    zmp = _rows(w * np.column_stack([c, -2.0 * c - G, c]), w * psi[1:-1].T, x1, v1, dt)
-    _add_normal(*zmp, bands, aty)
-    price = _rows(np.tile(ACCEL_PRICE / dt**2 * np.array([1.0, -2.0, 1.0]), (2, 1)),
-                  np.zeros((2, n - 2)), x1, v1, dt)
-    _add_normal(*price, bands, aty)
-    # the capture point at the end: x_L + (x_L − x_{L−1}) / (dt ω) = x̄
-    k = 1.0 / (dt * np.sqrt(G / height))  # (2,)
-    wt = TERMINAL_WEIGHT * lever
-    target = wt * (-psi[-1] / G)  # (2,)
-    if m > 1:
-        row = wt * np.column_stack([-k, 1.0 + k])  # (2, 2) on x_{L−1}, x_L
-        aty[:, -2:] += row * target[:, None]
-        bands[:, 0, -2:] += row**2
-        bands[:, 1, -2] += row[:, 0] * row[:, 1]
-    else:  # x_{L−1} = x_1 is given
-        aty[:, -1] += wt * (1.0 + k) * (target + wt * k * x1)
-        bands[:, 0, -1] += (wt * (1.0 + k))**2
-    # both axes in one solve: block-diagonal, the blocks' bands meet nothing across
-    upper = np.zeros((3, 2, m))  # solveh_banded's upper form: row 2 the diagonal
-    upper[2] = bands[:, 0]
-    upper[1, :, 1:] = bands[:, 1, :-1]
-    upper[0, :, 2:] = bands[:, 2, :-2]
-    u = scipy.linalg.solveh_banded(upper.reshape(3, 2 * m), aty.reshape(2 * m),
-                                   check_finite=False).reshape(2, m).T
+    bands, aty = np.zeros((2, 3, m)), np.zeros((2, m))
+    _add_normal(*_rows(zmp_stencil, w * psi[1:-1].T, x1, v1, dt), bands, aty)
+    _add_normal(*_rows(price_stencil, np.zeros((2, n - 2)), x1, v1, dt), bands, aty)
+    _terminal(bands, aty, psi[-1], height, dt, lever, x1)
+    u = _solve(bands, aty)
     return np.vstack([u[0] - 2.0 * dt * v1, x1, u])

@@ -25,10 +25,14 @@ drive goes on as it is at ``t_k + H`` and the target holds; it uses nothing late
 
 Within a cycle the horizon is sampled at the cycle's period (``1 / rate``, a multiple of
 the plan's ``dt``, at least two samples on the horizon): the nonlinear loop runs on those
-samples, and the joints are interpolated back to ``dt`` by cubic Hermite segments through
-the loop's angles and rates, from the measured angles and rates; the first segment has a
-constant acceleration, the one the loop's ZMP at ``t_k`` was computed with (so that what a
-cycle executes is what it predicted). The inverse kinematics is warm-started from the
+samples, and the joints are interpolated back to ``dt``. The joints' acceleration at
+``t_k`` is a state, carried from the previous cycle's trajectory (zero at first): with the
+measured angles and rates it pins the loop's first three samples, so that the ZMP at ``t_k``
+goes on from where the previous cycle took it (chosen afresh each cycle, it made a sawtooth
+at the cycle rate, ~8 mm on late-brake). The first segment, the one a cycle executes, has
+its acceleration going linearly from that state to the loop's at the next sample (with it
+held, a vehicle's jerk moved the ZMP ~3 mm between samples); cubic Hermite segments through
+the loop's angles and rates follow. The inverse kinematics is warm-started from the
 previous cycle's joints near ``t_k``, moved on to the new cycle's samples, and from a posture
 path beyond (the measured joints relaxing to the initial posture, which a redundant arm's
 null space is pulled toward). The nonlinear loop's
@@ -161,6 +165,8 @@ class _Warm:
     t: np.ndarray
     q: np.ndarray
     servo: np.ndarray | None = None  # (M − 1, 2, 4)
+    t_out: np.ndarray | None = None  # (L + 1,) the cycle's output samples [s]
+    accel: np.ndarray | None = None  # (L + 1, n) the joints' acceleration there
 
 
 def _moved_on(t_old: np.ndarray, values: np.ndarray, t_new: np.ndarray) -> np.ndarray:
@@ -273,14 +279,23 @@ class OnlineStabiliser:
             warm = _moved_on(self._warm.t, self._warm.q, t_loop)
             near = np.exp(-np.maximum(t_loop - t_loop[1], 0.0) / _JOIN)[:, None]
             q_start += (warm + (q_now - warm[1]) - posture) * near
-        q_start[0], q_start[1] = q_now - rate_now * h, q_now
         servo_out: list = []
         if self.controller == "online":
-            step = partial(_online_step, start=start_mass, lever=self.lever)
+            # the joints' acceleration at t_k is the previous cycle's there (a state, as the
+            # preview servo's): the ZMP at t_k then goes on from where the previous cycle
+            # took it, instead of each cycle choosing it again (a sawtooth at the cycle rate)
+            accel_now = self._accel_at(float(drive.t[0]), q_now)
+            pin = partial(_pinned, q_now=q_now, rate=rate_now, h=h, accel=accel_now)
+            known = pin(q_start)[:3]
+            com = robot.arm_com(robot.forward(known))[:, :2]
+            start_mass = np.vstack([com[1], (com[2] - com[0]) / (2.0 * h)])
+            mass_accel = (com[2] - 2.0 * com[1] + com[0]) / h**2
+            step = partial(_online_step, start=start_mass, lever=self.lever, accel=mass_accel)
         else:
             step = partial(_preview_step, start=start_mass, state=self._servo_state(t_loop[1]),
                            preview=self.preview, out=servo_out)
-        pin = partial(_pinned, q_now=q_now, rate=rate_now, h=h)
+            pin = partial(_pinned, q_now=q_now, rate=rate_now, h=h)
+        q_start = pin(q_start)
         judged = np.ones(m, dtype=bool)  # not the sample before t_k, nor the horizon's last
         judged[0] = judged[-1] = False
         try:
@@ -294,10 +309,18 @@ class OnlineStabiliser:
                                                             start_mass[1], h)
         except NumericalError:  # not one iterate with a ZMP: the previous plan goes on
             q_loop, zmp, servo = pin(q_start), np.full((m, 2), np.nan), None
-        self._warm = _Warm(t_loop, q_loop, servo)
         q, rate, accel = _hermite(t_loop[1:], q_loop[1:], rate_now, drive.t, robot.limits)
+        self._warm = _Warm(t_loop, q_loop, servo, drive.t, accel)
         return Cycle(t=drive.t, q=q, rate=rate, accel=accel, zmp=zmp[1:], target=target[1:],
                      t_loop=t_loop[1:], seconds=time.perf_counter() - started)
+
+    def _accel_at(self, t_now: float, q_now: np.ndarray) -> np.ndarray:
+        """The joints' acceleration (n,) at ``t_now`` on the previous cycle's trajectory
+        (zero at first, and past its horizon)."""
+        warm = self._warm
+        if warm is None or warm.accel is None or t_now > warm.t_out[-1]:
+            return np.zeros_like(q_now)
+        return _moved_on(warm.t_out, warm.accel, np.array([t_now]))[0]
 
     def _servo_state(self, t_now: float) -> PreviewState:
         """The preview servo's integral and mass acceleration at ``t_now``, as the previous
@@ -330,17 +353,23 @@ def _mass_state(robot, q: np.ndarray, rate: np.ndarray) -> np.ndarray:
     return np.vstack([com[0], (com[2] - com[1]) / (2.0 * eps)])
 
 
-def _pinned(q: np.ndarray, *, q_now: np.ndarray, rate: np.ndarray, h: float) -> np.ndarray:
+def _pinned(q: np.ndarray, *, q_now: np.ndarray, rate: np.ndarray, h: float,
+            accel: np.ndarray | None = None) -> np.ndarray:
     """The loop's joints with the measured state pinned: ``q_1`` the measured angles, and
-    ``q_0 = q_2 − 2 h q̇`` so that the rate's central difference at t_k is the measured rate."""
+    ``q_0 = q_2 − 2 h q̇`` so that the rate's central difference at t_k is the measured rate;
+    with ``accel`` (the joints' acceleration at t_k, a state) ``q_0, q_2 = q_1 ∓ h q̇ + h² q̈ / 2``."""
     q = np.array(q)
     q[1] = q_now
-    q[0] = q[2] - 2.0 * h * rate
+    if accel is not None and len(q) > 2:
+        q[2] = q_now + h * rate + 0.5 * h**2 * accel
+        q[0] = q_now - h * rate + 0.5 * h**2 * accel
+    else:
+        q[0] = q[2] - 2.0 * h * rate
     return q
 
 
-def _online_step(psi, height, dt, *, start, lever):
-    return finite_horizon_step(psi, height, dt, start, lever)
+def _online_step(psi, height, dt, *, start, lever, accel):
+    return finite_horizon_step(psi, height, dt, start, lever, accel)
 
 
 def _preview_step(psi, height, dt, *, start, state, preview, out):
