@@ -289,3 +289,16 @@ def test_a_bad_online_section_exits_2_naming_the_key(tmp_path, capsys, edit, key
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and key in err and str(path.name) in err, err
     assert not out.exists()
+
+
+def test_a_horizon_shorter_than_a_cycle_holds_the_arm_past_its_end(paper_problem):
+    """H = 2 samples of 5 ms at 50 Hz (4 samples a cycle): each cycle's last 2 samples hold
+    the angles its horizon ends on, at rest."""
+    sc, setting, drive = paper_problem
+    plant = _Spy(drive.motion, setting.robot.q0)
+    run = run_loop(setting, drive, Announcements.of(drive.motion), horizon=0.01, rate=50.0,
+                   plant=plant)
+    assert np.isfinite(run.q).all()
+    for (arm, cycle), k in zip(plant.seen[:-1], run.cycle_start[:-1], strict=True):
+        assert len(cycle.q) == 3
+        np.testing.assert_array_equal(plant.q[k + 2:k + 4], np.repeat(cycle.q[-1:], 2, axis=0))

@@ -77,9 +77,7 @@ class IdealPlant:
         """The cycle's joints on samples ``k … k + samples`` (the last is the next cycle's
         measured state)."""
         end = min(k + samples, len(self.q) - 1)
-        take = end - k + 1
-        self.q[k:end + 1] = cycle.q[:take]
-        self.rate[k:end + 1] = cycle.rate[:take]
+        self.q[k:end + 1], self.rate[k:end + 1] = cycle.executed(end - k + 1)
 
 
 @dataclass(frozen=True)

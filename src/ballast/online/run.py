@@ -175,7 +175,12 @@ def run_online(scenario: Scenario, *, horizon: float | None = None, rate: float 
     announcements = announcements_of(scenario, drive)
     loop = partial(run_loop, setting, drive, announcements, horizon=h, rate=r)
     run = loop(controller=controller, plant=plant)
-    executed = executed_plan(setting, drive, run.q)
+    try:
+        executed = executed_plan(setting, drive, run.q)
+    except NumericalError as exc:
+        raise NumericalError(f"{scenario.name}: the {controller} controller's executed motion "
+                             f"at H = {h:g} s, {r:g} Hz has no ZMP ({exc}): its arm was thrown "
+                             "about; a longer horizon keeps it balanced") from None
     others: dict = {}
     other_run = None
     if compare:

@@ -156,6 +156,14 @@ class Cycle:
     t_loop: np.ndarray
     seconds: float = 0.0
 
+    def executed(self, samples: int) -> tuple[np.ndarray, np.ndarray]:
+        """Angles and rates (samples, n) from ``t_k`` on: past the horizon's end (a horizon
+        shorter than the cycle) the last angles held, at rest."""
+        take = min(samples, len(self.q))
+        q = np.vstack([self.q[:take], np.repeat(self.q[-1:], samples - take, axis=0)])
+        rate = np.vstack([self.rate[:take], np.zeros((samples - take, self.q.shape[1]))])
+        return q, rate
+
 
 @dataclass
 class _Warm:

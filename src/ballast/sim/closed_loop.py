@@ -90,10 +90,10 @@ class MujocoPlant:
         n = len(self.t)
         end = min(k + samples, n - 1)
         take = end - k + 1
-        self.q[k:end + 1] = cycle.q[:take]
-        tau = cycle.t[:take] - cycle.t[0]
-        arm = CubicHermiteSpline(tau, cycle.q[:take], cycle.rate[:take], axis=0) \
-            if take > 1 else None
+        q, rate = cycle.executed(take)
+        self.q[k:end + 1] = q
+        tau = self.t[k:end + 1] - self.t[k]
+        arm = CubicHermiteSpline(tau, q, rate, axis=0) if take > 1 else None
         last = end == n - 1
         for j in range(k, end + (1 if last else 0)):
             self._sample(j, arm, self.t[j] - self.t[k])
