@@ -43,9 +43,9 @@ def _lift(ver) -> dict:
 def closed_loop(scenario, horizon: float, controller: str) -> dict:
     """One controller at one horizon, MuJoCo the plant: its measures and its lift-off,
     and the other controller's measures on the ideal plant beside it."""
-    plant = MujocoPlant.for_scenario(scenario)
-    result = run_online(scenario, horizon=horizon, controller=controller, plant=plant)
-    ver = plant.verification(result)
+    with MujocoPlant.for_scenario(scenario) as plant:
+        result = run_online(scenario, horizon=horizon, controller=controller, plant=plant)
+        ver = plant.verification(result)
     out = {controller: result.summary() | {"mujoco": _lift(ver)}}
     out["compare"] = result.summary()["compare"]
     out["frozen_mujoco"] = {k: ver.summary()["frozen"][k]

@@ -547,16 +547,18 @@ def online_command(
         out_dir = out if out is not None else Path("runs") / sc.name / "online"
         if out_dir.exists() and not out_dir.is_dir():
             raise OutputError(f"--out {out_dir}: is a file; give a directory path")
-        plant = None
+        ver = None
         if verify:
             from .sim.closed_loop import MujocoPlant
 
-            plant = MujocoPlant.for_scenario(sc)
-        result = run_online(sc, horizon=horizon, rate=rate, controller=controller, plant=plant)
+            with MujocoPlant.for_scenario(sc) as plant:
+                result = run_online(sc, horizon=horizon, rate=rate, controller=controller,
+                                    plant=plant)
+                ver = plant.verification(result)
+        else:
+            result = run_online(sc, horizon=horizon, rate=rate, controller=controller)
         write_online(result, out_dir, figures=figures)
-        ver = None
-        if verify:
-            ver = plant.verification(result)
+        if ver is not None:
             ver.write(out_dir, figures=figures)
     except (BallastError, OSError) as exc:
         _fail(exc, debug)

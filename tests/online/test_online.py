@@ -129,8 +129,9 @@ def test_a_mass_at_rest_where_it_balances_stays_there():
 
 
 def _moved_after(motion, first: int, bump: float = 0.3):
-    """The same drive with its position moved (smoothly) from sample ``first`` on."""
-    s = np.clip((np.arange(len(motion.t)) - first) / 200.0, 0.0, 1.0)
+    """The same drive with its position moved (smoothly) from sample ``first`` on (already
+    by a little at ``first``)."""
+    s = np.clip((np.arange(len(motion.t)) - first + 1) / 200.0, 0.0, 1.0)
     shift = bump * s**3 * (10 - 15 * s + 6 * s**2)
     position = motion.position.copy()
     position[:, 1] += shift
@@ -138,16 +139,23 @@ def _moved_after(motion, first: int, bump: float = 0.3):
 
 
 def test_changing_the_drive_after_t_plus_h_changes_nothing_commanded_up_to_t(paper_problem):
+    """The cycle at t_k sees the drive up to t_k + H: what it commands (its own cycle's
+    samples, up to the next cycle's measured state) is the same bit for bit when the drive
+    changes from the first sample after t_k + H on."""
     sc, setting, drive = paper_problem
     dt, h = drive.motion.dt, 0.4
     k = int(round(1.7 / dt))  # a cycle start, mid-drive
+    stride = int(round(0.01 / dt))
     first = k + horizon_samples(h, dt) + 1  # the first sample after t_k + H
+    moved = _moved_after(drive.motion, first)
+    assert moved.position[first, 1] != drive.motion.position[first, 1]
+    assert np.array_equal(moved.position[:first], drive.motion.position[:first])
     runs = []
-    for motion in (drive.motion, _moved_after(drive.motion, first)):
+    for motion in (drive.motion, moved):
         d = replace(drive, motion=motion)
         runs.append(run_loop(setting, d, Announcements.of(motion), horizon=h, rate=100.0))
     a, b = runs
-    assert np.array_equal(a.q[:k + 1], b.q[:k + 1])
+    assert np.array_equal(a.q[:k + stride + 1], b.q[:k + stride + 1])
     assert np.abs(a.q - b.q).max() > 1e-4  # the change did reach the arm later
 
 
@@ -197,9 +205,11 @@ def test_every_cycle_starts_from_the_measured_angle_and_rate(paper_problem):
     for arm, cycle in plant.seen:
         assert np.array_equal(cycle.q[0], arm.q) and np.array_equal(cycle.rate[0], arm.rate)
     # the executed rate has no jump: its finite-difference acceleration stays an arm's
+    # (1.4 rad/s² at most here); a jump of 0.01 rad/s in rate at a cycle start would read
+    # 0.01 / dt = 2 rad/s² there
     dt = drive.motion.dt
     accel = np.diff(run.q, 2, axis=0) / dt**2
-    assert np.abs(accel).max() < 60.0  # [rad/s²]; a 0.1 rad/s jump in rate would be 20
+    assert np.abs(accel).max() < 2.0  # [rad/s²]
 
 
 def test_the_joint_limits_hold_when_they_bind(tmp_path):

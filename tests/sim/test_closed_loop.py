@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from ballast.cli import main
-from ballast.output.io import read_plan_csv
 
 pytest.importorskip("mujoco")
 
@@ -22,16 +21,26 @@ def late_brake(tmp_path_factory):
     return out
 
 
-def test_paper_online_cop_is_within_1_mm_rms_of_the_prediction(tmp_path):
-    out = tmp_path / "paper-online"
-    assert main(["online", "paper-online", "--verify", "--no-figures", "--out", str(out)]) == 0
-    v = json.loads((out / "verify.json").read_text())["compensated"]
-    assert v["cop_rms"] < 1e-3
-    assert not v["lift_off"] and not v["tipped"]
-    assert v["min_wheel_load"] > 50.0  # [N]
-    # the prediction compared is plan.csv's: the executed joints' ZMP by the full model
-    cols = read_plan_csv(out / "plan.csv")
-    assert np.isfinite(cols["zmp_x"]).all()
+def test_paper_online_cop_is_within_1_mm_rms_of_the_prediction():
+    """MuJoCo's CoP against what each cycle predicted for the samples it executed (the
+    loop's full-model ZMP, ``OnlineRun.predicted``) and against the executed joints' ZMP
+    (plan.csv's): both within 1 mm rms; every wheel loaded."""
+    import ballast
+    from ballast.online.run import run_online
+    from ballast.sim.closed_loop import MujocoPlant
+
+    sc = ballast.load_scenario("paper-online")
+    with MujocoPlant.for_scenario(sc) as plant:
+        result = run_online(sc, plant=plant, compare=False)
+        ver = plant.verification(result)
+    cop, predicted = ver.compensated.cop, result.run.predicted
+    ok = np.isfinite(cop).all(axis=1) & np.isfinite(predicted).all(axis=1)
+    assert ok.mean() > 0.99
+    assert np.sqrt(np.mean(np.sum((cop[ok] - predicted[ok]) ** 2, axis=1))) < 1e-3
+    s = ver.summary()["compensated"]
+    assert s["cop_rms"] < 1e-3
+    assert not s["lift_off"] and not s["tipped"]
+    assert s["min_wheel_load"] > 50.0  # [N]
 
 
 def test_late_brake_frozen_lifts_where_predicted_and_online_keeps_every_wheel_loaded(

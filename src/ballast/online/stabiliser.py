@@ -426,7 +426,8 @@ def _hermite(t_knots: np.ndarray, q_knots: np.ndarray, rate_now: np.ndarray, t: 
     follows the loop's from knot to knot (with the acceleration held over the segment, a
     vehicle's jerk of 8 m/s³ moves the ZMP ~3 mm between 10 ms knots, unanswered). It ends
     a fraction of a microradian off the next knot, ``(a_2 − a_1) h² / 6``; from there cubic
-    Hermite segments go through the knots, their rates central differences."""
+    Hermite segments go through the knots, their rates central differences. A joint at its
+    limit is held there, at rest."""
     if len(t_knots) < 2:
         q = np.broadcast_to(q_knots[0], (len(t), q_knots.shape[1])).copy()
         return q, np.zeros_like(q), np.zeros_like(q)
@@ -434,25 +435,24 @@ def _hermite(t_knots: np.ndarray, q_knots: np.ndarray, rate_now: np.ndarray, t: 
     a1 = 2.0 * (q_knots[1] - q_knots[0] - h * rate_now) / h**2
     a2 = (q_knots[2] - 2.0 * q_knots[1] + q_knots[0]) / h**2 if len(t_knots) > 2 else a1
     jerk = (a2 - a1) / h
-    first, last = np.searchsorted(t, [t_knots[1], t_knots[-1]], side="right")
+    # the first segment, and where it is the only one, on to the horizon's end
+    first = np.searchsorted(t, t_knots[1], side="right") if len(t_knots) > 2 else len(t)
     q = np.empty((len(t), q_knots.shape[1]))
-    rate, accel = np.zeros_like(q), np.zeros_like(q)
-    tau = np.clip(t[:first] - t_knots[0], 0.0, h)[:, None]  # the first segment
+    rate, accel = np.empty_like(q), np.empty_like(q)
+    tau = np.maximum(t[:first] - t_knots[0], 0.0)[:, None]
     q[:first] = q_knots[0] + rate_now * tau + a1 * tau**2 / 2 + jerk * tau**3 / 6
     rate[:first] = rate_now + a1 * tau + jerk * tau**2 / 2
     accel[:first] = a1 + jerk * tau
-    end_q = q_knots[0] + rate_now * h + a1 * h**2 / 2 + jerk * h**3 / 6
-    if len(t_knots) > 2 and last > first:
+    if first < len(t):
         knots = q_knots[1:].copy()
-        knots[0] = end_q
+        knots[0] = q_knots[0] + rate_now * h + a1 * h**2 / 2 + jerk * h**3 / 6
         rates = np.gradient(q_knots, t_knots, axis=0)[1:]
         rates[0] = rate_now + a1 * h + jerk * h**2 / 2
-        spline = CubicHermiteSpline(t_knots[1:], knots, rates, axis=0)
-        tt = t[first:last]
-        q[first:last], rate[first:last], accel[first:last] = \
-            spline(tt), spline(tt, 1), spline(tt, 2)
-        end_q = q_knots[-1]
-    q[max(first, last):] = end_q  # past the horizon: held
+        # samples past the last knot (a horizon not a multiple of the loop's step, less
+        # than one step) on the last segment's cubic: angle and rate continuous
+        spline = CubicHermiteSpline(t_knots[1:], knots, rates, axis=0, extrapolate=True)
+        tt = t[first:]
+        q[first:], rate[first:], accel[first:] = spline(tt), spline(tt, 1), spline(tt, 2)
     lo, hi = limits[:, 0], limits[:, 1]
     outside = (q < lo) | (q > hi)
     q = np.clip(q, lo, hi)

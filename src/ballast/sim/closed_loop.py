@@ -58,12 +58,22 @@ class MujocoPlant:
         self._previous = self._mujoco.get_mju_user_warning()
         _MESSAGES.clear()
         self._mujoco.set_mju_user_warning(lambda text: _MESSAGES.append(str(text).strip()))
-        self.rig = Rig(self.robot, self.support, self.dt, n, _MESSAGES)
-        r0 = np.concatenate([self.pose[0], self.robot.q0])
-        rd0 = np.concatenate([self._vehicle_d(self.t[0]), np.zeros_like(self.robot.q0)])
-        settle(self.rig, r0, rd0, precursor_time(self.robot),
-               None if self._force is None else self._force[0])
         self._done = False
+        try:
+            self.rig = Rig(self.robot, self.support, self.dt, n, _MESSAGES)
+            r0 = np.concatenate([self.pose[0], self.robot.q0])
+            rd0 = np.concatenate([self._vehicle_d(self.t[0]), np.zeros_like(self.robot.q0)])
+            settle(self.rig, r0, rd0, precursor_time(self.robot),
+                   None if self._force is None else self._force[0])
+        except BaseException:
+            self.close()
+            raise
+
+    def __enter__(self) -> MujocoPlant:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     @classmethod
     def for_scenario(cls, scenario: Scenario) -> MujocoPlant:
@@ -117,11 +127,7 @@ class MujocoPlant:
             if self._force is not None:
                 rig.apply_force(self._force[j])
             state = rig.data.qpos.copy()
-            try:
-                rig.step()
-            except Exception:
-                self._release()
-                raise
+            rig.step()
             if s == 0:
                 rig.record(j, state, r)
                 if rig.fallen_at is not None:
@@ -134,6 +140,10 @@ class MujocoPlant:
         self._release()
         self.rig.end()
         return self.rig.joints[:, 3:].copy()
+
+    def close(self) -> None:
+        """Give MuJoCo's warnings back to whoever had them (idempotent)."""
+        self._release()
 
     def _release(self) -> None:
         if not self._done:
