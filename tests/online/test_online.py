@@ -309,6 +309,6 @@ def test_a_horizon_shorter_than_a_cycle_holds_the_arm_past_its_end(paper_problem
     run = run_loop(setting, drive, Announcements.of(drive.motion), horizon=0.01, rate=50.0,
                    plant=plant)
     assert np.isfinite(run.q).all()
-    for (arm, cycle), k in zip(plant.seen[:-1], run.cycle_start[:-1], strict=True):
+    for (_, cycle), k in zip(plant.seen[:-1], run.cycle_start[:-1], strict=True):
         assert len(cycle.q) == 3
         np.testing.assert_array_equal(plant.q[k + 2:k + 4], np.repeat(cycle.q[-1:], 2, axis=0))

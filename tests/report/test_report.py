@@ -476,10 +476,9 @@ def test_an_online_run_gets_its_section_with_the_numbers_of_online_json(tmp_path
     """``ballast online`` then ``ballast report``: the online section's table names the four
     arms with online.json's minimum degrees, to the digits shown; a plain plan has none."""
     import re
+    from importlib import resources
 
     from ballast.cli import main
-
-    from importlib import resources
 
     text = resources.files("ballast.scenario").joinpath("builtin",
                                                        "paper-online.toml").read_text()

@@ -18,8 +18,8 @@ import numpy as np
 from ..endpoint.force import EndpointForce
 from ..endpoint.task import EndpointTask
 from ..motion import VehicleMotion
-from ..planner.problem import Drive, Setting
 from ..motion.announced import Announcements
+from ..planner.problem import Drive, Setting
 from .stabiliser import ArmState, Cycle, DriveAhead, OnlineStabiliser, VehicleState
 
 __all__ = ["IdealPlant", "OnlineRun", "Plant", "cycle_samples", "horizon_samples", "run_loop"]

@@ -21,12 +21,12 @@ from functools import partial
 import numpy as np
 
 from ..exceptions import NumericalError, ScenarioError
+from ..motion.announced import Announcements
 from ..motion.trajectory import read_announced
 from ..planner.core import keep_better, plan_motion, unbalanced_plan
 from ..planner.problem import Drive, Setting, Start, build_drive, build_setting
 from ..planner.result import Plan
 from ..scenario import Scenario
-from ..motion.announced import Announcements
 from .loop import OnlineRun, Plant, run_loop
 from .stabiliser import CONTROLLERS
 
