@@ -17,12 +17,12 @@ from dataclasses import dataclass
 from importlib import resources
 
 import numpy as np
-from ballast.motion.build import build_motion
-from ballast.stability.build import build_regions
 
 import ballast
 from ballast.model import RobotModel, build_model
 from ballast.motion import VehicleMotion
+from ballast.motion.build import build_motion
+from ballast.stability.build import build_regions
 from ballast.stability.potential import correct_zmp
 from ballast.stability.zmp import zmp_vehicle_frame
 
