@@ -78,6 +78,10 @@ class EndpointForce:
     force: np.ndarray
     moment: np.ndarray
 
+    def at(self, rows: np.ndarray) -> EndpointForce:
+        """The force on some of its samples: ``rows`` indices (M,) (repeats allowed) or a slice."""
+        return EndpointForce(self.frame, self.force[rows], self.moment[rows])
+
     def world(self, yaw: np.ndarray, endpoint_rotation: np.ndarray | None = None
               ) -> tuple[np.ndarray, np.ndarray]:
         """The force and moment in O-XYZ, (N, 3) each [N], [N m].

@@ -69,6 +69,12 @@ class EndpointTask:
     def dimensions(self) -> int:
         return 3 if self.rotation is None else 6
 
+    def at(self, rows: np.ndarray) -> EndpointTask:
+        """The task on some of its samples: ``rows`` indices (M,) (repeats allowed) or a slice."""
+        return EndpointTask(self.position[rows],
+                            None if self.rotation is None else self.rotation[rows],
+                            self.tolerance)
+
 
 def build_task(spec, model, t: np.ndarray, motion_start: float) -> EndpointTask:
     """The task of a ``[task]`` description over the sample times ``t`` (N,) [s].

@@ -327,9 +327,7 @@ def _reactive_joints(ctx: _Context, motion: VehicleMotion, r: int) -> tuple[np.n
     q_base = np.clip(q_fixed[-1] + np.outer(_SETTLE * (1.0 - np.exp(-s / _SETTLE)), rate), lo, hi)
     base = robot.arm_com(robot.forward(q_base))[:, :2]
     null = task_null_space(robot, task)
-    sliced = None if task is None else EndpointTask(
-        task.position[after], None if task.rotation is None else task.rotation[after],
-        task.tolerance)
+    sliced = None if task is None else task.at(after)
     # the offset lives from the switch to a while after the stop, then holds
     horizon = min(float(motion.t[-1]), float(motion.motion_end) + _AFTER_STOP)
     spline = ClampedSpline.build(max(horizon, float(motion.t[r]) + 4 * _KNOT), _KNOT,

@@ -15,8 +15,6 @@ from typing import Protocol
 
 import numpy as np
 
-from ..endpoint.force import EndpointForce
-from ..endpoint.task import EndpointTask
 from ..motion import VehicleMotion
 from ..motion.announced import Announcements
 from ..planner.problem import Drive, Setting
@@ -103,19 +101,6 @@ class OnlineRun:
     predicted: np.ndarray
 
 
-def _sliced_task(task: EndpointTask | None, rows: np.ndarray) -> EndpointTask | None:
-    if task is None:
-        return None
-    return EndpointTask(task.position[rows], None if task.rotation is None
-                        else task.rotation[rows], task.tolerance)
-
-
-def _sliced_force(force: EndpointForce | None, rows: np.ndarray) -> EndpointForce | None:
-    if force is None:
-        return None
-    return EndpointForce(force.frame, force.force[rows], force.moment[rows])
-
-
 def run_loop(setting: Setting, drive: Drive, announcements: Announcements, *, horizon: float,
              rate: float, controller: str = "online", plant: Plant | None = None) -> OnlineRun:
     """Run the drive through the stabiliser, one cycle every ``1 / rate`` s.
@@ -154,8 +139,8 @@ def run_loop(setting: Setting, drive: Drive, announcements: Announcements, *, ho
     for c, k in enumerate(starts):
         rows = np.minimum(np.arange(k, k + samples + 1), n - 1)
         ahead = DriveAhead(t=t_future[k:k + samples + 1], pose=announcements.ahead(k, samples),
-                           task=_sliced_task(drive.task, rows),
-                           force=_sliced_force(drive.force, rows))
+                           task=None if drive.task is None else drive.task.at(rows),
+                           force=None if drive.force is None else drive.force.at(rows))
         clock = time.perf_counter()
         cycle = stabiliser.cycle(plant.vehicle(k), plant.arm(k), ahead)
         seconds[c] = time.perf_counter() - clock

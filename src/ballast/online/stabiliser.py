@@ -44,7 +44,7 @@ would integrate an error there that no cycle can remove (tried: the arm then osc
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import partial
 
 import numpy as np
@@ -259,8 +259,9 @@ class OnlineStabiliser:
         q_now = np.asarray(arm.q, dtype=float)
         m = len(t_loop)
         motion = _loop_motion(t_loop, pose)
-        task = _sampled_task(drive.task, pick)
-        force = _sampled_force(drive.force, pick)
+        rows = np.concatenate([[0], pick])  # the sample before t_k repeats t_k's
+        task = None if drive.task is None else drive.task.at(rows)
+        force = None if drive.force is None else drive.force.at(rows)
         frozen = robot.frozen(m)
         try:
             zmp_free = robot_zmp(robot, frozen, motion.position, motion.yaw, h, force)
@@ -274,7 +275,6 @@ class OnlineStabiliser:
             if direction is not None:
                 target = target_along(direction, zmp_free, target)
         rate_now = np.asarray(arm.rate, dtype=float)
-        start_mass = _mass_state(robot, q_now, rate_now)
         # a redundant arm's null space: from the measured joints back to the initial posture
         # over the horizon, so that it moves on from them without a jump in rate
         back = np.exp(-np.maximum(t_loop - t_loop[1], 0.0) / _RETURN)[:, None]
@@ -294,16 +294,17 @@ class OnlineStabiliser:
             # took it, instead of each cycle choosing it again (a sawtooth at the cycle rate)
             accel_now = self._accel_at(float(drive.t[0]), q_now)
             pin = partial(_pinned, q_now=q_now, rate=rate_now, h=h, accel=accel_now)
-            known = pin(q_start)[:3]
-            com = robot.arm_com(robot.forward(known))[:, :2]
+            q_start = pin(q_start)
+            com = robot.arm_com(robot.forward(q_start[:3]))[:, :2]
             start_mass = np.vstack([com[1], (com[2] - com[0]) / (2.0 * h)])
             mass_accel = (com[2] - 2.0 * com[1] + com[0]) / h**2
             step = partial(_online_step, start=start_mass, lever=self.lever, accel=mass_accel)
         else:
+            start_mass = _mass_state(robot, q_now, rate_now)
             step = partial(_preview_step, start=start_mass, state=self._servo_state(t_loop[1]),
                            preview=self.preview, out=servo_out)
             pin = partial(_pinned, q_now=q_now, rate=rate_now, h=h)
-        q_start = pin(q_start)
+            q_start = pin(q_start)
         judged = np.ones(m, dtype=bool)  # not the sample before t_k, nor the horizon's last
         judged[0] = judged[-1] = False
         try:
@@ -397,22 +398,6 @@ def _loop_motion(t: np.ndarray, pose: np.ndarray) -> VehicleMotion:
                          yaw_rate=np.gradient(pose[:, 2], dt), speed=speed,
                          path_accel=np.zeros(len(t)), lateral_accel=np.zeros(len(t)),
                          motion_start=float(t[0]), motion_end=float(t[-1]))
-
-
-def _sampled_task(task: EndpointTask | None, pick: np.ndarray) -> EndpointTask | None:
-    """The task on the loop's samples (the sample before t_k repeats t_k's)."""
-    if task is None:
-        return None
-    rows = np.concatenate([[0], pick])
-    return EndpointTask(task.position[rows], None if task.rotation is None
-                        else task.rotation[rows], task.tolerance)
-
-
-def _sampled_force(force: EndpointForce | None, pick: np.ndarray) -> EndpointForce | None:
-    if force is None:
-        return None
-    rows = np.concatenate([[0], pick])
-    return replace(force, force=force.force[rows], moment=force.moment[rows])
 
 
 def _hermite(t_knots: np.ndarray, q_knots: np.ndarray, rate_now: np.ndarray, t: np.ndarray,
