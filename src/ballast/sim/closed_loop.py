@@ -11,6 +11,8 @@ loads, lift-off and tip-over; the frozen arm is replayed beside it (it has no lo
 
 from __future__ import annotations
 
+from contextlib import ExitStack
+
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, CubicSpline
 
@@ -19,8 +21,7 @@ from ..online.run import OnlineResult
 from ..online.stabiliser import ArmState, Cycle, VehicleState
 from ..planner.problem import Drive, Setting, build_drive, build_setting
 from ..scenario import Scenario
-from . import require_mujoco
-from .replay import _MESSAGES, measured_replay, precursor_time, replay, settle
+from .replay import collected_warnings, measured_replay, precursor_time, replay, settle
 from .rig import Rig
 from .verify import Verification, _endpoint_force
 
@@ -54,13 +55,10 @@ class MujocoPlant:
         self.q[0] = self.robot.q0
         self._force = _endpoint_force(scenario, self.robot, self.t, self.pose,
                                       np.broadcast_to(self.robot.q0, self.q.shape))
-        self._mujoco = require_mujoco()
-        self._previous = self._mujoco.get_mju_user_warning()
-        _MESSAGES.clear()
-        self._mujoco.set_mju_user_warning(lambda text: _MESSAGES.append(str(text).strip()))
-        self._done = False
+        self._warnings = ExitStack()
+        messages = self._warnings.enter_context(collected_warnings())
         try:
-            self.rig = Rig(self.robot, self.support, self.dt, n, _MESSAGES)
+            self.rig = Rig(self.robot, self.support, self.dt, n, messages)
             r0 = np.concatenate([self.pose[0], self.robot.q0])
             rd0 = np.concatenate([self._vehicle_d(self.t[0]), np.zeros_like(self.robot.q0)])
             settle(self.rig, r0, rd0, precursor_time(self.robot),
@@ -97,39 +95,35 @@ class MujocoPlant:
     def execute(self, k: int, cycle: Cycle, samples: int) -> None:
         """Simulate samples ``k … k + samples − 1`` following the cycle's joints (and the
         last sample, holding them, when the drive ends there)."""
-        n = len(self.t)
+        rig, n = self.rig, len(self.t)
         end = min(k + samples, n - 1)
-        take = end - k + 1
-        q, rate = cycle.executed(take)
+        q, rate = cycle.executed(end - k + 1)
         self.q[k:end + 1] = q
-        tau = self.t[k:end + 1] - self.t[k]
-        arm = CubicHermiteSpline(tau, q, rate, axis=0) if take > 1 else None
-        last = end == n - 1
-        for j in range(k, end + (1 if last else 0)):
-            self._sample(j, arm, self.t[j] - self.t[k])
-
-    def _sample(self, j: int, arm: CubicHermiteSpline | None, offset: float) -> None:
-        rig = self.rig
-        if self._done or rig.fallen_at is not None:
+        rows = np.arange(k, end + (1 if end == n - 1 else 0))  # the samples simulated
+        if rig.fallen_at is not None or len(rows) == 0:
             return
-        h = rig.h
-        for s in range(rig.substeps):
-            time = self.t[j] + s * h
-            if arm is None or j == len(self.t) - 1:
-                qa, qd, qdd = self.q[j], np.zeros_like(self.q[j]), np.zeros_like(self.q[j])
-            else:
-                x = offset + s * h
-                qa, qd, qdd = arm(x), arm(x, 1), arm(x, 2)
-            r = np.concatenate([self._vehicle(time), qa])
-            rd = np.concatenate([self._vehicle_d(time), qd])
-            rdd = np.concatenate([self._vehicle_dd(time), qdd])
-            rig.control(r, rd, rdd)
+        # the references at every simulation step of the cycle, evaluated at once
+        times = (self.t[rows, None] + rig.h * np.arange(rig.substeps)[None, :]).ravel()
+        ref = [self._vehicle(times), self._vehicle_d(times), self._vehicle_dd(times)]
+        if len(q) > 1:
+            arm = CubicHermiteSpline(self.t[k:end + 1], q, rate, axis=0)
+            arm_ref = [arm(times, d) for d in range(3)]
+        else:
+            arm_ref = [np.repeat(q[:1], len(times), axis=0),
+                       np.zeros((len(times), q.shape[1])), np.zeros((len(times), q.shape[1]))]
+        if rows[-1] == n - 1:  # the last sample holds the last angles, at rest
+            held = times >= self.t[-1]
+            arm_ref[0][held], arm_ref[1][held], arm_ref[2][held] = self.q[-1], 0.0, 0.0
+        r, rd, rdd = (np.hstack([v, a]) for v, a in zip(ref, arm_ref, strict=True))
+        for i in range(len(times)):  # the simulation is sequential by nature
+            j, s = rows[i // rig.substeps], i % rig.substeps
+            rig.control(r[i], rd[i], rdd[i])
             if self._force is not None:
                 rig.apply_force(self._force[j])
             state = rig.data.qpos.copy()
             rig.step()
             if s == 0:
-                rig.record(j, state, r)
+                rig.record(j, state, r[i])
                 if rig.fallen_at is not None:
                     return
 
@@ -137,23 +131,18 @@ class MujocoPlant:
         """(N, n): the arm's joints as simulated at each sample [rad or m] (held from a fall
         on): the executed motion, whose commanded references jump by the tracking error
         (~1e-4 rad) where each cycle starts again from the measured state."""
-        self._release()
+        self.close()
         self.rig.end()
         return self.rig.joints[:, 3:].copy()
 
     def close(self) -> None:
         """Give MuJoCo's warnings back to whoever had them (idempotent)."""
-        self._release()
-
-    def _release(self) -> None:
-        if not self._done:
-            self._done = True
-            self._mujoco.set_mju_user_warning(self._previous)
+        self._warnings.close()
 
     def verification(self, result: OnlineResult) -> Verification:
         """The closed loop judged as ``ballast verify`` judges a replay, the frozen arm
         replayed beside it."""
-        self._release()
+        self.close()
         plan = result.plan
         compensated = measured_replay(self.rig, self.t, self.support)
         frozen_q = np.broadcast_to(self.robot.q0, self.q.shape)

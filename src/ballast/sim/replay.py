@@ -7,6 +7,8 @@ vehicle's poses and the arm's joints, interpolated by a cubic spline.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,25 +118,31 @@ def _runs(mask: np.ndarray, min_length: int) -> np.ndarray:
     return np.flatnonzero(run == min_length) + min_length - 1
 
 
-_MESSAGES: list[str] = []  # MuJoCo's warning texts during the current replay
+_MESSAGES: list[str] = []  # MuJoCo's warning texts while they are collected
 
 
-def replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarray, q: np.ndarray,
-           *, push: Push | None = None, lead_in: float | None = None,
-           force: np.ndarray | None = None) -> Replay:
-    """Simulate the robot following a vehicle pose and joint trajectory (see :func:`_replay`).
-
-    MuJoCo's own warnings, which it would write to ``MUJOCO_LOG.TXT`` in the working
-    directory, are collected and raised as a :class:`NumericalError` instead.
-    """
+@contextmanager
+def collected_warnings() -> Iterator[list[str]]:
+    """MuJoCo's own warnings, which it would write to ``MUJOCO_LOG.TXT`` in the working
+    directory, collected into the list yielded instead (a :class:`~ballast.sim.rig.Rig`
+    quotes them when it raises); the previous handler is given back on leaving."""
     mujoco = require_mujoco()
     previous = mujoco.get_mju_user_warning()
     _MESSAGES.clear()
     mujoco.set_mju_user_warning(lambda text: _MESSAGES.append(str(text).strip()))
     try:
-        return _replay(robot, support, t, pose, q, push=push, lead_in=lead_in, force=force)
+        yield _MESSAGES
     finally:
         mujoco.set_mju_user_warning(previous)
+
+
+def replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarray, q: np.ndarray,
+           *, push: Push | None = None, lead_in: float | None = None,
+           force: np.ndarray | None = None) -> Replay:
+    """Simulate the robot following a vehicle pose and joint trajectory (see :func:`_replay`),
+    MuJoCo's warnings raised as a :class:`NumericalError` (:func:`collected_warnings`)."""
+    with collected_warnings():
+        return _replay(robot, support, t, pose, q, push=push, lead_in=lead_in, force=force)
 
 
 def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarray,
