@@ -857,16 +857,15 @@ def targets(results) -> list[dict]:
                  "pass": es["estop_command_seconds"] <= 10.0}]
     on = results.get("online")
     if on:  # issue 31
-        p, t = on["paper-online"], on["tiago-online"]
-        out += [{"target": "one online cycle at H = 1.6 s, paper: p99 <= 5 ms", "before": "—",
-                 "measured": f"p99 {p['p99'] * 1e3:.1f} ms (p50 {p['p50'] * 1e3:.1f}, max "
-                             f"{p['max'] * 1e3:.1f}, {p['cycles']} cycles)",
-                 "pass": p["p99"] <= 0.005},
-                {"target": "one online cycle at H = 1.6 s, TIAGo: p99 <= 10 ms", "before": "—",
-                 "measured": f"p99 {t['p99'] * 1e3:.1f} ms (p50 {t['p50'] * 1e3:.1f}, max "
-                             f"{t['max'] * 1e3:.1f}, {t['cycles']} cycles)",
-                 "pass": t["p99"] <= 0.010},
-                {"target": "the online loop on paper-online no slower than real time",
+        p = on["paper-online"]
+        out += [{"target": f"one online cycle at H = 1.6 s, {robot}: p99 <= {bound * 1e3:g} ms",
+                 "before": "—",
+                 "measured": f"p99 {c['p99'] * 1e3:.1f} ms (p50 {c['p50'] * 1e3:.1f}, max "
+                             f"{c['max'] * 1e3:.1f}, {c['cycles']} cycles)",
+                 "pass": c["p99"] <= bound}
+                for robot, c, bound in (("paper", p, 0.005),
+                                        ("TIAGo", on["tiago-online"], 0.010))]
+        out += [{"target": "the online loop on paper-online no slower than real time",
                  "before": "—",
                  "measured": f"{p['loop_seconds']:.1f} s for a {p['drive_seconds']:.1f} s drive; "
                              f"`ballast online paper-online` with its comparisons "

@@ -40,35 +40,30 @@ def _lift(ver) -> dict:
             "tipped": s["tipped"], "cop_rms": s["cop_rms"]}
 
 
-def closed_loop(scenario, horizon: float, controller: str) -> dict:
-    """One controller at one horizon, MuJoCo the plant: its measures and its lift-off,
-    and the other controller's measures on the ideal plant beside it."""
+def closed_loop(scenario, horizon: float, controller: str):
+    """One controller at one horizon, MuJoCo the plant (the other controller on the ideal
+    plant beside it): the run and its verification."""
     with MujocoPlant.for_scenario(scenario) as plant:
         result = run_online(scenario, horizon=horizon, controller=controller, plant=plant)
-        ver = plant.verification(result)
-    out = {controller: result.summary() | {"mujoco": _lift(ver)}}
-    out["compare"] = result.summary()["compare"]
-    out["frozen_mujoco"] = {k: ver.summary()["frozen"][k]
-                            for k in ("lift_off", "lift_off_time", "tipped")}
-    out["offline_plan"] = result.compare["offline"]
-    return out
+        return result, plant.verification(result)
 
 
 def study_drive(name: str) -> dict:
     sc = ballast.load_scenario(name)
     row: dict = {"online": {}, "preview": {}}
-    offline = None
     for h in TABLE_HORIZONS:
-        run = closed_loop(sc, h, "online")
+        result, ver = closed_loop(sc, h, "online")
+        summary = result.summary()
         key = f"{round(h * 1000)}ms"  # no dot: the README's markers walk dotted keys
-        row["online"][key] = run["online"]
-        row["preview"][key] = run["compare"]["preview"]  # ideal plant
-        row["frozen"] = run["compare"]["frozen"] | {"mujoco": run["frozen_mujoco"]}
-        offline = run["offline_plan"]
-        row["offline"] = run["compare"]["offline"]
-    pv = closed_loop(sc, 1.6, "preview")
-    row["preview"]["1600ms"] = pv["preview"]
-    row["offline"]["mujoco"] = _lift(verify(offline))
+        row["online"][key] = summary | {"mujoco": _lift(ver)}
+        row["preview"][key] = summary["compare"]["preview"]  # ideal plant
+    frozen = ver.summary()["frozen"]  # the same drive at every horizon: the last run's
+    row["frozen"] = summary["compare"]["frozen"] | {
+        "mujoco": {k: frozen[k] for k in ("lift_off", "lift_off_time", "tipped")}}
+    row["offline"] = summary["compare"]["offline"] | {
+        "mujoco": _lift(verify(result.compare["offline"]))}
+    result, ver = closed_loop(sc, 1.6, "preview")
+    row["preview"]["1600ms"] = result.summary() | {"mujoco": _lift(ver)}
     return row
 
 
@@ -76,16 +71,14 @@ def sweep(name: str) -> dict:
     """min degree against H on the ideal plant, both controllers; the last H is the whole
     drive."""
     sc = ballast.load_scenario(name)
-    runs = {}
     first = run_online(sc, horizon=SWEEP_HORIZONS[0])
     whole = float(first.plan.t[-1] - first.plan.t[0])
     horizons = [h for h in SWEEP_HORIZONS if h < whole - 1e-9] + [whole]
-    runs[horizons[0]] = first
     out = {"horizon": horizons, "online": [], "preview": [],
            "frozen": measures(first.compare["frozen"])["min_degree"],
            "offline": measures(first.compare["offline"])["min_degree"]}
     for h in horizons:
-        r = runs.get(h) or run_online(sc, horizon=h)
+        r = first if h == horizons[0] else run_online(sc, horizon=h)
         out["online"].append(measures(r.plan)["min_degree"])
         p = r.compare["preview"]
         out["preview"].append(None if isinstance(p, str) else measures(p)["min_degree"])
@@ -94,8 +87,8 @@ def sweep(name: str) -> dict:
 
 def figure(sweeps: dict) -> Figure:
     fig = Figure(figsize=(10.0, 3.6), layout="constrained")
-    axs = fig.subplots(1, len(sweeps), sharey=False)
-    for ax, (name, s) in zip(np.atleast_1d(axs), sweeps.items()):
+    axs = np.atleast_1d(fig.subplots(1, len(sweeps), sharey=False))
+    for ax, (name, s) in zip(axs, sweeps.items(), strict=True):
         ax.semilogx(s["horizon"], s["online"], "o-", color="tab:blue", label="online")
         pv = np.array([np.nan if v is None else v for v in s["preview"]], dtype=float)
         ax.semilogx(s["horizon"], pv, "s-", color="tab:orange", label="preview (gap: no ZMP)")
@@ -105,8 +98,8 @@ def figure(sweeps: dict) -> Figure:
         ax.set_title(name)
         ax.set_xlabel("horizon H [s]")
         ax.grid(alpha=0.3, which="both")
-    np.atleast_1d(axs)[0].set_ylabel("min stability degree")
-    np.atleast_1d(axs)[0].legend(fontsize=8)
+    axs[0].set_ylabel("min stability degree")
+    axs[0].legend(fontsize=8)
     fig.suptitle("The drive known H ahead, 100 Hz, ideal plant (the last point: the whole drive)")
     return fig
 
