@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -43,9 +44,9 @@ def _lift(ver) -> dict:
 def closed_loop(scenario, horizon: float, controller: str):
     """One controller at one horizon, MuJoCo the plant (the other controller on the ideal
     plant beside it): the run and its verification."""
-    with MujocoPlant.for_scenario(scenario) as plant:
-        result = run_online(scenario, horizon=horizon, controller=controller, plant=plant)
-        return result, plant.verification(result)
+    result = run_online(scenario, horizon=horizon, controller=controller,
+                        plant_for=partial(MujocoPlant, scenario))
+    return result, result.plant.verification(result)
 
 
 def study_drive(name: str) -> dict:

@@ -8,6 +8,7 @@ Errors are one line on stderr; ``--debug`` shows the traceback.
 from __future__ import annotations
 
 import sys
+from functools import partial
 from pathlib import Path
 from typing import Annotated
 
@@ -547,16 +548,14 @@ def online_command(
         out_dir = out if out is not None else Path("runs") / sc.name / "online"
         if out_dir.exists() and not out_dir.is_dir():
             raise OutputError(f"--out {out_dir}: is a file; give a directory path")
-        ver = None
+        plant_for = None
         if verify:
             from .sim.closed_loop import MujocoPlant
 
-            with MujocoPlant.for_scenario(sc) as plant:
-                result = run_online(sc, horizon=horizon, rate=rate, controller=controller,
-                                    plant=plant)
-                ver = plant.verification(result)
-        else:
-            result = run_online(sc, horizon=horizon, rate=rate, controller=controller)
+            plant_for = partial(MujocoPlant, sc)
+        result = run_online(sc, horizon=horizon, rate=rate, controller=controller,
+                            plant_for=plant_for)
+        ver = None if plant_for is None else result.plant.verification(result)
         write_online(result, out_dir, figures=figures)
         if ver is not None:
             ver.write(out_dir, figures=figures)

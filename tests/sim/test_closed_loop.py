@@ -5,6 +5,7 @@ wheel when its ZMP leaves the support polygon and the online arm keeps every whe
 from __future__ import annotations
 
 import json
+from functools import partial
 
 import numpy as np
 import pytest
@@ -30,9 +31,8 @@ def test_paper_online_cop_is_within_1_mm_rms_of_the_prediction():
     from ballast.sim.closed_loop import MujocoPlant
 
     sc = ballast.load_scenario("paper-online")
-    with MujocoPlant.for_scenario(sc) as plant:
-        result = run_online(sc, plant=plant, compare=False)
-        ver = plant.verification(result)
+    result = run_online(sc, plant_for=partial(MujocoPlant, sc), compare=False)
+    ver = result.plant.verification(result)
     cop, predicted = ver.compensated.cop, result.run.predicted
     ok = np.isfinite(cop).all(axis=1) & np.isfinite(predicted).all(axis=1)
     assert ok.mean() > 0.99

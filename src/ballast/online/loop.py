@@ -42,6 +42,8 @@ class Plant(Protocol):
 
     def execute(self, k: int, cycle: Cycle, samples: int) -> None: ...
 
+    def executed_q(self) -> np.ndarray: ...
+
 
 class IdealPlant:
     """The vehicle on its drive, the arm where it was commanded.
@@ -76,6 +78,10 @@ class IdealPlant:
         measured state)."""
         end = min(k + samples, len(self.q) - 1)
         self.q[k:end + 1], self.rate[k:end + 1] = cycle.executed(end - k + 1)
+
+    def executed_q(self) -> np.ndarray:
+        """(N, n): the joints as commanded [rad or m]."""
+        return self.q
 
 
 @dataclass(frozen=True)
@@ -149,5 +155,4 @@ def run_loop(setting: Setting, drive: Drive, announcements: Announcements, *, ho
         span = motion.t[k:end + 1]
         predicted[k:end + 1] = np.column_stack(
             [np.interp(span, cycle.t_loop, cycle.zmp[:, j]) for j in range(2)])
-    q = plant.q if isinstance(plant, IdealPlant) else plant.executed_q()
-    return OnlineRun(q=q, seconds=seconds, cycle_start=starts, predicted=predicted)
+    return OnlineRun(q=plant.executed_q(), seconds=seconds, cycle_start=starts, predicted=predicted)

@@ -15,6 +15,7 @@ support polygon (``tipped``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
 
@@ -104,6 +105,8 @@ class OnlineResult:
         The other controller's loop.
     announcements : Announcements
         What was announced when (``reveal`` in the summary when it differs).
+    plant : Plant or None
+        The controller's plant where ``plant_for`` made one (MuJoCo's, to verify).
     """
 
     controller: str
@@ -114,6 +117,7 @@ class OnlineResult:
     compare: dict = field(default_factory=dict)
     other_run: OnlineRun | None = None
     announcements: Announcements | None = None
+    plant: Plant | None = None
 
     def summary(self) -> dict:
         """``online.json`` (SPEC §16)."""
@@ -140,7 +144,8 @@ def executed_plan(setting: Setting, drive: Drive, q: np.ndarray) -> Plan:
 
 
 def run_online(scenario: Scenario, *, horizon: float | None = None, rate: float | None = None,
-               controller: str = "online", plant: Plant | None = None,
+               controller: str = "online",
+               plant_for: Callable[[Setting, Drive], Plant] | None = None,
                compare: bool = True) -> OnlineResult:
     """Run a scenario's drive through the online stabiliser (or preview control), and the
     comparisons (see the module's text).
@@ -153,8 +158,10 @@ def run_online(scenario: Scenario, *, horizon: float | None = None, rate: float 
         [s], [Hz]; default ``[online]``'s (1.6 s, 100 Hz).
     controller : str
         ``"online"`` or ``"preview"``.
-    plant : Plant, optional
-        Default the ideal plant (the joints executed as commanded).
+    plant_for : callable, optional
+        ``plant_for(setting, drive)`` makes the controller's plant (MuJoCo's:
+        ``partial(MujocoPlant, scenario)``); default the ideal plant (the joints executed as
+        commanded). The comparisons run on the ideal plant.
     compare : bool
         Also make the frozen arm, the other controller and the offline plan.
 
@@ -174,6 +181,7 @@ def run_online(scenario: Scenario, *, horizon: float | None = None, rate: float 
     drive = build_drive(scenario, setting)
     announcements = announcements_of(scenario, drive)
     loop = partial(run_loop, setting, drive, announcements, horizon=h, rate=r)
+    plant = None if plant_for is None else plant_for(setting, drive)
     run = loop(controller=controller, plant=plant)
     try:
         executed = executed_plan(setting, drive, run.q)
@@ -195,5 +203,6 @@ def run_online(scenario: Scenario, *, horizon: float | None = None, rate: float 
         others["offline"] = keep_better(plan_motion(setting, drive),
                                         partial(unbalanced_plan, setting, drive))
     return OnlineResult(controller=controller, horizon=h, rate=r, plan=executed, run=run,
-                        compare=others, other_run=other_run, announcements=announcements)
+                        compare=others, other_run=other_run, announcements=announcements,
+                        plant=plant)
 

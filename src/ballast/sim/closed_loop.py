@@ -11,19 +11,17 @@ loads, lift-off and tip-over; the frozen arm is replayed beside it (it has no lo
 
 from __future__ import annotations
 
-from contextlib import ExitStack
-
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, CubicSpline
 
 from ..model import RobotModel
 from ..online.run import OnlineResult
 from ..online.stabiliser import ArmState, Cycle, VehicleState
-from ..planner.problem import Drive, Setting, build_drive, build_setting
+from ..planner.problem import Drive, Setting
 from ..scenario import Scenario
 from .replay import collected_warnings, measured_replay, precursor_time, replay, settle
 from .rig import Rig
-from .verify import Verification, _endpoint_force
+from .verify import Verification, endpoint_force
 
 __all__ = ["MujocoPlant"]
 
@@ -53,31 +51,14 @@ class MujocoPlant:
         self._vehicle_dd = self._vehicle.derivative(2)
         self.q = np.empty((n, len(self.robot.q0)))
         self.q[0] = self.robot.q0
-        self._force = _endpoint_force(scenario, self.robot, self.t, self.pose,
+        self._force = endpoint_force(scenario, self.robot, self.t, self.pose,
                                       np.broadcast_to(self.robot.q0, self.q.shape))
-        self._warnings = ExitStack()
-        messages = self._warnings.enter_context(collected_warnings())
-        try:
+        with collected_warnings() as messages:  # while it steps: here and in execute
             self.rig = Rig(self.robot, self.support, self.dt, n, messages)
             r0 = np.concatenate([self.pose[0], self.robot.q0])
             rd0 = np.concatenate([self._vehicle_d(self.t[0]), np.zeros_like(self.robot.q0)])
             settle(self.rig, r0, rd0, precursor_time(self.robot),
                    None if self._force is None else self._force[0])
-        except BaseException:
-            self.close()
-            raise
-
-    def __enter__(self) -> MujocoPlant:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    @classmethod
-    def for_scenario(cls, scenario: Scenario) -> MujocoPlant:
-        """The plant of a scenario's executed drive."""
-        setting = build_setting(scenario)
-        return cls(scenario, setting, build_drive(scenario, setting))
 
     def vehicle(self, k: int) -> VehicleState:
         """The simulated vehicle: world x, y [m], yaw [rad], their rates and accelerations
@@ -115,7 +96,14 @@ class MujocoPlant:
             held = times >= self.t[-1]
             arm_ref[0][held], arm_ref[1][held], arm_ref[2][held] = self.q[-1], 0.0, 0.0
         r, rd, rdd = (np.hstack([v, a]) for v, a in zip(ref, arm_ref, strict=True))
-        for i in range(len(times)):  # the simulation is sequential by nature
+        with collected_warnings():
+            self._step(rows, r, rd, rdd)
+
+    def _step(self, rows: np.ndarray, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray) -> None:
+        """Follow the references ``(r, ṙ, r̈)`` (S · substeps, 3 + n) over samples ``rows``
+        (S,), recording each sample at its first step."""
+        rig = self.rig
+        for i in range(len(r)):  # the simulation is sequential by nature
             j, s = rows[i // rig.substeps], i % rig.substeps
             rig.control(r[i], rd[i], rdd[i])
             if self._force is not None:
@@ -131,18 +119,12 @@ class MujocoPlant:
         """(N, n): the arm's joints as simulated at each sample [rad or m] (held from a fall
         on): the executed motion, whose commanded references jump by the tracking error
         (~1e-4 rad) where each cycle starts again from the measured state."""
-        self.close()
         self.rig.end()
         return self.rig.joints[:, 3:].copy()
-
-    def close(self) -> None:
-        """Give MuJoCo's warnings back to whoever had them (idempotent)."""
-        self._warnings.close()
 
     def verification(self, result: OnlineResult) -> Verification:
         """The closed loop judged as ``ballast verify`` judges a replay, the frozen arm
         replayed beside it."""
-        self.close()
         plan = result.plan
         compensated = measured_replay(self.rig, self.t, self.support)
         frozen_q = np.broadcast_to(self.robot.q0, self.q.shape)

@@ -28,7 +28,7 @@ from ..stability.regions import StabilityRegions
 from ..validation import scenario_from_dict
 from .replay import Push, Replay, replay
 
-__all__ = ["MotionRecord", "Verification", "default_push", "verify"]
+__all__ = ["MotionRecord", "Verification", "default_push", "endpoint_force", "verify"]
 
 PUSH_DURATION = 0.3  # [s]
 
@@ -223,7 +223,7 @@ class Verification:
         return directory
 
 
-def _endpoint_force(scenario: Scenario, robot: RobotModel, t: np.ndarray, pose: np.ndarray,
+def endpoint_force(scenario: Scenario, robot: RobotModel, t: np.ndarray, pose: np.ndarray,
                     q: np.ndarray) -> np.ndarray | None:
     """(N, 6) array: the scenario's endpoint force and moment in O-XYZ along a replayed motion
     (SPEC §12), or None without one."""
@@ -284,9 +284,9 @@ def verify(plan: Plan | MotionRecord | str | Path, *, push: bool | Push = False)
         else record.q_free
     frozen_pose = record.pose if record.pose_free is None else record.pose_free
     frozen = replay(robot, support, record.t, frozen_pose, frozen_q, push=the_push,
-                    force=_endpoint_force(sc, robot, record.t, frozen_pose, frozen_q))
+                    force=endpoint_force(sc, robot, record.t, frozen_pose, frozen_q))
     compensated = replay(robot, support, record.t, record.pose, record.q, push=the_push,
-                         force=_endpoint_force(sc, robot, record.t, record.pose, record.q))
+                         force=endpoint_force(sc, robot, record.t, record.pose, record.q))
     return Verification(scenario_name=sc.name, t=record.t, zmp_free=record.zmp_free,
                         zmp=record.zmp, frozen=frozen, compensated=compensated,
                         regions=regions, push=the_push, support=support, task=record.task,
