@@ -10,7 +10,7 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(PIP) -e '.[sim,test,urdf,fastest,sweep,report,browser-test,ros]'
+	$(PIP) -e '.[sim,test,urdf,fastest,sweep,report,browser-test,ros,ros2]'
 	touch $@
 
 demo: $(VENV)/.installed
@@ -70,7 +70,7 @@ lint: $(VENV)/.installed
 
 # Benchmarks (not part of make test): writes benchmarks/results.{json,md} and time_vs_n.png.
 bench: $(VENV)/.installed
-	$(PIP) -e '.[sim,test,urdf,fastest,sweep,report,browser-test,ros,bench]'
+	$(PIP) -e '.[sim,test,urdf,fastest,sweep,report,browser-test,ros,ros2,bench]'
 	$(BIN)/python benchmarks/run.py
 
 # The README's run-produced numbers, read again from the runs of `make demo` (and the

@@ -591,6 +591,72 @@ def _online_table(summary: dict, out: Path) -> Table:
     return table
 
 
+_ROS = {"allow_extra_args": True, "ignore_unknown_options": True}
+
+
+def _ros_args(ctx: typer.Context) -> list[str]:
+    """What follows ``--ros-args`` (ROS 2's own arguments: ``-p name:=value``, remappings)."""
+    extra = list(ctx.args)
+    if extra and extra[0] == "--ros-args":
+        extra = extra[1:]
+    elif extra:
+        raise ScenarioError(f"unexpected arguments {' '.join(extra)}; ROS 2 arguments follow "
+                            "--ros-args (e.g. --ros-args -p horizon:=1.2)")
+    return extra
+
+
+@app.command("node", context_settings=_ROS)
+def node_command(
+    ctx: typer.Context,
+    scenario: ScenarioArg = "late-brake",
+    debug: DebugOpt = False,
+) -> None:
+    """Run the online stabiliser as a ROS 2 node (SPEC §17; extra 'ros2'), until
+    interrupted. Parameters follow --ros-args: horizon, rate, stale_after, the topic names,
+    joint_names, use_sim_time, ... Exit 2 on a bad parameter."""
+    try:
+        from .node.stabiliser_node import run_node
+        from .validation import load_scenario
+
+        args = _ros_args(ctx)
+        code = run_node(load_scenario(scenario), args)
+    except (BallastError, OSError) as exc:
+        _fail(exc, debug)
+    raise typer.Exit(code)
+
+
+@app.command("sim-robot", context_settings=_ROS)
+def sim_robot_command(
+    ctx: typer.Context,
+    scenario: ScenarioArg = "late-brake",
+    out: OutOpt = None,
+    estop_at: Annotated[float | None, typer.Option(
+        "--estop-at", help="Fire the e-stop at this time [s] (the brake of [estop]).")] = None,
+    wait: Annotated[float, typer.Option(
+        "--wait", help="How long to wait for the node at start and for each cycle's "
+                       "trajectory [s, wall clock].")] = 60.0,
+    debug: DebugOpt = False,
+) -> None:
+    """A simulated robot for `ballast node` (MuJoCo; extra 'ros2'): publishes /odom,
+    /joint_states, /clock and the drive ahead, tracks the arm's trajectory, records an MCAP
+    bag (OUT/bag) and sim_robot.json. Exit 3 when the robot tips."""
+    try:
+        from .node.sim_robot import print_summary, run_sim_robot
+        from .validation import load_scenario
+
+        args = _ros_args(ctx)
+        sc = load_scenario(scenario)
+        out_dir = out if out is not None else Path("runs") / sc.name / "node"
+        if out_dir.exists() and not out_dir.is_dir():
+            raise OutputError(f"--out {out_dir}: is a file; give a directory path")
+        summary = run_sim_robot(sc, out_dir, estop_at=estop_at, wait=wait, ros_args=args)
+    except (BallastError, OSError) as exc:
+        _fail(exc, debug)
+    print_summary(summary, out_dir, console)
+    if summary["tipped"]:
+        raise typer.Exit(EXIT_INFEASIBLE)
+
+
 @app.command("scenarios")
 def scenarios_command() -> None:
     """List the built-in scenarios, one line each."""

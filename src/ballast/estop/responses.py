@@ -275,7 +275,8 @@ class ReactiveArm:
         self.samples: int | None = None
 
     def step(self, pose: np.ndarray, stop: bool = False, state: tuple | None = None,
-             samples: int | None = None) -> np.ndarray:
+             samples: int | None = None,
+             arm: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
         """Joints (n,) for this sample.
 
         Parameters
@@ -289,6 +290,9 @@ class ReactiveArm:
             [m], speed [m/s] and acceleration [m/s²].
         samples : int, optional
             The horizon's length to plan to [samples]; default the brake's stop plus rest.
+        arm : (q (n,), rate (n,)), optional
+            With the first ``stop``: the arm's measured angles [rad or m] and rates [per s];
+            default the plan's at this sample.
         """
         i = len(self.poses)
         self.poses.append(np.asarray(pose, dtype=float))
@@ -297,28 +301,35 @@ class ReactiveArm:
             return plan.q[min(i, len(plan.q) - 1)]
         if self.q is None:
             self.switch = i
-            self._plan_to_rest(i, *state, samples)
+            self._plan_to_rest(i, *state, samples, arm)
         return self.q[min(i, len(self.q) - 1)]
 
     def _plan_to_rest(self, r: int, arc: float, speed: float, accel: float,
-                      samples: int | None) -> None:
+                      samples: int | None, arm: tuple[np.ndarray, np.ndarray] | None) -> None:
         ctx = self.context
         history = np.array(self.poses)
         motion = continued_motion(ctx.path, history[:, :2], history[:, 2], ctx.drive.dt,
                                   ctx.drive.motion_start, arc, speed, accel, self.brake,
                                   ctx.rest, samples)
         self.motion = motion
-        self.q, self.joint_limit = _reactive_joints(ctx, motion, r)
+        self.q, self.joint_limit = _reactive_joints(ctx, motion, r, arm)
 
 
-def _reactive_joints(ctx: _Context, motion: VehicleMotion, r: int) -> tuple[np.ndarray, bool]:
+def _reactive_joints(ctx: _Context, motion: VehicleMotion, r: int,
+                     arm: tuple[np.ndarray, np.ndarray] | None = None
+                     ) -> tuple[np.ndarray, bool]:
     """The reactive arm's joints on ``motion`` from switch sample ``r`` (see the module's
-    text), and whether a joint sat on its limit after it."""
+    text), and whether a joint sat on its limit after it. ``arm``: the measured angles and
+    rates at ``r`` in place of the plan's (the angles at ``r − 1`` then ``q − dt q̇``)."""
     robot, plan = ctx.robot, ctx.plan
     dt = motion.dt
     force = ctx.force(motion)
     task = ctx.task(motion)
     q_fixed = plan.q[:r + 1]
+    if arm is not None and r >= 1:
+        q_fixed = q_fixed.copy()
+        q_fixed[r] = arm[0]
+        q_fixed[r - 1] = arm[0] - dt * np.asarray(arm[1])
     after = slice(r + 1, None)
     # the base: the joints coasting to rest from their angles and rates at the switch
     s = motion.t[after] - motion.t[r]
@@ -446,7 +457,8 @@ def measured_state(context: _Context, k: int, r: int, brake: Brake) -> tuple[flo
 
 
 def react(plan: Plan, t_trigger: float, brake: Brake, latency: float | None = None,
-          context: _Context | None = None) -> Response:
+          context: _Context | None = None,
+          arm: tuple[np.ndarray, np.ndarray] | None = None) -> Response:
     """The reactive response to a stop triggered at ``t_trigger`` [s] (SPEC §13): causal, it
     knows nothing of the stop before ``t_trigger + latency``; from then on it knows the brake
     and brings the arm to rest (:class:`ReactiveArm`, run on the braked drive).
@@ -461,6 +473,9 @@ def react(plan: Plan, t_trigger: float, brake: Brake, latency: float | None = No
     latency : float, optional
         [s] from the trigger until the arm's controller knows; default the scenario's
         ``[estop] latency`` (0.05 s without one).
+    arm : (q (n,), rate (n,)), optional
+        The arm's measured angles and rates at the switch (a controller on a robot, whose
+        arm is not exactly on the plan); default the plan's there.
 
     Returns
     -------
@@ -472,14 +487,15 @@ def react(plan: Plan, t_trigger: float, brake: Brake, latency: float | None = No
     k = ctx.sample(t_trigger)
     truth = braked_motion(ctx.drive, k, brake, ctx.rest, ctx.path)
     r = min(k + int(round(latency / plan.dt)), len(plan.t) - 2, len(truth.t) - 4)
-    arm = ReactiveArm(plan, brake, ctx)
+    reactive = ReactiveArm(plan, brake, ctx)
     poses = np.column_stack([truth.position, truth.yaw])
     for i in range(r):  # the control loop up to the switch: the drive's joints
-        arm.step(poses[i])
-    arm.step(poses[r], stop=True, state=measured_state(ctx, k, r, brake),
-             samples=len(truth.t))
-    q = arm.q
+        reactive.step(poses[i])
+    reactive.step(poses[r], stop=True, state=measured_state(ctx, k, r, brake),
+                  samples=len(truth.t), arm=arm)
+    q = reactive.q
     force = ctx.force(truth)
     zmp = ctx.zmp(truth, q, force)
     target = ctx.target(ctx.zmp(truth, ctx.held(truth, plan.q[:k + 1]), force))
-    return ctx.response("reactive", k * plan.dt, k, r, truth, q, zmp, target, arm.joint_limit)
+    return ctx.response("reactive", k * plan.dt, k, r, truth, q, zmp, target,
+                        reactive.joint_limit)

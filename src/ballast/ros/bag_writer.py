@@ -32,7 +32,7 @@ from ..exceptions import OutputError, ScenarioError
 from ..motion.bag import require_rosbags
 from ..stability.zmp import second_derivative
 
-__all__ = ["DEFAULT_RATE", "FORMATS", "TOPICS", "export_plan", "trajectory_goal"]
+__all__ = ["DEFAULT_RATE", "FORMATS", "TOPICS", "BagRecorder", "export_plan", "trajectory_goal"]
 
 DEFAULT_RATE = 100.0  # [Hz]
 FORMATS = ("mcap", "sqlite3", "yaml")
@@ -66,9 +66,9 @@ class _Plan:
             model.joint_names, np.gradient(self.q, self.t, axis=0).T, strict=True)])
         self.qdd = second_derivative(self.q, self.dt)
         self.regions = build_regions(self.scenario, model)
-        robot = self.scenario.robot
-        root = next(link.name for link in model.links if link.parent is None)
-        self.base = (robot.base_link or root) if robot is not None else root
+        from .description import base_link
+
+        self.base = base_link(self.scenario, model)
 
     def joint_state_names(self) -> list[str]:
         """Every movable joint: the ballast joints, then those held at their posture."""
@@ -292,6 +292,45 @@ def _write_bag(plan: _Plan, path: Path, storage: str, rate: float, start_time: i
             for conn, xy in c_zmp:
                 put(conn, ns, msg.point(ns, base, xy[i]))
             put(c_degree, ns, msg.Float64(data=float(cols["degree"][i])))
+
+
+class BagRecorder:
+    """Messages as they crossed the wire (CDR bytes, as rclpy serialises them) into a rosbag2
+    folder, with ``ballast export``'s writer (rosbags, ROS 2 Jazzy's definitions).
+
+    Parameters
+    ----------
+    path : path
+        The bag folder to create (it must not exist).
+    storage : str
+        ``"mcap"`` or ``"sqlite3"``.
+    """
+
+    def __init__(self, path: str | Path, storage: str = "mcap"):
+        require_rosbags()
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.typesys import Stores, get_typestore
+
+        self.path = Path(path)
+        self._store = get_typestore(Stores.ROS2_JAZZY)
+        plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+        self._writer = Writer(self.path, version=9, storage_plugin=plugin)
+        self._writer.open()
+        self._connections: dict = {}
+        self.counts: dict[str, int] = {}
+
+    def write(self, topic: str, msgtype: str, ns: int, raw: bytes) -> None:
+        """One message: its topic, type (``pkg/msg/Name``), log time [ns] and CDR bytes."""
+        conn = self._connections.get(topic)
+        if conn is None:
+            conn = self._connections[topic] = self._writer.add_connection(
+                topic, msgtype, typestore=self._store)
+        self._writer.write(conn, int(ns), bytes(raw))
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+
+    def close(self) -> None:
+        """Write the bag's index and metadata.yaml."""
+        self._writer.close()
 
 
 def export_plan(run_dir: str | Path, out: str | Path | None = None, *, fmt: str = "mcap",

@@ -20,11 +20,19 @@ import numpy as np
 from ..model.packages import resolve_uri
 from ..model.particles import BASE_LINK, ENDPOINT_LINK, joint_link
 
-__all__ = ["SPHERE_RADIUS", "particle_urdf", "robot_description"]
+__all__ = ["SPHERE_RADIUS", "base_link", "particle_urdf", "robot_description"]
 
 SPHERE_RADIUS = 0.03  # [m] of a 1 kg body's sphere
 _LINK_RADIUS = 0.012  # [m] the cylinders between joints
 _NO_LIMIT = 1e4  # what a URDF's required effort and velocity say where the model has none
+
+
+def base_link(scenario, model) -> str:
+    """The name of the link whose frame is O' (odometry's child frame): a URDF robot's
+    ``base_link`` (its root link by default), a particle robot's ``base_link``."""
+    root = next(link.name for link in model.links if link.parent is None)
+    robot = scenario.robot
+    return (robot.base_link or root) if robot is not None else root
 
 
 def robot_description(scenario, model) -> str:

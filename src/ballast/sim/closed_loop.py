@@ -76,9 +76,16 @@ class MujocoPlant:
     def execute(self, k: int, cycle: Cycle, samples: int) -> None:
         """Simulate samples ``k … k + samples − 1`` following the cycle's joints (and the
         last sample, holding them, when the drive ends there)."""
+        end = min(k + samples, len(self.t) - 1)
+        self.follow(k, *cycle.executed(end - k + 1))
+
+    def follow(self, k: int, q: np.ndarray, rate: np.ndarray) -> None:
+        """Simulate from sample ``k`` following the arm's angles ``q`` (S + 1, n) and rates
+        (S + 1, n) on samples ``k … k + S`` (cubic Hermite between them; the last sample is
+        the next start's, or held when the drive ends there)."""
         rig, n = self.rig, len(self.t)
-        end = min(k + samples, n - 1)
-        q, rate = cycle.executed(end - k + 1)
+        end = min(k + len(q) - 1, n - 1)
+        q, rate = q[:end - k + 1], rate[:end - k + 1]
         self.q[k:end + 1] = q
         rows = np.arange(k, end + (1 if end == n - 1 else 0))  # the samples simulated
         if rig.fallen_at is not None or len(rows) == 0:
