@@ -24,10 +24,10 @@ It fails safe (SPEC §17): an input older than ``stale_after`` on the node's clo
 message that fails its checks (:mod:`.inputs`), makes it hold the arm (an empty trajectory,
 which a joint trajectory controller answers by holding its position) and report ERROR
 naming the topic and what was wrong; it commands again once every input is good. A cycle
-longer than the period is counted (``overruns``) and reported. An e-stop (``true``) switches
-at once to the reactive response (:func:`ballast.estop.react` from the arm's measured state,
-the brake from the trigger, which is when the message arrives); ``false`` re-arms the
-stabiliser.
+longer than the period is counted (``overruns``) and reported. An e-stop (``true``) makes
+the next cycle the reactive response (:func:`ballast.estop.react` with no further latency:
+the trigger is that cycle's time, the brake from there, the arm from its measured state),
+and the cycles after it publish the rest of that response; ``false`` re-arms the stabiliser.
 """
 
 from __future__ import annotations
@@ -206,7 +206,7 @@ class StabiliserNode:
         self._odom = self._odom_before = self._joints = self._path = None
         self._received: dict[str, int] = {}  # topic → receipt time on the node's clock [ns]
         self._last_k: int | None = None
-        self._estop = None  # the reactive Response while the e-stop is on
+        self._estop = None  # "pending" from the message to the next cycle, then the reactive Response
         self._status = (OK, "waiting for the first inputs", {})
 
     # -- start -------------------------------------------------------------------------------
@@ -316,14 +316,14 @@ class StabiliserNode:
             decode_path(raw, s.max_path_poses), topic, s.odom_frame, before))
         if reading is not None:
             self._path = reading
+            self._maybe_cycle()
 
     def _on_estop(self, msg) -> None:
         if msg.data and self._estop is None:
-            self._react()
+            self._estop = "pending"  # the next cycle reacts
         elif not msg.data and self._estop is not None:
             self._estop = None
             self.stabiliser.reset()
-            self._last_k = None
 
     def _on_timer(self) -> None:
         problem = self._problem()
@@ -364,6 +364,9 @@ class StabiliserNode:
     def _cycle(self, k: int) -> None:
         started = time.perf_counter()
         self._last_k = k
+        if self._estop == "pending":
+            self._react(k, started)
+            return
         if self._estop is not None:
             self._publish_reactive(k, started)
             return
@@ -479,18 +482,12 @@ class StabiliserNode:
 
     # -- the e-stop --------------------------------------------------------------------------
 
-    def _react(self) -> None:
-        """The reactive response from the trigger (now, on the node's clock) and the arm's
+    def _react(self, k: int, started: float) -> None:
+        """The reactive response triggered at sample ``k`` (this cycle's) from the arm's
         measured state, published at once."""
-        started = time.perf_counter()
-        k = int(round((self._now() - self.origin) / self.step_ns))
-        if self._joints is None or self._plan is None:
-            self._hold("e-stop before the arm's state is known: holding")
-            return
         response = react(self._plan, k * self.dt, self.brake, latency=0.0,
                          arm=(self._joints.q, self._joints.rate))
         self._estop = response
-        self._last_k = k
         self._publish_reactive(k, started)
 
     def _publish_reactive(self, k: int, started: float) -> None:
