@@ -56,6 +56,9 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast report runs/late-brake
 	$(BIN)/ballast online tiago-online --out runs/tiago-online
 	$(BIN)/ballast report runs/tiago-online
+	# ROS 2 (SPEC §17): ballast node in the loop of a simulated robot (MuJoCo), then the bag
+	$(BIN)/python tools/closed_loop.py late-brake --out runs/late-brake-node
+	$(BIN)/python tools/closed_loop.py late-brake --estop-at 2.0 --out runs/late-brake-node-estop
 	# the README's online table and figure: three drives, H = 0.4 to the whole drive
 	$(BIN)/python docs/online_study.py --out runs/online-study
 	# two runs on one page: the paper's braking without and with a push

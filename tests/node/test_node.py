@@ -13,14 +13,13 @@ import time
 
 import numpy as np
 import pytest
+from ros_graph import SCENARIO, NodeProcess, joint_state, odometry, status_values
 
 from ballast.node import inputs
 from ballast.node.wire import decode_path, encode_path
 from ballast.online.stabiliser import ArmState, DriveAhead, OnlineStabiliser, VehicleState
 from ballast.planner.problem import build_drive, build_setting
 from ballast.validation import load_scenario
-
-from ros_graph import SCENARIO, NodeProcess, joint_state, odometry, status_values
 
 DT = 0.001  # late-brake's plan step [s]
 STEP = 1_000_000  # [ns]
@@ -233,7 +232,7 @@ def test_each_malformed_input_holds_the_arm_says_why_and_the_node_recovers(graph
             publish_bad(graph, k)
             # (publishing a million poses keeps this client from its odometry for a while:
             # the node may say first that /odom went stale; it holds either way)
-            assert graph.until(lambda b=before_status: any(
+            assert graph.until(lambda b=before_status, topic=topic, says=says: any(
                 s.level == b"\x02" and f"{topic}: " in s.message and says in s.message
                 for _, s in graph.status[b:]), 20.0), \
                 f"{name}: no ERROR naming {topic}: {[s.message for _, s in graph.status[-3:]]}"

@@ -66,6 +66,7 @@ STALE_AFTER = 0.25  # [s]
 MAX_PATH_POSES = 100_000
 START_TOLERANCE = 0.05  # [m] how far the drive ahead may start from the measured pose
 START_YAW_TOLERANCE = 0.1  # [rad]
+DISCOVERY = 1.5  # [s] the graph's topics are checked against the node's for this long at start
 
 
 class ParameterError(ScenarioError):
@@ -208,6 +209,7 @@ class StabiliserNode:
         self._last_k: int | None = None
         self._estop = None  # "pending" from the message to the next cycle, then the reactive Response
         self._status = (OK, "waiting for the first inputs", {})
+        self._made = time.monotonic()
 
     # -- start -------------------------------------------------------------------------------
 
@@ -223,7 +225,11 @@ class StabiliserNode:
 
         self._warm_up()
         self._plan = plan_scenario(self.scenario)
-        self.check_graph()
+        while True:  # what discovery has found by DISCOVERY s after the node was made
+            self.check_graph()
+            if time.monotonic() - self._made > DISCOVERY:
+                break
+            time.sleep(0.1)
         node, t = self.node, self.settings.topics
         self.pub_trajectory = node.create_publisher(JointTrajectory, t["trajectory_topic"], 10)
         self.pub_stability = node.create_publisher(DiagnosticArray, t["stability_topic"], 10)
@@ -524,8 +530,9 @@ def run_node(scenario, ros_args: list[str]) -> int:
         ballast.start()
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
-        try:
-            executor.spin()
+        try:  # woken every 0.1 s: on sim time with no /clock nothing else would wake it
+            while context.ok():
+                executor.spin_once(timeout_sec=0.1)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         seconds = np.array(ballast.seconds) if ballast.seconds else np.zeros(1)

@@ -183,17 +183,41 @@ def encode_trajectory(stamp: int, frame: str, names: list[str], from_start: np.n
     pad(4)
     out += struct.pack("<I", len(q))
     n = q.shape[1] if q.ndim == 2 else 0
-    for i in range(len(q)):  # a point's layout depends on where it starts (4 or 8 aligned)
+    if len(q) == 0:
+        return bytes(out)
+
+    def point(i: int) -> None:  # its layout depends on where it starts (4 or 8 aligned)
         for values in (q[i], rate[i], accel[i]):
             pad(4)
-            out += struct.pack("<I", n)
+            out.extend(struct.pack("<I", n))
             if n:
                 pad(8)
-                out += np.ascontiguousarray(values, dtype="<f8").tobytes()
+                out.extend(np.ascontiguousarray(values, dtype="<f8").tobytes())
         pad(4)
-        out += struct.pack("<I", 0)  # effort: none
+        out.extend(struct.pack("<I", 0))  # effort: none
         ns = int(from_start[i])
-        out += struct.pack("<iI", ns // 1_000_000_000, ns % 1_000_000_000)
+        out.extend(struct.pack("<iI", ns // 1_000_000_000, ns % 1_000_000_000))
+
+    point(0)
+    rest = len(q) - 1
+    if rest and n:  # each later point starts 4 past an 8-aligned offset: one layout, one block
+        size = 32 + 24 * n
+        block = np.zeros((rest, size), dtype=np.uint8)
+        count = np.frombuffer(struct.pack("<I", n), dtype=np.uint8)
+        # (count at, values at): positions, velocities, accelerations; then the effort's
+        # count (0) and time_from_start
+        for at, start, values in ((0, 4, q), (4 + 8 * n, 12 + 8 * n, rate),
+                                  (12 + 16 * n, 20 + 16 * n, accel)):
+            block[:, at:at + 4] = count
+            block[:, start:start + 8 * n] = np.ascontiguousarray(
+                values[1:], dtype="<f8").view(np.uint8).reshape(rest, 8 * n)
+        ns = np.asarray(from_start[1:], dtype=np.int64)
+        stamps = np.column_stack([ns // 1_000_000_000, ns % 1_000_000_000]).astype("<u4")
+        block[:, size - 8:] = stamps.view(np.uint8).reshape(rest, 8)
+        out.extend(block.tobytes())
+    else:
+        for i in range(1, len(q)):
+            point(i)
     return bytes(out)
 
 
