@@ -417,6 +417,30 @@ def bench_estop(runs: int, log) -> dict:
     return out
 
 
+def bench_node(log) -> dict:
+    """Issue 32's numbers: ``ballast node`` in a closed loop with ``ballast sim-robot`` at
+    H = 1.6 s, 100 Hz, on paper-online and tiago-online (tools/closed_loop.py): the node's
+    cycle times (its diagnostics) and the time from each ``/odom`` to the trajectory it
+    triggers (the simulated robot's wall clock); on TIAGo the rate reached, 1 / its p99."""
+    import subprocess
+
+    out = {}
+    for name in ("paper-online", "tiago-online"):
+        where = HERE / f".node-bench-{name}"
+        subprocess.run([sys.executable, str(HERE.parent / "tools" / "closed_loop.py"), name,
+                        "--out", str(where)], check=True, capture_output=True)
+        summary = json.loads((where / "sim_robot.json").read_text())
+        import shutil
+
+        shutil.rmtree(where, ignore_errors=True)
+        out[name] = {k: summary[k] for k in ("cycles", "missing", "overruns", "cycle_seconds",
+                                             "odom_to_trajectory_seconds", "tipped")}
+        c, lat = summary["cycle_seconds"], summary["odom_to_trajectory_seconds"]
+        log(f"node {name}: {summary['cycles']} cycles, cycle p50 {c['p50'] * 1e3:.1f} ms p99 "
+            f"{c['p99'] * 1e3:.1f} ms; /odom -> trajectory p99 {lat['p99'] * 1e3:.1f} ms")
+    return out
+
+
 def bench_online(log) -> dict:
     """Issue 31's numbers: one cycle of the online stabiliser at H = 1.6 s and 100 Hz, every
     cycle of paper-online's and tiago-online's drive on the ideal plant (p50, p99, max),
@@ -739,6 +763,7 @@ def _main(args) -> int:
     results["estop"] = bench_estop(runs, log)
     results["export"] = bench_export(runs, log)
     results["online"] = bench_online(log)
+    results["node"] = bench_node(log)
     results["optimum"] = bench_optimum(runs, log)
     results["cli"] = bench_cli(log)
     results["others"] = bench_others(runs, log)
@@ -871,6 +896,26 @@ def targets(results) -> list[dict]:
                              f"`ballast online paper-online` with its comparisons "
                              f"{on['command_seconds']:.1f} s",
                  "pass": p["loop_seconds"] <= p["drive_seconds"]}]
+    nd = results.get("node")
+    if nd:  # issue 32
+        p, t = nd["paper-online"], nd["tiago-online"]
+        out += [{"target": "`ballast node` at 100 Hz on paper: cycle p99 <= 10 ms", "before": "—",
+                 "measured": f"p99 {p['cycle_seconds']['p99'] * 1e3:.1f} ms (p50 "
+                             f"{p['cycle_seconds']['p50'] * 1e3:.1f}, max "
+                             f"{p['cycle_seconds']['max'] * 1e3:.1f}; {p['overruns']} overran "
+                             f"of {p['cycles']})",
+                 "pass": p["cycle_seconds"]["p99"] <= 0.010},
+                {"target": "`/odom` to the trajectory it triggers, paper: p99 <= 15 ms",
+                 "before": "—",
+                 "measured": f"p99 {p['odom_to_trajectory_seconds']['p99'] * 1e3:.1f} ms (p50 "
+                             f"{p['odom_to_trajectory_seconds']['p50'] * 1e3:.1f})",
+                 "pass": p["odom_to_trajectory_seconds"]["p99"] <= 0.015},
+                {"target": "`ballast node` on the TIAGo drive at H = 1.6 s: the rate reached",
+                 "before": "—",
+                 "measured": f"{1.0 / t['cycle_seconds']['p99']:.0f} Hz (1 / cycle p99 "
+                             f"{t['cycle_seconds']['p99'] * 1e3:.1f} ms; {t['overruns']} of "
+                             f"{t['cycles']} cycles over 10 ms)",
+                 "pass": t["cycle_seconds"]["p99"] <= 0.010}]
     ex = results.get("export")
     if ex:  # issue 21
         ratio = ex["bag_bytes"] / ex["plan_csv_bytes"]

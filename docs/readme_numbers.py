@@ -10,6 +10,7 @@ SOURCE
     ``benchmarks/results.json``, ``NAME/plan`` for ``runs/NAME/plan.csv`` (see KEY),
     ``derived`` for a ratio of two of a run's numbers (``DERIVED``),
     ``NAME/study`` for ``runs/NAME/study.json`` (``docs/online_study.py``),
+    ``NAME/sim-robot`` for ``runs/NAME/sim_robot.json`` (``tools/closed_loop.py``),
     ``NAME/estop`` for ``runs/NAME/estop/estop.json`` and ``NAME/estop-verify`` for
     ``runs/NAME/estop-worst/verify.json`` (``make demo``'s e-stop runs),
     ``NAME/bag`` for ``runs/NAME/bag`` (``ballast export``: ``size_mb``, and
@@ -89,6 +90,8 @@ def value(source: str, key: str):
         return _walk(_json(run / "summary.json"), key)
     if kind == "verify":
         return _walk(_json(run / "verify.json"), key)
+    if kind == "sim-robot":  # tools/closed_loop.py NAME --out runs/NAME (SPEC §17)
+        return _walk(_json(run / "sim_robot.json"), key)
     if kind == "study":  # docs/online_study.py --out runs/NAME
         return _walk(_json(run / "study.json"), key)
     if kind == "estop":  # ballast estop NAME --out runs/NAME/estop
@@ -106,10 +109,9 @@ def value(source: str, key: str):
         data = _columns(run / "plan.csv")[column]
         return {"min": data.min(), "max": data.max(), "start": data[0]}[stat]
     if kind == "model":  # the scenario's robot and regions, as the planner builds them
-        from ballast.stability.build import build_regions
-
         import ballast
         from ballast.model import build_model
+        from ballast.stability.build import build_regions
 
         scenario = ballast.load_scenario(name)
         robot = build_model(scenario)
