@@ -838,6 +838,30 @@ def _show(value) -> str:
     return f"{value:.1f}" if value >= 10 else f"{value:.2f}"
 
 
+def node_targets(nd: dict) -> list[dict]:
+    """Issue 32's rows, from :func:`bench_node`'s numbers."""
+    p, t = nd["paper-online"], nd["tiago-online"]
+    return [{"target": "`ballast node` at 100 Hz on paper: cycle p99 <= 10 ms", "before": "—",
+             "measured": f"p99 {p['cycle_seconds']['p99'] * 1e3:.1f} ms (p50 "
+                         f"{p['cycle_seconds']['p50'] * 1e3:.1f}, max "
+                         f"{p['cycle_seconds']['max'] * 1e3:.1f}; {p['overruns']} overran "
+                         f"of {p['cycles']})",
+             "pass": p["cycle_seconds"]["p99"] <= 0.010},
+            {"target": "`/odom` to the trajectory it triggers, paper: p99 <= 15 ms",
+             "before": "—",
+             "measured": f"p99 {p['odom_to_trajectory_seconds']['p99'] * 1e3:.1f} ms (p50 "
+                         f"{p['odom_to_trajectory_seconds']['p50'] * 1e3:.1f})",
+             "pass": p["odom_to_trajectory_seconds"]["p99"] <= 0.015},
+            {"target": "`ballast node` on the TIAGo drive at H = 1.6 s: the rate reached "
+                       "(a measure, no bound)",
+             "before": "—",
+             "measured": f"{1.0 / t['cycle_seconds']['p99']:.0f} Hz (1 / cycle p99 "
+                         f"{t['cycle_seconds']['p99'] * 1e3:.1f} ms, p50 "
+                         f"{t['cycle_seconds']['p50'] * 1e3:.1f}; {t['overruns']} of "
+                         f"{t['cycles']} cycles over 10 ms at 100 Hz)",
+             "pass": None}]
+
+
 def targets(results) -> list[dict]:
     now = headline(results)
     before = results.get("before_headline")
@@ -898,24 +922,7 @@ def targets(results) -> list[dict]:
                  "pass": p["loop_seconds"] <= p["drive_seconds"]}]
     nd = results.get("node")
     if nd:  # issue 32
-        p, t = nd["paper-online"], nd["tiago-online"]
-        out += [{"target": "`ballast node` at 100 Hz on paper: cycle p99 <= 10 ms", "before": "—",
-                 "measured": f"p99 {p['cycle_seconds']['p99'] * 1e3:.1f} ms (p50 "
-                             f"{p['cycle_seconds']['p50'] * 1e3:.1f}, max "
-                             f"{p['cycle_seconds']['max'] * 1e3:.1f}; {p['overruns']} overran "
-                             f"of {p['cycles']})",
-                 "pass": p["cycle_seconds"]["p99"] <= 0.010},
-                {"target": "`/odom` to the trajectory it triggers, paper: p99 <= 15 ms",
-                 "before": "—",
-                 "measured": f"p99 {p['odom_to_trajectory_seconds']['p99'] * 1e3:.1f} ms (p50 "
-                             f"{p['odom_to_trajectory_seconds']['p50'] * 1e3:.1f})",
-                 "pass": p["odom_to_trajectory_seconds"]["p99"] <= 0.015},
-                {"target": "`ballast node` on the TIAGo drive at H = 1.6 s: the rate reached",
-                 "before": "—",
-                 "measured": f"{1.0 / t['cycle_seconds']['p99']:.0f} Hz (1 / cycle p99 "
-                             f"{t['cycle_seconds']['p99'] * 1e3:.1f} ms; {t['overruns']} of "
-                             f"{t['cycles']} cycles over 10 ms)",
-                 "pass": t["cycle_seconds"]["p99"] <= 0.010}]
+        out += node_targets(nd)
     ex = results.get("export")
     if ex:  # issue 21
         ratio = ex["bag_bytes"] / ex["plan_csv_bytes"]

@@ -30,7 +30,8 @@ SAMPLES = 1600  # H = 1.6 s
 class Drive:
     """late-brake's drive, and the messages of a cycle on it."""
 
-    def __init__(self):
+    def __init__(self, offset: int = 0):
+        self.offset = offset  # [ns] the stamps' time at the scenario's t = 0
         self.scenario = load_scenario(SCENARIO)
         self.setting = build_setting(self.scenario)
         self.robot = self.setting.robot
@@ -42,13 +43,14 @@ class Drive:
     def path(self, k: int) -> bytes:
         """The drive ahead announced at sample k: 0.1 s before it to 0.1 s past t_k + H."""
         rows = np.arange(max(k - 100, 0), min(k + SAMPLES + 100, len(self.motion.t)))
-        return encode_path(k * STEP, "odom", rows * STEP, self.pose[rows])
+        return encode_path(self.offset + k * STEP, "odom", self.offset + rows * STEP,
+                           self.pose[rows])
 
     def odometry(self, k: int):
-        return odometry(k * STEP, self.pose[k], self.velocity[k])
+        return odometry(self.offset + k * STEP, self.pose[k], self.velocity[k])
 
     def joints(self, k: int, q, rate):
-        return joint_state(k * STEP, self.robot.joint_names, q, rate)
+        return joint_state(self.offset + k * STEP, self.robot.joint_names, q, rate)
 
 
 @pytest.fixture(scope="module")
@@ -60,11 +62,12 @@ def _knots(length: int) -> np.ndarray:
     return np.unique(np.r_[np.arange(0, length, STRIDE), length - 1])
 
 
-def _answer(graph, k: int, timeout: float = 5.0):
+def _answer(graph, k: int, timeout: float = 5.0, offset: int = 0):
     """The first non-empty trajectory stamped at sample k."""
     def found():
         return next((m for _, m in graph.trajectories if m.points and
-                     m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == k * STEP), None)
+                     m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == offset + k * STEP),
+                    None)
     assert graph.until(lambda: found() is not None, timeout), f"no trajectory for t = {k * DT} s"
     return found()
 
@@ -77,14 +80,15 @@ def _cycle(graph, drive, k, q, rate, library=None):
     js, od = drive.joints(k, q, rate), drive.odometry(k)
     graph.joints.publish(js)
     graph.odom.publish(od)
-    msg = _answer(graph, k)
+    msg = _answer(graph, k, offset=drive.offset)
     if library is None:
         return msg, None
     reading = inputs.path(decode_path(raw, 10**6), "/ballast/drive_ahead", "odom", None)
     odo = inputs.odometry(od, "/odom", "odom", "base_link", None)
     arm = inputs.joint_state(js, "/joint_states", drive.robot.joint_names, None)
     poses = inputs.drive_ahead(reading, "/ballast/drive_ahead", k=k, dt=DT, samples=SAMPLES,
-                               origin=0, at=odo.pose, tolerance=0.05, yaw_tolerance=0.1)
+                               origin=drive.offset, at=odo.pose, tolerance=0.05,
+                               yaw_tolerance=0.1)
     cycle = library.cycle(VehicleState(*inputs.vehicle_state(odo, poses, DT)),
                           ArmState(arm.q, arm.rate),
                           DriveAhead(t=DT * np.arange(k, k + SAMPLES + 1), pose=poses))
@@ -111,8 +115,15 @@ def _next_state(msg):
     return np.array(msg.points[1].positions), np.array(msg.points[1].velocities)
 
 
-def test_the_node_commands_what_the_library_stabiliser_commands_bit_for_bit(graph, drive):
-    node = NodeProcess()
+@pytest.mark.parametrize("offset", [0, 1_797_950_000 * 10**9], ids=["scenario time",
+                                                                   "the robot's clock"])
+def test_the_node_commands_what_the_library_stabiliser_commands_bit_for_bit(graph, offset):
+    """Stamps in the scenario's time, or on a robot's clock (the node then takes the first
+    odometry as the scenario's t = 0: this client starts at 0.9 s, so the origin is 0.9 s
+    before its first stamp only with the parameter set)."""
+    drive = Drive(offset)
+    args = () if offset == 0 else ("-p", f"time_origin:={offset * 1e-9:.1f}")
+    node = NodeProcess(*args)
     try:
         graph.wait_for_node()
         library = OnlineStabiliser(drive.setting, STRIDE * DT, preview=1.6)

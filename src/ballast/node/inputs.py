@@ -92,10 +92,10 @@ def yaw_of(quat: np.ndarray) -> np.ndarray:
 def odometry(msg, topic: str, odom_frame: str, base_frame: str,
              previous: int | None) -> OdometryReading:
     """A ``nav_msgs/Odometry`` read and checked."""
-    if msg.header.frame_id != odom_frame:
+    if msg.header.frame_id not in (odom_frame, ""):
         raise InputError(topic, f"header.frame_id {msg.header.frame_id!r} is not the odometry "
                                 f"frame {odom_frame!r} (parameter odom_frame)")
-    if msg.child_frame_id != base_frame:
+    if msg.child_frame_id not in (base_frame, ""):
         raise InputError(topic, f"child_frame_id {msg.child_frame_id!r} is not the robot's base "
                                 f"link {base_frame!r} (parameter base_frame)")
     p, o = msg.pose.pose.position, msg.pose.pose.orientation
@@ -113,29 +113,38 @@ def odometry(msg, topic: str, odom_frame: str, base_frame: str,
                            np.array([c * v.x - s * v.y, s * v.x + c * v.y, w.z]))
 
 
-def joint_state(msg, topic: str, names: tuple[str, ...], previous: int | None) -> JointReading:
-    """A ``sensor_msgs/JointState`` read and checked: the robot's joints, in its order."""
+def joint_state(msg, topic: str, names: tuple[str, ...], previous: JointReading | None,
+                period: float = 0.01) -> JointReading:
+    """A ``sensor_msgs/JointState`` read and checked: the robot's joints, in its order.
+
+    Without velocities, the rates are the positions' backward difference over the previous
+    reading when it is at most two periods [s] older, else zero."""
     given = list(msg.name)
     missing = [n for n in names if n not in given]
     if missing:
         raise InputError(topic, f"lacks the robot's joints {', '.join(missing)} (it names "
                                 f"{', '.join(given[:8]) or 'none'})")
-    if len(msg.position) != len(given) or len(msg.velocity) != len(given):
+    if len(msg.position) != len(given) or len(msg.velocity) not in (0, len(given)):
         raise InputError(topic, f"{len(given)} names but {len(msg.position)} positions and "
                                 f"{len(msg.velocity)} velocities")
     rows = [given.index(n) for n in names]
     q = np.asarray(msg.position, dtype=float)[rows]
-    rate = np.asarray(msg.velocity, dtype=float)[rows]
-    _finite(topic, position=q, velocity=rate)
+    _finite(topic, position=q)
     stamp = _stamp(msg.header)
-    _not_before(topic, stamp, previous)
+    _not_before(topic, stamp, None if previous is None else previous.stamp)
+    if len(msg.velocity):
+        rate = np.asarray(msg.velocity, dtype=float)[rows]
+        _finite(topic, velocity=rate)
+    else:
+        gap = 0.0 if previous is None else (stamp - previous.stamp) * 1e-9
+        rate = (q - previous.q) / gap if 0.0 < gap <= 2.0 * period + 1e-9 else np.zeros_like(q)
     return JointReading(stamp, q, rate)
 
 
 def path(msg: PathMessage, topic: str, odom_frame: str, previous: int | None) -> PathReading:
     """A decoded ``nav_msgs/Path`` checked: at least two poses in the odometry frame, stamps
     increasing."""
-    if msg.frame != odom_frame:
+    if msg.frame not in (odom_frame, ""):
         raise InputError(topic, f"header.frame_id {msg.frame!r} is not the odometry frame "
                                 f"{odom_frame!r}")
     unknown = msg.frames - {"", odom_frame}

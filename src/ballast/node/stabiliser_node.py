@@ -20,8 +20,9 @@ Each cycle the trajectory over the horizon, ``header.stamp = t_k``, one point ev
 trajectory controller's cubic through positions and velocities reproduces them) and the
 horizon's last, with positions, velocities and accelerations.
 
-It fails safe (SPEC §17): an input older than ``stale_after`` on the node's clock, or a
-message that fails its checks (:mod:`.inputs`), makes it hold the arm (an empty trajectory,
+It fails safe (SPEC §17): odometry or joint states older than ``stale_after`` on the
+node's clock (by when they arrived), a drive ahead that does not cover the cycle's time, or
+a message that fails its checks (:mod:`.inputs`), makes it hold the arm (an empty trajectory,
 which a joint trajectory controller answers by holding its position) and report ERROR
 naming the topic and what was wrong; it commands again once every input is good. A cycle
 longer than the period is counted (``overruns``) and reported. An e-stop (``true``) makes
@@ -32,6 +33,7 @@ and the cycles after it publish the rest of that response; ``false`` re-arms the
 
 from __future__ import annotations
 
+import gc
 import time
 from dataclasses import dataclass
 
@@ -99,7 +101,7 @@ def _declare(node, scenario, robot) -> NodeSettings:
     spec = scenario.online
     defaults = {"horizon": spec.horizon if spec is not None else 1.6,
                 "rate": spec.rate if spec is not None else 100.0,
-                "stale_after": STALE_AFTER, "time_origin": 0.0,
+                "stale_after": STALE_AFTER, "time_origin": float("nan"),
                 "start_tolerance": START_TOLERANCE, "start_yaw_tolerance": START_YAW_TOLERANCE,
                 "max_path_poses": MAX_PATH_POSES, "joint_names": list(robot.joint_names),
                 "odom_frame": "odom", "base_frame": base_link(scenario, robot)}
@@ -190,7 +192,7 @@ class StabiliserNode:
         self.settings = s = _declare(node, scenario, robot)
         self.dt = float(scenario.solver.dt)
         self.step_ns = int(round(self.dt * 1e9))
-        self.origin = int(round(s.time_origin * 1e9))
+        self.origin = None if not np.isfinite(s.time_origin) else int(round(s.time_origin * 1e9))
         self.stride = cycle_samples(s.rate, self.dt)
         self.period = self.stride * self.dt
         self.samples = horizon_samples(s.horizon, self.dt)
@@ -239,6 +241,8 @@ class StabiliserNode:
         node.create_subscription(Path, t["drive_ahead_topic"], self._on_path, 10, raw=True)
         node.create_subscription(Bool, t["estop_topic"], self._on_estop, 10)
         self.timer = node.create_timer(self.period, self._on_timer)
+        gc.collect()  # what start made, out of the collector's way: a full collection of the
+        gc.freeze()  # imported libraries' objects took up to a few ms in a cycle
         node.get_logger().info(
             f"ballast node: {self.scenario.name}, H = {self.settings.horizon:g} s, "
             f"{self.settings.rate:g} Hz; listening on {t['odom_topic']}, "
@@ -303,17 +307,28 @@ class StabiliserNode:
         before = None if self._odom is None else self._odom.stamp
         reading = self._take("odom_topic", lambda topic: inputs.odometry(
             msg, topic, s.odom_frame, s.base_frame, before))
+        if reading is not None and self.origin is None:
+            self._set_origin(reading.stamp)
         if reading is not None:
             self._odom_before, self._odom = self._odom, reading
             self._maybe_cycle()
 
     def _on_joints(self, msg) -> None:
-        before = None if self._joints is None else self._joints.stamp
+        before = self._joints
         reading = self._take("joint_states_topic", lambda topic: inputs.joint_state(
-            msg, topic, self.robot.joint_names, before))
+            msg, topic, self.robot.joint_names, before, self.period))
         if reading is not None:
             self._joints = reading
             self._maybe_cycle()
+
+    def _set_origin(self, stamp: int) -> None:
+        """``time_origin`` left unset: 0 when the first odometry's stamp [ns] lies on the
+        scenario's drive (stamps in the scenario's time, or a simulated clock), else that
+        stamp (stamps on the robot's clock: the drive starts with the first odometry)."""
+        end = int(round(float(self._drive.motion.t[-1]) * 1e9))
+        self.origin = 0 if 0 <= stamp <= end else stamp
+        self.node.get_logger().info(f"ballast node: time_origin {self.origin * 1e-9:.9f} s (the "
+                                    "ROS time of the scenario's t = 0)")
 
     def _on_path(self, raw: bytes) -> None:
         s = self.settings
@@ -348,6 +363,8 @@ class StabiliserNode:
             topic = self.settings.topics[key]
             if key not in self._received:
                 return f"{topic}: nothing received yet"
+            if key == "drive_ahead_topic":  # judged by what it covers, at each cycle
+                continue
             age = (now - self._received[key]) * 1e-9
             if age > self.settings.stale_after:
                 return (f"{topic}: stale, the last message {age:.3f} s ago (stale_after = "
@@ -358,7 +375,8 @@ class StabiliserNode:
 
     def _maybe_cycle(self) -> None:
         odom, joints = self._odom, self._joints
-        if odom is None or joints is None or self._path is None or self._problem() is not None:
+        if odom is None or joints is None or self._path is None or self._problem() is not None \
+                or self.origin is None:
             return
         k = int(round((odom.stamp - self.origin) / self.step_ns))
         if self._last_k is not None and k < self._last_k + self.stride:
