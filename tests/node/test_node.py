@@ -123,7 +123,9 @@ def test_the_node_commands_what_the_library_stabiliser_commands_bit_for_bit(grap
     before its first stamp only with the parameter set)."""
     drive = Drive(offset)
     args = () if offset == 0 else ("-p", f"time_origin:={offset * 1e-9:.1f}")
-    node = NodeProcess(*args)
+    # this client computes the library's cycle too, slower than real time at times: the
+    # watchdog is not what is tested here (a hold would reset the node's warm start)
+    node = NodeProcess("-p", "stale_after:=30.0", *args)
     try:
         graph.wait_for_node()
         library = OnlineStabiliser(drive.setting, STRIDE * DT, preview=1.6)
@@ -132,12 +134,14 @@ def test_the_node_commands_what_the_library_stabiliser_commands_bit_for_bit(grap
             msg, cycle = _cycle(graph, drive, k, q, rate, library)
             idx = _knots(len(cycle.t))
             sent = np.array([p.positions for p in msg.points])
-            assert np.array_equal(sent, cycle.q[idx]), f"t = {k * DT}"
+            assert np.array_equal(sent, cycle.q[idx]), f"t = {k * DT}: {np.abs(sent - cycle.q[idx]).max()}"
             assert np.array_equal(np.array([p.velocities for p in msg.points]), cycle.rate[idx])
             assert [p.time_from_start.nanosec + p.time_from_start.sec * 10**9
                     for p in msg.points] == list(idx * STEP)
             q, rate = _next_state(msg)
         assert node.alive()
+        assert not [s.message for _, s in graph.status if s.level == b"\x02"
+                    and "nothing received yet" not in s.message]
     finally:
         code, _, err = node.stop()
     assert code == 0, err

@@ -1,13 +1,13 @@
 """``ballast sim-robot``: a simulated robot that publishes what a real one would (SPEC §17).
 
 MuJoCo is the plant (:class:`ballast.sim.closed_loop.MujocoPlant`: the vehicle on the
-executed drive, the arm by computed torque). Each period ``1 / rate`` it publishes, in this
-order, ``/clock``, the e-stop when it fires, the drive ahead as the local planner announces
-it (``nav_msgs/Path`` over ``[t_k, t_k + H]`` at the plan's ``dt``, each pose stamped with its
+executed drive, the arm by computed torque). Each period ``1 / rate`` it publishes ``/clock``, the
+drive ahead as the local planner announces it (``nav_msgs/Path`` over ``[t_k, t_k + H]`` at the plan's ``dt``, each pose stamped with its
 time; ``announced``/``reveal`` re-plan it, an e-stop reveals the brake), ``/joint_states``
 and ``/odom`` (REP 105: the twist in the base link) as simulated, then waits for the
 trajectory the node answers with (``header.stamp`` at least ``t_k``) and follows it until the
-next period as a joint trajectory controller would: cubic through its points' positions and
+next period (the next drive ahead, and the e-stop when the next cycle reaches its time, go
+out while it steps: they are on their way before the odometry that starts that cycle) as a joint trajectory controller would: cubic through its points' positions and
 velocities, the last point held, an empty trajectory holding the arm where it is. The
 simulation runs in lock-step with the node (its clock waits for the answer, as Gazebo's
 lock-step does), so a slow cycle shows in the node's overruns, not as a lost one.
@@ -223,9 +223,6 @@ def run_sim_robot(scenario, out: Path, *, estop_at: float | None = None, wait: f
         for k in range(0, n - 1, stride):
             clock_ns[0] = k * step_ns
             publish("clock", Clock(clock=_time(k * step_ns)))
-            if executed.trigger is not None and not fired and k >= executed.trigger:
-                publish("estop", Bool(data=True))
-                fired = True
             vehicle, arm = plant.vehicle(k), plant.arm(k)
             publish("joints", _joint_state(JointState, k * step_ns, base, names + held_names,
                                            np.concatenate([arm.q, held]),
@@ -248,6 +245,9 @@ def run_sim_robot(scenario, out: Path, *, estop_at: float | None = None, wait: f
             q_ref, rate_ref = _reference(follow, hold_q, t[k:min(k + stride, n - 1) + 1])
             if k + stride < n - 1:
                 announce(k + stride)
+            if executed.trigger is not None and not fired and k + stride >= executed.trigger:
+                publish("estop", Bool(data=True))  # out before the next cycle, as the drive
+                fired = True  # ahead is: the node reacts at the first cycle from the trigger
             plant.follow(k, q_ref, rate_ref)
         spin_until(lambda: False, 0.2)  # the last diagnostics
         plant.executed_q()
