@@ -65,7 +65,7 @@ def _knots(length: int) -> np.ndarray:
 def _answer(graph, k: int, timeout: float = 5.0, offset: int = 0):
     """The first non-empty trajectory stamped at sample k."""
     def found():
-        return next((m for _, m in graph.trajectories if m.points and
+        return next((m for _, m in graph.trajectories if _commands(m) and
                      m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == offset + k * STEP),
                     None)
     assert graph.until(lambda: found() is not None, timeout), f"no trajectory for t = {k * DT} s"
@@ -102,12 +102,25 @@ def _recover(graph, drive, k, q, rate, timeout: float = 20.0):
         graph.path.publish(drive.path(k))
         graph.joints.publish(drive.joints(k, q, rate))
         graph.odom.publish(drive.odometry(k))
-        if graph.until(lambda k=k: any(m.points and m.header.stamp.sec * 10**9
+        if graph.until(lambda k=k: any(_commands(m) and m.header.stamp.sec * 10**9
                                        + m.header.stamp.nanosec == k * STEP
                                        for _, m in graph.trajectories), 0.05):
             return k, _answer(graph, k)
         k += STRIDE
     raise AssertionError(f"the node did not command again by t = {k * DT} s")
+
+
+def _commands(msg) -> bool:
+    """A cycle's trajectory (a point per period over the horizon), not a hold."""
+    return len(msg.points) > 1
+
+
+def _holds(msg, q=None) -> bool:
+    """The node's hold: one point at rest, stamped 0 (start now), at ``q`` if given."""
+    if len(msg.points) != 1 or msg.header.stamp.sec or msg.header.stamp.nanosec:
+        return False
+    p = msg.points[0]
+    return not any(p.velocities) and (q is None or np.allclose(p.positions, q, atol=1e-12))
 
 
 def _next_state(msg):
@@ -182,6 +195,16 @@ def _bad_cases(drive):
         g.joints.publish(joint_state(k * STEP, ["shoulder", "elbow"], q0, np.zeros(len(names))))
         g.odom.publish(drive.odometry(k))
 
+    def joints_twice(g, k):
+        g.joints.publish(joint_state(k * STEP, [names[0], *names], [q0[0], *q0],
+                                     np.zeros(len(names) + 1)))
+        g.odom.publish(drive.odometry(k))
+
+    def odom_not_a_rotation(g, k):
+        m = drive.odometry(k)
+        m.pose.pose.orientation.z, m.pose.pose.orientation.w = 0.0, 0.0
+        g.odom.publish(m)
+
     def state(g, k):  # the cycle's own state after a path: a path is judged at a cycle
         g.joints.publish(joint_state(k * STEP, names, q0, np.zeros(len(names))))
         g.odom.publish(drive.odometry(k))
@@ -222,6 +245,8 @@ def _bad_cases(drive):
         ("odometry in an unknown frame", "/odom", odom_frame, "'map'"),
         ("joint states NaN", "/joint_states", joints_nan, "not finite"),
         ("joint states of another robot", "/joint_states", joints_other_robot, "lacks"),
+        ("joint states naming a joint twice", "/joint_states", joints_twice, "more than once"),
+        ("odometry not a rotation", "/odom", odom_not_a_rotation, "not a rotation"),
         ("empty path", "/ballast/drive_ahead", path_empty, "0 poses"),
         ("a million poses", "/ballast/drive_ahead", path_million, "1000000 poses"),
         ("a path that starts elsewhere", "/ballast/drive_ahead", path_elsewhere, "1000 mm"),
@@ -252,7 +277,8 @@ def test_each_malformed_input_holds_the_arm_says_why_and_the_node_recovers(graph
                 for _, s in graph.status[b:]), 20.0), \
                 f"{name}: no ERROR naming {topic}: {[s.message for _, s in graph.status[-3:]]}"
             said = graph.status[before_status:]
-            first = next(i for i, (_, s) in enumerate(said) if s.level == b"\x02")
+            first = next(i for i, (_, s) in enumerate(said) if s.level == b"\x02"
+                         and f"{topic}: " in s.message and says in s.message)
             assert said[first][1].message.startswith("holding the arm"), said[first][1].message
             if name != "a million poses":  # at once (one cycle is 10 ms; delivery on a busy CI)
                 assert said[first][0] - sent <= 0.1, f"{name}: {said[first][0] - sent:.3f} s"
@@ -261,9 +287,10 @@ def test_each_malformed_input_holds_the_arm_says_why_and_the_node_recovers(graph
             # odometry and can arrive after it)
             assert all(s.level == b"\x02" for _, s in said[first:]), name
             after = graph.trajectories[before_traj:]
-            assert any(not m.points for _, m in after), f"{name}: not held"
-            assert all(t < said[first][0] for t, m in after if m.points), f"{name}: commanded"
-            assert not after[-1][1].points, f"{name}: commanded"
+            assert any(_holds(m) for _, m in after), f"{name}: not held"
+            assert all(t < said[first][0] for t, m in after if _commands(m)), \
+                f"{name}: commanded"
+            assert _holds(after[-1][1]), f"{name}: commanded"
             assert node.alive(), f"{name}: the node died"
             k, msg = _recover(graph, drive, k + STRIDE, q, rate)  # good data again
             q, rate = _next_state(msg)
@@ -282,6 +309,7 @@ def test_stale_odometry_holds_the_arm_with_an_error_within_stale_after(graph, dr
         q, rate = drive.robot.q0.copy(), np.zeros(drive.robot.n_joints)
         k = 100
         for _ in range(10):
+            held_at = q  # the last cycle starts here: its odometry's time is the hold's
             msg, _ = _cycle(graph, drive, k, q, rate)
             q, rate = _next_state(msg)
             k += STRIDE
@@ -297,10 +325,13 @@ def test_stale_odometry_holds_the_arm_with_an_error_within_stale_after(graph, dr
         assert stale, [s.message for _, s in graph.status[before_status:]][:5]
         # reported within stale_after (and the watchdog's period, 10 ms, and delivery)
         assert stale[0][0] - last_odom <= stale_after + 0.05
-        assert all(not m.points for _, m in graph.trajectories[before_traj:])
-        assert any(not m.points for _, m in graph.trajectories[before_traj:])
+        assert not any(_commands(m) for _, m in graph.trajectories[before_traj:])
+        holds = [m for _, m in graph.trajectories[before_traj:] if _holds(m)]
+        assert holds
+        # held where the last trajectory put the arm at the last odometry's time: its start
+        assert np.allclose(holds[0].points[0].positions, held_at, atol=1e-12)
         msg, _ = _cycle(graph, drive, k, q, rate)  # fresh odometry: it commands again
-        assert msg.points
+        assert _commands(msg)
     finally:
         code, _, err = node.stop()
     assert code == 0, err

@@ -26,7 +26,7 @@ def _bag_trajectories(bag) -> dict[int, int]:
         for _, _, raw in reader.messages(connections=conns):
             msg = deserialize_message(raw, JointTrajectory)
             stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-            if msg.points:
+            if len(msg.points) > 1:  # a cycle's, not a hold
                 out[stamp] = len(msg.points)
     return out
 

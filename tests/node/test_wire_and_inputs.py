@@ -129,3 +129,60 @@ def test_a_path_that_starts_away_from_the_robot_is_refused_saying_how_far():
     with pytest.raises(inputs.InputError, match="/p: starts 300 mm and 0.0 deg from where the"):
         inputs.drive_ahead(reading, "/p", k=0, dt=0.001, samples=10, origin=0, at=np.zeros(3),
                            tolerance=0.05, yaw_tolerance=0.1)
+
+
+def test_hostile_paths_are_refused_with_a_reason_never_an_uncaught_error():
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+
+    def path(frames, values=None, stamps=None):
+        msg = Path()
+        msg.header.frame_id = "odom"
+        for i, frame in enumerate(frames):
+            p = PoseStamped()
+            p.header.frame_id = frame
+            ns = (stamps[i] if stamps is not None else i * 10**7)
+            p.header.stamp.sec, p.header.stamp.nanosec = int(ns // 10**9), int(ns % 10**9)
+            p.pose.orientation.w = 1.0
+            if values is not None:
+                (p.pose.position.x, p.pose.orientation.x, p.pose.orientation.y,
+                 p.pose.orientation.z, p.pose.orientation.w) = values[i]
+            msg.poses.append(p)
+        return serialize_message(msg)
+
+    # frames that change length pose by pose read one at a time (linear), the first differing
+    mixed = decode_path(path(["odom", ""] * 500), 10**5)
+    assert mixed.frames == {"odom", ""} and len(mixed.t) == 1000
+    assert decode_path(path(["odom"] + [""] * 9), 100).frames == {"odom", ""}
+    for cut in (3, 17, 40, 200):  # truncated anywhere
+        with pytest.raises(WireError):
+            decode_path(path(["odom"] * 4)[:cut], 100)
+    huge = [(0.0, 1e200, -1e200, 1e200, 1e200)] * 3
+    with pytest.raises(inputs.InputError, match="not a rotation"):
+        inputs.path(decode_path(path(["odom"] * 3, huge), 100), "/p", "odom", None)
+    far = [(1e308, 0.0, 0.0, 0.0, 1.0)] * 3
+    with pytest.raises(inputs.InputError, match="beyond"):
+        inputs.path(decode_path(path(["odom"] * 3, far), 100), "/p", "odom", None)
+    close = path(["odom"] * 3, stamps=[0, 1, 2])
+    with pytest.raises(inputs.InputError, match="less than 1 µs apart"):
+        inputs.path(decode_path(close, 100), "/p", "odom", None)
+
+
+def test_joint_states_naming_a_joint_twice_are_refused():
+    from sensor_msgs.msg import JointState
+
+    m = JointState(name=["yaw", "yaw", "pitch"], position=[0.0, 1.0, 0.5],
+                   velocity=[0.0, 0.0, 0.0])
+    with pytest.raises(inputs.InputError, match="names the joint 'yaw' more than once"):
+        inputs.joint_state(m, "/joint_states", ("yaw", "pitch"), None)
+
+
+def test_joint_states_without_velocities_are_differenced():
+    from sensor_msgs.msg import JointState
+
+    a = JointState(name=["yaw", "pitch"], position=[0.0, 0.5])
+    b = JointState(name=["yaw", "pitch"], position=[0.01, 0.48])
+    b.header.stamp.nanosec = 10_000_000
+    first = inputs.joint_state(a, "/js", ("yaw", "pitch"), None)
+    second = inputs.joint_state(b, "/js", ("yaw", "pitch"), first, period=0.01)
+    assert np.allclose(first.rate, 0.0) and np.allclose(second.rate, [1.0, -2.0])

@@ -77,15 +77,36 @@ def _finite(topic: str, **values) -> None:
             raise InputError(topic, f"{name} is not finite")
 
 
+BOUND = 1e6  # [m, m/s, rad/s, rad] beyond this a value is not a robot's
+
+
+def _bounded(topic: str, **values) -> None:
+    for name, value in values.items():
+        if (np.abs(np.asarray(value, dtype=float)) > BOUND).any():
+            raise InputError(topic, f"{name} is beyond {BOUND:g} (not a robot's)")
+
+
 def _not_before(topic: str, stamp: int, previous: int | None) -> None:
     if previous is not None and stamp < previous:
         raise InputError(topic, f"header.stamp went backwards, {(previous - stamp) * 1e-9:.6f} s "
                                 "before the previous message's")
 
 
+def _rotations(topic: str, name: str, quat: np.ndarray) -> None:
+    """Quaternions (..., 4) must be rotations: a norm within [0.5, 2] (they are normalised)."""
+    with np.errstate(over="ignore", invalid="ignore"):  # 1e200: inf, refused
+        norm = np.linalg.norm(np.asarray(quat, dtype=float), axis=-1)
+    if not ((norm > 0.5) & (norm < 2.0)).all():
+        bad = float(np.atleast_1d(norm)[~((np.atleast_1d(norm) > 0.5)
+                                          & (np.atleast_1d(norm) < 2.0))][0])
+        raise InputError(topic, f"{name} is not a rotation (a quaternion's norm is {bad:.3g})")
+
+
 def yaw_of(quat: np.ndarray) -> np.ndarray:
-    """Rotation about z [rad] of quaternions (..., 4) x, y, z, w."""
-    x, y, z, w = np.moveaxis(np.asarray(quat, dtype=float), -1, 0)
+    """Rotation about z [rad] of quaternions (..., 4) x, y, z, w (normalised first)."""
+    quat = np.asarray(quat, dtype=float)
+    quat = quat / np.linalg.norm(quat, axis=-1, keepdims=True)
+    x, y, z, w = np.moveaxis(quat, -1, 0)
     return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
@@ -102,9 +123,8 @@ def odometry(msg, topic: str, odom_frame: str, base_frame: str,
     v, w = msg.twist.twist.linear, msg.twist.twist.angular
     quat = np.array([o.x, o.y, o.z, o.w])
     _finite(topic, position=[p.x, p.y], orientation=quat, twist=[v.x, v.y, w.z])
-    if not 0.5 < float(np.linalg.norm(quat)) < 2.0:
-        raise InputError(topic, "pose.pose.orientation is not a rotation (its norm is "
-                                f"{np.linalg.norm(quat):.3g})")
+    _bounded(topic, position=[p.x, p.y], twist=[v.x, v.y, w.z])
+    _rotations(topic, "pose.pose.orientation", quat)
     stamp = _stamp(msg.header)
     _not_before(topic, stamp, previous)
     yaw = float(yaw_of(quat))
@@ -120,6 +140,9 @@ def joint_state(msg, topic: str, names: tuple[str, ...], previous: JointReading 
     Without velocities, the rates are the positions' backward difference over the previous
     reading when it is at most two periods [s] older, else zero."""
     given = list(msg.name)
+    if len(set(given)) != len(given):
+        twice = next(n for n in given if given.count(n) > 1)
+        raise InputError(topic, f"names the joint {twice!r} more than once")
     missing = [n for n in names if n not in given]
     if missing:
         raise InputError(topic, f"lacks the robot's joints {', '.join(missing)} (it names "
@@ -130,11 +153,13 @@ def joint_state(msg, topic: str, names: tuple[str, ...], previous: JointReading 
     rows = [given.index(n) for n in names]
     q = np.asarray(msg.position, dtype=float)[rows]
     _finite(topic, position=q)
+    _bounded(topic, position=q)
     stamp = _stamp(msg.header)
     _not_before(topic, stamp, None if previous is None else previous.stamp)
     if len(msg.velocity):
         rate = np.asarray(msg.velocity, dtype=float)[rows]
         _finite(topic, velocity=rate)
+        _bounded(topic, velocity=rate)
     else:
         gap = 0.0 if previous is None else (stamp - previous.stamp) * 1e-9
         rate = (q - previous.q) / gap if 0.0 < gap <= 2.0 * period + 1e-9 else np.zeros_like(q)
@@ -154,8 +179,12 @@ def path(msg: PathMessage, topic: str, odom_frame: str, previous: int | None) ->
     if len(msg.t) < 2:
         raise InputError(topic, f"{len(msg.t)} poses; a drive ahead needs at least 2")
     _finite(topic, positions=msg.xyz[:, :2], orientations=msg.quat)
+    _bounded(topic, positions=msg.xyz[:, :2])
+    _rotations(topic, "an orientation", msg.quat)
     if not (np.diff(msg.t) > 0).all():
         raise InputError(topic, "the poses' stamps do not increase")
+    if not (np.diff(msg.t) >= 1000).all():
+        raise InputError(topic, "two poses less than 1 µs apart")
     _not_before(topic, msg.stamp, previous)
     pose = np.column_stack([msg.xyz[:, :2], np.unwrap(yaw_of(msg.quat))])
     return PathReading(msg.stamp, msg.t, pose)
@@ -197,15 +226,20 @@ def drive_ahead(reading: PathReading, topic: str, *, k: int, dt: float, samples:
     if on_grid:
         poses = reading.pose[first:first + len(inside)]
     else:
-        spline = CubicSpline((t - t[0]) * 1e-9, reading.pose, axis=0)
+        try:
+            spline = CubicSpline((t - t[0]) * 1e-9, reading.pose, axis=0)
+        except ValueError as exc:
+            raise InputError(topic, f"no spline through its poses ({exc})") from None
         poses = spline((inside - t[0]) * 1e-9)
     if len(poses) < samples + 1:  # past the path's end: its last velocity held
         last = (reading.pose[-1] - reading.pose[-2]) / ((t[-1] - t[-2]) * 1e-9)
         after = (grid[len(poses):] - t[-1]) * 1e-9
         poses = np.vstack([poses, reading.pose[-1] + after[:, None] * last])
+    if not np.isfinite(poses).all() or (np.abs(poses) > BOUND).any():
+        raise InputError(topic, "its poses at the plan's samples are not finite")
     gap = float(np.hypot(*(poses[0, :2] - at[:2])))
     turn = float(abs((poses[0, 2] - at[2] + np.pi) % (2 * np.pi) - np.pi))
-    if gap > tolerance or turn > yaw_tolerance:
+    if not (gap <= tolerance and turn <= yaw_tolerance):
         raise InputError(topic, f"starts {gap * 1e3:.0f} mm and {np.degrees(turn):.1f} deg from "
                                 f"where the robot is (allowed {tolerance * 1e3:g} mm, "
                                 f"{np.degrees(yaw_tolerance):g} deg: start_tolerance, "
@@ -221,8 +255,9 @@ def vehicle_state(now: OdometryReading, poses: np.ndarray, dt: float
     odometry carries none), by the one-sided difference exact for cubics,
     ``(2 p_0 − 5 p_1 + 4 p_2 − p_3) / dt²`` (three points with fewer samples).
 
-    A measured acceleration (the odometry's velocity differenced over a period) closes a
-    loop through the arm: in MuJoCo it grew to 11 m/s² at standstill within 0.9 s.
+    The stabiliser uses it only on its first samples, where the arm's measured state pins
+    the ZMP (the node's cycles gave ``ballast online``'s joints exactly on its executed
+    states, whose acceleration is the profile's).
     """
     if len(poses) >= 4:
         accel = (2.0 * poses[0] - 5.0 * poses[1] + 4.0 * poses[2] - poses[3]) / dt**2

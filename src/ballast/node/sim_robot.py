@@ -1,16 +1,18 @@
 """``ballast sim-robot``: a simulated robot that publishes what a real one would (SPEC §17).
 
 MuJoCo is the plant (:class:`ballast.sim.closed_loop.MujocoPlant`: the vehicle on the
-executed drive, the arm by computed torque). Each period ``1 / rate`` it publishes ``/clock``, the
-drive ahead as the local planner announces it (``nav_msgs/Path`` over ``[t_k, t_k + H]`` at the plan's ``dt``, each pose stamped with its
-time; ``announced``/``reveal`` re-plan it, an e-stop reveals the brake), ``/joint_states``
-and ``/odom`` (REP 105: the twist in the base link) as simulated, then waits for the
-trajectory the node answers with (``header.stamp`` at least ``t_k``) and follows it until the
-next period (the next drive ahead, and the e-stop when the next cycle reaches its time, go
-out while it steps: they are on their way before the odometry that starts that cycle) as a joint trajectory controller would: cubic through its points' positions and
-velocities, the last point held, an empty trajectory holding the arm where it is. The
-simulation runs in lock-step with the node (its clock waits for the answer, as Gazebo's
-lock-step does), so a slow cycle shows in the node's overruns, not as a lost one.
+executed drive, the arm by computed torque). Each period ``1 / rate`` it publishes
+``/clock``, ``/joint_states`` and ``/odom`` (REP 105: the twist in the base link) as
+simulated, then waits for the trajectory the node answers with (``header.stamp`` at least
+``t_k``, or 0: now) and follows it until the next period as a joint trajectory controller
+would: cubic through its points' positions and velocities, the last point held (the node's
+hold is one point at rest), an empty trajectory holding the arm where it is. While it steps,
+it publishes the drive ahead of the next cycle as the local planner announces it
+(``nav_msgs/Path`` over ``[t_k, t_k + H]`` at the plan's ``dt``, each pose stamped with its
+time; ``announced``/``reveal`` re-plan it, an e-stop reveals the brake) and the e-stop when
+the next cycle reaches its time: both are on their way before the odometry that starts that
+cycle. The simulation runs in lock-step with the node (its clock waits for the answer, as
+Gazebo's lock-step does), so a slow cycle shows in the node's overruns, not as a lost one.
 
 Everything it published and received goes into an MCAP bag (``OUT/bag``, with ``ballast
 export``'s writer); ``sim_robot.json`` says what the node's diagnostics said, whether a wheel
@@ -231,12 +233,14 @@ def run_sim_robot(scenario, out: Path, *, estop_at: float | None = None, wait: f
             publish("odom", _odometry(Odometry, k * step_ns, base, vehicle))
             before = len(answers)
             got = spin_until(lambda k=k, before=before: any(
-                a[0] >= k * step_ns for a in answers[before:]), wait)
+                a[0] >= k * step_ns or a[0] == 0 for a in answers[before:]), wait)
             cycles.append(k)
             if not got:
                 missing.append(round(k * dt, 6))
             else:
-                stamp, msg, wall = next(a for a in answers[before:] if a[0] >= k * step_ns)
+                stamp, msg, wall = next(a for a in answers[before:]
+                                        if a[0] >= k * step_ns or a[0] == 0)
+                stamp = stamp or k * step_ns  # stamped 0: from now
                 latency.append(wall - sent)
                 if not msg.points:  # hold: where the arm is, at rest
                     hold_q, follow = arm.q.copy(), None

@@ -22,8 +22,8 @@ horizon's last, with positions, velocities and accelerations.
 
 It fails safe (SPEC §17): odometry or joint states older than ``stale_after`` on the
 node's clock (by when they arrived), a drive ahead that does not cover the cycle's time, or
-a message that fails its checks (:mod:`.inputs`), makes it hold the arm (an empty trajectory,
-which a joint trajectory controller answers by holding its position) and report ERROR
+a message that fails its checks (:mod:`.inputs`), makes it hold the arm (one point at rest
+where the arm was last told to be, stamped 0: start now) and report ERROR
 naming the topic and what was wrong; it commands again once every input is good. A cycle
 longer than the period is counted (``overruns``) and reported. An e-stop (``true``) makes
 the next cycle the reactive response (:func:`ballast.estop.react` with no further latency:
@@ -211,6 +211,7 @@ class StabiliserNode:
         self._last_k: int | None = None
         self._estop = None  # "pending" from the message to the next cycle, then the reactive Response
         self._status = (OK, "waiting for the first inputs", {})
+        self._commanded = None  # (times [ns] (P,), joints (P, n)) of the last trajectory
         self._made = time.monotonic()
 
     # -- start -------------------------------------------------------------------------------
@@ -284,8 +285,9 @@ class StabiliserNode:
         topic = self.settings.topics[key]
         try:
             value = read(topic)
-        except (inputs.InputError, WireError) as exc:
-            what = str(exc) if isinstance(exc, inputs.InputError) else f"{topic}: {exc}"
+        except Exception as exc:  # noqa: BLE001 - untrusted input: any failure is its fault
+            what = str(exc) if isinstance(exc, inputs.InputError) else f"{topic}: {exc}" \
+                if isinstance(exc, WireError) else f"{topic}: unreadable ({type(exc).__name__}: {exc})"
             self.faults[key] = what
             self._forget(key)
             self._hold(what)
@@ -295,8 +297,9 @@ class StabiliserNode:
         return value
 
     def _forget(self, key: str) -> None:
-        if key == "odom_topic":
+        if key == "odom_topic":  # its next stamp is taken afresh: a restarted clock too
             self._odom = self._odom_before = None
+            self._last_k = None
         elif key == "joint_states_topic":
             self._joints = None
         else:
@@ -347,20 +350,24 @@ class StabiliserNode:
             self.stabiliser.reset()
 
     def _on_timer(self) -> None:
-        problem = self._problem()
+        problem = self._problem(path=self._estop is None)
         if problem is not None:
             self._hold(problem)
         else:
             self._maybe_cycle()
             self._publish_status()
 
-    def _problem(self) -> str | None:
-        """Why the node cannot command now (a fault, a missing or stale input), or None."""
-        if self.faults:
-            return next(iter(self.faults.values()))
+    def _problem(self, path: bool = True) -> str | None:
+        """Why the node cannot command now (a fault, a missing or stale input), or None;
+        ``path``: the drive ahead counts."""
+        faults = [v for k, v in self.faults.items() if path or k != "drive_ahead_topic"]
+        if faults:
+            return faults[0]
         now = self._now()
         for key in ("odom_topic", "joint_states_topic", "drive_ahead_topic"):
             topic = self.settings.topics[key]
+            if key == "drive_ahead_topic" and not path:
+                continue
             if key not in self._received:
                 return f"{topic}: nothing received yet"
             if key == "drive_ahead_topic":  # judged by what it covers, at each cycle
@@ -375,15 +382,21 @@ class StabiliserNode:
 
     def _maybe_cycle(self) -> None:
         odom, joints = self._odom, self._joints
-        if odom is None or joints is None or self._path is None or self._problem() is not None \
-                or self.origin is None:
+        reacting = self._estop is not None  # the reactive response needs no drive ahead
+        if odom is None or joints is None or (self._path is None and not reacting) \
+                or self._problem(path=not reacting) is not None or self.origin is None:
             return
         k = int(round((odom.stamp - self.origin) / self.step_ns))
         if self._last_k is not None and k < self._last_k + self.stride:
             return  # at most one cycle a period
         if joints.stamp < odom.stamp - self.step_ns * self.stride // 2:
             return  # the arm's state of this time is still on its way
-        self._cycle(k)
+        try:
+            self._cycle(k)
+        except Exception as exc:  # noqa: BLE001 - whatever went wrong, the node holds and says
+            self.node.get_logger().error(f"ballast node: the cycle at t_k = {k * self.dt:.3f} s "
+                                         f"failed: {type(exc).__name__}: {exc}")
+            self._hold(f"the cycle failed ({type(exc).__name__}: {exc})")
 
     def _cycle(self, k: int) -> None:
         started = time.perf_counter()
@@ -400,9 +413,7 @@ class StabiliserNode:
                                        dt=self.dt, samples=self.samples, origin=self.origin,
                                        at=self._odom.pose, tolerance=s.start_tolerance,
                                        yaw_tolerance=s.start_yaw_tolerance)
-        except inputs.InputError as exc:
-            self.faults["drive_ahead_topic"] = str(exc)
-            self._path = None
+        except inputs.InputError as exc:  # this cycle's drive ahead: hold, and try the next
             self._hold(str(exc))
             return
         if self.held:  # commanding again after a hold: the previous cycles were not executed
@@ -410,6 +421,10 @@ class StabiliserNode:
             self.held = False
         ahead = self.drive_ahead(k, poses)
         cycle = self.stabiliser.cycle(self.vehicle(poses), self.arm(), ahead)
+        if not all(np.isfinite(v).all() for v in (cycle.q, cycle.rate, cycle.accel)):
+            self.stabiliser.reset()
+            self._hold("the cycle's trajectory is not finite")
+            return
         idx = self.knots(len(cycle.t))
         self._publish_trajectory(k, idx, cycle.q[idx], cycle.rate[idx], cycle.accel[idx])
         self._judge(k, started, cycle.zmp, cycle.t_loop)
@@ -438,6 +453,7 @@ class StabiliserNode:
         return np.unique(np.r_[np.arange(0, length, self.stride), length - 1])
 
     def _publish_trajectory(self, k, idx, q, rate, accel) -> None:
+        self._commanded = (self.origin + k * self.step_ns + idx * self.step_ns, q)
         order = self._order
         raw = encode_trajectory(self.origin + k * self.step_ns, "", list(self.settings.joint_names),
                                 idx * self.step_ns, q[:, order], rate[:, order],
@@ -489,14 +505,33 @@ class StabiliserNode:
                 np.empty((0, 2)) if zmp_ahead is None else zmp_ahead,
                 regions.stable.vertices, regions.valid.vertices, level))
 
+    def hold_position(self) -> np.ndarray:
+        """Where the arm is told to stay (n,), the robot's joint order: the last trajectory
+        commanded, at the latest odometry's time (within it), else the latest joint state's
+        angles, else the initial posture."""
+        if self._commanded is not None:
+            times, q = self._commanded
+            now = times[0] if self._odom is None else np.clip(self._odom.stamp, times[0],
+                                                              times[-1])
+            return np.array([np.interp(now, times, q[:, j]) for j in range(q.shape[1])])
+        if self._joints is not None:
+            return self._joints.q.copy()
+        return self.robot.q0.copy()
+
     def _hold(self, why: str) -> None:
-        """Hold the arm (an empty trajectory) and report ERROR."""
-        from trajectory_msgs.msg import JointTrajectory
+        """Hold the arm and report ERROR. The hold is one point, at rest, where the arm was
+        last told to be, a period ahead, stamped 0 (a joint trajectory controller starts it
+        now; ros2_controllers' JTC on Jazzy ignores an empty trajectory)."""
+        from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
         if not hasattr(self, "pub_trajectory"):
             return
-        msg = JointTrajectory(joint_names=list(self.settings.joint_names))
-        msg.header.stamp = self.node.get_clock().now().to_msg()
+        q = self.hold_position()[self._order]
+        point = JointTrajectoryPoint(positions=[float(v) for v in q],
+                                     velocities=[0.0] * len(q), accelerations=[0.0] * len(q))
+        ns = int(self.period * 1e9)
+        point.time_from_start.sec, point.time_from_start.nanosec = ns // 10**9, ns % 10**9
+        msg = JointTrajectory(joint_names=list(self.settings.joint_names), points=[point])
         self.pub_trajectory.publish(msg)
         self.held = True
         self._status = (ERROR, f"holding the arm: {why}",

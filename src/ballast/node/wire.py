@@ -2,7 +2,7 @@
 
 A drive ahead at the plan's ``dt`` is a ``nav_msgs/Path`` of ~1600 poses, and each cycle's
 ``trajectory_msgs/JointTrajectory`` carries a point per loop sample: as Python message
-objects they cost 30 ms and 3 ms a cycle (rclpy's deserialisation builds one object per
+objects they cost 34 ms and 1 ms a cycle (rclpy's deserialisation builds one object per
 pose). Here they are read and written with NumPy, a strided view over the poses, and
 checked against rclpy's own serialisation in the tests.
 
@@ -63,13 +63,20 @@ def _align(offset: int, size: int) -> int:
 
 
 def _string(raw: bytes, offset: int) -> tuple[str, int]:
+    name, offset, _ = _raw_string(raw, offset)
+    return name, offset
+
+
+def _raw_string(raw: bytes, offset: int) -> tuple[str, int, bytes]:
+    """A string at ``offset``: its text, the offset after it, its bytes (without the NUL)."""
     offset = _align(offset, 4)
     if offset + 4 > len(raw):
         raise WireError("truncated before a string")
     (n,) = struct.unpack_from("<I", raw, offset)
     if n == 0 or offset + 4 + n > len(raw):
         raise WireError("a string runs past the message")
-    return raw[offset + 4:offset + 3 + n].decode("utf-8", "replace"), offset + 4 + n
+    data = bytes(raw[offset + 4:offset + 3 + n])
+    return data.decode("utf-8", "replace"), offset + 4 + n, data
 
 
 def path_count(raw: bytes) -> int:
@@ -101,51 +108,51 @@ def decode_path(raw: bytes, max_poses: int) -> PathMessage:
     t = np.empty(count, dtype=np.int64)
     xyz, quat = np.empty((count, 3)), np.empty((count, 4))
     frames: set = set()
-    i = 0
-    while i < count:  # the first pose, and any that differ in layout, one at a time
-        offset, name, ns, pose = _pose(raw, offset)
-        t[i], xyz[i], quat[i] = ns, pose[:3], pose[3:]
-        frames.add(name)
-        i += 1
-        if i == count:
-            break
-        # the rest at once, when they repeat this one's layout (same frame_id length): a
+    if count == 0:
+        return PathMessage(stamp=int(sec) * 1_000_000_000 + int(nsec), frame=frame, t=t,
+                           frames=frames, xyz=xyz, quat=quat)
+    offset, name, ns, pose, raw_name = _pose(raw, offset)  # the first pose, and its layout
+    t[0], xyz[0], quat[0] = ns, pose[:3], pose[3:]
+    frames.add(name)
+    i = 1
+    start = _align(offset, 4)
+    size = _align(start + 12 + len(raw_name) + 1, 8) - start + 56
+    rest = count - 1
+    if rest and (start - 4) % 8 == 0 and start + rest * size <= len(raw):
+        # the rest at once when they repeat the first's layout (its frame_id's length): a
         # pose then starts 8-aligned and has the same size
-        size = _align(_align(offset, 4) + 12 + len(name.encode()) + 1, 8) - _align(offset, 4) + 56
-        start = _align(offset, 4)
-        if (start - 4) % 8 != 0:
-            continue
-        rest = count - i
-        if start + rest * size > len(raw):
-            raise WireError("the poses run past the message")
         block = np.frombuffer(raw, dtype=np.uint8, count=rest * size, offset=start)
         block = block.reshape(rest, size)
         lengths = block[:, 8:12].copy().view("<u4")[:, 0]
-        if not (lengths == len(name.encode()) + 1).all():
-            continue
-        names = block[:, 12:12 + len(name.encode())]
-        if not (names == np.frombuffer(name.encode(), dtype=np.uint8)).all():
-            continue
-        stamps = block[:, :8].copy().view("<i4")
-        t[i:] = stamps[:, 0].astype(np.int64) * 1_000_000_000 + stamps[:, 1].view("<u4")
-        values = block[:, size - 56:].copy().view("<f8")
-        xyz[i:], quat[i:] = values[:, :3], values[:, 3:]
-        break
+        same = (lengths == len(raw_name) + 1).all() and \
+            (block[:, 12:12 + len(raw_name)] == np.frombuffer(raw_name, dtype=np.uint8)).all()
+        if same:
+            stamps = block[:, :8].copy().view("<i4")
+            t[1:] = stamps[:, 0].astype(np.int64) * 1_000_000_000 + stamps[:, 1].view("<u4")
+            values = block[:, size - 56:].copy().view("<f8")
+            xyz[1:], quat[1:] = values[:, :3], values[:, 3:]
+            i = count
+    while i < count:  # otherwise one at a time (linear in the poses)
+        offset, name, ns, pose, _ = _pose(raw, offset)
+        t[i], xyz[i], quat[i] = ns, pose[:3], pose[3:]
+        frames.add(name)
+        i += 1
     return PathMessage(stamp=int(sec) * 1_000_000_000 + int(nsec), frame=frame, t=t,
                        frames=frames, xyz=xyz, quat=quat)
 
 
-def _pose(raw: bytes, offset: int) -> tuple[int, str, int, np.ndarray]:
+def _pose(raw: bytes, offset: int) -> tuple[int, str, int, np.ndarray, bytes]:
+    """One PoseStamped: the offset after it, its frame_id, stamp [ns], 7 values, frame bytes."""
     offset = _align(offset, 4)
     if offset + 12 > len(raw):
         raise WireError("the poses run past the message")
     sec, nsec = struct.unpack_from("<iI", raw, offset)
-    name, offset = _string(raw, offset + 8)
+    name, offset, data = _raw_string(raw, offset + 8)
     offset = _align(offset, 8)
     if offset + 56 > len(raw):
         raise WireError("the poses run past the message")
     pose = np.frombuffer(raw, dtype="<f8", count=7, offset=offset)
-    return offset + 56, name, int(sec) * 1_000_000_000 + int(nsec), pose
+    return offset + 56, name, int(sec) * 1_000_000_000 + int(nsec), pose, data
 
 
 def encode_trajectory(stamp: int, frame: str, names: list[str], from_start: np.ndarray,
