@@ -205,9 +205,11 @@ def _bad_cases(drive):
         m.pose.pose.orientation.z, m.pose.pose.orientation.w = 0.0, 0.0
         g.odom.publish(m)
 
-    def state(g, k):  # the cycle's own state after a path: a path is judged at a cycle
-        g.joints.publish(joint_state(k * STEP, names, q0, np.zeros(len(names))))
-        g.odom.publish(drive.odometry(k))
+    def state(g, k):  # a path is judged at a cycle: this one, or (a path of 128 kB can
+        for j in (k, k + STRIDE):  # arrive after the odometry) the next
+            g.joints.publish(joint_state(j * STEP, names, q0, np.zeros(len(names))))
+            g.odom.publish(drive.odometry(j))
+            g.spin(0.02)
 
     def path_empty(g, k):
         g.path.publish(encode_path(k * STEP, "odom", np.zeros(0, dtype=np.int64),
@@ -280,7 +282,9 @@ def test_each_malformed_input_holds_the_arm_says_why_and_the_node_recovers(graph
             first = next(i for i, (_, s) in enumerate(said) if s.level == b"\x02"
                          and f"{topic}: " in s.message and says in s.message)
             assert said[first][1].message.startswith("holding the arm"), said[first][1].message
-            if name != "a million poses":  # at once (one cycle is 10 ms; delivery on a busy CI)
+            # within a cycle or two of the client's (it waits 20 ms between them), with
+            # delivery on a busy machine
+            if name != "a million poses":
                 assert said[first][0] - sent <= 0.1, f"{name}: {said[first][0] - sent:.3f} s"
             # from then on ERROR until good data returns, the arm held and nothing commanded
             # (a cycle on the inputs before may still arrive: a path is larger than an
