@@ -222,23 +222,22 @@ def _bad_cases(drive):
         g.path.publish(encode_path(k * STEP, "odom", (k + rows) * STEP, pose))
         state(g, k)
 
-    def path_elsewhere(g, k):
+    def window(g, k, frame="odom", change=lambda pose: pose):  # the horizon's poses
         rows = np.arange(k, k + SAMPLES + 1)
-        g.path.publish(encode_path(k * STEP, "odom", rows * STEP,
-                                   drive.pose[rows] + np.array([1.0, 0.0, 0.0])))
+        g.path.publish(encode_path(k * STEP, frame, rows * STEP, change(drive.pose[rows].copy())))
         state(g, k)
+
+    def path_elsewhere(g, k):
+        window(g, k, change=lambda pose: pose + np.array([1.0, 0.0, 0.0]))
 
     def path_frame(g, k):
-        rows = np.arange(k, k + SAMPLES + 1)
-        g.path.publish(encode_path(k * STEP, "map", rows * STEP, drive.pose[rows]))
-        state(g, k)
+        window(g, k, frame="map")
 
     def path_nan(g, k):
-        rows = np.arange(k, k + SAMPLES + 1)
-        pose = drive.pose[rows].copy()
-        pose[7, 1] = np.nan
-        g.path.publish(encode_path(k * STEP, "odom", rows * STEP, pose))
-        state(g, k)
+        def nan(pose):
+            pose[7, 1] = np.nan
+            return pose
+        window(g, k, change=nan)
 
     return [
         ("odometry NaN", "/odom", odom_nan, "not finite"),

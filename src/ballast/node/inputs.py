@@ -95,11 +95,10 @@ def _not_before(topic: str, stamp: int, previous: int | None) -> None:
 def _rotations(topic: str, name: str, quat: np.ndarray) -> None:
     """Quaternions (..., 4) must be rotations: a norm within [0.5, 2] (they are normalised)."""
     with np.errstate(over="ignore", invalid="ignore"):  # 1e200: inf, refused
-        norm = np.linalg.norm(np.asarray(quat, dtype=float), axis=-1)
-    if not ((norm > 0.5) & (norm < 2.0)).all():
-        bad = float(np.atleast_1d(norm)[~((np.atleast_1d(norm) > 0.5)
-                                          & (np.atleast_1d(norm) < 2.0))][0])
-        raise InputError(topic, f"{name} is not a rotation (a quaternion's norm is {bad:.3g})")
+        norm = np.atleast_1d(np.linalg.norm(np.asarray(quat, dtype=float), axis=-1))
+    bad = norm[~((norm > 0.5) & (norm < 2.0))]
+    if bad.size:
+        raise InputError(topic, f"{name} is not a rotation (a quaternion's norm is {bad[0]:.3g})")
 
 
 def yaw_of(quat: np.ndarray) -> np.ndarray:

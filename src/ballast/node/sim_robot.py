@@ -34,7 +34,7 @@ from ..estop import Brake, braked_motion
 from ..exceptions import BallastError, ScenarioError
 from ..motion.announced import Announcements
 from ..online.loop import cycle_samples, horizon_samples
-from ..online.run import announcements_of, online_parameters
+from ..online.run import announcements_of, cycle_seconds, online_parameters
 from ..planner.problem import Drive, build_drive, build_setting
 from ..ros.bag_writer import BagRecorder
 from ..ros.description import base_link
@@ -42,7 +42,7 @@ from ..scenario.schema import EStopSpec
 from ..sim.closed_loop import MujocoPlant
 from ..sim.replay import measured_replay
 from .ros2 import require_rclpy
-from .stabiliser_node import TOPICS, ParameterError
+from .stabiliser_node import TOPICS, ParameterError, number_parameter
 from .wire import encode_path
 
 __all__ = ["SimRobotError", "print_summary", "run_sim_robot"]
@@ -55,11 +55,8 @@ class SimRobotError(BallastError):
 
 
 def _stats(values) -> dict | None:
-    v = np.asarray(values, dtype=float)
-    if v.size == 0:
-        return None
-    return {"p50": float(np.percentile(v, 50)), "p99": float(np.percentile(v, 99)),
-            "max": float(v.max())}
+    """p50, p99 and max of wall times [s] (:func:`ballast.online.run.cycle_seconds`), or None."""
+    return cycle_seconds(np.asarray(values, dtype=float)) if len(values) else None
 
 
 class _Executed:
@@ -110,13 +107,16 @@ def run_sim_robot(scenario, out: Path, *, estop_at: float | None = None, wait: f
         ``sim_robot.json``.
     """
     rclpy = require_rclpy()
+    from diagnostic_msgs.msg import DiagnosticArray
     from nav_msgs.msg import Odometry
+    from nav_msgs.msg import Path as PathMsg
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.serialization import deserialize_message, serialize_message
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Bool
     from trajectory_msgs.msg import JointTrajectory
+    from visualization_msgs.msg import MarkerArray
 
     if scenario.task is not None and scenario.task.in_world:
         raise BallastError(f"{scenario.name}: task.frame: a world task (level 3) has no given "
@@ -153,7 +153,7 @@ def run_sim_robot(scenario, out: Path, *, estop_at: float | None = None, wait: f
         "odom": (node.create_publisher(Odometry, topic["odom_topic"], 10), TOPICS["odom_topic"][1]),
         "joints": (node.create_publisher(JointState, topic["joint_states_topic"], 10),
                    TOPICS["joint_states_topic"][1]),
-        "path": (node.create_publisher(_path_type(), topic["drive_ahead_topic"], 10),
+        "path": (node.create_publisher(PathMsg, topic["drive_ahead_topic"], 10),
                  TOPICS["drive_ahead_topic"][1]),
         "estop": (node.create_publisher(Bool, topic["estop_topic"], 10), TOPICS["estop_topic"][1]),
     }
@@ -181,8 +181,8 @@ def run_sim_robot(scenario, out: Path, *, estop_at: float | None = None, wait: f
 
     node.create_subscription(JointTrajectory, topic["trajectory_topic"], on_trajectory, 50,
                              raw=True)
-    node.create_subscription(_diag_type(), topic["stability_topic"], on_stability, 50, raw=True)
-    node.create_subscription(_marker_type(), topic["markers_topic"], on_markers, 50, raw=True)
+    node.create_subscription(DiagnosticArray, topic["stability_topic"], on_stability, 50, raw=True)
+    node.create_subscription(MarkerArray, topic["markers_topic"], on_markers, 50, raw=True)
 
     def publish(key: str, msg) -> None:
         pub, kind = pubs[key]
@@ -274,39 +274,14 @@ def run_sim_robot(scenario, out: Path, *, estop_at: float | None = None, wait: f
 def _parameters(node, scenario) -> tuple[float, float]:
     """The ``horizon`` [s] and ``rate`` [Hz] parameters (the node's: give both the same),
     default ``[online]``'s, checked."""
-    from rcl_interfaces.msg import ParameterDescriptor
-
     horizon, rate = online_parameters(scenario, None, None)
-    values = []
-    for key, default in (("horizon", horizon), ("rate", rate)):
-        node.declare_parameter(key, default, ParameterDescriptor(dynamic_typing=True))
-        value = node.get_parameter(key).value
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ParameterError(f"parameter {key}: must be a number, got {value!r}")
-        values.append(float(value))
+    values = [number_parameter(node, key, default)
+              for key, default in (("horizon", horizon), ("rate", rate))]
     try:
         return online_parameters(scenario, *values)
     except ScenarioError as exc:
         raise ParameterError(str(exc).replace("--horizon", "parameter horizon")
                              .replace("--rate", "parameter rate")) from None
-
-
-def _path_type():
-    from nav_msgs.msg import Path as PathMsg
-
-    return PathMsg
-
-
-def _diag_type():
-    from diagnostic_msgs.msg import DiagnosticArray
-
-    return DiagnosticArray
-
-
-def _marker_type():
-    from visualization_msgs.msg import MarkerArray
-
-    return MarkerArray
 
 
 def _time(ns: int):

@@ -52,7 +52,8 @@ from .outgoing import ERROR, OK, WARN, diagnostics, markers
 from .ros2 import require_rclpy
 from .wire import WireError, decode_path, encode_trajectory
 
-__all__ = ["TOPICS", "NodeSettings", "ParameterError", "StabiliserNode", "run_node"]
+__all__ = ["TOPICS", "NodeSettings", "ParameterError", "StabiliserNode", "number_parameter",
+           "run_node"]
 
 TOPICS = {  # parameter → (default name, type)
     "odom_topic": ("/odom", "nav_msgs/msg/Odometry"),
@@ -92,9 +93,26 @@ class NodeSettings:
     start_yaw_tolerance: float  # [rad]
 
 
+def number_parameter(node, key: str, default: float) -> float:
+    """A number parameter declared and read: an integer given (``horizon:=2``) is taken as
+    a float.
+
+    Raises
+    ------
+    ParameterError
+        Anything but a number.
+    """
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    node.declare_parameter(key, default, ParameterDescriptor(dynamic_typing=True))
+    value = node.get_parameter(key).value
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ParameterError(f"parameter {key}: must be a number, got {value!r}")
+    return float(value)
+
+
 def _declare(node, scenario, robot) -> NodeSettings:
     """Declare the parameters and check them (overrides from ``--ros-args -p``)."""
-    from rcl_interfaces.msg import ParameterDescriptor
     from rclpy.exceptions import InvalidParameterTypeException
     from rclpy.validate_topic_name import validate_topic_name
 
@@ -114,19 +132,16 @@ def _declare(node, scenario, robot) -> NodeSettings:
                              f"{', '.join(sorted(known))})")
     values = {}
     for key, default in defaults.items():
-        numeric = isinstance(default, float)
+        if isinstance(default, float):
+            values[key] = number_parameter(node, key, default)
+            continue
         try:
-            node.declare_parameter(key, default,
-                                   ParameterDescriptor(dynamic_typing=numeric))
+            node.declare_parameter(key, default)
         except InvalidParameterTypeException as exc:
             raise ParameterError(f"parameter {key}: {exc}".replace("\n", " ")) from None
         value = node.get_parameter(key).value
-        if numeric:
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ParameterError(f"parameter {key}: must be a number, got {value!r}")
-            value = float(value)
-        elif type(value) is not type(default) and not (isinstance(default, list)
-                                                       and isinstance(value, list | tuple)):
+        if type(value) is not type(default) and not (isinstance(default, list)
+                                                     and isinstance(value, list | tuple)):
             raise ParameterError(f"parameter {key}: must be a {type(default).__name__}, got "
                                  f"{value!r}")
         values[key] = value
@@ -206,7 +221,7 @@ class StabiliserNode:
         self.seconds: list[float] = []
         self.faults: dict[str, str] = {}  # topic → what was wrong (until a good message)
         self.held = False
-        self._odom = self._odom_before = self._joints = self._path = None
+        self._odom = self._joints = self._path = None
         self._received: dict[str, int] = {}  # topic → receipt time on the node's clock [ns]
         self._last_k: int | None = None
         self._estop = None  # "pending" from the message to the next cycle, then the reactive Response
@@ -298,7 +313,7 @@ class StabiliserNode:
 
     def _forget(self, key: str) -> None:
         if key == "odom_topic":  # its next stamp is taken afresh: a restarted clock too
-            self._odom = self._odom_before = None
+            self._odom = None
             self._last_k = None
         elif key == "joint_states_topic":
             self._joints = None
@@ -310,11 +325,12 @@ class StabiliserNode:
         before = None if self._odom is None else self._odom.stamp
         reading = self._take("odom_topic", lambda topic: inputs.odometry(
             msg, topic, s.odom_frame, s.base_frame, before))
-        if reading is not None and self.origin is None:
+        if reading is None:
+            return
+        if self.origin is None:
             self._set_origin(reading.stamp)
-        if reading is not None:
-            self._odom_before, self._odom = self._odom, reading
-            self._maybe_cycle()
+        self._odom = reading
+        self._maybe_cycle()
 
     def _on_joints(self, msg) -> None:
         before = self._joints
