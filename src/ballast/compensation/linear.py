@@ -44,9 +44,14 @@ def _at_rest(robot: RobotModel) -> tuple[float, float]:
 
 
 def vehicle_acceleration(motion: VehicleMotion) -> np.ndarray:
-    """(N, 2) array: the vehicle's acceleration in O' [m/s²], by the same finite differences
-    as the nonlinear ZMP, so that a target the frozen arm already meets asks for no motion."""
-    return rotate_to_vehicle(second_derivative(motion.position, motion.dt), motion.yaw)
+    """(N, 2) array: the acceleration of O' less gravity, along the support plane, in O'
+    [m/s²]: the in-plane part of ``Rᵀ (ö + g ẑ)``, by the same finite differences as the
+    nonlinear ZMP, so that a target the frozen arm already meets asks for no motion. On level
+    ground it is the vehicle's acceleration; on a slope gravity's component along it adds
+    (SPEC §18)."""
+    inertial = second_derivative(motion.origin, motion.dt)
+    inertial[:, 2] += G
+    return np.einsum("nji,nj->ni", motion.rotation, inertial)[:, :2]
 
 
 def linear_forcing(robot: RobotModel, motion: VehicleMotion, reference: np.ndarray,

@@ -34,7 +34,7 @@ from ..endpoint.task import EndpointTask
 from ..exceptions import NumericalError
 from ..model import RobotModel
 from ..motion import VehicleMotion
-from ..stability.zmp import external_terms, robot_zmp
+from ..stability.zmp import external_terms, motion_zmp
 from .ik import ComIKResult, _at_limit, solve_arm_com
 from .linear import (
     LinearStep,
@@ -286,7 +286,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         expected = robot.frozen(n)
         if task is not None:
             expected = replace(expected, endpoint=task.position)
-        external = external_terms(robot, expected, motion.position, motion.yaw, force)
+        external = external_terms(robot, expected, motion, force)
     psi_rest = linear_forcing(robot, motion, np.zeros_like(reference), acc, external)
     per_reference = robot.total_mass * G / robot.arm_mass  # ψ is affine in the reference
     if external is not None:  # the force's vertical part carries weight too
@@ -315,7 +315,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         at_limit |= missed & ik.at_limit
         unreachable |= missed & ~ik.at_limit
         try:
-            zmp = robot_zmp(robot, kin, motion.position, motion.yaw, dt, force)
+            zmp = motion_zmp(robot, kin, motion, force)
         except NumericalError:  # the arm's motion lifts the robot off the ground: no ZMP
             stop = "diverging"
             break
@@ -348,7 +348,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     if best is None:  # not one finite iteration: report the motion it started from
         q_first = np.broadcast_to(robot.q0, (n, robot.n_joints)) if q_start is None else q_start
         kin_first = robot.forward(q_first)
-        zmp0 = robot_zmp(robot, kin_first, motion.position, motion.yaw, dt, force)
+        zmp0 = motion_zmp(robot, kin_first, motion, force)
         ik0 = solve_arm_com(robot, robot.arm_com(kin_first)[:, :2], q_first, max_iterations=0,
                             fast=False, kinematics=kin_first)
         best = _Iterate(np.inf, ik0.q, zmp0, np.zeros((n, 2)), ik0, None)
@@ -374,7 +374,7 @@ def held_motion(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, q:
     balanced by the arm's null space, and the rigid carry)."""
     q = np.asarray(q, dtype=float)
     kin = robot.forward(q)
-    zmp = robot_zmp(robot, kin, motion.position, motion.yaw, motion.dt, force)
+    zmp = motion_zmp(robot, kin, motion, force)
     error = np.hypot(*(target - zmp).T)
     residual = float(error.max())
     n = len(q)

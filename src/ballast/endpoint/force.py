@@ -82,14 +82,15 @@ class EndpointForce:
         """The force on some of its samples: ``rows`` indices (M,) (repeats allowed) or a slice."""
         return EndpointForce(self.frame, self.force[rows], self.moment[rows])
 
-    def world(self, yaw: np.ndarray, endpoint_rotation: np.ndarray | None = None
+    def world(self, rotation: np.ndarray, endpoint_rotation: np.ndarray | None = None
               ) -> tuple[np.ndarray, np.ndarray]:
         """The force and moment in O-XYZ, (N, 3) each [N], [N m].
 
         Parameters
         ----------
-        yaw : (N,) array
-            The vehicle's heading [rad].
+        rotation : (N, 3, 3) array
+            O's axes in the world (:attr:`ballast.motion.VehicleMotion.rotation`; on level
+            ground a turn by the heading).
         endpoint_rotation : (N, 3, 3) array, optional
             The endpoint frame's orientation in O' (needed for ``frame = "endpoint"``).
         """
@@ -99,12 +100,7 @@ class EndpointForce:
         if self.frame == "endpoint":
             f = np.einsum("nij,nj->ni", endpoint_rotation, f)
             tau = np.einsum("nij,nj->ni", endpoint_rotation, tau)
-        c, s = np.cos(yaw), np.sin(yaw)
-
-        def turn(v: np.ndarray) -> np.ndarray:
-            return np.column_stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1], v[:, 2]])
-
-        return turn(f), turn(tau)
+        return np.einsum("nij,nj->ni", rotation, f), np.einsum("nij,nj->ni", rotation, tau)
 
 
 def build_force(spec, t: np.ndarray, motion_start: float) -> EndpointForce | None:

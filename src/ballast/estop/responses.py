@@ -51,7 +51,7 @@ from ..planner.core import keep_better, plan_motion, unbalanced_plan
 from ..planner.problem import Drive, Setting, build_setting, frozen_baseline
 from ..planner.result import Plan
 from ..stability.potential import correct_zmp
-from ..stability.zmp import robot_zmp
+from ..stability.zmp import motion_zmp
 from .brake import Brake, DrivePath, brake_profile, brake_state, braked_motion, continued_motion
 
 __all__ = ["EStop", "ReactiveArm", "Response", "frozen_response", "measured_state",
@@ -200,8 +200,7 @@ class _Context:
     def zmp(self, motion: VehicleMotion, q: np.ndarray, force) -> np.ndarray:
         """The ZMP (N, 2); NaN where a held arm's step leaves the robot no ZMP (the
         samples around the trigger that are not judged)."""
-        return robot_zmp(self.robot, self.robot.forward(q), motion.position, motion.yaw,
-                         motion.dt, force, strict=False)
+        return motion_zmp(self.robot, self.robot.forward(q), motion, force, strict=False)
 
     def target(self, zmp: np.ndarray) -> np.ndarray:
         """The potential field's correction of a ZMP (NaN samples carried over from the

@@ -430,7 +430,7 @@ def plan_world_task(scenario: Scenario) -> Plan:
         q_free, kin_free = ik0.q, ik0.kinematics
     zmp_free = uncorrected_zmp(setting, kin_free, rigid_motion, force)
     rigid_pose = np.column_stack([rigid_motion.position, rigid_motion.yaw])
-    baseline = Baseline(zmp=zmp_free, kinematics=kin_free, pose=rigid_pose)
+    baseline = Baseline(zmp=zmp_free, kinematics=kin_free, motion=rigid_motion)
     degree_rigid = regions.degree(zmp_free)
     correction = correct_zmp(zmp_free, regions, scenario.stability.step)
     spans_rigid = tuple(baseline_spans(correction, task.t)

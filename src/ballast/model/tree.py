@@ -175,22 +175,24 @@ def _com_jacobian_kernel(weights, prismatic, particles, axes, origins):  # pragm
 
 @njit(cache=True, nogil=True)
 def _angular_momentum_kernel(qd, axes, rotations, ancestors, prismatic, body_joint,
-                             inertia, yaw_rate):  # pragma: no cover (jit)
-    """(N, 3) array ``Σ_b R_b I_b R_bᵀ (ω_b + ψ̇ ẑ)`` in O' axes: ``ω_b``, body ``b``'s rate
+                             inertia, rate):  # pragma: no cover (jit)
+    """(N, 3) array ``Σ_b R_b I_b R_bᵀ (ω_b + ω̄_v)`` in O' axes: ``ω_b``, body ``b``'s rate
     relative to O', is ``Σ a_k q̇_k`` over the revolute joints ``k`` at or above its joint
-    (``ancestors[j, k]``); body 0, the vehicle, has ``R = I`` and only the yaw rate."""
+    (``ancestors[j, k]``); body 0, the vehicle, has ``R = I`` and only the vehicle's rate
+    ``ω̄_v`` (``rate``, (N, 3))."""
     n_samples, n = qd.shape
     out = np.zeros((n_samples, 3))
     w = np.empty(3)
     v = np.empty(3)
     for i in range(n_samples):
         for r in range(3):
-            out[i, r] = inertia[0, r, 2] * yaw_rate[i]
+            out[i, r] = inertia[0, r, 0] * rate[i, 0] + inertia[0, r, 1] * rate[i, 1] \
+                + inertia[0, r, 2] * rate[i, 2]
         for b in range(1, body_joint.shape[0]):
             if inertia[b, 0, 0] == 0.0 and inertia[b, 1, 1] == 0.0 and inertia[b, 2, 2] == 0.0:
                 continue  # a particle (a non-zero inertia has a non-zero diagonal)
             j = body_joint[b]
-            w[0], w[1], w[2] = 0.0, 0.0, yaw_rate[i]
+            w[0], w[1], w[2] = rate[i, 0], rate[i, 1], rate[i, 2]
             for k in range(n):
                 if ancestors[j, k] and not prismatic[k]:
                     for r in range(3):
@@ -636,21 +638,23 @@ class RobotModel:
             h[:, :, cols] += world @ np.swapaxes(kin.joint_axes[:, cols], 1, 2)
         return h
 
-    def angular_momentum(self, kin: Kinematics, dt: float, yaw_rate: np.ndarray) -> np.ndarray | None:
+    def angular_momentum(self, kin: Kinematics, dt: float, vehicle_rate: np.ndarray
+                         ) -> np.ndarray | None:
         """Σ of every body's angular momentum about its own centre of mass, in O' axes.
 
-        .. math:: L = \\sum_b R_b I_b R_b^T (\\omega_b + \\dot\\psi \\hat z)
+        .. math:: L = \\sum_b R_b I_b R_b^T (\\omega_b + \\bar\\omega_v)
 
         with ``ω_b`` the angular velocity of body ``b`` relative to O' (from the joint
-        rates, central differences of ``q``) and ``ψ̇`` the vehicle's yaw rate.
+        rates, central differences of ``q``) and ``ω̄_v`` the vehicle's own angular velocity
+        in O' axes (on level ground ``(0, 0, ψ̇)``; on terrain it pitches and rolls too).
 
         Parameters
         ----------
         kin : Kinematics
             Of a trajectory sampled at ``dt`` [s].
         dt : float
-        yaw_rate : (N,) array
-            [rad/s]
+        vehicle_rate : (N, 3) array
+            ``ω̄_v`` [rad/s] (:attr:`ballast.motion.VehicleMotion.angular_velocity`).
 
         Returns
         -------
@@ -660,16 +664,18 @@ class RobotModel:
         if not self.has_inertia:
             return None
         n_samples = kin.q.shape[0]
-        if kin.q.strides[0] == 0:  # a held posture (``frozen``): only the yaw rate turns it
+        rate = np.ascontiguousarray(vehicle_rate, dtype=float).reshape(-1, 3)
+        if kin.q.strides[0] == 0:  # a held posture (``frozen``): only the vehicle turns it
             one = Kinematics(np.array(kin.q[:1]), np.array(kin.particles[:1]),
                              np.array(kin.endpoint[:1]),
                              tuple(np.array(a[:1]) for a in kin._frames()))
-            unit = self.angular_momentum(one, dt, np.ones(1))[0]  # per rad/s of yaw
-            return np.asarray(yaw_rate, dtype=float)[:, None] * unit
+            locked = np.column_stack([self.angular_momentum(one, dt, np.eye(3)[k:k + 1])[0]
+                                      for k in range(3)])  # (3, 3): L per rad/s about x, y, z
+            return rate @ locked.T
         qd = np.gradient(kin.q, dt, axis=0) if n_samples > 2 else np.zeros_like(kin.q)
         return _angular_momentum_kernel(qd, kin.joint_axes, kin.rotations, self._ancestors,
                                         self.prismatic, self.body_joint, self.body_inertia,
-                                        np.ascontiguousarray(yaw_rate, dtype=float))
+                                        rate)
 
     def safety_room(self, safety_room: float | None, disturbance_accel: float | None) -> float:
         """Safety room r [m] (SPEC §4).

@@ -13,7 +13,8 @@ exactly at every sample. A ``trajectory`` is instead resampled from a file
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 from numba import njit
@@ -21,6 +22,7 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
 from ..frames import rotate_to_vehicle
+from .ground import GroundPose, body_rates, frame_rotation
 from .path import PlanarPath, waypoint_path
 
 __all__ = ["JerkProfile", "PathFrame", "VehicleMotion", "motion_along_path", "motion_from_pose",
@@ -231,6 +233,9 @@ class VehicleMotion:
         left of) the direction of travel [m/s²].
     motion_start, motion_end : float
         When the vehicle starts and stops moving [s].
+    ground : GroundPose or None
+        The ground's height, pitch and roll under the vehicle (SPEC §18); None: level
+        ground at z = 0. Set by :meth:`on_ground`.
     """
 
     t: np.ndarray
@@ -244,10 +249,38 @@ class VehicleMotion:
     lateral_accel: np.ndarray
     motion_start: float
     motion_end: float
+    ground: GroundPose | None = None
 
     @property
     def dt(self) -> float:
         return float(self.t[1] - self.t[0])
+
+    def on_ground(self, ground: GroundPose | None) -> VehicleMotion:
+        """The same planar motion standing on ``ground`` (None: level)."""
+        return replace(self, ground=ground)
+
+    @cached_property
+    def origin(self) -> np.ndarray:
+        """(N, 3) array: O's origin in the world, ``(x, y, ground_z)`` [m]."""
+        z = np.zeros(len(self.t)) if self.ground is None else self.ground.height
+        return np.column_stack([self.position, z])
+
+    @cached_property
+    def rotation(self) -> np.ndarray:
+        """(N, 3, 3) array: O's axes in the world, ``Rz(yaw) Ry(pitch) Rx(roll)``."""
+        zero = np.zeros(len(self.t))
+        g = self.ground
+        return frame_rotation(self.yaw, zero if g is None else g.pitch,
+                              zero if g is None else g.roll)
+
+    @cached_property
+    def angular_velocity(self) -> np.ndarray:
+        """(N, 3) array: O's angular velocity in its own axes [rad/s] (central differences of
+        its angles; level ground: ``(0, 0, ψ̇)``)."""
+        zero = np.zeros(len(self.t))
+        g = self.ground
+        return body_rates(self.yaw, zero if g is None else g.pitch,
+                          zero if g is None else g.roll, self.dt)
 
     @property
     def acceleration_vehicle(self) -> np.ndarray:

@@ -58,7 +58,7 @@ from ..exceptions import NumericalError
 from ..motion import VehicleMotion
 from ..planner.problem import Setting
 from ..stability.potential import correct_zmp
-from ..stability.zmp import robot_zmp
+from ..stability.zmp import motion_zmp
 from .finite_horizon import finite_horizon_step
 from .preview import PreviewState, preview_from_state
 
@@ -264,7 +264,7 @@ class OnlineStabiliser:
         force = None if drive.force is None else drive.force.at(rows)
         frozen = robot.frozen(m)
         try:
-            zmp_free = robot_zmp(robot, frozen, motion.position, motion.yaw, h, force)
+            zmp_free = motion_zmp(robot, frozen, motion, force)
         except NumericalError:  # a force that lifts the robot: the target is the frozen arm's
             zmp_free = np.zeros((m, 2))
         correction = correct_zmp(zmp_free, regions, self.setting.step)

@@ -180,23 +180,24 @@ def plan_motion(setting: Setting, drive: Drive, *, baseline: Baseline | None = N
     force_world = moment_world = None
     if force is not None:
         force_world, moment_world = force.world(
-            motion.yaw, robot.endpoint_orientation(kin) if force.frame == "endpoint" else None)
+            motion.rotation,
+            robot.endpoint_orientation(kin) if force.frame == "endpoint" else None)
     tick("feasibility")
     # SPEC §14: the ground reaction, wheel loads, friction, Force-Angle and the joints
     polygon = regions.stable.vertices
-    measured = partial(measure, robot, polygon, setting.driven, kin, motion.position,
-                       motion.yaw, motion.dt, comp.zmp, force_world, moment_world)  # picklable
+    measured = partial(measure, robot, polygon, setting.driven, kin, motion, comp.zmp,
+                       force_world, moment_world)  # picklable
     # nothing checks the measures when no limit applies: computed when first read
     found = measured() if setting.limits else DeferredMeasures(measured)
-    free_kin = baseline.kinematics
-    free_position, free_yaw = baseline.pose[:, :2], baseline.pose[:, 2]
+    free_kin, free_motion = baseline.kinematics, baseline.motion
     free_force = free_moment = None
     if force is not None:
         free_force, free_moment = force.world(
-            free_yaw, robot.endpoint_orientation(free_kin) if force.frame == "endpoint" else None)
+            free_motion.rotation,
+            robot.endpoint_orientation(free_kin) if force.frame == "endpoint" else None)
     found_free = DeferredMeasures(partial(  # when first asked for: no check needs them
-        measure, robot, polygon, setting.driven, free_kin, free_position, free_yaw, motion.dt,
-        zmp_free, free_force, free_moment, joints=False))
+        measure, robot, polygon, setting.driven, free_kin, free_motion, zmp_free, free_force,
+        free_moment, joints=False))
     spans = spans + tuple(limit_spans(motion.t, setting.limits, found))
     tick("physical_limits")
     return Plan(

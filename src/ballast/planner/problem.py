@@ -23,7 +23,7 @@ from ..scenario import Scenario
 from ..stability.build import build_regions
 from ..stability.limits import joint_limits
 from ..stability.regions import StabilityRegions
-from ..stability.zmp import robot_zmp
+from ..stability.zmp import motion_zmp
 from ..validation import driven_contacts
 
 __all__ = ["Baseline", "Drive", "Setting", "Start", "build_drive", "build_setting",
@@ -130,13 +130,18 @@ class Baseline:
         Its ZMP in O' [m].
     kinematics : Kinematics
         The arm in it (N samples).
-    pose : (N, 3) array
-        The vehicle in it: x, y [m], yaw [rad].
+    motion : VehicleMotion
+        The vehicle in it, on its ground.
     """
 
     zmp: np.ndarray
     kinematics: Kinematics
-    pose: np.ndarray
+    motion: VehicleMotion
+
+    @property
+    def pose(self) -> np.ndarray:
+        """(N, 3) array: the vehicle's x, y [m] and yaw [rad]."""
+        return np.column_stack([self.motion.position, self.motion.yaw])
 
 
 @dataclass(frozen=True)
@@ -159,11 +164,10 @@ class Start:
 def uncorrected_zmp(setting: Setting, kinematics: Kinematics, motion: VehicleMotion,
                     force: EndpointForce | None) -> np.ndarray:
     """The ZMP (N, 2) in O' [m] of an arm's kinematics on a motion
-    (:func:`ballast.stability.zmp.robot_zmp`); a force that lifts the robot off the ground
+    (:func:`ballast.stability.zmp.motion_zmp`); a force that lifts the robot off the ground
     is the scenario's error (it has no ZMP)."""
     try:
-        return robot_zmp(setting.robot, kinematics, motion.position, motion.yaw, motion.dt,
-                         force)
+        return motion_zmp(setting.robot, kinematics, motion, force)
     except NumericalError as exc:
         if force is None:
             raise
@@ -176,4 +180,4 @@ def frozen_baseline(setting: Setting, drive: Drive) -> Baseline:
     motion = drive.motion
     frozen = setting.robot.frozen(len(motion.t))
     return Baseline(zmp=uncorrected_zmp(setting, frozen, motion, drive.force),
-                    kinematics=frozen, pose=np.column_stack([motion.position, motion.yaw]))
+                    kinematics=frozen, motion=motion)

@@ -12,7 +12,6 @@ import numpy as np
 from numba import njit
 
 from ..constants import G
-from ..frames import vehicle_to_world, world_to_vehicle
 from ..model import RobotModel
 from ..model.dynamics import joint_efforts
 from .force_angle import force_angle
@@ -94,20 +93,25 @@ def _identity(value):
     return value
 
 
-def _rotate_to_vehicle(v: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.column_stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1], v[:, 2]])
+def _to_frame(v: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """World vectors (N, 3) in O' axes: ``Rᵀ v``."""
+    return np.einsum("nji,nj->ni", rotation, v)
 
 
-def measure(robot: RobotModel, polygon: np.ndarray, driven: np.ndarray, kin, position,
-            yaw, dt: float, zmp: np.ndarray, force: np.ndarray | None = None,
+def measure(robot: RobotModel, polygon: np.ndarray, driven: np.ndarray, kin, motion,
+            zmp: np.ndarray, force: np.ndarray | None = None,
             moment: np.ndarray | None = None, joints: bool = True) -> Measures:
-    """The measures of a motion: joints' kinematics ``kin`` (N samples) on the vehicle pose
-    ``position`` (N, 2), ``yaw`` (N,), its ZMP ``zmp`` (N, 2) in O' and the endpoint's force
-    and moment (N, 3) in O-XYZ.
+    """The measures of a motion: joints' kinematics ``kin`` (N samples) on the vehicle's
+    ``motion`` (its pose on its ground), its ZMP ``zmp`` (N, 2) in O' and the endpoint's
+    force and moment (N, 3) in O-XYZ.
+
+    The wheel loads share the ground's force along the support plane's normal; the friction
+    the driven contacts need is the ratio of its part in the plane to what they carry (on a
+    slope they also hold the weight's component along it, SPEC §18).
 
     Parameters
     ----------
+    motion : VehicleMotion
     polygon : (V, 2) array
         The support polygon's vertices, counter-clockwise (the Force-Angle's tip-over axes).
     driven : (D,) int array
@@ -116,14 +120,16 @@ def measure(robot: RobotModel, polygon: np.ndarray, driven: np.ndarray, kin, pos
         Also the joints' rates, accelerations and efforts.
     """
     masses = robot.masses
+    dt, rotation = motion.dt, motion.rotation
     inertial, com, moment_c = _net_kernel(np.ascontiguousarray(masses, dtype=float),
                                           np.ascontiguousarray(kin.particles, dtype=float),
-                                          np.ascontiguousarray(position, dtype=float),
-                                          np.ascontiguousarray(yaw, dtype=float), float(dt))
+                                          np.ascontiguousarray(motion.origin, dtype=float),
+                                          np.ascontiguousarray(rotation), float(dt))
     ground = inertial if force is None else inertial - force
-    loads = wheel_loads(robot.support, zmp, ground[:, 2])
-    friction = required_friction(ground, loads, driven)
-    angle_inputs = partial(_angle_inputs, robot, polygon, kin, position, yaw, dt, com, moment_c,
+    ground_bar = _to_frame(ground, rotation)
+    loads = wheel_loads(robot.support, zmp, ground_bar[:, 2])
+    friction = required_friction(ground_bar, loads, driven)
+    angle_inputs = partial(_angle_inputs, robot, polygon, kin, motion, com, moment_c,
                            ground, force, moment)  # picklable: a plan crosses processes
 
     n = robot.n_joints
@@ -131,6 +137,7 @@ def measure(robot: RobotModel, polygon: np.ndarray, driven: np.ndarray, kin, pos
     held = np.zeros((len(zmp), len(robot.held)))
     if joints:
         q = np.asarray(kin.q, dtype=float)
+        yaw, position = motion.yaw, motion.position
         qd = np.gradient(q, dt, axis=0)
         qdd = second_derivative(q, dt)
         both = joint_efforts(robot, q, qd, qdd, np.gradient(yaw, dt), second_derivative(yaw, dt),
@@ -139,39 +146,35 @@ def measure(robot: RobotModel, polygon: np.ndarray, driven: np.ndarray, kin, pos
     return Measures(ground, loads, friction, qd, qdd, effort, held, angle_inputs)
 
 
-def _angle_inputs(robot, polygon, kin, position, yaw, dt, com, moment_c, ground, force,
-                  moment) -> tuple:
+def _angle_inputs(robot, polygon, kin, motion, com, moment_c, ground, force, moment) -> tuple:
     """The Force-Angle measure's inputs in O' axes: the net non-ground force −F on the centre
-    of mass, and the moment about it of the bodies' inertia, their spin and the endpoint's
-    force."""
+    of mass (gravity's part tilted with the ground), and the moment about it of the bodies'
+    inertia, their spin and the endpoint's force."""
     total = moment_c
+    dt, rotation, origin = motion.dt, motion.rotation, motion.origin
     if robot.has_inertia:
-        spin = robot.angular_momentum(kin, dt, np.gradient(yaw, dt))
-        c, s = np.cos(yaw), np.sin(yaw)
-        spin_world = np.column_stack([c * spin[:, 0] - s * spin[:, 1],
-                                      s * spin[:, 0] + c * spin[:, 1], spin[:, 2]])
+        spin = robot.angular_momentum(kin, dt, motion.angular_velocity)
+        spin_world = np.einsum("nij,nj->ni", rotation, spin)
         total = total - np.gradient(spin_world, dt, axis=0)
     if force is not None:
-        ee = vehicle_to_world(np.asarray(kin.endpoint)[:, None, :], position, yaw)[:, 0]
+        ee = origin + np.einsum("nij,nj->ni", rotation, np.asarray(kin.endpoint, dtype=float))
         total = total + np.cross(ee - com, force) + (0.0 if moment is None else moment)
-    com_bar = np.column_stack([world_to_vehicle(com[:, :2], position, yaw), com[:, 2]])
-    return (polygon, com_bar, _rotate_to_vehicle(-ground, yaw), _rotate_to_vehicle(total, yaw))
+    com_bar = _to_frame(com - origin, rotation)
+    return (polygon, com_bar, _to_frame(-ground, rotation), _to_frame(total, rotation))
 
 
 @njit(cache=True, nogil=True)
-def _net_kernel(mass, particles, position, yaw, dt):  # pragma: no cover (jit)
-    """Per sample, from the bodies in O' on the moving vehicle (eq. 3, the ZMP's second
-    differences): ``Σ m (p̈ + g ẑ)`` [N], the centre of mass [m] and ``−Σ m (p − c) × p̈``
-    [N m] about it, all in O-XYZ."""
+def _net_kernel(mass, particles, origin, rot, dt):  # pragma: no cover (jit)
+    """Per sample, from the bodies in O' on the moving, tilting vehicle (``o + R p̄``, the
+    ZMP's second differences): ``Σ m (p̈ + g ẑ)`` [N], the centre of mass [m] and
+    ``−Σ m (p − c) × p̈`` [N m] about it, all in O-XYZ."""
     n, n_b = particles.shape[0], particles.shape[1]
-    c, s = np.cos(yaw), np.sin(yaw)
     world = np.empty((n, n_b, 3))
     for i in range(n):
         for b in range(n_b):
-            xb, yb = particles[i, b, 0], particles[i, b, 1]
-            world[i, b, 0] = position[i, 0] + c[i] * xb - s[i] * yb
-            world[i, b, 1] = position[i, 1] + s[i] * xb + c[i] * yb
-            world[i, b, 2] = particles[i, b, 2]
+            for r in range(3):
+                world[i, b, r] = origin[i, r] + rot[i, r, 0] * particles[i, b, 0] \
+                    + rot[i, r, 1] * particles[i, b, 1] + rot[i, r, 2] * particles[i, b, 2]
     total = mass.sum()
     force = np.empty((n, 3))
     com = np.zeros((n, 3))
