@@ -26,13 +26,15 @@ from .motion.path import waypoint_path
 from .motion.trajectory import read_announced, read_trajectory
 from .scenario import FileChecks, Scenario, parse_scenario, read_toml
 from .stability.regions import ConvexRegion
+from .terrain import read_heightmap
 
 __all__ = ["FILE_CHECKS", "check_can_stand", "check_support_keys", "check_task",
            "driven_contacts", "load_scenario", "scenario_from_dict"]
 
 FILE_CHECKS = FileChecks(trajectory=read_trajectory, task_trajectory=read_task_trajectory,
                          world_trajectory=check_world_trajectory, force=read_force_file,
-                         waypoints=waypoint_path, urdf=resolve_uri, announced=read_announced)
+                         waypoints=waypoint_path, urdf=resolve_uri, announced=read_announced,
+                         heightmap=read_heightmap)
 """How a scenario's files are read while it is parsed (the scenario layer's checks)."""
 
 

@@ -219,7 +219,7 @@ def response_plan(response: Response, plan: Plan, frozen: Response, stop: EStop)
                 motion_time=float(motion.motion_end - motion.motion_start),
                 estop={"response": response.response, "t_trigger": response.t_trigger,
                        "decel": stop.decel, "jerk": stop.jerk, "latency": stop.latency,
-                       **response.measures})
+                       **response.measures}, ground=motion.ground)
 
 
 _CSV_COLUMNS = ("t_trigger", "response", "min_degree", "max_outside_valid", "max_outside_stable",

@@ -52,6 +52,7 @@ from ..planner.problem import Drive, Setting, build_setting, frozen_baseline
 from ..planner.result import Plan
 from ..stability.potential import correct_zmp
 from ..stability.zmp import motion_zmp
+from ..terrain import build_terrain
 from .brake import Brake, DrivePath, brake_profile, brake_state, braked_motion, continued_motion
 
 __all__ = ["EStop", "ReactiveArm", "Response", "frozen_response", "measured_state",
@@ -164,6 +165,11 @@ class _Context:
         self.drive = _drive(plan)
         self.path = DrivePath.of(self.drive)
         self.rest = float(plan.scenario.solver.rest)
+        self.terrain = build_terrain(plan.scenario, plan.model.support)
+
+    def braked(self, k: int, brake: Brake) -> VehicleMotion:
+        """The drive braked from sample ``k`` (:func:`~.brake.braked_motion`), on the ground."""
+        return self.terrain.place(braked_motion(self.drive, k, brake, self.rest, self.path))
 
     @cached_property
     def setting(self) -> Setting:
@@ -218,7 +224,7 @@ class _Context:
 def frozen_response(context: _Context, t_trigger: float, stop: EStop) -> Response:
     """The arm holds its angles at the trigger; the vehicle brakes."""
     k = context.sample(t_trigger)
-    motion = braked_motion(context.drive, k, stop.brake, context.rest, context.path)
+    motion = context.braked(k, stop.brake)
     force = context.force(motion)
     q = context.held(motion, context.plan.q[:k + 1])
     zmp = context.zmp(motion, q, force)
@@ -231,7 +237,7 @@ def planned_response(context: _Context, t_trigger: float, stop: EStop) -> Respon
     that is less stable after the trigger, the frozen arm's motion (which the oracle could
     choose as well): never worse than the arm doing nothing, judged as the responses are."""
     k = context.sample(t_trigger)
-    motion = braked_motion(context.drive, k, stop.brake, context.rest, context.path)
+    motion = context.braked(k, stop.brake)
     setting = context.setting
     drive = Drive(motion=motion, task=context.task(motion), force=context.force(motion))
     baseline = frozen_baseline(setting, drive)
@@ -307,9 +313,9 @@ class ReactiveArm:
                       samples: int | None, arm: tuple[np.ndarray, np.ndarray] | None) -> None:
         ctx = self.context
         history = np.array(self.poses)
-        motion = continued_motion(ctx.path, history[:, :2], history[:, 2], ctx.drive.dt,
-                                  ctx.drive.motion_start, arc, speed, accel, self.brake,
-                                  ctx.rest, samples)
+        motion = ctx.terrain.place(continued_motion(
+            ctx.path, history[:, :2], history[:, 2], ctx.drive.dt, ctx.drive.motion_start, arc,
+            speed, accel, self.brake, ctx.rest, samples))
         self.motion = motion
         self.q, self.joint_limit = _reactive_joints(ctx, motion, r, arm)
 
@@ -484,7 +490,7 @@ def react(plan: Plan, t_trigger: float, brake: Brake, latency: float | None = No
     if latency is None:
         latency = plan.scenario.estop.latency if plan.scenario.estop is not None else 0.05
     k = ctx.sample(t_trigger)
-    truth = braked_motion(ctx.drive, k, brake, ctx.rest, ctx.path)
+    truth = ctx.braked(k, brake)
     r = min(k + int(round(latency / plan.dt)), len(plan.t) - 2, len(truth.t) - 4)
     reactive = ReactiveArm(plan, brake, ctx)
     poses = np.column_stack([truth.position, truth.yaw])

@@ -418,7 +418,7 @@ def plan_world_task(scenario: Scenario) -> Plan:
     # the rigid carry: the arm frozen, heading along the endpoint path's tangent (held at
     # rest, turning within the yaw-rate limit)
     rigid_yaw = carry_heading(task, limits.max_yaw_rate)
-    rigid_motion = carried_motion(task, reach0, float(e0[1]), rigid_yaw)
+    rigid_motion = setting.terrain.place(carried_motion(task, reach0, float(e0[1]), rigid_yaw))
     rigid = bool(np.abs(task.position[:, 2] - e0[2]).max() <= spec.tolerance)
     task0 = _task_in_vehicle(robot, spec, task, reach0, float(e0[1]))
     q_home = np.broadcast_to(robot.q0, (n, robot.n_joints))
@@ -465,7 +465,8 @@ def plan_world_task(scenario: Scenario) -> Plan:
                        carry=record)
 
     def carried(name, offset, q, balance, chosen):
-        motion = carried_motion(task, e0[0] + offset, float(e0[1]), headings[name](offset))
+        motion = setting.terrain.place(
+            carried_motion(task, e0[0] + offset, float(e0[1]), headings[name](offset)))
         o_task = _task_in_vehicle(robot, spec, task, e0[0] + offset, float(e0[1]))
         return candidate(motion, o_task, q, balance, carry_record(offset, chosen, name))
 
@@ -504,7 +505,8 @@ def _reach_offset(setting: Setting, spec, task: WorldTask, force, correction, li
     basis = ClampedSpline.build(float(task.t[-1]), _KNOT)
     coef = np.zeros(basis.size)
     offset = np.zeros(n)
-    motion = carried_motion(task, e0[0] + offset, float(e0[1]), heading(offset))
+    motion = setting.terrain.place(carried_motion(task, e0[0] + offset, float(e0[1]),
+                                                  heading(offset)))
     q = q0
     zmp = uncorrected_zmp(setting, robot.forward(q), motion, force)
     c, h = _linear_model(robot, spec, motion)
@@ -523,7 +525,8 @@ def _reach_offset(setting: Setting, spec, task: WorldTask, force, correction, li
             break
         coef = new
         offset = basis.sample(coef, task.t)
-        motion = carried_motion(task, e0[0] + offset, float(e0[1]), heading(offset))
+        motion = setting.terrain.place(carried_motion(task, e0[0] + offset, float(e0[1]),
+                                                  heading(offset)))
         ik = solve_task(robot, _task_in_vehicle(robot, spec, task, e0[0] + offset,
                                                 float(e0[1])), q, max_iterations=60)
         q = ik.q

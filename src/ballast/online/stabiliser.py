@@ -258,7 +258,7 @@ class OnlineStabiliser:
         t_loop = np.concatenate([[drive.t[0] - h], drive.t[pick]])
         q_now = np.asarray(arm.q, dtype=float)
         m = len(t_loop)
-        motion = _loop_motion(t_loop, pose)
+        motion = self.setting.terrain.place(_loop_motion(t_loop, pose))
         rows = np.concatenate([[0], pick])  # the sample before t_k repeats t_k's
         task = None if drive.task is None else drive.task.at(rows)
         force = None if drive.force is None else drive.force.at(rows)

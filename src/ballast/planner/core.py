@@ -238,4 +238,5 @@ def plan_motion(setting: Setting, drive: Drive, *, baseline: Baseline | None = N
         measures=found,
         measures_free=found_free,
         friction=setting.friction,
+        ground=motion.ground,
     )

@@ -24,6 +24,7 @@ from ..stability.build import build_regions
 from ..stability.limits import joint_limits
 from ..stability.regions import StabilityRegions
 from ..stability.zmp import motion_zmp
+from ..terrain import Terrain, build_terrain
 from ..validation import driven_contacts
 
 __all__ = ["Baseline", "Drive", "Setting", "Start", "build_drive", "build_setting",
@@ -48,6 +49,8 @@ class Setting:
         SPEC §14's limits that apply (:func:`~ballast.stability.limits.joint_limits`):
         slip with a friction coefficient, every finite joint limit. Without any, the plan's
         measures are computed only when first read.
+    terrain : Terrain
+        The ground every drive stands on (SPEC §18; level without ``[terrain]``).
     """
 
     scenario: Scenario
@@ -55,6 +58,7 @@ class Setting:
     regions: StabilityRegions
     driven: np.ndarray
     limits: tuple
+    terrain: Terrain
 
     @property
     def tolerance(self) -> float:
@@ -81,7 +85,8 @@ def build_setting(scenario: Scenario) -> Setting:
     robot = build_model(scenario)
     return Setting(scenario=scenario, robot=robot, regions=build_regions(scenario, robot),
                    driven=driven_contacts(scenario, robot),
-                   limits=joint_limits(robot, scenario.stability.friction))
+                   limits=joint_limits(robot, scenario.stability.friction),
+                   terrain=build_terrain(scenario, robot.support))
 
 
 @dataclass(frozen=True)
@@ -111,7 +116,7 @@ class Drive:
 def build_drive(scenario: Scenario, setting: Setting) -> Drive:
     """The per-drive part of a scenario: its motion, its endpoint task and force on that
     motion's samples."""
-    motion = build_motion(scenario)
+    motion = setting.terrain.place(build_motion(scenario))
     task = None if scenario.task is None else build_task(scenario.task, setting.robot,
                                                          motion.t, motion.motion_start)
     return Drive(motion=motion, task=task,

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..frames import vehicle_to_world
 from ..model import RobotModel
+from ..motion.ground import frame_rotation
 from ..scenario import Scenario
 from ..spans import Span
 from ..stability.regions import StabilityRegions
@@ -91,6 +92,9 @@ class Plan:
     zmp_reference : (N, 2) array or None
         The nonlinear loop's final ZMP reference of the linear step, in O' [m]: a warm
         start for a neighbouring drive (the fastest search's).
+    ground : GroundPose or None
+        The ground under the vehicle (SPEC §18): height, pitch and roll; None on level
+        ground.
     """
 
     scenario: Scenario
@@ -132,6 +136,7 @@ class Plan:
     measures_free: Any = None
     friction: float | None = None
     zmp_reference: np.ndarray | None = None
+    ground: Any = None
 
     # -- derived -------------------------------------------------------------------------
     @property
@@ -144,13 +149,25 @@ class Plan:
 
     @property
     def zmp_world(self) -> np.ndarray:
-        """(N, 2) array: the achieved ZMP in the world frame [m] (eq. 3)."""
-        return vehicle_to_world(self.zmp, self.position, self.yaw)
+        """(N, 2) array: the achieved ZMP in the world frame [m] (eq. 3; on terrain, the
+        point of the support plane, seen from above)."""
+        if self.ground is None:
+            return vehicle_to_world(self.zmp, self.position, self.yaw)
+        return self._to_world(np.column_stack([self.zmp, np.zeros(len(self.t))]))[:, :2]
 
     @property
     def endpoint_world(self) -> np.ndarray:
         """(N, 3) array: the endpoint in O-XYZ [m] (eq. 3)."""
-        return vehicle_to_world(self.endpoint[:, None, :], self.position, self.yaw)[:, 0]
+        if self.ground is None:
+            return vehicle_to_world(self.endpoint[:, None, :], self.position, self.yaw)[:, 0]
+        return self._to_world(self.endpoint)
+
+    def _to_world(self, points: np.ndarray) -> np.ndarray:
+        """Points (N, 3) in O' to O-XYZ on the plan's ground, ``o + R p̄``."""
+        g = self.ground
+        rot = frame_rotation(self.yaw, g.pitch, g.roll)
+        origin = np.column_stack([self.position, g.height])
+        return origin + np.einsum("nij,nj->ni", rot, points)
 
     @property
     def samples(self) -> int:
@@ -220,8 +237,22 @@ class Plan:
             **({} if self.carry is None else self.carry.summary()),
             **({} if self.estop is None else {"estop": self.estop}),
             **self._physical_summary(),
+            **self._terrain_summary(),
             "level": self.scenario.level,
         }
+
+    def _terrain_summary(self) -> dict[str, Any]:
+        """SPEC §18: the steepest slope the vehicle met [rad], when, and its greatest pitch
+        and roll [rad]."""
+        g = self.ground
+        if g is None:
+            return {}
+        slope = g.slope
+        k = int(np.argmax(slope))
+        return {"terrain": self.scenario.terrain.kind, "steepest_slope": float(slope[k]),
+                "steepest_slope_time": float(self.t[k]),
+                "max_abs_pitch": float(np.abs(g.pitch).max()),
+                "max_abs_roll": float(np.abs(g.roll).max())}
 
     def _physical_summary(self) -> dict[str, Any]:
         """SPEC §14's summary: friction, wheel loads, Force-Angle, each joint's peaks."""
@@ -260,6 +291,9 @@ class Plan:
     def columns(self) -> dict[str, np.ndarray]:
         """plan.csv's columns in SPEC §7 order: name → (N,) array, SI units."""
         cols = {"t": self.t, "x": self.position[:, 0], "y": self.position[:, 1], "yaw": self.yaw}
+        if self.ground is not None:  # SPEC §18
+            cols |= {"pitch": self.ground.pitch + 0.0, "roll": self.ground.roll + 0.0,
+                     "ground_z": self.ground.height}
         for i, name in enumerate(self.joint_names):
             cols[f"q_{name}"] = self.q[:, i]
         cols |= {

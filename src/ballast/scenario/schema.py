@@ -34,6 +34,9 @@ __all__ = [
     "ArmSpec",
     "FileChecks",
     "DerivedMotion",
+    "HeightmapTerrain",
+    "PlaneTerrain",
+    "RampsTerrain",
     "EStopSpec",
     "ForceSpec",
     "JointSpec",
@@ -48,6 +51,7 @@ __all__ = [
     "StabilitySpec",
     "SupportSpec",
     "TaskSpec",
+    "TerrainSpec",
     "TrajectoryMotion",
     "VehicleSpec",
 ]
@@ -109,6 +113,8 @@ class FileChecks:
         ``(value, base_dir) -> Path``: a URDF path or ``package://`` URI resolves.
     announced : callable
         ``(path)``: an announced drive (``t, x, y, yaw``) can be read.
+    heightmap : callable
+        ``(path)``: a heightmap's grid can be read (a 2-D array of finite heights).
     """
 
     trajectory: Callable[[Path, str | None], Any]
@@ -118,6 +124,7 @@ class FileChecks:
     waypoints: Callable[[Any, float], Any]
     urdf: Callable[[str, Any], Path]
     announced: Callable[[Path], Any]
+    heightmap: Callable[[Path], Any]
 
 
 def _checks(info: ValidationInfo) -> FileChecks:
@@ -560,6 +567,68 @@ class ForceSpec(_Section):
         return self
 
 
+_MAX_GRADE = 100.0  # [%] 45°: steeper is a wall, not a ramp
+_MAX_SLOPE = 45.0  # [deg]
+
+
+class PlaneTerrain(_Section):
+    """``[terrain] kind = "plane"`` (SPEC §18): the whole ground tilted, level at the world's
+    origin."""
+
+    kind: Literal["plane"]
+    slope: Annotated[float, Strict(), Field(ge=0.0, lt=_MAX_SLOPE, allow_inf_nan=False)]  # [deg]
+    downhill: Real = 0.0  # [deg] heading of the steepest descent in O-XY
+
+
+class RampsTerrain(_Section):
+    """``[terrain] kind = "ramps"``: ``[s0, s1, grade]`` segments [m, m, %] along the path's
+    first leg (from its start toward its first waypoint or goal), level elsewhere; each change
+    of grade blended over ``blend`` [m] centred on it."""
+
+    kind: Literal["ramps"]
+    ramps: Annotated[list[tuple[Real, Real, Real]], Field(min_length=1)]
+    blend: NonNegative = 0.4  # [m]
+
+    @model_validator(mode="after")
+    def _segments(self) -> RampsTerrain:
+        last = -math.inf
+        for i, (s0, s1, grade) in enumerate(self.ramps):
+            if not s1 > s0:
+                raise ValueError(f"ramps: segment {i} [{s0:g}, {s1:g}]: s1 must be beyond s0 [m]")
+            if s0 < last:
+                raise ValueError(f"ramps: segment {i} starts at {s0:g} m, inside the one before "
+                                 f"(ends at {last:g} m); give them in order, without overlap")
+            if abs(grade) >= _MAX_GRADE:
+                raise ValueError(f"ramps: segment {i}: a grade of {grade:g} % is steeper than "
+                                 f"45°; grades are in % (|grade| < {_MAX_GRADE:g})")
+            last = s1
+        breaks = sorted({b for s0, s1, _ in self.ramps for b in (s0, s1)})
+        shortest = min(np.diff(breaks)) if len(breaks) > 1 else math.inf
+        if self.blend > shortest:
+            raise ValueError(f"blend: {self.blend:g} m is longer than the shortest segment "
+                             f"between changes of grade ({shortest:g} m); it must be <= it")
+        return self
+
+
+class HeightmapTerrain(_Section):
+    """``[terrain] kind = "heightmap"``: a grid of heights [m] in a ``.npy`` file, rows along
+    y, element ``[0, 0]`` at ``origin``, ``resolution`` [m] apart."""
+
+    kind: Literal["heightmap"]
+    file: Annotated[str, Field(min_length=1)]
+    resolution: Positive  # [m]
+    origin: Vec2 = (0.0, 0.0)  # [m]
+
+    @field_validator("file")
+    @classmethod
+    def _readable(cls, value: str, info: ValidationInfo) -> str:
+        return _checked_file(value, info, _checks(info).heightmap)
+
+
+TerrainSpec = Annotated[PlaneTerrain | RampsTerrain | HeightmapTerrain,
+                        Field(discriminator="kind")]
+
+
 MotionSpec = Annotated[SCurveMotion | PathMotion | TrajectoryMotion | DerivedMotion,
                       Field(discriminator="kind")]
 
@@ -576,6 +645,7 @@ class Scenario(_Section):
     force: ForceSpec | None = None
     estop: EStopSpec | None = None
     online: OnlineSpec | None = None
+    terrain: TerrainSpec | None = None  # SPEC §18; None: level ground
     motion: MotionSpec
     stability: StabilitySpec = StabilitySpec()
     solver: SolverSpec = SolverSpec()
