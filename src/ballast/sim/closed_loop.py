@@ -19,7 +19,14 @@ from ..online.run import OnlineResult
 from ..online.stabiliser import ArmState, Cycle, VehicleState
 from ..planner.problem import Drive, Setting
 from ..scenario import Scenario
-from .replay import collected_warnings, measured_replay, precursor_time, replay, settle
+from .replay import (
+    collected_warnings,
+    drive_area,
+    measured_replay,
+    precursor_time,
+    replay,
+    settle,
+)
 from .rig import Rig
 from .verify import Verification, endpoint_force
 
@@ -51,10 +58,12 @@ class MujocoPlant:
         self._vehicle_dd = self._vehicle.derivative(2)
         self.q = np.empty((n, len(self.robot.q0)))
         self.q[0] = self.robot.q0
+        self.terrain = setting.terrain
         self._force = endpoint_force(scenario, self.robot, self.t, self.pose,
-                                      np.broadcast_to(self.robot.q0, self.q.shape))
+                                      np.broadcast_to(self.robot.q0, self.q.shape), self.terrain)
         with collected_warnings() as messages:  # while it steps: here and in execute
-            self.rig = Rig(self.robot, self.support, self.dt, n, messages)
+            self.rig = Rig(self.robot, self.support, self.dt, n, messages, self.terrain,
+                           drive_area(self.pose))
             r0 = np.concatenate([self.pose[0], self.robot.q0])
             rd0 = np.concatenate([self._vehicle_d(self.t[0]), np.zeros_like(self.robot.q0)])
             settle(self.rig, r0, rd0, precursor_time(self.robot),
@@ -136,7 +145,7 @@ class MujocoPlant:
         compensated = measured_replay(self.rig, self.t, self.support)
         frozen_q = np.broadcast_to(self.robot.q0, self.q.shape)
         frozen = replay(self.robot, self.support, self.t, self.pose, frozen_q,
-                        force=self._force)
+                        force=self._force, terrain=self.terrain)
         loads = None if plan.measures is None else plan.measures.loads
         loads_free = None if plan.measures_free is None else plan.measures_free.loads
         return Verification(scenario_name=self.scenario.name, t=self.t, zmp_free=plan.zmp_free,

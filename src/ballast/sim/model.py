@@ -24,7 +24,7 @@ import numpy as np
 from ..constants import G
 from ..model import RobotModel
 
-__all__ = ["WHEEL_RADIUS", "DRIVE_JOINTS", "FREE_JOINTS", "mjcf"]
+__all__ = ["DRIVE_JOINTS", "FREE_JOINTS", "GROUND_CONTACT", "LEVEL_GROUND", "WHEEL_RADIUS", "mjcf"]
 
 WHEEL_RADIUS = 0.02  # [m]
 DRIVE_JOINTS = ("drive_x", "drive_y", "drive_yaw")
@@ -79,7 +79,12 @@ def _joint_body(robot: RobotModel, j: int, indent: str) -> str:
     return out + f"{indent}</body>\n"
 
 
-def mjcf(robot: RobotModel, support: np.ndarray, timestep: float, name: str = "robot") -> str:
+GROUND_CONTACT = f'contype="1" conaffinity="1" condim="1" solref="{_CONTACT_SOLREF}"'
+LEVEL_GROUND = f'<geom name="ground" type="plane" size="0 0 1" {GROUND_CONTACT}/>'
+
+
+def mjcf(robot: RobotModel, support: np.ndarray, timestep: float, name: str = "robot",
+         ground: tuple[str, str] = ("", LEVEL_GROUND)) -> str:
     """MJCF text of the robot.
 
     Parameters
@@ -90,6 +95,8 @@ def mjcf(robot: RobotModel, support: np.ndarray, timestep: float, name: str = "r
     timestep : float
         Simulation step [s].
     name : str
+    ground : (str, str)
+        The ground's asset and geom (:func:`ballast.sim.ground.ground_xml`); default level.
     """
     support = np.asarray(support, dtype=float)
     inertia = robot.body_inertia[0]
@@ -113,9 +120,9 @@ def mjcf(robot: RobotModel, support: np.ndarray, timestep: float, name: str = "r
     <flag autoreset="disable"/>
   </option>
   <size memory="64M"/>
+  <asset>{ground[0]}</asset>
   <worldbody>
-    <geom name="ground" type="plane" size="0 0 1" contype="1" conaffinity="1" condim="1"
-          solref="{_CONTACT_SOLREF}"/>
+    {ground[1]}
     <body name="vehicle">
       <joint name="drive_x" type="slide" axis="1 0 0"/>
       <joint name="drive_y" type="slide" axis="0 1 0"/>

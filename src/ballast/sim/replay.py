@@ -16,6 +16,7 @@ from scipy.interpolate import CubicSpline
 
 from ..constants import G
 from ..model import RobotModel
+from ..terrain import Terrain
 from . import require_mujoco
 from .rig import Rig
 
@@ -138,16 +139,17 @@ def collected_warnings() -> Iterator[list[str]]:
 
 def replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarray, q: np.ndarray,
            *, push: Push | None = None, lead_in: float | None = None,
-           force: np.ndarray | None = None) -> Replay:
+           force: np.ndarray | None = None, terrain: Terrain | None = None) -> Replay:
     """Simulate the robot following a vehicle pose and joint trajectory (see :func:`_replay`),
     MuJoCo's warnings raised as a :class:`NumericalError` (:func:`collected_warnings`)."""
     with collected_warnings():
-        return _replay(robot, support, t, pose, q, push=push, lead_in=lead_in, force=force)
+        return _replay(robot, support, t, pose, q, push=push, lead_in=lead_in, force=force,
+                       terrain=terrain)
 
 
 def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarray,
             q: np.ndarray, *, push: Push | None = None, lead_in: float | None = None,
-            force: np.ndarray | None = None) -> Replay:
+            force: np.ndarray | None = None, terrain: Terrain | None = None) -> Replay:
     """Simulate the robot following a vehicle pose and joint trajectory.
 
     Parameters
@@ -172,6 +174,8 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
         The endpoint's force [N] and moment [N m] on the robot in O-XYZ at each sample
         (held over its simulation steps), applied at the endpoint site: on its body as
         ``xfrc_applied``, the force's moment about the body's centre of mass added.
+    terrain : Terrain, optional
+        The ground (SPEC §18); default level.
 
     Returns
     -------
@@ -184,7 +188,7 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
     """
     dt = float(t[1] - t[0])
     n = len(t)
-    rig = Rig(robot, support, dt, n, _MESSAGES)
+    rig = Rig(robot, support, dt, n, _MESSAGES, terrain, drive_area(pose))
     substeps, h = rig.substeps, rig.h
     reference = CubicSpline(t, np.column_stack([pose, q]), axis=0)
     d_ref, dd_ref = reference.derivative(1), reference.derivative(2)
@@ -212,6 +216,11 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
                 if rig.fallen_at is not None:
                     break  # it is falling over: what follows is not a replay of the plan
     return measured_replay(rig, t, support)
+
+
+def drive_area(pose: np.ndarray) -> np.ndarray:
+    """(2, 2) array: [min; max] of the vehicle's x, y [m] along ``pose`` (N, 3)."""
+    return np.vstack([pose[:, :2].min(axis=0), pose[:, :2].max(axis=0)])
 
 
 def precursor_time(robot: RobotModel) -> float:

@@ -22,8 +22,10 @@ import numpy as np
 from ..exceptions import NumericalError
 from ..frames import world_to_vehicle
 from ..model import RobotModel
+from ..terrain import Level, Terrain
 from . import require_mujoco
-from .model import DRIVE_JOINTS, FREE_JOINTS, mjcf
+from .ground import GroundFrames, fill_height_field, ground_xml
+from .model import DRIVE_JOINTS, FREE_JOINTS, GROUND_CONTACT, mjcf
 
 __all__ = ["MAX_SIM_STEP", "Rig"]
 
@@ -51,6 +53,15 @@ class Rig:
     messages : list of str
         MuJoCo's warning texts (filled by the caller's warning callback), quoted when it
         becomes unstable.
+    terrain : Terrain, optional
+        The ground (SPEC §18); default level. On terrain the drive's traction is applied as
+        the ground would transmit it, along the support plane: the tracking's force on the
+        drive joints is the horizontal part of a force in that plane at O's origin, and its
+        yaw torque the vertical part of a moment along the plane's normal; what those leave
+        on the lift, pitch and roll joints acts on them too. The CoP is measured on the
+        support plane.
+    area : (2, 2) array, optional
+        [min; max] of the vehicle's positions [m], which a ramps' height field covers.
 
     Attributes
     ----------
@@ -59,7 +70,7 @@ class Rig:
     loads : (N, K) array
         Normal force on each wheel [N].
     tilt : (N, 2) array
-        Vehicle pitch and roll [rad].
+        Vehicle pitch and roll [rad] relative to the ground's support plane.
     com, endpoint : (N, 3) arrays
         The robot's centre of mass and the endpoint as simulated: horizontal part in O',
         height above the ground [m].
@@ -72,18 +83,28 @@ class Rig:
     """
 
     def __init__(self, robot: RobotModel, support: np.ndarray, dt: float, samples: int,
-                 messages: list[str]):
+                 messages: list[str], terrain: Terrain | None = None,
+                 area: np.ndarray | None = None):
         self.mujoco = mujoco = require_mujoco()
         self.substeps = max(1, int(np.ceil(dt / MAX_SIM_STEP - 1e-9)))
         self.h = dt / self.substeps
-        self.model = model = mujoco.MjModel.from_xml_string(mjcf(robot, support, self.h))
+        terrain = Terrain(Level(), np.asarray(support, dtype=float)) if terrain is None \
+            else terrain
+        self.ground = GroundFrames(terrain)
+        area = np.zeros((2, 2)) if area is None else np.asarray(area, dtype=float)
+        asset, geom, field = ground_xml(terrain, area, GROUND_CONTACT)
+        self.model = model = mujoco.MjModel.from_xml_string(
+            mjcf(robot, support, self.h, ground=(asset, geom)))
+        fill_height_field(model, field)
         self.data = mujoco.MjData(model)
         self._inv = mujoco.MjData(model)
         self._messages = messages
         names = [*DRIVE_JOINTS, *(f"q_{n}" for n in robot.joint_names)]
         self.dof = np.array([model.jnt_dofadr[model.joint(n).id] for n in names])
         self.qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in names])
-        self._free_q = np.array([model.jnt_qposadr[model.joint(n).id] for n in FREE_JOINTS])
+        self._free_joint = np.array([model.joint(n).id for n in FREE_JOINTS])
+        self._free_q = model.jnt_qposadr[self._free_joint]
+        self._free_dof = model.jnt_dofadr[self._free_joint]
         self._wheel_geoms = np.array([model.geom(f"wheel{i}").id for i in range(len(support))])
         self.body_mass = model.body_mass.copy()
         self._endpoint_site = model.site("endpoint").id
@@ -101,8 +122,11 @@ class Rig:
         self.fallen_at: int | None = None
 
     def place(self, r: np.ndarray) -> None:
-        """Put the controlled joints at ``r`` (3 + n,) and compute the state."""
+        """Put the controlled joints at ``r`` (3 + n,), the vehicle on the ground under it,
+        and compute the state."""
         self.data.qpos[self.qadr] = r
+        origin, _, pitch, roll = self.ground.at(*r[:3])
+        self.data.qpos[self._free_q] = origin[2], pitch, roll
         self.mujoco.mj_forward(self.model, self.data)
 
     def control(self, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray) -> None:
@@ -117,6 +141,24 @@ class Rig:
         data.qfrc_applied[:] = 0.0
         data.qfrc_applied[self.dof] = inv.qfrc_inverse[self.dof]
         data.xfrc_applied[:] = 0.0
+        if not self.ground.level:
+            self._traction_along_the_ground(r)
+
+    def _traction_along_the_ground(self, r: np.ndarray) -> None:
+        """The drive's forces ``Q_x, Q_y`` and torque ``Q_ψ`` as a force ``F`` in the support
+        plane at O's origin and a moment ``c n`` along its normal: ``F_xy = (Q_x, Q_y)``,
+        ``c n_z = Q_ψ``; the lift, pitch and roll joints then carry ``F_z``, ``c n·a_θ`` and
+        ``c n·a_φ`` (their axes through that origin)."""
+        data = self.data
+        _, rot, _, _ = self.ground.at(*r[:3])
+        e1, e2, n = rot[:, 0], rot[:, 1], rot[:, 2]
+        qx, qy, qyaw = data.qfrc_applied[self.dof[:3]]
+        a, b = np.linalg.solve(np.array([[e1[0], e2[0]], [e1[1], e2[1]]]), [qx, qy])
+        force = a * e1 + b * e2
+        c = qyaw / n[2]
+        data.qfrc_applied[self._free_dof] += [force[2],
+                                              c * (n @ data.xaxis[self._free_joint[1]]),
+                                              c * (n @ data.xaxis[self._free_joint[2]])]
 
     def apply_force(self, force: np.ndarray) -> None:
         """The endpoint's force and moment (6,) in O-XYZ on its body, with the force's
@@ -151,14 +193,13 @@ class Rig:
         ncon = data.ncon
         geoms = data.contact.geom[:ncon]
         fn = data.efc_force[data.contact.efc_address[:ncon]]
-        pos = data.contact.pos[:ncon, :2]
         wheel = np.argmax(geoms[:, :, None] == self._wheel_geoms[None, None, :], axis=2).max(1)
         np.add.at(self.loads[k], wheel, fn)
         xy, yaw = state[qadr[:2]][None], state[qadr[2:3]]
-        total = fn.sum()
-        if total > 0.0:
-            self.cop[k] = world_to_vehicle(((fn @ pos) / total)[None], xy, yaw)[0]
-        self.tilt[k] = state[self._free_q[1:]]
+        origin, rot, pitch, roll = self.ground.at(xy[0, 0], xy[0, 1], yaw[0])
+        self.cop[k] = _centre_of_pressure(data.contact.pos[:ncon], data.contact.frame[:ncon, :3],
+                                          fn, origin, rot)
+        self.tilt[k] = state[self._free_q[1:]] - (pitch, roll)
         com_world = data.subtree_com[self._vehicle_body]
         self.com[k, :2] = world_to_vehicle(com_world[None, :2], xy, yaw)[0]
         self.com[k, 2] = com_world[2]
@@ -184,3 +225,19 @@ class Rig:
     def measured(self) -> tuple[np.ndarray, np.ndarray]:
         """The controlled joints' positions and velocities now, each (3 + n,)."""
         return self.data.qpos[self.qadr].copy(), self.data.qvel[self.dof].copy()
+
+
+def _centre_of_pressure(points: np.ndarray, normals: np.ndarray, fn: np.ndarray,
+                        origin: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """(2,) array: the point of the support plane (O' at ``origin`` with axes ``rot``) about
+    which the wheels' contact forces (``fn`` along the contact ``normals``, pushing the robot
+    up, at ``points``) have no moment in the plane, in O' [m]; NaN without load. On level
+    ground, the centre of pressure of the normal forces."""
+    up = np.where(normals[:, 2:3] < 0.0, -normals, normals)
+    forces = fn[:, None] * up
+    total = forces.sum(axis=0)
+    den = float(rot[:, 2] @ total)
+    if not den > 0.0:
+        return np.full(2, np.nan)
+    moment = np.cross(points - origin, forces).sum(axis=0)
+    return np.array([-(rot[:, 1] @ moment) / den, (rot[:, 0] @ moment) / den])

@@ -20,11 +20,13 @@ from ..endpoint.force import build_force
 from ..exceptions import OutputError
 from ..frames import world_to_vehicle
 from ..model import RobotModel, build_model
+from ..motion.ground import frame_rotation
 from ..output.io import read_plan_directory
 from ..planner.result import Plan
 from ..scenario import Scenario
 from ..stability.build import build_regions
 from ..stability.regions import StabilityRegions
+from ..terrain import Terrain, build_terrain, ground_pose
 from ..validation import scenario_from_dict
 from .replay import Push, Replay, replay
 
@@ -224,14 +226,19 @@ class Verification:
 
 
 def endpoint_force(scenario: Scenario, robot: RobotModel, t: np.ndarray, pose: np.ndarray,
-                    q: np.ndarray) -> np.ndarray | None:
+                    q: np.ndarray, terrain: Terrain | None = None) -> np.ndarray | None:
     """(N, 6) array: the scenario's endpoint force and moment in O-XYZ along a replayed motion
-    (SPEC §12), or None without one."""
+    (SPEC §12) on its ground (default level), or None without one."""
     force = build_force(scenario.force, t, scenario.solver.rest)
     if force is None:
         return None
     rot = robot.endpoint_orientation(robot.forward(q)) if force.frame == "endpoint" else None
-    return np.hstack(force.world(pose[:, 2], rot))
+    zero = np.zeros(len(t))
+    ground = None if terrain is None or terrain.level else \
+        ground_pose(terrain.surface, pose[:, :2], pose[:, 2], terrain.support)
+    frame = frame_rotation(pose[:, 2], zero if ground is None else ground.pitch,
+                           zero if ground is None else ground.roll)
+    return np.hstack(force.world(frame, rot))
 
 
 def default_push(record: MotionRecord, regions: StabilityRegions, robot: RobotModel) -> Push:
@@ -283,10 +290,13 @@ def verify(plan: Plan | MotionRecord | str | Path, *, push: bool | Push = False)
     frozen_q = np.broadcast_to(robot.q0, record.q.shape) if record.q_free is None \
         else record.q_free
     frozen_pose = record.pose if record.pose_free is None else record.pose_free
+    terrain = build_terrain(sc, support)
     frozen = replay(robot, support, record.t, frozen_pose, frozen_q, push=the_push,
-                    force=endpoint_force(sc, robot, record.t, frozen_pose, frozen_q))
+                    force=endpoint_force(sc, robot, record.t, frozen_pose, frozen_q, terrain),
+                    terrain=terrain)
     compensated = replay(robot, support, record.t, record.pose, record.q, push=the_push,
-                         force=endpoint_force(sc, robot, record.t, record.pose, record.q))
+                         force=endpoint_force(sc, robot, record.t, record.pose, record.q,
+                                              terrain), terrain=terrain)
     return Verification(scenario_name=sc.name, t=record.t, zmp_free=record.zmp_free,
                         zmp=record.zmp, frozen=frozen, compensated=compensated,
                         regions=regions, push=the_push, support=support, task=record.task,

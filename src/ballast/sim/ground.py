@@ -1,0 +1,147 @@
+"""The scenario's ground in MuJoCo (SPEC §18) and the vehicle's frame on it.
+
+- level ground: MuJoCo's plane at z = 0;
+- ``plane``: the same plane, turned so that it falls by ``slope`` toward ``downhill``;
+- ``ramps``: boxes along the ramps' axis whose top faces are the profile's chords,
+  ``RAMP_RESOLUTION`` apart through a blend, one per straight part (exact there);
+- ``heightmap``: the same boxes when the grid is a profile along x or y (every row, or
+  every column, the same); otherwise a height field on the grid's own nodes (MuJoCo's
+  prisms: a small wheel's contact on them is rougher than on a box).
+
+MuJoCo's height field puts row 0 at −y, column 0 at −x of the geom, each node's height at
+``pos_z + data · size_z`` with data in [0, 1] (set after compiling).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..terrain import Heightmap, Plane, Ramps, Terrain, ground_pose
+
+__all__ = ["GroundFrames", "RAMP_RESOLUTION", "fill_height_field", "ground_xml"]
+
+RAMP_RESOLUTION = 0.1  # [m] along a ramp's axis
+_MARGIN = 1.5  # [m] the ramps' field reaches this far beyond the drive
+_MIN_RELIEF = 1e-6  # [m] a height field's elevation scale is never 0
+_BOX_HALF_THICKNESS = 0.05  # [m] of a profile's boxes, below its surface
+
+
+def _v(x) -> str:
+    return " ".join(f"{float(c):.12g}" for c in np.atleast_1d(x))
+
+
+def _quat_z(angle: float) -> str:
+    return _v([math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)])
+
+
+def ground_xml(terrain: Terrain, area: np.ndarray, contact: str
+               ) -> tuple[str, str, np.ndarray | None]:
+    """MJCF of the ground: its asset, its geoms, and a height field's data (rows, cols) in
+    [0, 1] to set once compiled (None without one).
+
+    Parameters
+    ----------
+    terrain : Terrain
+    area : (2, 2) array
+        [min; max] of the vehicle's positions in O-XY [m] (a ramp's boxes cover it).
+    contact : str
+        The contact attributes of the ground's geoms.
+    """
+    s = terrain.surface
+    if isinstance(s, Plane):
+        d = np.array([math.cos(s.downhill), math.sin(s.downhill)])
+        axis = np.array([-d[1], d[0], 0.0])  # z turned toward d by the slope: it falls along d
+        half = s.slope / 2
+        quat = _v([math.cos(half), *(math.sin(half) * axis)])
+        return "", f'<geom name="ground" type="plane" size="0 0 1" quat="{quat}" {contact}/>', None
+    if isinstance(s, Ramps):
+        corners = np.array([[area[i, 0], area[j, 1]] for i in (0, 1) for j in (0, 1)])
+        along = s.along(corners)
+        across = (corners - s.start) @ np.array([-s.axis[1], s.axis[0]])
+        s0, s1 = along.min() - _MARGIN, along.max() + _MARGIN
+        nodes = np.linspace(s0, s1, int(math.ceil((s1 - s0) / RAMP_RESOLUTION)) + 1)
+        return "", _profile_boxes(nodes, s.profile(nodes), s.start, s.axis,
+                                  across.min() - _MARGIN, across.max() + _MARGIN, contact), None
+    if isinstance(s, Heightmap):
+        g, res = s.grid, s.resolution
+        (x0, x1, y0, y1) = s.extent
+        if np.all(g == g[:1]):  # a profile along x, the same on every row
+            nodes = x0 + res * np.arange(g.shape[1])
+            return "", _profile_boxes(nodes, g[0], np.zeros(2), np.array([1.0, 0.0]), y0, y1,
+                                      contact), None
+        if np.all(g == g[:, :1]):  # a profile along y
+            nodes = y0 + res * np.arange(g.shape[0])
+            return "", _profile_boxes(nodes, g[:, 0], np.zeros(2), np.array([0.0, 1.0]), -x1,
+                                      -x0, contact), None
+        rows, cols = g.shape
+        half = np.array([(cols - 1) * res / 2, (rows - 1) * res / 2])
+        low, relief = float(g.min()), max(float(np.ptp(g)), _MIN_RELIEF)
+        asset = (f'<hfield name="terrain" nrow="{rows}" ncol="{cols}" '
+                 f'size="{_v(half)} {relief:.12g} 0.1"/>')
+        geom = (f'<geom name="ground" type="hfield" hfield="terrain" '
+                f'pos="{_v([*(np.asarray(s.origin) + half), low])}" {contact}/>')
+        return asset, geom, (g - low) / relief
+    return "", f'<geom name="ground" type="plane" size="0 0 1" {contact}/>', None
+
+
+def _profile_boxes(nodes: np.ndarray, heights: np.ndarray, start: np.ndarray, axis: np.ndarray,
+                   w0: float, w1: float, contact: str) -> str:
+    """Boxes whose top faces are the chords of a profile ``heights`` (M,) [m] at distances
+    ``nodes`` (M,) [m] along ``axis`` from ``start``, from ``w0`` to ``w1`` [m] across it
+    (to its left); collinear chords merged. A sphere on a box has an analytic contact, which
+    MuJoCo's height field (prisms) does not give as smoothly."""
+    from scipy.spatial.transform import Rotation
+
+    slope = np.diff(heights) / np.diff(nodes)
+    keep = np.concatenate([[0], np.flatnonzero(np.abs(np.diff(slope)) > 1e-12) + 1,
+                           [len(nodes) - 1]])
+    left = np.array([-axis[1], axis[0]])
+    heading = math.atan2(axis[1], axis[0])
+    width, mid_w = (w1 - w0) / 2, (w0 + w1) / 2
+    out = []
+    for i, (a, b) in enumerate(zip(keep[:-1], keep[1:], strict=True)):
+        ds, dz = nodes[b] - nodes[a], heights[b] - heights[a]
+        length, rise = math.hypot(ds, dz), math.atan2(dz, ds)
+        normal = np.array([-math.sin(rise), math.cos(rise)])  # in (along, up)
+        top = np.array([(nodes[a] + nodes[b]) / 2, (heights[a] + heights[b]) / 2])
+        centre = top - _BOX_HALF_THICKNESS * normal
+        xy = start + centre[0] * axis + mid_w * left
+        rot = Rotation.from_euler("ZY", [heading, -rise])
+        x, y, z, w = rot.as_quat()
+        out.append(f'<geom name="ground{i}" type="box" '
+                   f'size="{length / 2:.12g} {width:.12g} {_BOX_HALF_THICKNESS}" '
+                   f'pos="{_v([*xy, centre[1]])}" quat="{_v([w, x, y, z])}" {contact}/>')
+    return "\n    ".join(out)
+
+
+def fill_height_field(model, data: np.ndarray | None) -> None:
+    """Set a compiled model's height field to ``data`` (rows, cols) in [0, 1]."""
+    if data is not None:
+        model.hfield_data[:] = np.ascontiguousarray(data, dtype=np.float32).ravel()
+
+
+class GroundFrames:
+    """O' on the ground at a vehicle pose: its origin and axes (a single sample).
+
+    Parameters
+    ----------
+    terrain : Terrain
+    """
+
+    def __init__(self, terrain: Terrain):
+        self.terrain = terrain
+        self.level = terrain.level
+
+    def at(self, x: float, y: float, yaw: float) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """Origin (3,) [m], axes (3, 3), pitch and roll [rad] of O' at a pose."""
+        from ..motion.ground import frame_rotation
+
+        yaw_a = np.array([yaw])
+        if self.level:
+            return (np.array([x, y, 0.0]), frame_rotation(yaw_a, np.zeros(1), np.zeros(1))[0],
+                    0.0, 0.0)
+        g = ground_pose(self.terrain.surface, np.array([[x, y]]), yaw_a, self.terrain.support)
+        rot = frame_rotation(yaw_a, g.pitch, g.roll)[0]
+        return np.array([x, y, g.height[0]]), rot, float(g.pitch[0]), float(g.roll[0])
