@@ -27,12 +27,14 @@ def _builtin_dir():
 
 
 _MOTION_KINDS = {"s-curve", "path", "trajectory", "derived"}
+_UNION_TAGS = {("motion", k) for k in _MOTION_KINDS} | {
+    ("terrain", k) for k in ("plane", "ramps", "heightmap")}
 
 
 def _format_loc(loc: tuple[Any, ...]) -> str:
     out = ""
     for part in loc:
-        if out == "motion" and part in _MOTION_KINDS:  # the discriminated union's tag
+        if (out, part) in _UNION_TAGS:  # a discriminated union's tag
             continue
         if isinstance(part, int):
             out += f"[{part}]"

@@ -138,6 +138,7 @@ class Heightmap:
         gx = (xy[..., 0] - self.origin[0]) / self.resolution
         gy = (xy[..., 1] - self.origin[1]) / self.resolution
         inside = (gx >= 0) & (gx <= cols - 1) & (gy >= 0) & (gy <= rows - 1)
+        gx, gy = np.where(inside, gx, 0.0), np.where(inside, gy, 0.0)
         j = np.clip(np.floor(gx), 0, cols - 2).astype(int)
         i = np.clip(np.floor(gy), 0, rows - 2).astype(int)
         fx, fy = np.clip(gx - j, 0.0, 1.0), np.clip(gy - i, 0.0, 1.0)

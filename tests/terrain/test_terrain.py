@@ -1,0 +1,223 @@
+"""Terrain (SPEC §18): a uniform slope is a tilted gravity, the static ZMP moves downhill by
+h tan θ, plan.csv is recomputed independently on a ramp and through its transitions, MuJoCo
+measures the predicted ZMP on the slope, and bad terrain is refused with its key."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import tomllib
+from importlib import resources
+
+import numpy as np
+import pytest
+from reference import zmp_from_columns
+from toml_writer import dumps
+
+import ballast
+from ballast.motion import motion_along_path, path_profile, waypoint_path
+from ballast.output.io import read_plan_csv, write_plan
+from ballast.planner.problem import build_setting
+from ballast.stability.zmp import motion_zmp
+
+G = 9.80665
+
+
+def _builtin(name: str) -> dict:
+    return tomllib.loads(resources.files("ballast.scenario").joinpath(
+        "builtin", f"{name}.toml").read_text())
+
+
+def _plane(slope_deg: float, downhill_deg: float) -> dict:
+    data = _builtin("ramp-brake")
+    data["terrain"] = {"kind": "plane", "slope": slope_deg, "downhill": downhill_deg}
+    return data
+
+
+def _turning_motion(dt: float = 0.002):
+    """A path with a 90° corner: the vehicle turns on the slope (yaw rate, cross-slope)."""
+    path = waypoint_path(np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]]), 0.5)
+    zones = [(c.s_start, c.s_end, math.sqrt(1.0 * c.radius)) for c in path.corners]
+    profile = path_profile(path.length, zones, 1.2, 1.5, 2.0, 20.0)
+    return motion_along_path(path, profile, dt, 0.3)
+
+
+@pytest.mark.parametrize(("slope", "downhill"), [(6.0, 0.0), (8.0, 30.0), (4.76, -120.0)])
+def test_a_uniform_slope_equals_a_tilted_gravity(slope, downhill):
+    """On a plane, ballast's ZMP of the frozen arm on a turning drive equals the level-ground
+    ZMP of the same motion written in the plane's own frame, under gravity turned by the
+    slope (eqs. 1–2 with g = R_Pᵀ (0, 0, −g), written out here), to 1e-9 m; and O' stands on
+    the plane: its z axis is the plane's normal, its origin at the plane's height."""
+    sc = ballast.scenario_from_dict(_plane(slope, downhill), "plane.toml")
+    setting = build_setting(sc)
+    robot = setting.robot
+    motion = setting.terrain.place(_turning_motion())
+    frozen = robot.frozen(len(motion.t))
+    ours = motion_zmp(robot, frozen, motion)
+
+    th, d = math.radians(slope), math.radians(downhill)
+    normal = np.array([math.sin(th) * math.cos(d), math.sin(th) * math.sin(d), math.cos(th)])
+    np.testing.assert_allclose(motion.rotation[:, :, 2], np.broadcast_to(normal, (len(motion.t), 3)),
+                               atol=1e-12)
+    xy = motion.position
+    np.testing.assert_allclose(motion.origin[:, 2],
+                               -math.tan(th) * (xy[:, 0] * math.cos(d) + xy[:, 1] * math.sin(d)),
+                               atol=1e-12)
+
+    # the plane's frame P: z along the normal, x along the steepest descent
+    down = np.array([math.cos(th) * math.cos(d), math.cos(th) * math.sin(d), -math.sin(th)])
+    frame_p = np.column_stack([down, np.cross(normal, down), normal])  # P's axes in the world
+    world = motion.origin[:, None, :] + np.einsum("nij,npj->npi", motion.rotation,
+                                                  np.asarray(frozen.particles))
+    p = world @ frame_p  # (N, P, 3) in P, z = height above the plane
+    gravity = frame_p.T @ np.array([0.0, 0.0, -G])
+    dt = motion.dt
+    acc = (p[2:] - 2 * p[1:-1] + p[:-2]) / dt**2  # interior samples
+    p = p[1:-1]
+    m = robot.masses
+    fz = m * (acc[..., 2] - gravity[2])
+    zmp_p = np.column_stack([
+        (fz * p[..., 0] - m * (acc[..., 0] - gravity[0]) * p[..., 2]).sum(1) / fz.sum(1),
+        (fz * p[..., 1] - m * (acc[..., 1] - gravity[1]) * p[..., 2]).sum(1) / fz.sum(1)])
+    origin_p = (motion.origin @ frame_p)[1:-1, :2]
+    e1_p = np.einsum("ij,ni->nj", frame_p, motion.rotation[:, :, 0])[1:-1, :2]
+    e2_p = np.einsum("ij,ni->nj", frame_p, motion.rotation[:, :, 1])[1:-1, :2]
+    rel = zmp_p - origin_p
+    theirs = np.column_stack([(rel * e1_p).sum(1), (rel * e2_p).sum(1)])
+    np.testing.assert_allclose(ours[1:-1], theirs, atol=1e-9)
+    # the cross-slope shows: turning on the slope moves the ZMP sideways
+    assert np.abs(ours[:, 1]).max() > 0.005
+
+
+@pytest.mark.parametrize(("slope", "downhill", "yaw"), [(5.71, 0.0, 0.0), (10.0, 90.0, 0.3),
+                                                      (3.0, 200.0, -2.0)])
+def test_at_rest_on_a_slope_the_zmp_moves_downhill_by_h_tan_theta(slope, downhill, yaw):
+    """A robot standing still on a slope θ: its ZMP is its centre of mass's foot in the
+    support plane moved downhill, within the plane, by h tan θ (h the centre of mass's height
+    above the plane), to 1e-9 m."""
+    sc = ballast.scenario_from_dict(_plane(slope, downhill), "plane.toml")
+    setting = build_setting(sc)
+    robot = setting.robot
+    n = 40
+    from ballast.motion import VehicleMotion
+
+    still = VehicleMotion(t=np.arange(n) * 0.01, position=np.tile([0.7, -0.4], (n, 1)),
+                          velocity=np.zeros((n, 2)), acceleration=np.zeros((n, 2)),
+                          yaw=np.full(n, yaw), yaw_rate=np.zeros(n), speed=np.zeros(n),
+                          path_accel=np.zeros(n), lateral_accel=np.zeros(n), motion_start=0.0,
+                          motion_end=0.0)
+    motion = setting.terrain.place(still)
+    kin = robot.frozen(n)
+    zmp = motion_zmp(robot, kin, motion)
+    com = (robot.masses @ np.asarray(kin.particles[0])) / robot.total_mass  # in O'
+    th, d = math.radians(slope), math.radians(downhill)
+    down_world = np.array([math.cos(th) * math.cos(d), math.cos(th) * math.sin(d),
+                           -math.sin(th)])
+    down = motion.rotation[0].T @ down_world  # in O': in the plane
+    assert abs(down[2]) < 1e-12
+    expected = com[:2] + com[2] * math.tan(th) * down[:2] / np.linalg.norm(down[:2])
+    np.testing.assert_allclose(zmp, np.broadcast_to(expected, zmp.shape), atol=1e-9)
+
+
+def _ramp_with_transitions() -> dict:
+    data = _builtin("ramp-brake")
+    data["terrain"] = {"kind": "ramps", "ramps": [[0.5, 3.0, -10.0], [3.0, 4.2, -4.0]],
+                       "blend": 0.4}
+    return data
+
+
+@pytest.mark.parametrize("variant", ["ramp-brake", "transitions"])
+def test_plan_csv_is_recomputed_independently_on_a_ramp(tmp_path, variant):
+    """plan.csv's ZMP, recomputed from its own columns (x, y, yaw, pitch, roll, ground_z and
+    the joints) by scipy's rotations and 3-point second differences (the blends' ends are
+    kinks in the ground's curvature: a wider stencil smears them), is within 1 mm of the
+    plan's, the frozen arm's too; the ramp's pitch is atan(grade) on its straight part."""
+    data = _builtin("ramp-brake") if variant == "ramp-brake" else _ramp_with_transitions()
+    text = dumps(data)
+    (tmp_path / "s.toml").write_text(text)
+    plan = ballast.plan(ballast.load_scenario(tmp_path / "s.toml"))
+    write_plan(plan, tmp_path / "out", figures=False)
+    cols = read_plan_csv(tmp_path / "out" / "plan.csv")
+    _, zmp = zmp_from_columns(text, cols, stencil="central")  # a transition's kinks need it
+    inner = slice(5, -5)
+    assert np.abs(zmp[inner] - np.column_stack([cols["zmp_x"], cols["zmp_y"]])[inner]).max() < 1e-3
+    frozen = {**cols, **{f"q_{n}": np.full(len(cols["t"]), v) for n, v in
+                         zip(("yaw", "pitch"), plan.model.q0, strict=True)}}
+    _, zmp_free = zmp_from_columns(text, frozen, stencil="central")
+    assert np.abs(zmp_free[inner] - np.column_stack([cols["zmp_free_x"],
+                                                     cols["zmp_free_y"]])[inner]).max() < 1e-3
+    straight = np.abs(np.gradient(cols["pitch"], cols["t"])) < 1e-9
+    assert np.allclose(cols["pitch"][straight & (cols["pitch"] > 0.09)], math.atan(0.1), atol=1e-9)
+    assert plan.summary()["steepest_slope"] == pytest.approx(math.atan(0.1), abs=1e-9)
+
+
+def test_the_slope_adds_to_the_brake(tmp_path):
+    """ramp-brake's frozen arm: its peak ZMP lies forward of the same drive's on level ground
+    by about Σ m z g sin θ / (M g) (the slope's share of the braking), and only on the slope
+    does it leave the support polygon."""
+    on_ramp = ballast.plan(ballast.load_scenario("ramp-brake"))
+    level = _builtin("ramp-brake")
+    del level["terrain"]
+    flat = ballast.plan(ballast.scenario_from_dict(level, "level.toml"))
+    assert on_ramp.zmp_free[:, 0].max() > 0.3 > flat.zmp_free[:, 0].max()
+    robot = flat.model
+    height = float(robot.masses @ robot.frozen(1).particles[0][:, 2]) / robot.total_mass
+    shift = on_ramp.zmp_free[:, 0].max() - flat.zmp_free[:, 0].max()
+    theta = math.atan(0.1)
+    assert shift == pytest.approx(height * math.sin(theta) / math.cos(theta), rel=0.15)
+    assert on_ramp.feasible and on_ramp.degree.min() >= 0.5 - 1e-3
+
+
+@pytest.mark.parametrize(("change", "key"), [
+    ({"ramps": [[0.0, 1.0, -10.0]], "blend": 1.5}, "blend"),
+    ({"ramps": [[0.0, 1.0, -120.0]]}, "ramps"),
+    ({"ramps": [[1.0, 0.5, -10.0]]}, "ramps"),
+])
+def test_bad_ramps_are_refused_with_their_key(tmp_path, change, key):
+    data = _builtin("ramp-brake")
+    data["terrain"] = {"kind": "ramps", **change}
+    (tmp_path / "bad.toml").write_text(dumps(data))
+    run = subprocess.run([sys.executable, "-m", "ballast", "plan", str(tmp_path / "bad.toml"),
+                          "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    assert run.returncode == 2
+    assert f"terrain.{key}" in run.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_heightmap_with_nan_or_that_misses_the_path_is_refused(tmp_path):
+    grid = np.zeros((20, 30))
+    data = _builtin("ramp-brake")
+    data["terrain"] = {"kind": "heightmap", "file": "ground.npy", "resolution": 0.1,
+                       "origin": [-1.0, -1.0]}
+    (tmp_path / "s.toml").write_text(dumps(data))
+    bad = grid.copy()
+    bad[3, 4] = np.nan
+    np.save(tmp_path / "ground.npy", bad)
+    run = subprocess.run([sys.executable, "-m", "ballast", "plan", str(tmp_path / "s.toml"),
+                          "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    assert run.returncode == 2 and "terrain.file" in run.stderr and "NaN" in run.stderr
+    np.save(tmp_path / "ground.npy", grid)  # covers x to 1.9 m; the drive goes to 4.8 m
+    run = subprocess.run([sys.executable, "-m", "ballast", "plan", str(tmp_path / "s.toml"),
+                          "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    assert run.returncode == 2 and "terrain.file" in run.stderr and "covers" in run.stderr
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.sim
+def test_mujoco_measures_the_predicted_zmp_on_the_ramp():
+    """ramp-brake in MuJoCo: the compensated arm's CoP on the support plane is within 1 mm
+    rms of the prediction and every wheel stays loaded; the frozen arm lifts a wheel within
+    30 ms of where its predicted ZMP leaves the support polygon."""
+    pytest.importorskip("mujoco", reason="needs the 'sim' extra")
+    from ballast.sim.verify import verify
+
+    plan = ballast.plan(ballast.load_scenario("ramp-brake"))
+    v = verify(plan)
+    rep = v.compensated
+    e = np.linalg.norm(rep.cop - plan.zmp, axis=1)
+    assert np.sqrt(np.nanmean(e**2)) < 1e-3
+    assert rep.wheel_load.min() > 0.0 and not rep.lift_off and not rep.tipped
+    leaves = plan.t[np.flatnonzero(plan.zmp_free[:, 0] > 0.3)[0]]
+    assert v.frozen.lift_off
+    assert abs(v.frozen.lift_off_time - leaves) < 0.030
