@@ -61,9 +61,8 @@ def ground_xml(terrain: Terrain, area: np.ndarray, contact: str
         along = s.along(corners)
         across = (corners - s.start) @ np.array([-s.axis[1], s.axis[0]])
         s0, s1 = along.min() - _MARGIN, along.max() + _MARGIN
-        nodes = np.linspace(s0, s1, int(math.ceil((s1 - s0) / RAMP_RESOLUTION)) + 1)
-        return "", _profile_boxes(nodes, s.profile(nodes), s.start, s.axis,
-                                  across.min() - _MARGIN, across.max() + _MARGIN, contact), None
+        return "", _ramp_geoms(s, s0, s1, across.min() - _MARGIN, across.max() + _MARGIN,
+                               contact), None
     if isinstance(s, Heightmap):
         g, res = s.grid, s.resolution
         (x0, x1, y0, y1) = s.extent
@@ -86,8 +85,62 @@ def ground_xml(terrain: Terrain, area: np.ndarray, contact: str
     return "", f'<geom name="ground" type="plane" size="0 0 1" {contact}/>', None
 
 
+def _ramp_geoms(s: Ramps, s0: float, s1: float, w0: float, w1: float, contact: str) -> str:
+    """A ramp's profile from ``s0`` to ``s1`` along its axis [m], ``w0`` to ``w1`` across:
+    each crest (the grade falls) a cylinder tangent to the straight grades either side, its
+    tangent lengths the blend's, so that a wheel rolls over one smooth convex surface (chords
+    there would meet at corners that two boxes share: MuJoCo's contacts jump at each); each
+    hollow and every straight part boxes on the profile's chords."""
+    from scipy.spatial.transform import Rotation
+
+    nodes = [np.array([s0, s1])]
+    for b in s.breaks:  # straight between blends; chords RAMP_RESOLUTION apart in a blend
+        if s.blend > 0.0:
+            count = int(math.ceil(s.blend / RAMP_RESOLUTION)) + 1
+            nodes.append(np.linspace(b - s.blend / 2, b + s.blend / 2, count))
+        else:
+            nodes.append(np.array([b]))
+    nodes = np.unique(np.clip(np.concatenate(nodes), s0, s1))
+    keep = np.ones(len(nodes), dtype=bool)
+    cuts, pieces = [], []
+    left = np.array([-s.axis[1], s.axis[0]])
+    heading = math.atan2(s.axis[1], s.axis[0])
+    width, mid_w = (w1 - w0) / 2, (w0 + w1) / 2
+    for b, step in zip(s.breaks, s.steps, strict=True):
+        if step >= 0.0 or s.blend <= 0.0:
+            continue  # a hollow (or a kink): chords
+        g0, g1 = float(s.grade(b - s.blend)), float(s.grade(b + s.blend))
+        a0, a1 = math.atan(g0), math.atan(g1)
+        turn = a0 - a1  # > 0 at a crest
+        x = np.array([b, float(s.profile(b - s.blend / 2)) + g0 * s.blend / 2])  # tangents meet
+        tangent = s.blend / 4 * (math.hypot(1.0, g0) + math.hypot(1.0, g1))
+        radius = tangent / math.tan(turn / 2)
+        p0 = x - tangent * np.array([math.cos(a0), math.sin(a0)])
+        p1 = x + tangent * np.array([math.cos(a1), math.sin(a1)])
+        bisector = np.array([math.sin((a0 + a1) / 2), -math.cos((a0 + a1) / 2)])  # downward
+        centre = x + bisector * radius / math.cos(turn / 2)
+        keep &= (nodes <= p0[0]) | (nodes >= p1[0])
+        cuts.append((p0, p1))
+        xy = s.start + centre[0] * s.axis + mid_w * left
+        rot = Rotation.from_euler("ZX", [heading, math.pi / 2])  # its axis across the ramp
+        qx, qy, qz, qw = rot.as_quat()
+        pieces.append(f'<geom name="crest{len(pieces)}" type="cylinder" '
+                      f'size="{radius:.12g} {width:.12g}" pos="{_v([*xy, centre[1]])}" '
+                      f'quat="{_v([qw, qx, qy, qz])}" {contact}/>')
+    points = sorted([(n, float(s.profile(n))) for n in nodes[keep]]
+                    + [tuple(p) for cut in cuts for p in cut])
+    pts = np.array(points)
+    spans = {(float(p0[0]), float(p1[0])) for p0, p1 in cuts}  # a crest's: no box there
+    splits = [i + 1 for i in range(len(pts) - 1) if (pts[i, 0], pts[i + 1, 0]) in spans]
+    for k, run in enumerate(np.split(np.arange(len(pts)), splits)):
+        if len(run) >= 2:
+            pieces.append(_profile_boxes(pts[run, 0], pts[run, 1], s.start, s.axis, w0, w1,
+                                         contact, name=f"ground{k}_"))
+    return "\n    ".join(pieces)
+
+
 def _profile_boxes(nodes: np.ndarray, heights: np.ndarray, start: np.ndarray, axis: np.ndarray,
-                   w0: float, w1: float, contact: str) -> str:
+                   w0: float, w1: float, contact: str, name: str = "ground") -> str:
     """Boxes whose top faces are the chords of a profile ``heights`` (M,) [m] at distances
     ``nodes`` (M,) [m] along ``axis`` from ``start``, from ``w0`` to ``w1`` [m] across it
     (to its left); collinear chords merged. A sphere on a box has an analytic contact, which
@@ -95,7 +148,7 @@ def _profile_boxes(nodes: np.ndarray, heights: np.ndarray, start: np.ndarray, ax
     from scipy.spatial.transform import Rotation
 
     slope = np.diff(heights) / np.diff(nodes)
-    keep = np.concatenate([[0], np.flatnonzero(np.abs(np.diff(slope)) > 1e-12) + 1,
+    keep = np.concatenate([[0], np.flatnonzero(np.abs(np.diff(slope)) > 1e-9) + 1,
                            [len(nodes) - 1]])
     left = np.array([-axis[1], axis[0]])
     heading = math.atan2(axis[1], axis[0])
@@ -110,7 +163,7 @@ def _profile_boxes(nodes: np.ndarray, heights: np.ndarray, start: np.ndarray, ax
         xy = start + centre[0] * axis + mid_w * left
         rot = Rotation.from_euler("ZY", [heading, -rise])
         x, y, z, w = rot.as_quat()
-        out.append(f'<geom name="ground{i}" type="box" '
+        out.append(f'<geom name="{name}{i}" type="box" '
                    f'size="{length / 2:.12g} {width:.12g} {_BOX_HALF_THICKNESS}" '
                    f'pos="{_v([*xy, centre[1]])}" quat="{_v([w, x, y, z])}" {contact}/>')
     return "\n    ".join(out)
