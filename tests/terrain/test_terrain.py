@@ -221,3 +221,33 @@ def test_mujoco_measures_the_predicted_zmp_on_the_ramp():
     leaves = plan.t[np.flatnonzero(plan.zmp_free[:, 0] > 0.3)[0]]
     assert v.frozen.lift_off
     assert abs(v.frozen.lift_off_time - leaves) < 0.030
+
+
+def test_an_estop_on_the_ramp_is_recomputed_independently(tmp_path):
+    """``ballast estop ramp-brake`` (SPEC §13 on the slope): every response's plan.csv carries
+    the ground's pitch and height, its ZMP recomputed from its own columns within 1 mm; the
+    frozen arm's braked drive tips downhill where the same stop on level ground does not."""
+    run = subprocess.run([sys.executable, "-m", "ballast", "estop", "ramp-brake", "--triggers",
+                          "6", "--out", str(tmp_path / "ramp")], capture_output=True, text=True)
+    assert run.returncode in (0, 3), run.stderr  # 3: the reactive arm tips somewhere
+    text = dumps(_builtin("ramp-brake"))
+    for response in ("frozen", "reactive", "planned"):
+        cols = read_plan_csv(tmp_path / "ramp" / "worst" / response / "plan.csv")
+        assert np.abs(cols["pitch"]).max() == pytest.approx(math.atan(0.1), abs=1e-9)
+        _, zmp = zmp_from_columns(text, cols, stencil="central")
+        inner = slice(5, -5)
+        both = np.isfinite(cols["zmp_x"][inner])
+        got = np.column_stack([cols["zmp_x"], cols["zmp_y"]])[inner][both]
+        assert np.abs(zmp[inner][both] - got).max() < 1e-3, response
+    import json
+
+    ramp = json.loads((tmp_path / "ramp" / "estop.json").read_text())["responses"]
+    level = _builtin("ramp-brake")
+    del level["terrain"]
+    (tmp_path / "level.toml").write_text(dumps(level))
+    subprocess.run([sys.executable, "-m", "ballast", "estop", str(tmp_path / "level.toml"),
+                    "--triggers", "6", "--out", str(tmp_path / "level")], capture_output=True,
+                   text=True)
+    flat = json.loads((tmp_path / "level" / "estop.json").read_text())["responses"]
+    assert ramp["frozen"]["min_degree"] < flat["frozen"]["min_degree"] - 0.05
+    assert ramp["planned"]["min_degree"] >= 0.5 - 1e-3
