@@ -251,3 +251,20 @@ def test_an_estop_on_the_ramp_is_recomputed_independently(tmp_path):
     flat = json.loads((tmp_path / "level" / "estop.json").read_text())["responses"]
     assert ramp["frozen"]["min_degree"] < flat["frozen"]["min_degree"] - 0.05
     assert ramp["planned"]["min_degree"] >= 0.5 - 1e-3
+
+
+def test_the_fastest_drive_brakes_less_hard_downhill_by_the_slopes_share():
+    """The fastest stabilisable drive (SPEC §10) on ramp-brake's slope against level ground,
+    stability binding at the brake in both: the ZMP's shift is h (a + g sin θ) / (g cos θ)
+    on the slope and h a / g on level ground, so the hardest brake downhill is
+    a_level cos θ − g sin θ, within 2 % (the search's precision)."""
+    data = _builtin("ramp-brake")
+    data["motion"].update({"fastest": True, "max_decel": 15.0, "max_jerk": 40.0})
+    on_ramp = ballast.plan(ballast.scenario_from_dict(data, "ramp.toml")).summary()["fastest"]
+    del data["terrain"]
+    level = ballast.plan(ballast.scenario_from_dict(data, "level.toml")).summary()["fastest"]
+    assert on_ramp["binding"] and level["binding"]  # stability binds, not the 15 m/s² cap
+    theta = math.atan(0.1)
+    expected = level["limits"]["decel"] * math.cos(theta) - G * math.sin(theta)
+    assert on_ramp["limits"]["decel"] == pytest.approx(expected, rel=0.02)
+    assert level["limits"]["decel"] - on_ramp["limits"]["decel"] > 0.9 * G * math.sin(theta)
