@@ -49,6 +49,12 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast report runs/lane-change-bag
 	$(BIN)/ballast sweep paper-envelope --out runs/paper-envelope
 	$(BIN)/ballast report runs/paper-envelope
+	# terrain (SPEC §18): down a ramp, up one and across it, the slope × braking envelope
+	$(BIN)/ballast verify ramp-brake --out runs/ramp-brake
+	$(BIN)/ballast report runs/ramp-brake
+	$(BIN)/ballast verify tiago-ramp --out runs/tiago-ramp
+	$(BIN)/ballast report runs/tiago-ramp
+	$(BIN)/ballast sweep ramp-envelope --out runs/ramp-envelope
 	# online (SPEC §16): the drive known a horizon ahead; the late brake with MuJoCo the plant
 	$(BIN)/ballast online paper-online --out runs/paper-online
 	$(BIN)/ballast report runs/paper-online

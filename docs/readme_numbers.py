@@ -23,7 +23,7 @@ KEY
     ``value`` (``builtins.scenario=paper.seconds``). For a plan: ``ee_x.min``, ``ee_z.max``,
     ``ee_x.start`` (a column's minimum, maximum, first value). For an envelope:
     ``PAYLOAD.feasible`` (the largest ``motion.max_decel`` of a feasible ballast plan at that
-    payload), ``PAYLOAD.frozen`` (the largest whose frozen-arm ZMP stays valid; "below
+    payload, or that ``terrain.slope`` in a sweep over slopes), ``PAYLOAD.frozen`` (the largest whose frozen-arm ZMP stays valid; "below
     LOWEST" if none) or ``PAYLOAD.slip`` (the largest needing friction ≤ 0.6).
 FORMAT
     A format spec, optionally after a scale: ``.3f``, ``1e3*.1f`` (m → mm), ``-1*.3f``.
@@ -123,7 +123,8 @@ def value(source: str, key: str):
     if kind == "envelope":
         payload, which = key.split(".")
         rows = _envelope(run)
-        rows = rows[abs(rows["payload.mass"] - float(payload)) < 1e-9]
+        field = next(f for f in ("payload.mass", "terrain.slope") if f in rows)  # the row's
+        rows = rows[abs(rows[field] - float(payload)) < 1e-9]
         # the frozen arm's ZMP in the valid region: degree >= the valid edge's (0.5 here)
         if which == "slip":  # the largest braking whose plan needs no more than μ = 0.6
             ok = rows["max_required_friction"] <= 0.6

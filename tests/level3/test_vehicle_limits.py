@@ -184,7 +184,7 @@ def test_a_baseline_beyond_the_prohibitive_boundary_is_the_baselines_not_a_deriv
     setting = build_setting(sc)
     drive = build_drive(sc, setting)
     frozen = frozen_baseline(setting, drive)
-    far = Baseline(zmp=frozen.zmp + [1.0, 0.0], kinematics=frozen.kinematics, pose=frozen.pose)
+    far = Baseline(zmp=frozen.zmp + [1.0, 0.0], kinematics=frozen.kinematics, motion=frozen.motion)
     given = plan_motion(setting, drive, baseline=far, balance=False)
     derived = plan_motion(setting, replace(drive, derived=True), baseline=far, balance=False)
     assert "prohibitive" in {s.reason for s in given.spans}

@@ -268,3 +268,31 @@ def test_the_fastest_drive_brakes_less_hard_downhill_by_the_slopes_share():
     expected = level["limits"]["decel"] * math.cos(theta) - G * math.sin(theta)
     assert on_ramp["limits"]["decel"] == pytest.approx(expected, rel=0.02)
     assert level["limits"]["decel"] - on_ramp["limits"]["decel"] > 0.9 * G * math.sin(theta)
+
+
+def test_the_bag_carries_the_vehicles_attitude_on_the_ramp(tmp_path):
+    """``ballast export`` of ramp-brake: /tf's odom → base link is at (x, y, ground_z) and
+    turned by Rz(yaw) Ry(pitch) Rx(roll) of plan.csv (SPEC §15 on §18's ground)."""
+    pytest.importorskip("rosbags", reason="needs the 'ros' extra")
+    from rosbags.highlevel import AnyReader
+    from scipy.spatial.transform import Rotation
+
+    plan = ballast.plan(ballast.load_scenario("ramp-brake"))
+    write_plan(plan, tmp_path / "run", figures=False)
+    run = subprocess.run([sys.executable, "-m", "ballast", "export", str(tmp_path / "run")],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    cols = read_plan_csv(tmp_path / "run" / "plan.csv")
+    seen = 0
+    with AnyReader([tmp_path / "run" / "bag"]) as reader:
+        conns = [c for c in reader.connections if c.topic == "/tf"]
+        for _, stamp, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conns[0].msgtype)
+            base = next(tf for tf in msg.transforms if tf.header.frame_id == "odom")
+            k = int(np.argmin(np.abs(cols["t"] - (stamp - reader.start_time) * 1e-9)))
+            q = base.transform.rotation
+            yaw, pitch, roll = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_euler("ZYX")
+            assert pitch == pytest.approx(cols["pitch"][k], abs=1e-9)
+            assert base.transform.translation.z == pytest.approx(cols["ground_z"][k], abs=1e-9)
+            seen += 1
+    assert seen > 100

@@ -222,6 +222,12 @@ def _write_bag(plan: _Plan, path: Path, storage: str, rate: float, start_time: i
     lateral = -np.sin(yaw) * vx + np.cos(yaw) * vy
     zero = np.zeros_like(yaw)  # the base turns about z only: (0, 0, sin ψ/2, cos ψ/2)
     base_quat = np.column_stack([zero, zero, np.sin(yaw / 2), np.cos(yaw / 2)])
+    height = cols.get("ground_z", zero)
+    if "pitch" in cols:  # on terrain (SPEC §18): Rz(yaw) Ry(pitch) Rx(roll), at ground_z
+        from scipy.spatial.transform import Rotation
+
+        base_quat = Rotation.from_euler(
+            "ZYX", np.column_stack([yaw, cols["pitch"], cols["roll"]])).as_quat()
     js_names = plan.joint_state_names()
     n = model.n_joints
     held = np.array([model.posture[j] for j in js_names[n:]], dtype=float)
@@ -276,7 +282,7 @@ def _write_bag(plan: _Plan, path: Path, storage: str, rate: float, start_time: i
                 position=np.concatenate([plan.q[i], held]),
                 velocity=np.concatenate([plan.qd[i], zeros]),
                 effort=efforts[i] if efforts is not None else np.empty(0)))
-            pose = msg.Pose(position=msg.Point(x=x[i], y=y[i], z=0.0),
+            pose = msg.Pose(position=msg.Point(x=x[i], y=y[i], z=float(height[i])),
                             orientation=msg.Quaternion(x=base_quat[i, 0], y=base_quat[i, 1],
                                                        z=base_quat[i, 2], w=base_quat[i, 3]))
             twist = msg.Twist(linear=msg.Vector3(x=forward[i], y=lateral[i], z=0.0),
@@ -286,7 +292,8 @@ def _write_bag(plan: _Plan, path: Path, storage: str, rate: float, start_time: i
                 pose=msg.PoseWithCovariance(pose=pose, covariance=np.zeros(36)),
                 twist=msg.TwistWithCovariance(twist=twist, covariance=np.zeros(36))))
             put(c_tf, ns, msg.TFMessage(transforms=[
-                msg.transform(ns, "odom", base, np.array([x[i], y[i], 0.0]), base_quat[i]),
+                msg.transform(ns, "odom", base, np.array([x[i], y[i], height[i]]),
+                              base_quat[i]),
                 *(msg.transform(ns, names[edges[k][0]], names[edges[k][1]], rel_p[r, k],
                                 rel_q[r, k]) for k in moving_rows)]))
             for conn, xy in c_zmp:

@@ -2,8 +2,9 @@
 
 - level ground: MuJoCo's plane at z = 0;
 - ``plane``: the same plane, turned so that it falls by ``slope`` toward ``downhill``;
-- ``ramps``: boxes along the ramps' axis whose top faces are the profile's chords,
-  ``RAMP_RESOLUTION`` apart through a blend, one per straight part (exact there);
+- ``ramps``: along the ramps' axis, each crest a capsule tangent to the grades either side,
+  each hollow boxes on the profile's chords ``RAMP_RESOLUTION`` apart, one box per straight
+  part (exact there);
 - ``heightmap``: the same boxes when the grid is a profile along x or y (every row, or
   every column, the same); otherwise a height field on the grid's own nodes (MuJoCo's
   prisms: a small wheel's contact on them is rougher than on a box).
@@ -87,10 +88,11 @@ def ground_xml(terrain: Terrain, area: np.ndarray, contact: str
 
 def _ramp_geoms(s: Ramps, s0: float, s1: float, w0: float, w1: float, contact: str) -> str:
     """A ramp's profile from ``s0`` to ``s1`` along its axis [m], ``w0`` to ``w1`` across:
-    each crest (the grade falls) a cylinder tangent to the straight grades either side, its
-    tangent lengths the blend's, so that a wheel rolls over one smooth convex surface (chords
-    there would meet at corners that two boxes share: MuJoCo's contacts jump at each); each
-    hollow and every straight part boxes on the profile's chords."""
+    each crest (the grade falls) a capsule whose cylinder is tangent to the straight grades
+    either side, its tangent lengths the blend's, so that a wheel rolls over one smooth
+    convex surface (chords there would meet at corners that two boxes share: MuJoCo's
+    contacts jump at each); each hollow and every straight part boxes on the profile's
+    chords."""
     from scipy.spatial.transform import Rotation
 
     nodes = [np.array([s0, s1])]
@@ -124,7 +126,7 @@ def _ramp_geoms(s: Ramps, s0: float, s1: float, w0: float, w1: float, contact: s
         xy = s.start + centre[0] * s.axis + mid_w * left
         rot = Rotation.from_euler("ZX", [heading, math.pi / 2])  # its axis across the ramp
         qx, qy, qz, qw = rot.as_quat()
-        pieces.append(f'<geom name="crest{len(pieces)}" type="cylinder" '
+        pieces.append(f'<geom name="crest{len(pieces)}" type="capsule" '
                       f'size="{radius:.12g} {width:.12g}" pos="{_v([*xy, centre[1]])}" '
                       f'quat="{_v([qw, qx, qy, qz])}" {contact}/>')
     points = sorted([(n, float(s.profile(n))) for n in nodes[keep]]
