@@ -296,3 +296,25 @@ def test_the_bag_carries_the_vehicles_attitude_on_the_ramp(tmp_path):
             assert base.transform.translation.z == pytest.approx(cols["ground_z"][k], abs=1e-9)
             seen += 1
     assert seen > 100
+
+
+def test_the_reports_3d_view_draws_the_ground_and_gravity_in_o_prime(tmp_path):
+    """The report's ground around the robot, in O': on ramp-brake's straight slope it is the
+    support plane itself (z̄ = 0 to 1e-9 m) and gravity pulls forward, ``(sin θ, 0, −cos θ)``
+    with θ the pitch; the page carries the ground surface and the gravity arrow."""
+    from ballast.report.page import _ground_in_vehicle
+
+    plan = ballast.plan(ballast.load_scenario("ramp-brake"))
+    write_plan(plan, tmp_path / "run", figures=False)
+    cols = read_plan_csv(tmp_path / "run" / "plan.csv")
+    k = np.flatnonzero(cols["x"] < 3.5)[::500]  # the ground 1 m around: all the straight slope
+    grid, down = _ground_in_vehicle(plan.scenario, plan.model, cols, k)
+    assert np.abs(grid[..., 2]).max() < 1e-9
+    theta = math.atan(0.1)
+    np.testing.assert_allclose(down, np.tile([math.sin(theta), 0.0, -math.cos(theta)],
+                                             (len(k), 1)), atol=1e-12)
+    run = subprocess.run([sys.executable, "-m", "ballast", "report", str(tmp_path / "run")],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    page = (tmp_path / "run" / "report.html").read_text()
+    assert '"name":"ground"' in page and '"name":"gravity"' in page

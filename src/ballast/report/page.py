@@ -121,12 +121,20 @@ def _scene(fig, go, scenario, model, cols, frames_idx):
               ground(support, "support polygon (frozen arm)", "black", at=shift, legend=False),
               ground(valid, "valid region (frozen arm)", "green", "dash", at=shift,
                      legend=False)]
-    markers = lambda k: [  # noqa: E731
-        point(zmp[k], 0.0, "ZMP (compensated)", "#1f77b4", "diamond"),
-        point(com[k, :2], 0.0, "CoM projection", "#2ca02c", "x"),
-        point(zmp_free[k], 0.0, "ZMP (frozen arm)", "#d62728", "diamond", at=shift),
-        point(com0[:2], 0.0, "CoM projection (frozen)", "#2ca02c", "x", at=shift),
-    ]
+    terrain = _ground_in_vehicle(scenario, model, cols, frames_idx)
+
+    def markers(k):
+        out = [point(zmp[k], 0.0, "ZMP (compensated)", "#1f77b4", "diamond"),
+               point(com[k, :2], 0.0, "CoM projection", "#2ca02c", "x"),
+               point(zmp_free[k], 0.0, "ZMP (frozen arm)", "#d62728", "diamond", at=shift),
+               point(com0[:2], 0.0, "CoM projection (frozen)", "#2ca02c", "x", at=shift)]
+        if terrain is not None:  # SPEC §18: the ground around the robot and gravity, in O'
+            grid, down = terrain[0][k], terrain[1][k]
+            out += [go.Surface(x=grid[..., 0], y=grid[..., 1], z=grid[..., 2], name="ground",
+                               showscale=False, opacity=0.35, colorscale="Greys",
+                               showlegend=True),
+                    line(np.vstack([com[k], com[k] + 0.3 * down]), "gravity", "#9467bd", 5)]
+        return out
     moving = [p for p in parts if p.moving]
     fixed = [p for p in parts if not p.moving]
     if moving:
@@ -173,6 +181,29 @@ def _scene(fig, go, scenario, model, cols, frames_idx):
                                                                               "redraw": False}}]}]}],
         sliders=[{"active": 0, "steps": steps, "x": 0.12, "len": 0.86, "y": 0.02,
                   "currentvalue": {"prefix": "t = ", "suffix": " s"}}])
+
+
+def _ground_in_vehicle(scenario, model, cols, frames_idx, half: float = 1.0, nodes: int = 21):
+    """On terrain (plan.csv's ``pitch``): per frame, the ground within ``half`` [m] of the
+    vehicle, (F, nodes, nodes, 3) in O' (``Rᵀ (p − o)``), and gravity's direction (F, 3) in O';
+    None on level ground."""
+    if "pitch" not in cols:
+        return None
+    from ..motion.ground import frame_rotation
+    from ..terrain import build_terrain
+
+    surface = build_terrain(scenario, model.support).surface
+    k = np.asarray(frames_idx)
+    rot = frame_rotation(cols["yaw"][k], cols["pitch"][k], cols["roll"][k])  # (F, 3, 3)
+    origin = np.column_stack([cols["x"][k], cols["y"][k], cols["ground_z"][k]])
+    u = np.linspace(-half, half, nodes)
+    plane = np.stack(np.meshgrid(u, u, indexing="xy"), axis=-1)  # (n, n, 2) in O'
+    flat = np.concatenate([plane, np.zeros(plane.shape[:2] + (1,))], axis=-1)
+    world = origin[:, None, None, :] + np.einsum("fij,abj->fabi", rot, flat)
+    world[..., 2] = surface.height(world[..., :2])  # the ground under each point
+    grid = np.einsum("fji,fabj->fabi", rot, world - origin[:, None, None, :])
+    down = np.einsum("fji,j->fi", rot, np.array([0.0, 0.0, -1.0]))
+    return grid, down
 
 
 def _zmp_plots(go, make_subplots, cols):
