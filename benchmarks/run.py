@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import json
+import math
 import os
 import platform
 import pstats
@@ -441,6 +442,67 @@ def bench_node(log) -> dict:
     return out
 
 
+def bench_terrain(runs: int, log) -> dict:
+    """Issue 33's numbers: plan(paper) on level ground and on the same drive over a plane, ramps
+    and a heightmap (SPEC §18), each of them barely tilted (0.5 %) so that the physics, and
+    the loop's iterations, stay the paper's: medians of interleaved runs in this process."""
+    import tempfile
+    import tomllib
+    from importlib import resources
+
+    base = tomllib.loads(resources.files("ballast.scenario").joinpath(
+        "builtin", "paper.toml").read_text())
+    folder = Path(tempfile.mkdtemp(prefix="ballast-terrain-bench-"))
+    x = np.arange(-2.0, 6.0 + 1e-9, 0.05)
+    y = np.arange(-2.0, 2.0 + 1e-9, 0.05)
+    grid = -0.005 * x[None, :] + 0.002 * np.sin(y[:, None]) * np.cos(x[None, :])
+    np.save(folder / "ground.npy", grid)
+    kinds = {"level": None,
+             "plane": {"kind": "plane", "slope": math.degrees(math.atan(0.005)),
+                       "downhill": 0.0},
+             "ramps": {"kind": "ramps", "ramps": [[0.5, 2.5, -0.5]], "blend": 0.4},
+             "heightmap": {"kind": "heightmap", "file": str(folder / "ground.npy"),
+                           "resolution": 0.05, "origin": [-2.0, -2.0]}}
+    scenarios = {}
+    for name, terrain in kinds.items():
+        data = dict(base)
+        if terrain is not None:
+            data["terrain"] = terrain
+        scenarios[name] = ballast.scenario_from_dict(data, f"paper-{name}.toml")
+        ballast.plan(scenarios[name])  # compiled, warm
+    times = {name: [] for name in kinds}
+    iterations = {}
+    for _ in range(runs):
+        for name, sc in scenarios.items():
+            t0 = time.perf_counter()
+            p = ballast.plan(sc)
+            times[name].append(time.perf_counter() - t0)
+            iterations[name] = p.iterations
+    out = {name: {"median_seconds": float(np.median(v)), "iterations": iterations[name]}
+           for name, v in times.items()}
+    level = out["level"]["median_seconds"]
+    for name, row in out.items():
+        row["over_level"] = row["median_seconds"] / level - 1.0
+        log(f"plan(paper) on {name}: median {row['median_seconds'] * 1e3:.1f} ms "
+            f"({row['over_level'] * 100:+.0f} %), {row['iterations']} iterations")
+    return out
+
+
+def terrain_targets(tr: dict) -> list[dict]:
+    """Issue 33's rows, from :func:`bench_terrain`'s numbers."""
+    rows = []
+    for kind, bound in (("plane", 0.20), ("ramps", 0.20), ("heightmap", 0.50)):
+        r = tr[kind]
+        rows.append({"target": f"plan(paper) on a {kind}: <= {bound * 100:.0f} % over level",
+                     "before": "—",
+                     "measured": f"{r['over_level'] * 100:+.0f} % ({r['median_seconds'] * 1e3:.1f}"
+                                 f" ms against {tr['level']['median_seconds'] * 1e3:.1f} ms; "
+                                 f"{r['iterations']} iterations, level "
+                                 f"{tr['level']['iterations']})",
+                     "pass": r["over_level"] <= bound})
+    return rows
+
+
 def bench_online(log) -> dict:
     """Issue 31's numbers: one cycle of the online stabiliser at H = 1.6 s and 100 Hz, every
     cycle of paper-online's and tiago-online's drive on the ideal plant (p50, p99, max),
@@ -764,6 +826,7 @@ def _main(args) -> int:
     results["export"] = bench_export(runs, log)
     results["online"] = bench_online(log)
     results["node"] = bench_node(log)
+    results["terrain"] = bench_terrain(runs, log)
     results["optimum"] = bench_optimum(runs, log)
     results["cli"] = bench_cli(log)
     results["others"] = bench_others(runs, log)
@@ -923,6 +986,9 @@ def targets(results) -> list[dict]:
     nd = results.get("node")
     if nd:  # issue 32
         out += node_targets(nd)
+    tr = results.get("terrain")
+    if tr:  # issue 33
+        out += terrain_targets(tr)
     ex = results.get("export")
     if ex:  # issue 21
         ratio = ex["bag_bytes"] / ex["plan_csv_bytes"]

@@ -318,3 +318,30 @@ def test_the_reports_3d_view_draws_the_ground_and_gravity_in_o_prime(tmp_path):
     assert run.returncode == 0, run.stderr
     page = (tmp_path / "run" / "report.html").read_text()
     assert '"name":"ground"' in page and '"name":"gravity"' in page
+
+
+def test_the_online_stabiliser_balances_on_a_slope(tmp_path):
+    """``ballast online`` (SPEC §16) on paper-online's drive down a 3° plane: the executed
+    motion's plan.csv carries the ground, its ZMP recomputed from its own columns within
+    1 mm, and the online arm keeps the ZMP nearer the valid region than preview control with
+    the same horizon."""
+    import json
+
+    data = _builtin("paper-online")
+    data["terrain"] = {"kind": "plane", "slope": 3.0, "downhill": 0.0}
+    text = dumps(data)
+    (tmp_path / "s.toml").write_text(text)
+    run = subprocess.run([sys.executable, "-m", "ballast", "online", str(tmp_path / "s.toml"),
+                          "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    cols = read_plan_csv(tmp_path / "out" / "plan.csv")
+    assert np.allclose(cols["pitch"], math.radians(3.0), atol=1e-9)
+    _, zmp = zmp_from_columns(text, cols, stencil="central")
+    inner = slice(5, -5)
+    assert np.abs(zmp[inner] - np.column_stack([cols["zmp_x"], cols["zmp_y"]])[inner]).max() < 1e-3
+    online = json.loads((tmp_path / "out" / "online.json").read_text())
+    preview, frozen = online["compare"]["preview"], online["compare"]["frozen"]
+    assert online["max_outside_valid"] < preview["max_outside_valid"] < frozen["max_outside_valid"]
+    assert not online["tipped"]
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["steepest_slope"] == pytest.approx(math.radians(3.0), abs=1e-9)
