@@ -345,3 +345,24 @@ def test_the_online_stabiliser_balances_on_a_slope(tmp_path):
     assert not online["tipped"]
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["steepest_slope"] == pytest.approx(math.radians(3.0), abs=1e-9)
+
+
+@pytest.mark.urdf
+def test_a_level_2_task_on_a_1_in_12_ramp():
+    """tiago-tray (the tray held level and in place in O', SPEC §9) driven up a 1:12 ramp:
+    the task holds to its tolerance and the plan stays valid; at rest on the slope the frozen
+    arm's ZMP is the URDF robot's centre of mass's foot moved downhill (backward) by h tan θ
+    (1e-9 m). (Down the ramp its brake needs more than the tray's null space gives.)"""
+    pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
+    data = _builtin("tiago-tray")
+    data["terrain"] = {"kind": "ramps", "ramps": [[-1.0, 6.0, 8.33]], "blend": 0.3}
+    plan = ballast.plan(ballast.scenario_from_dict(data, "tray-ramp.toml"))
+    assert plan.feasible
+    assert plan.task_error <= plan.scenario.task.tolerance
+    assert plan.degree.min() >= 0.5 - 1e-3
+    robot = plan.model
+    com = robot.com(robot.q0[None])[0]  # in O'
+    theta = math.atan(0.0833)
+    assert plan.ground.pitch[0] == pytest.approx(-theta, abs=1e-12)  # nose up
+    expected = com[:2] - np.array([com[2] * math.tan(theta), 0.0])
+    np.testing.assert_allclose(plan.zmp_free[:50], np.broadcast_to(expected, (50, 2)), atol=1e-9)
