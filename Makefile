@@ -55,6 +55,7 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast verify tiago-ramp --out runs/tiago-ramp
 	$(BIN)/ballast report runs/tiago-ramp
 	$(BIN)/ballast sweep ramp-envelope --out runs/ramp-envelope
+	$(BIN)/ballast plan dock-plate --out runs/dock-plate --report
 	# online (SPEC §16): the drive known a horizon ahead; the late brake with MuJoCo the plant
 	$(BIN)/ballast online paper-online --out runs/paper-online
 	$(BIN)/ballast report runs/paper-online

@@ -366,3 +366,31 @@ def test_a_level_2_task_on_a_1_in_12_ramp():
     assert plan.ground.pitch[0] == pytest.approx(-theta, abs=1e-12)  # nose up
     expected = com[:2] - np.array([com[2] * math.tan(theta), 0.0])
     np.testing.assert_allclose(plan.zmp_free[:50], np.broadcast_to(expected, (50, 2)), atol=1e-9)
+
+
+def test_the_dock_plate_is_recomputed_and_too_fast_is_refused(tmp_path):
+    """dock-plate (a heightmap, SPEC §18): plan.csv's ZMP recomputed from its own columns
+    within 1 mm; its ground_z climbs the plate's 4 cm; driven at 1.2 m/s the robot would leave
+    the ground at the chamfer's edge, and the answer is one line naming terrain, exit 2."""
+    data = _builtin("dock-plate")
+    data["terrain"]["file"] = str(resources.files("ballast.scenario").joinpath(
+        "builtin", "dock-plate.npy"))
+    text = dumps(data)
+    (tmp_path / "s.toml").write_text(text)
+    plan = ballast.plan(ballast.load_scenario(tmp_path / "s.toml"))
+    write_plan(plan, tmp_path / "out", figures=False)
+    cols = read_plan_csv(tmp_path / "out" / "plan.csv")
+    assert cols["ground_z"][0] == pytest.approx(0.0, abs=1e-9)
+    assert cols["ground_z"][-1] == pytest.approx(0.04, abs=1e-6)
+    _, zmp = zmp_from_columns(text, cols, stencil="central")
+    inner = slice(5, -5)
+    assert np.abs(zmp[inner] - np.column_stack([cols["zmp_x"], cols["zmp_y"]])[inner]).max() < 1e-3
+    assert plan.feasible and plan.zmp_free[:, 0].max() > 0.3  # the frozen arm would tip
+    data["motion"]["max_speed"] = 1.2
+    (tmp_path / "fast.toml").write_text(dumps(data))
+    run = subprocess.run([sys.executable, "-m", "ballast", "plan", str(tmp_path / "fast.toml"),
+                          "--out", str(tmp_path / "fast")], capture_output=True, text=True)
+    assert run.returncode == 2
+    assert "terrain" in run.stderr and "leaves the ground" in run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "fast").exists()

@@ -174,6 +174,11 @@ def uncorrected_zmp(setting: Setting, kinematics: Kinematics, motion: VehicleMot
     try:
         return motion_zmp(setting.robot, kinematics, motion, force)
     except NumericalError as exc:
+        if motion.ground is not None:  # SPEC §18: the ground's curves at this speed
+            raise ScenarioError(
+                f"{setting.scenario.name}: terrain: the ground would have to pull the robot "
+                f"down ({exc}): it leaves the ground where the terrain bends at this speed; "
+                "drive slower there, or give the terrain gentler curves") from None
         if force is None:
             raise
         raise ScenarioError(f"{setting.scenario.name}: force: the endpoint's force lifts the "

@@ -6,13 +6,16 @@
 - :class:`Ramps`: a profile along a straight axis (the path's first leg), uniform across it:
   the grade (rise per run) is piecewise constant, each change blended linearly over
   ``blend`` centred on it, so the height is C¹ and piecewise quadratic.
-- :class:`Heightmap`: a grid, bilinear between its nodes, NaN outside it.
+- :class:`Heightmap`: a grid, through its nodes by a bicubic spline (C²: a wheel crossing a
+  cell edge meets no kink, whose curvature a sampled drive would see as an impulse), NaN
+  outside it.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -132,20 +135,24 @@ class Heightmap:
                 float(y0 + (rows - 1) * self.resolution))
 
     def height(self, xy: np.ndarray) -> np.ndarray:
-        """(...) array: bilinear heights [m] at ``xy`` (..., 2) [m]; NaN outside the grid."""
+        """(...) array: heights [m] at ``xy`` (..., 2) [m] by the grid's bicubic spline
+        (:class:`scipy.interpolate.RectBivariateSpline`, through every node); NaN outside."""
         xy = np.asarray(xy, dtype=float)
-        rows, cols = self.grid.shape
-        gx = (xy[..., 0] - self.origin[0]) / self.resolution
-        gy = (xy[..., 1] - self.origin[1]) / self.resolution
-        inside = (gx >= 0) & (gx <= cols - 1) & (gy >= 0) & (gy <= rows - 1)
-        gx, gy = np.where(inside, gx, 0.0), np.where(inside, gy, 0.0)
-        j = np.clip(np.floor(gx), 0, cols - 2).astype(int)
-        i = np.clip(np.floor(gy), 0, rows - 2).astype(int)
-        fx, fy = np.clip(gx - j, 0.0, 1.0), np.clip(gy - i, 0.0, 1.0)
-        g = self.grid
-        z = ((1 - fx) * (1 - fy) * g[i, j] + fx * (1 - fy) * g[i, j + 1]
-             + (1 - fx) * fy * g[i + 1, j] + fx * fy * g[i + 1, j + 1])
+        x0, x1, y0, y1 = self.extent
+        gx, gy = xy[..., 0], xy[..., 1]
+        inside = (gx >= x0) & (gx <= x1) & (gy >= y0) & (gy <= y1)
+        z = self._spline.ev(np.where(inside, gy, y0), np.where(inside, gx, x0))
         return np.where(inside, z, np.nan)
+
+    @cached_property
+    def _spline(self):
+        from scipy.interpolate import RectBivariateSpline
+
+        rows, cols = self.grid.shape
+        y = self.origin[1] + self.resolution * np.arange(rows)
+        x = self.origin[0] + self.resolution * np.arange(cols)
+        k = (min(3, rows - 1), min(3, cols - 1))
+        return RectBivariateSpline(y, x, self.grid, kx=k[0], ky=k[1], s=0)
 
 
 def read_heightmap(path: str | Path) -> np.ndarray:
