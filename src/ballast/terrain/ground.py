@@ -14,9 +14,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..exceptions import ScenarioError
-from ..motion.ground import GroundPose, frame_rotation
+from ..motion.ground import GroundPose
 from ..motion.profile import VehicleMotion
 from .surface import Level
 
@@ -47,25 +48,89 @@ def ground_pose(surface, position: np.ndarray, yaw: np.ndarray, support: np.ndar
     """
     position = np.asarray(position, dtype=float)
     yaw = np.asarray(yaw, dtype=float)
+    moved = np.ones(len(yaw), dtype=bool)  # standing still repeats a pose: fit it once
+    moved[1:] = (np.diff(position, axis=0) != 0.0).any(axis=1) | (np.diff(yaw) != 0.0)
+    if not moved.all():
+        run = np.cumsum(moved) - 1
+        first = ground_pose(surface, position[moved], yaw[moved], support)
+        return GroundPose(height=first.height[run], pitch=first.pitch[run],
+                          roll=first.roll[run])
     n = len(yaw)
-    contacts = np.column_stack([support, np.zeros(len(support))])  # (K, 3) in O'
+    cx, cy = (np.ascontiguousarray(support[:, k], dtype=float) for k in (0, 1))
     pitch, roll = np.zeros(n), np.zeros(n)
     height = np.zeros(n)
     for _ in range(_PASSES):
-        rot = frame_rotation(yaw, pitch, roll)
-        delta = np.einsum("nij,kj->nki", rot, contacts)[..., :2]  # (N, K, 2) horizontal
-        z = surface.height(position[:, None, :] + delta)  # (N, K)
-        design = np.concatenate([np.ones(z.shape + (1,)), delta], axis=-1)  # (N, K, 3)
-        normal_eq = np.einsum("nki,nkj->nij", design, design)
-        coef = np.linalg.solve(normal_eq, np.einsum("nki,nk->ni", design, z)[..., None])[..., 0]
-        height = coef[:, 0]
-        nx, ny = -coef[:, 1], -coef[:, 2]
-        norm = np.sqrt(nx * nx + ny * ny + 1.0)
-        c, s = np.cos(yaw), np.sin(yaw)
-        lx, ly, lz = (c * nx + s * ny) / norm, (-s * nx + c * ny) / norm, 1.0 / norm
-        roll = np.arcsin(np.clip(-ly, -1.0, 1.0))
-        pitch = np.arctan2(lx, lz)
+        dx, dy = _contact_offsets(yaw, pitch, roll, cx, cy)  # (N, K) horizontal, from O'
+        z = surface.height(np.stack([position[:, 0, None] + dx, position[:, 1, None] + dy],
+                                    axis=-1))  # (N, K)
+        height, new_pitch, new_roll = _support_plane(dx, dy, np.ascontiguousarray(z), yaw)
+        done = np.allclose(new_pitch, pitch, rtol=0.0, atol=1e-13) and \
+            np.allclose(new_roll, roll, rtol=0.0, atol=1e-13)
+        pitch, roll = new_pitch, new_roll
+        if done:  # a plane's contacts lie on it wherever they fall: the second pass agrees
+            break
     return GroundPose(height=height, pitch=pitch, roll=roll)
+
+
+@njit(cache=True, nogil=True)
+def _contact_offsets(yaw, pitch, roll, cx, cy):  # pragma: no cover (jit)
+    """(N, K) arrays: the horizontal offsets ``(R c̄)_xy`` of the contacts (K,) from O's
+    origin, ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (:func:`ballast.motion.ground.frame_rotation`'s
+    first two rows and columns)."""
+    n, k = yaw.shape[0], cx.shape[0]
+    dx, dy = np.empty((n, k)), np.empty((n, k))
+    for i in range(n):
+        c_y, s_y = np.cos(yaw[i]), np.sin(yaw[i])
+        c_p, s_p = np.cos(pitch[i]), np.sin(pitch[i])
+        c_r, s_r = np.cos(roll[i]), np.sin(roll[i])
+        r00, r01 = c_y * c_p, c_y * s_p * s_r - s_y * c_r
+        r10, r11 = s_y * c_p, s_y * s_p * s_r + c_y * c_r
+        for j in range(k):
+            dx[i, j] = r00 * cx[j] + r01 * cy[j]
+            dy[i, j] = r10 * cx[j] + r11 * cy[j]
+    return dx, dy
+
+
+@njit(cache=True, nogil=True)
+def _support_plane(dx, dy, z, yaw):  # pragma: no cover (jit)
+    """Per sample: the least-squares plane ``z = a + b Δx + c Δy`` through the contacts (N, K)
+    (its 3 × 3 normal equations by Cramer's rule), then its normal ``n ∝ (−b, −c, 1)`` in the
+    heading's axes, ``Rz(ψ)ᵀ n = (sin θ cos φ, −sin φ, cos θ cos φ)``. Returns a [m], the pitch
+    θ and the roll φ [rad] (N,); NaN where a height is."""
+    n = z.shape[0]
+    height, pitch, roll = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        a, b, c = _fit(dx[i], dy[i], z[i])
+        norm = np.sqrt(b * b + c * c + 1.0)
+        cy, sy = np.cos(yaw[i]), np.sin(yaw[i])
+        lx, ly = (-cy * b - sy * c) / norm, (sy * b - cy * c) / norm
+        height[i] = a
+        roll[i] = np.arcsin(min(1.0, max(-1.0, -ly)))
+        pitch[i] = np.arctan2(lx, 1.0 / norm)
+    return height, pitch, roll
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _fit(x, y, h):  # pragma: no cover (jit)
+    s1 = sx = sy = sxx = sxy = syy = sz = sxz = syz = 0.0
+    for j in range(h.shape[0]):
+        s1 += 1.0
+        sx += x[j]
+        sy += y[j]
+        sxx += x[j] * x[j]
+        sxy += x[j] * y[j]
+        syy += y[j] * y[j]
+        sz += h[j]
+        sxz += x[j] * h[j]
+        syz += y[j] * h[j]
+    det = s1 * (sxx * syy - sxy * sxy) - sx * (sx * syy - sxy * sy) + sy * (sx * sxy - sxx * sy)
+    a = (sz * (sxx * syy - sxy * sxy) - sx * (sxz * syy - sxy * syz)
+         + sy * (sxz * sxy - sxx * syz)) / det
+    b = (s1 * (sxz * syy - syz * sxy) - sz * (sx * syy - sxy * sy)
+         + sy * (sx * syz - sxz * sy)) / det
+    c = (s1 * (sxx * syz - sxy * sxz) - sx * (sx * syz - sxz * sy)
+         + sz * (sx * sxy - sxx * sy)) / det
+    return a, b, c
 
 
 @dataclass(frozen=True)

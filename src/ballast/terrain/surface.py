@@ -19,6 +19,7 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 __all__ = ["Heightmap", "Level", "Plane", "Ramps", "build_surface", "read_heightmap",
            "ramp_axis"]
@@ -87,14 +88,11 @@ class Ramps:
         """Height [m] at distances ``s`` [m] along the axis: ``Σ_j Δγ_j ρ(s − b_j)``, ``ρ`` the
         integral of a unit step blended over ``w``: 0 before ``−w/2``, ``(u + w/2)² / 2w``
         across, ``u`` after."""
-        u = np.asarray(s, dtype=float)[..., None] - self.breaks
-        w = self.blend
-        if w > 0.0:
-            ramp = np.where(u <= -w / 2, 0.0,
-                            np.where(u >= w / 2, u, (u + w / 2) ** 2 / (2 * w)))
-        else:
-            ramp = np.maximum(u, 0.0)
-        return ramp @ self.steps
+        s = np.asarray(s, dtype=float)
+        flat = np.ascontiguousarray(s.ravel())
+        return _profile_kernel(flat, np.ascontiguousarray(self.breaks, dtype=float),
+                               np.ascontiguousarray(self.steps, dtype=float),
+                               float(self.blend)).reshape(s.shape)
 
     def grade(self, s: np.ndarray) -> np.ndarray:
         """The profile's slope dz/ds [1] at ``s`` [m]."""
@@ -106,6 +104,25 @@ class Ramps:
     def height(self, xy: np.ndarray) -> np.ndarray:
         """(...) array of heights [m] at ``xy`` (..., 2) [m]."""
         return self.profile(self.along(xy))
+
+
+@njit(cache=True, nogil=True)
+def _profile_kernel(s, breaks, steps, w):  # pragma: no cover (jit)
+    """:meth:`Ramps.profile` point by point."""
+    out = np.zeros(s.shape[0])
+    for i in range(s.shape[0]):
+        h = 0.0
+        for j in range(breaks.shape[0]):
+            u = s[i] - breaks[j]
+            if w > 0.0:
+                if u >= w / 2:
+                    h += steps[j] * u
+                elif u > -w / 2:
+                    h += steps[j] * (u + w / 2) ** 2 / (2 * w)
+            elif u > 0.0:
+                h += steps[j] * u
+        out[i] = h
+    return out
 
 
 @dataclass(frozen=True)
@@ -135,24 +152,27 @@ class Heightmap:
                 float(y0 + (rows - 1) * self.resolution))
 
     def height(self, xy: np.ndarray) -> np.ndarray:
-        """(...) array: heights [m] at ``xy`` (..., 2) [m] by the grid's bicubic spline
-        (:class:`scipy.interpolate.RectBivariateSpline`, through every node); NaN outside."""
+        """(...) array: heights [m] at ``xy`` (..., 2) [m] by the grid's interpolating cubic
+        B-spline (:func:`scipy.ndimage.map_coordinates`, order 3, mirrored at the edges:
+        through every node); NaN outside."""
         xy = np.asarray(xy, dtype=float)
-        x0, x1, y0, y1 = self.extent
-        gx, gy = xy[..., 0], xy[..., 1]
-        inside = (gx >= x0) & (gx <= x1) & (gy >= y0) & (gy <= y1)
-        z = self._spline.ev(np.where(inside, gy, y0), np.where(inside, gx, x0))
+        rows, cols = self.grid.shape
+        gx = (xy[..., 0] - self.origin[0]) / self.resolution
+        gy = (xy[..., 1] - self.origin[1]) / self.resolution
+        inside = (gx >= 0) & (gx <= cols - 1) & (gy >= 0) & (gy <= rows - 1)
+        from scipy.ndimage import map_coordinates
+
+        z = map_coordinates(self._coefficients, [np.where(inside, gy, 0.0).ravel(),
+                                                 np.where(inside, gx, 0.0).ravel()],
+                            order=3, prefilter=False, mode="mirror").reshape(gx.shape)
         return np.where(inside, z, np.nan)
 
     @cached_property
-    def _spline(self):
-        from scipy.interpolate import RectBivariateSpline
+    def _coefficients(self) -> np.ndarray:
+        """The cubic B-spline's coefficients (R, C) that interpolate the grid."""
+        from scipy.ndimage import spline_filter
 
-        rows, cols = self.grid.shape
-        y = self.origin[1] + self.resolution * np.arange(rows)
-        x = self.origin[0] + self.resolution * np.arange(cols)
-        k = (min(3, rows - 1), min(3, cols - 1))
-        return RectBivariateSpline(y, x, self.grid, kx=k[0], ky=k[1], s=0)
+        return spline_filter(self.grid, order=3, mode="mirror")
 
 
 def read_heightmap(path: str | Path) -> np.ndarray:
