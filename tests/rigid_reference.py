@@ -90,12 +90,25 @@ def zmp_from_columns(scenario: dict, urdf: Path, cols: dict[str, np.ndarray],
     yaw = cols["yaw"]
     c, s = np.cos(yaw), np.sin(yaw)
     r_off, p_off = offset.rotation, offset.translation
-    root_rot = np.einsum("nij,jk->nik", np.stack([np.stack([c, -s, 0 * c], 1),
-                                                  np.stack([s, c, 0 * c], 1),
-                                                  np.stack([0 * c, 0 * c, 1 + 0 * c], 1)], 1),
-                         r_off)
-    root_pos = np.column_stack([cols["x"], cols["y"], np.zeros(n)]) + \
-        np.einsum("nij,j->ni", root_rot @ r_off.T, p_off)
+    terrain = "pitch" in cols  # SPEC §18: O' on the support plane, Rz(yaw) Ry(pitch) Rx(roll)
+    if terrain:
+        from scipy.spatial.transform import Rotation
+
+        vehicle = Rotation.from_euler(
+            "ZYX", np.column_stack([yaw, cols["pitch"], cols["roll"]])).as_matrix()
+        origin = np.column_stack([cols["x"], cols["y"], cols["ground_z"]])
+    else:
+        vehicle = np.stack([np.stack([c, -s, 0 * c], 1), np.stack([s, c, 0 * c], 1),
+                            np.stack([0 * c, 0 * c, 1 + 0 * c], 1)], 1)
+        origin = np.column_stack([cols["x"], cols["y"], np.zeros(n)])
+    root_rot = np.einsum("nij,jk->nik", vehicle, r_off)
+    root_pos = origin + np.einsum("nij,j->ni", vehicle, p_off)
+    # the vehicle's angular velocity in the world: the skew part of Ṙ Rᵀ
+    r_dot = np.gradient(vehicle, t, axis=0)
+    w_hat = np.einsum("nij,nkj->nik", r_dot, vehicle)
+    omega_world = 0.5 * np.column_stack([w_hat[:, 2, 1] - w_hat[:, 1, 2],
+                                         w_hat[:, 0, 2] - w_hat[:, 2, 0],
+                                         w_hat[:, 1, 0] - w_hat[:, 0, 1]])
     q_all[:, :3] = root_pos
     for k in range(n):
         q_all[k, 3:7] = pin.Quaternion(root_rot[k]).coeffs()
@@ -114,7 +127,7 @@ def zmp_from_columns(scenario: dict, urdf: Path, cols: dict[str, np.ndarray],
         v = np.zeros(model.nv)
         rt = root_rot[k]
         v[:3] = rt.T @ dq_world[k, :3]
-        v[3:6] = rt.T @ np.array([0.0, 0.0, omega_z[k]])
+        v[3:6] = rt.T @ (omega_world[k] if terrain else np.array([0.0, 0.0, omega_z[k]]))
         for nm in names:
             j = model.joints[model.getJointId(nm)]
             if j.nq == 2:
@@ -134,6 +147,8 @@ def zmp_from_columns(scenario: dict, urdf: Path, cols: dict[str, np.ndarray],
         acc[1:-1] = (com[2:] - 2 * com[1:-1] + com[:-2]) / np.diff(t)[:-1, None] ** 2
         acc[0], acc[-1] = acc[1], acc[-2]
     ldot = np.gradient(ang, t, axis=0)
+    if terrain:
+        return _on_the_plane(mass, com, acc, ldot, ee, cols, vehicle, origin)
     den = mass * (acc[:, 2] + G)
     num_x = den * com[:, 0] - (com[:, 2] * mass * acc[:, 0] + ldot[:, 1])
     num_y = den * com[:, 1] - (com[:, 2] * mass * acc[:, 1] - ldot[:, 0])
@@ -150,6 +165,24 @@ def zmp_from_columns(scenario: dict, urdf: Path, cols: dict[str, np.ndarray],
     ee_bar = np.column_stack([c * dee[:, 0] + s * dee[:, 1], -s * dee[:, 0] + c * dee[:, 1],
                               dee[:, 2]])
     return zmp_bar, ee_bar
+
+
+def _on_the_plane(mass, com, acc, ldot, ee, cols, vehicle, origin):
+    """ZMP (N, 2) and endpoint (N, 3) in O' on a tilted support plane: the ground's force
+    F = m (c̈ + g ẑ) − f and moment about O's origin M = (c − o) × m (c̈ + g ẑ) + L̇ −
+    (p_e − o) × f − τ; the point o + u e1 + v e2 where M has no part in the plane."""
+    force = mass * (acc + np.array([0.0, 0.0, G]))
+    moment = np.cross(com - origin, force) + ldot
+    if "f_x" in cols:
+        f = np.column_stack([cols["f_x"], cols["f_y"], cols["f_z"]])
+        tau = np.column_stack([cols["tau_x"], cols["tau_y"], cols["tau_z"]])
+        moment = moment - np.cross(ee - origin, f) - tau
+        force = force - f
+    e1, e2, nrm = vehicle[:, :, 0], vehicle[:, :, 1], vehicle[:, :, 2]
+    den = np.einsum("ni,ni->n", nrm, force)
+    zmp = np.column_stack([-np.einsum("ni,ni->n", e2, moment) / den,
+                           np.einsum("ni,ni->n", e1, moment) / den])
+    return zmp, np.einsum("nji,nj->ni", vehicle, ee - origin)
 
 
 def zmp_of_bodies_from_columns(scenario: dict, urdf: Path, cols: dict[str, np.ndarray]):

@@ -126,3 +126,30 @@ def test_the_zmp_on_a_ramp_transition_equals_pinocchio_free_flyer_dynamics(x0):
     assert abs(twist[4]) > 0.01  # the base pitches here
     np.testing.assert_allclose(richardson, _pinocchio_zmp(ff, q, v, a, origin, rot), atol=1e-6)
     assert build_model(sc).n_joints == len(JOINTS)
+
+
+@pytest.mark.parametrize("name", ["tiago-ramp", "tiago-push-plane"])
+def test_a_urdf_plan_on_terrain_is_recomputed_from_its_csv_with_pinocchio(tmp_path, name):
+    """plan.csv of a URDF robot on a ramp (tiago-ramp: the climb, the turn on the slope, the
+    stop across it) and on a plane with the endpoint's force (tiago-push tilted 3° toward
+    45°): pinocchio's centroidal momentum of the free-flyer URDF placed by the columns (x, y,
+    yaw, pitch, roll, ground_z and the joints) gives the plan's ZMP within 1 mm and its
+    endpoint to 1e-9 m."""
+    from rigid_reference import zmp_from_columns
+
+    from ballast.output.io import read_plan_csv, write_plan
+
+    base = resources.files("ballast.scenario").joinpath("builtin")
+    source = "tiago-ramp" if name == "tiago-ramp" else "tiago-push"
+    data = tomllib.loads(base.joinpath(f"{source}.toml").read_text())
+    if name != "tiago-ramp":
+        data["terrain"] = {"kind": "plane", "slope": 3.0, "downhill": 45.0}
+    plan = ballast.plan(ballast.scenario_from_dict(data, f"{name}.toml", base_dir=str(base)))
+    out = write_plan(plan, tmp_path / name, figures=False)
+    cols = read_plan_csv(out / "plan.csv")
+    zmp, ee = zmp_from_columns(data, resolve_uri(TIAGO), cols, stencil="central")
+    got = np.column_stack([cols["zmp_x"], cols["zmp_y"]])
+    assert np.abs(zmp - got)[2:-2].max() < 1e-3
+    np.testing.assert_allclose(ee, np.column_stack([cols["ee_x"], cols["ee_y"], cols["ee_z"]]),
+                               atol=1e-9)
+    assert np.abs(cols["pitch"]).max() > 0.05 or np.abs(cols["roll"]).max() > 0.03
