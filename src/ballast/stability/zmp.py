@@ -22,7 +22,9 @@ mass, ``L̇`` (SPEC §3's general form, no external force):
                    {\\sum m_i (\\ddot z_i + g)}
 
 that is, the point of the ground about which the horizontal moment of the ground
-reaction vanishes.
+reaction vanishes. On terrain (SPEC §18) O' stands tilted on the support plane and the same
+balance is taken about the plane (:func:`zmp_on_support_plane`, the one kernel: level ground
+is its case ``R = Rz(yaw)``).
 """
 
 from __future__ import annotations
