@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import subprocess
 
 import pytest
@@ -43,3 +44,31 @@ def test_a_topic_of_another_type_exits_2_naming_both_types(graph):
     assert len(lines) == 1, done.stderr
     assert ("parameter odom_topic: /robot/odometry carries std_msgs/msg/String; ballast node "
             "needs nav_msgs/msg/Odometry") in lines[0]
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_the_node_stops_on_a_signal_even_when_it_inherited_sigint_ignored(signum):
+    """A node started in the background of a shell without job control inherits SIGINT
+    ignored (fresh-clone runs under ``nohup ... &`` hung this way: the node ran on, killed
+    after the timeout); it still stops on SIGINT and SIGTERM, exit 0, saying its count."""
+    import time
+
+    def ignore_sigint():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    proc = subprocess.Popen(ballast_command("node", SCENARIO), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, preexec_fn=ignore_sigint)
+    try:
+        deadline = time.monotonic() + 60
+        said = ""
+        while "listening on" not in said and time.monotonic() < deadline:
+            said += proc.stderr.readline()
+        assert "listening on" in said, said
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 0, err
+    assert "cycles" in err

@@ -578,6 +578,25 @@ class StabiliserNode:
                     {"estop_trigger": response.t_trigger})
 
 
+def _stop_on_signals() -> list:
+    """SIGINT and SIGTERM stop the node, whatever this process inherited: a process started
+    in the background of a shell without job control (``cmd &`` in a script, ``nohup``)
+    inherits SIGINT ignored, and Python, and rclpy after it, leave it so; the node would then
+    never stop on ``ros2 launch``'s or a supervisor's SIGINT. Returns the list a signal
+    appends to; the spin loop, woken every 0.1 s, ends when it is not empty (shutting the
+    context down from the handler raced the executor's wait set: RCLError)."""
+    import signal
+
+    stopped: list = []
+
+    def stop(signum, frame):
+        stopped.append(signum)
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, stop)
+    return stopped
+
+
 def run_node(scenario, ros_args: list[str]) -> int:
     """Run ``ballast node`` until interrupted (SIGINT, SIGTERM). Returns the exit status.
 
@@ -592,6 +611,7 @@ def run_node(scenario, ros_args: list[str]) -> int:
     context = rclpy.Context()
     rclpy.init(args=["ballast_node", "--ros-args", *ros_args] if ros_args else None,
                context=context)
+    stopped = _stop_on_signals()
     node = None
     try:
         node = rclpy.create_node("ballast", context=context)
@@ -600,7 +620,7 @@ def run_node(scenario, ros_args: list[str]) -> int:
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         try:  # woken every 0.1 s: on sim time with no /clock nothing else would wake it
-            while context.ok():
+            while context.ok() and not stopped:
                 executor.spin_once(timeout_sec=0.1)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
