@@ -107,6 +107,8 @@ figures: demo readme
 	cp runs/tray/figures/endpoint.png docs/figures/tray_endpoint.png
 	cp runs/paper-fast/figures/speed.png docs/figures/paper_fast_speed.png
 	cp runs/paper-envelope/figures/envelope.png docs/figures/paper_envelope.png
+	cp runs/ramp-envelope/figures/envelope.png docs/figures/ramp_envelope.png
+	cp runs/ramp-brake/figures/verify.png docs/figures/ramp_brake_verify.png
 	cp runs/paper-push/figures/zmp_time.png docs/figures/paper_push_zmp_time.png
 	cp runs/tray-carry/figures/carry.png docs/figures/tray_carry.png
 	cp runs/tiago-push/figures/carry.png docs/figures/tiago_push.png
