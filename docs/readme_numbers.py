@@ -23,8 +23,9 @@ KEY
     ``value`` (``builtins.scenario=paper.seconds``). For a plan: ``ee_x.min``, ``ee_z.max``,
     ``ee_x.start`` (a column's minimum, maximum, first value). For an envelope:
     ``PAYLOAD.feasible`` (the largest ``motion.max_decel`` of a feasible ballast plan at that
-    payload, or that ``terrain.slope`` in a sweep over slopes), ``PAYLOAD.frozen`` (the largest whose frozen-arm ZMP stays valid; "below
-    LOWEST" if none) or ``PAYLOAD.slip`` (the largest needing friction ≤ 0.6).
+    payload, or that ``terrain.slope`` in a sweep over slopes), ``PAYLOAD.frozen`` (the
+    largest whose frozen-arm ZMP stays valid; "below LOWEST" if none) or ``PAYLOAD.slip``
+    (the largest needing friction ≤ 0.6).
 FORMAT
     A format spec, optionally after a scale: ``.3f``, ``1e3*.1f`` (m → mm), ``-1*.3f``.
 
