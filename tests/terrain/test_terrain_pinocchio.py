@@ -4,7 +4,6 @@ free-flyer model of the whole URDF whose base follows the terrain's attitude."""
 
 from __future__ import annotations
 
-import math
 import tomllib
 from importlib import resources
 
@@ -111,15 +110,14 @@ def test_the_zmp_on_a_ramp_transition_equals_pinocchio_free_flyer_dynamics(x0):
     twist = local_twist(0.0)
     twist_rate = w5 @ np.array([local_twist(s) for s in offsets])
 
+    from rigid_reference import configuration
+
     ff = pin.buildModelFromUrdf(str(resolve_uri(TIAGO)), pin.JointModelFreeFlyer())
-    q = pin.neutral(ff)
+    q = configuration(ff, {"posture": sc.robot.posture}, dict(zip(JOINTS, q0, strict=True)))
     v, a = np.zeros(ff.nv), np.zeros(ff.nv)
-    for name, value in sc.robot.posture.items():
-        j = ff.joints[ff.getJointId(name)]
-        q[j.idx_q] = value if name.startswith("torso") else math.radians(value)
     for k, name in enumerate(JOINTS):
         j = ff.joints[ff.getJointId(name)]
-        q[j.idx_q], v[j.idx_v], a[j.idx_v] = q0[k], qd[k], qdd[k]
+        v[j.idx_v], a[j.idx_v] = qd[k], qdd[k]
     q[:3] = origin
     q[3:7] = pin.Quaternion(rot).coeffs()
     v[:6], a[:6] = twist, twist_rate

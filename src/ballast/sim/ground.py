@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from ..motion.ground import frame_rotation
 from ..terrain import Heightmap, Plane, Ramps, Terrain, ground_pose
 
 __all__ = ["GroundFrames", "RAMP_RESOLUTION", "fill_height_field", "ground_xml"]
@@ -178,7 +179,8 @@ def fill_height_field(model, data: np.ndarray | None) -> None:
 
 
 class GroundFrames:
-    """O' on the ground at a vehicle pose: its origin and axes (a single sample).
+    """O' on the ground at a vehicle pose: its origin and axes (a single sample). The rig asks
+    for the same pose in its control and its record of one step: the last answer is kept.
 
     Parameters
     ----------
@@ -188,15 +190,22 @@ class GroundFrames:
     def __init__(self, terrain: Terrain):
         self.terrain = terrain
         self.level = terrain.level
+        self._last: tuple | None = None
 
     def at(self, x: float, y: float, yaw: float) -> tuple[np.ndarray, np.ndarray, float, float]:
         """Origin (3,) [m], axes (3, 3), pitch and roll [rad] of O' at a pose."""
-        from ..motion.ground import frame_rotation
-
-        yaw_a = np.array([yaw])
+        key = (float(x), float(y), float(yaw))
+        if self._last is not None and self._last[0] == key:
+            return self._last[1]
         if self.level:
-            return (np.array([x, y, 0.0]), frame_rotation(yaw_a, np.zeros(1), np.zeros(1))[0],
-                    0.0, 0.0)
-        g = ground_pose(self.terrain.surface, np.array([[x, y]]), yaw_a, self.terrain.support)
-        rot = frame_rotation(yaw_a, g.pitch, g.roll)[0]
-        return np.array([x, y, g.height[0]]), rot, float(g.pitch[0]), float(g.roll[0])
+            c, s = math.cos(yaw), math.sin(yaw)
+            out = (np.array([x, y, 0.0]), np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]),
+                   0.0, 0.0)
+        else:
+            yaw_a = np.array([yaw])
+            g = ground_pose(self.terrain.surface, np.array([[x, y]]), yaw_a,
+                            self.terrain.support)
+            rot = frame_rotation(yaw_a, g.pitch, g.roll)[0]
+            out = (np.array([x, y, g.height[0]]), rot, float(g.pitch[0]), float(g.roll[0]))
+        self._last = (key, out)
+        return out

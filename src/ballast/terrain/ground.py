@@ -162,8 +162,8 @@ class Terrain:
         ScenarioError
             Where a wheel leaves a heightmap (``terrain.file``).
         """
-        if self.level:
-            return motion.on_ground(None)
+        if self.level:  # a motion already on level ground is returned as it is (its frames kept)
+            return motion if motion.ground is None else motion.on_ground(None)
         pose = ground_pose(self.surface, motion.position, motion.yaw, self.support)
         bad = ~np.isfinite(pose.height)
         if bad.any():
