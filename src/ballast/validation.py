@@ -17,6 +17,7 @@ import numpy as np
 from .endpoint.force import read_force_file
 from .endpoint.task import read_task_trajectory
 from .endpoint.world_task import check_world_trajectory
+from .collision.srdf import read_srdf
 from .exceptions import ScenarioError
 from .model import RobotModel, build_model
 from .model.packages import resolve_uri
@@ -34,7 +35,7 @@ __all__ = ["FILE_CHECKS", "check_can_stand", "check_support_keys", "check_task",
 FILE_CHECKS = FileChecks(trajectory=read_trajectory, task_trajectory=read_task_trajectory,
                          world_trajectory=check_world_trajectory, force=read_force_file,
                          waypoints=waypoint_path, urdf=resolve_uri, announced=read_announced,
-                         heightmap=read_heightmap)
+                         heightmap=read_heightmap, srdf=read_srdf)
 """How a scenario's files are read while it is parsed (the scenario layer's checks)."""
 
 

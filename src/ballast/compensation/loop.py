@@ -202,7 +202,8 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
                score: Callable[[np.ndarray], float] | None = None,
                pin: Callable[[np.ndarray], np.ndarray] | None = None,
                judged: np.ndarray | None = None,
-               posture: np.ndarray | None = None) -> Compensation:
+               posture: np.ndarray | None = None,
+               clear: Callable | None = None) -> Compensation:
     """Arm motion whose nonlinear ZMP follows ``target`` (Takanishi's iterative method).
 
     Parameters
@@ -246,6 +247,9 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     posture : (n,) or (N, n) array, optional
         The posture a redundant arm's null space is pulled toward
         (:func:`~ballast.compensation.ik.solve_arm_com`); default the initial posture.
+    clear : callable, optional
+        ``clear(q, kin) -> (q, kin)``: the step after each solve that keeps the arm's bodies
+        apart (SPEC §19, :func:`ballast.collision.avoid.keep_clear`).
 
     Returns
     -------
@@ -281,6 +285,8 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
     at_limit = np.zeros(n, dtype=bool)
     unreachable = np.zeros(n, dtype=bool)
     stages = {"linear_step": 0.0, "inverse_kinematics": 0.0, "nonlinear_zmp": 0.0}
+    if clear is not None:
+        stages["clearance"] = 0.0
     external = None
     if force is not None:  # the force's moment where the endpoint is expected to be
         expected = robot.frozen(n)
@@ -307,6 +313,12 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
                            min_iterations=1, kinematics=kin, posture=posture)
         clock = _tick(stages, "inverse_kinematics", clock)
         q, kin = ik.q, ik.kinematics
+        if clear is not None:
+            q, cleared = clear(q, kin)
+            if cleared is not kin:
+                kin = cleared
+                ik = replace(ik, q=q, kinematics=kin)
+            clock = _tick(stages, "clearance", clock)
         if pin is not None:
             q = pin(q)
             kin = robot.forward(q)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .geometry import particle_parts
 from .tree import LinkFrame, RobotModel
 
 __all__ = ["BASE_LINK", "ENDPOINT_LINK", "joint_link", "particle_model"]
@@ -82,4 +83,5 @@ def particle_model(vehicle, arm, payload) -> RobotModel:
         accel_limit=np.deg2rad(_limits(joints, "max_accel")),
         effort_limit=np.array(_limits(joints, "max_effort")),
         links=_links(names, links[-1]),
+        geometry=particle_parts(vehicle, arm, payload, names, joint_link),
     )

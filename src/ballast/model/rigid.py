@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from ..exceptions import MissingExtraError, ScenarioError
+from .geometry import GeometryPart
 from .packages import package_roots, resolve_uri
 from .support import Shape, ground_points, support_polygon
 from .tree import HeldJoint, LinkFrame, RobotModel
@@ -77,6 +78,54 @@ def _shapes(pin, geom_model, geom_data, from_root) -> list[Shape]:
         out.append(Shape(obj.name, k, np.array(placement.rotation), np.array(placement.translation),
                          size, vertices))
     return out
+
+
+def _geometry_parts(pin, full, data, geom, gdata, spec, joint_ids,
+                    base) -> tuple[GeometryPart, ...]:
+    """Every collision shape of the URDF on its nearest ballast joint's frame (or O'), from
+    the full model at the posture (``data``, ``gdata`` placed there; ``base`` the frame of O'),
+    and the payload's sphere where it gives a ``radius``."""
+    if geom is None:
+        return ()
+    ballast = {joint_ids[name]: k for k, name in enumerate(spec.ballast_joints)}
+
+    def carrier(j: int) -> int:
+        while j > 0 and j not in ballast:
+            j = full.parents[j]
+        return j
+
+    out = []
+    for i, obj in enumerate(geom.geometryObjects):
+        geo, kind = obj.geometry, type(obj.geometry).__name__
+        size, vertices, faces = np.zeros(0), None, None
+        if kind == "Sphere":
+            k, size = "sphere", np.array([geo.radius])
+        elif kind in ("Cylinder", "Capsule"):
+            k, size = kind.lower(), np.array([geo.radius, geo.halfLength])
+        elif kind == "Box":
+            k, size = "box", np.array(geo.halfSide, dtype=float)
+        elif kind.startswith(("BVHModel", "Convex")):
+            k, vertices = "mesh", np.asarray(geo.vertices(), dtype=float).copy()
+            if kind.startswith("BVHModel"):
+                faces = np.array([[t[0], t[1], t[2]] for t in
+                                  (geo.tri_indices(f) for f in range(geo.num_tris))], dtype=int)
+        else:  # planes, cones, height fields: not a body the arm can reach
+            continue
+        a = carrier(obj.parentJoint)
+        placed = (base if a == 0 else data.oMi[a]).actInv(gdata.oMg[i])
+        out.append(GeometryPart(obj.name, full.frames[obj.parentFrame].name,
+                                -1 if a == 0 else ballast[a], np.array(placed.rotation),
+                                np.array(placed.translation), k, size, vertices, faces))
+    payload = spec.payload
+    if payload is not None and payload.radius is not None:
+        f = full.getFrameId(payload.link, pin.FrameType.BODY)
+        a = carrier(full.frames[f].parentJoint)
+        point = data.oMf[f].act(np.asarray(payload.offset, dtype=float))
+        placed = (base if a == 0 else data.oMi[a]).actInv(point)
+        out.append(GeometryPart("payload_sphere", payload.link, -1 if a == 0 else ballast[a],
+                                np.eye(3), np.array(placed), "sphere",
+                                np.array([payload.radius])))
+    return tuple(out)
 
 
 def _axis(pin, joint) -> np.ndarray:
@@ -342,6 +391,8 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
     held = _held_joints(pin, full, data, spec, joint_ids, kinds, order, reduced,
                         data.oMf[base_frame], index)
     links = _links(pin, full, data, spec, joint_ids, data.oMf[base_frame])
+    geometry = _geometry_parts(pin, full, data, geom, None if geom is None else gdata, spec,
+                               joint_ids, data.oMf[base_frame])
     speed_limit = rate_limits("velocity", full.velocityLimit)
     accel_limit = rate_limits("accel", None)
     effort_limit = rate_limits("effort", full.effortLimit)
@@ -370,6 +421,7 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
         effort_limit=effort_limit,
         held=held,
         links=links,
+        geometry=geometry,
     )
 
 

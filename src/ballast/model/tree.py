@@ -399,6 +399,8 @@ class RobotModel:
         A URDF's joints held at their posture that carry load (their efforts, SPEC §14).
     links : tuple of LinkFrame
         Every link of the robot's description, for ``/tf`` (SPEC §15).
+    geometry : tuple of GeometryPart
+        The collision shapes (SPEC §19, :mod:`ballast.model.geometry`).
     """
 
     joint_names: tuple[str, ...]
@@ -425,6 +427,7 @@ class RobotModel:
     effort_limit: np.ndarray | None = None
     held: tuple = ()
     links: tuple = ()
+    geometry: tuple = ()
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -612,6 +615,34 @@ class RobotModel:
         angular = kin.joint_axes * (~self.prismatic)[None, :, None]
         jac = np.concatenate([linear, angular], axis=2) * self._moves_endpoint[None, :, None]
         return np.swapaxes(jac, 1, 2)
+
+    def point_jacobian(self, kin: Kinematics, sample: np.ndarray, frame: np.ndarray,
+                       point: np.ndarray) -> np.ndarray:
+        """Jacobian of points fixed to joint frames, at given samples.
+
+        Parameters
+        ----------
+        kin : Kinematics
+        sample : (M,) int array
+            The sample of each point.
+        frame : (M,) int array
+            The joint whose frame carries it (-1 or less: fixed to O', a zero row).
+        point : (M, 3) array
+            Where it is in O' [m].
+
+        Returns
+        -------
+        (M, 3, n) array
+            Column ``k``: ``a_k × (p − o_k)`` (revolute) or ``a_k`` (prismatic) [m/rad,
+            m/m] where joint ``k`` moves the frame, else 0.
+        """
+        axes, origins = kin.joint_axes[sample], kin.joint_origins[sample]  # (M, n, 3)
+        moves = np.zeros((len(frame), self.n_joints), dtype=bool)
+        on = frame >= 0
+        moves[on] = self._ancestors[frame[on]]
+        linear = np.where(self.prismatic[None, :, None], axes,
+                          cross(axes, point[:, None, :] - origins))
+        return np.swapaxes(linear * moves[:, :, None], 1, 2)
 
     def endpoint_orientation(self, kin: Kinematics) -> np.ndarray:
         """(N, 3, 3) array: the endpoint frame's orientation in O'."""

@@ -22,6 +22,8 @@ from functools import partial
 
 import numpy as np
 
+from ..collision.avoid import keep_clear
+from ..collision.check import check_clearance
 from ..compensation.loop import compensate, held_motion
 from ..endpoint.null_space import reachable_direction, target_along, task_null_space
 from ..endpoint.task import task_error
@@ -160,7 +162,10 @@ def plan_motion(setting: Setting, drive: Drive, *, baseline: Baseline | None = N
                           max_iterations=setting.max_iterations, active=correction.moved,
                           task=task, force=force, q_start=None if start is None else start.q,
                           reference_start=None if start is None or start.offset is None
-                          else correction.target + start.offset, score=score)
+                          else correction.target + start.offset, score=score,
+                          clear=None if setting.collision is None or not setting.collision.avoid
+                          else partial(keep_clear, robot, setting.collision, motion,
+                                       task=task))
     else:
         q = np.broadcast_to(robot.q0, (n, robot.n_joints)) if start is None else start.q
         comp = held_motion(robot, motion, correction.target, q, force)
@@ -200,6 +205,11 @@ def plan_motion(setting: Setting, drive: Drive, *, baseline: Baseline | None = N
         free_moment, joints=False))
     spans = spans + tuple(limit_spans(motion.t, setting.limits, found))
     tick("physical_limits")
+    clearance = None
+    if setting.collision is not None:  # SPEC §19
+        clearance = check_clearance(setting.collision, kin, motion)
+        spans = spans + clearance.spans
+        tick("collision")
     return Plan(
         scenario=setting.scenario,
         t=motion.t,
@@ -239,4 +249,5 @@ def plan_motion(setting: Setting, drive: Drive, *, baseline: Baseline | None = N
         measures_free=found_free,
         friction=setting.friction,
         ground=motion.ground,
+        clearance=clearance,
     )

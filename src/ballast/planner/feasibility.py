@@ -20,7 +20,7 @@ __all__ = ["REASONS", "baseline_spans", "by_reason", "feasibility", "not_converg
 
 REASONS = ("task", "task_error", "prohibitive", "correction", "joint_limit", "unreachable",
            "not_converged", "outside_valid", "frozen_kept", "slip", "joint_speed",
-           "joint_accel", "joint_effort", "vehicle_limit")
+           "joint_accel", "joint_effort", "vehicle_limit", "collision", "clearance")
 """A plan's span reasons, in the order it reports them."""
 
 

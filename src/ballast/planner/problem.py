@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..collision.pairs import CheckedPairs, build_pairs
 from ..endpoint.force import EndpointForce, build_force
 from ..endpoint.task import EndpointTask, build_task
 from ..exceptions import NumericalError, ScenarioError
@@ -51,6 +52,8 @@ class Setting:
         measures are computed only when first read.
     terrain : Terrain
         The ground every drive stands on (SPEC §18; level without ``[terrain]``).
+    collision : CheckedPairs or None
+        The pairs of bodies checked (SPEC §19), or None where nothing is.
     """
 
     scenario: Scenario
@@ -59,6 +62,7 @@ class Setting:
     driven: np.ndarray
     limits: tuple
     terrain: Terrain
+    collision: CheckedPairs | None = None
 
     @property
     def tolerance(self) -> float:
@@ -86,7 +90,8 @@ def build_setting(scenario: Scenario) -> Setting:
     return Setting(scenario=scenario, robot=robot, regions=build_regions(scenario, robot),
                    driven=driven_contacts(scenario, robot),
                    limits=joint_limits(robot, scenario.stability.friction),
-                   terrain=build_terrain(scenario, robot.support))
+                   terrain=build_terrain(scenario, robot.support),
+                   collision=build_pairs(scenario, robot, scenario.name))
 
 
 @dataclass(frozen=True)
@@ -117,6 +122,8 @@ def build_drive(scenario: Scenario, setting: Setting) -> Drive:
     """The per-drive part of a scenario: its motion, its endpoint task and force on that
     motion's samples."""
     motion = setting.terrain.place(build_motion(scenario))
+    if setting.collision is not None:
+        setting.collision.start_check(scenario.name, setting.robot, motion)
     task = None if scenario.task is None else build_task(scenario.task, setting.robot,
                                                          motion.t, motion.motion_start)
     return Drive(motion=motion, task=task,

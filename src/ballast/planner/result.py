@@ -95,6 +95,9 @@ class Plan:
     ground : GroundPose or None
         The ground under the vehicle (SPEC §18): height, pitch and roll; None on level
         ground.
+    clearance : Clearance or None
+        The collision check (SPEC §19): the least distance of the checked pairs at each
+        sample, the closest pair; None where nothing is checked.
     """
 
     scenario: Scenario
@@ -137,6 +140,7 @@ class Plan:
     friction: float | None = None
     zmp_reference: np.ndarray | None = None
     ground: Any = None
+    clearance: Any = None
 
     # -- derived -------------------------------------------------------------------------
     @property
@@ -238,6 +242,7 @@ class Plan:
             **({} if self.estop is None else {"estop": self.estop}),
             **self._physical_summary(),
             **self._terrain_summary(),
+            **({} if self.clearance is None else self.clearance.summary(self.t)),
             "level": self.scenario.level,
         }
 
@@ -313,6 +318,8 @@ class Plan:
             "zmp_x": self.zmp[:, 0], "zmp_y": self.zmp[:, 1],
             "degree_free": self.degree_free, "degree": self.degree,
         }
+        if self.clearance is not None and len(self.clearance.names):  # SPEC §19
+            cols["min_distance"] = self.clearance.distance
         if self.force is not None:
             cols |= {f"f_{a}": self.force[:, k] for k, a in enumerate("xyz")}
             cols |= {f"tau_{a}": self.moment[:, k] for k, a in enumerate("xyz")}

@@ -32,6 +32,7 @@ from pydantic import (
 
 __all__ = [
     "ArmSpec",
+    "CollisionSpec",
     "FileChecks",
     "DerivedMotion",
     "HeightmapTerrain",
@@ -41,6 +42,7 @@ __all__ = [
     "ForceSpec",
     "JointSpec",
     "MotionSpec",
+    "ObstacleSpec",
     "PathMotion",
     "PayloadSpec",
     "RobotPayloadSpec",
@@ -115,6 +117,8 @@ class FileChecks:
         ``(path)``: an announced drive (``t, x, y, yaw``) can be read.
     heightmap : callable
         ``(path)``: a heightmap's grid can be read (a 2-D array of finite heights).
+    srdf : callable
+        ``(path)``: an SRDF can be read (XML whose ``disable_collisions`` name two links).
     """
 
     trajectory: Callable[[Path, str | None], Any]
@@ -125,6 +129,7 @@ class FileChecks:
     urdf: Callable[[str, Any], Path]
     announced: Callable[[Path], Any]
     heightmap: Callable[[Path], Any]
+    srdf: Callable[[Path], Any]
 
 
 def _checks(info: ValidationInfo) -> FileChecks:
@@ -157,10 +162,14 @@ class VehicleSpec(_Section):
     com: Vec3  # [m] in O'
     support: tuple[Vec2, ...]  # [m] wheel contacts in O'
     driven: tuple[Annotated[int, Strict()], ...] | None = None  # contacts with traction
+    box: tuple[Vec3, Vec3] | None = None  # [m] opposite corners in O' (SPEC §19's body)
 
     @model_validator(mode="after")
     def _support_is_a_polygon(self) -> VehicleSpec:
         _check_polygon(self.support, "support")
+        if self.box is not None and not all(a < b for a, b in zip(*self.box, strict=True)):
+            raise ValueError(f"box: the first corner must be below the second on every axis "
+                             f"[m], got {list(self.box[0])} and {list(self.box[1])}")
         _check_driven(self.driven, len(self.support), "driven")
         if self.com[2] < 0.0:
             raise ValueError(f"com: height must be >= 0 m (on or above the ground), got {self.com[2]}")
@@ -180,6 +189,7 @@ class JointSpec(_Section):
     max_speed: Positive | None = None  # [deg/s]
     max_accel: Positive | None = None  # [deg/s²]
     max_effort: Positive | None = None  # [N m]
+    radius: Positive | None = None  # [m] a sphere round the link's particle (SPEC §19)
 
     @model_validator(mode="after")
     def _geometry_and_limits(self) -> JointSpec:
@@ -214,6 +224,7 @@ class PayloadSpec(_Section):
     """``[payload]``: a particle at the arm's endpoint (mass 0 means none)."""
 
     mass: NonNegative = 0.0  # [kg]
+    radius: Positive | None = None  # [m] a sphere round it (SPEC §19)
 
 
 class _Limits(_Section):
@@ -328,6 +339,7 @@ class RobotPayloadSpec(_Section):
     link: Name
     mass: NonNegative  # [kg]
     offset: Vec3 = (0.0, 0.0, 0.0)  # [m] in that link's frame
+    radius: Positive | None = None  # [m] a sphere round it, checked for collisions (SPEC §19)
 
 
 class SupportSpec(_Section):
@@ -629,6 +641,45 @@ TerrainSpec = Annotated[PlaneTerrain | RampsTerrain | HeightmapTerrain,
                         Field(discriminator="kind")]
 
 
+class CollisionSpec(_Section):
+    """``[collision]`` (SPEC §19): how close the robot's bodies may come to each other and to
+    the obstacles, and the pairs that are not checked."""
+
+    margin: NonNegative = 0.02  # [m] the least distance between bodies that may not touch
+    srdf: Annotated[str, Field(min_length=1)] | None = None  # its disabled pairs not checked
+    ignore: tuple[tuple[Name, Name], ...] = ()  # link pairs not checked
+    avoid: bool = True  # False: only report (the compensation does not keep the margin)
+
+    @field_validator("srdf")
+    @classmethod
+    def _readable(cls, value: str | None, info: ValidationInfo) -> str | None:
+        return None if value is None else _checked_file(value, info, _checks(info).srdf)
+
+
+_SHAPE_SIZES = {"box": 3, "sphere": 1, "cylinder": 2}
+
+
+class ObstacleSpec(_Section):
+    """``[[obstacle]]`` (SPEC §19): a box, sphere or cylinder fixed in the world (O-XYZ) or on
+    the vehicle (O')."""
+
+    shape: Literal["box", "sphere", "cylinder"]
+    size: tuple[Positive, ...]  # [m] box sides; sphere [r]; cylinder [r, length]
+    pose: tuple[Real, Real, Real, Real, Real, Real] = (0.0,) * 6  # [m, deg] x y z roll pitch yaw
+    frame: Literal["world", "vehicle"] = "world"
+    name: Name | None = None  # default obstacle_<index>
+
+    @model_validator(mode="after")
+    def _sized(self) -> ObstacleSpec:
+        want = _SHAPE_SIZES[self.shape]
+        if len(self.size) != want:
+            what = {"box": "[x, y, z] sides", "sphere": "[radius]",
+                    "cylinder": "[radius, length]"}[self.shape]
+            raise ValueError(f"size: a {self.shape} takes {what} [m], got {len(self.size)} "
+                             "values")
+        return self
+
+
 MotionSpec = Annotated[SCurveMotion | PathMotion | TrajectoryMotion | DerivedMotion,
                       Field(discriminator="kind")]
 
@@ -646,6 +697,8 @@ class Scenario(_Section):
     estop: EStopSpec | None = None
     online: OnlineSpec | None = None
     terrain: TerrainSpec | None = None  # SPEC §18; None: level ground
+    collision: CollisionSpec | None = None  # SPEC §19; None: a URDF robot at margin 0
+    obstacle: tuple[ObstacleSpec, ...] = ()  # SPEC §19: [[obstacle]]
     motion: MotionSpec
     stability: StabilitySpec = StabilitySpec()
     solver: SolverSpec = SolverSpec()

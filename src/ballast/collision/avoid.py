@@ -1,0 +1,124 @@
+"""The arm's step that keeps every checked pair at least ``margin`` apart (SPEC §19).
+
+After each inverse-kinematics solve of the compensation's loop, every (sample, pair)
+nearer than ``margin + buffer`` gets a task-priority step, as OCS2's self-collision
+constraint does with pinocchio's distances: the pair's distance ``d`` is a task row whose
+Jacobian at the nearest points is ``J_d = n·(J_b(p_b) − J_a(p_a))``, asked to move to
+
+.. math::
+
+    φ(d) = d_a − b \\, h\\!\\left(\\frac{d_a − d}{b}\\right), \\qquad
+    h(u) = u − u^2 / 2 \\;(0 ≤ u ≤ 1), \\; 1/2 \\;(u > 1),
+
+with ``d_a = margin + b`` where it starts to act and ``b`` the buffer: φ is C¹ in ``d``
+(the step grows smoothly from zero, so the joints' accelerations stay finite) and never
+below ``margin + b/2``. Above it (first priority) the task, if any, is held; the arm's
+centre of mass keeps where the solve put it in what the pairs leave free, so that the
+balance loses only what clearance takes. Its ZMP error is the loop's to correct.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+from ..endpoint.task import EndpointTask
+from ..model import Kinematics, RobotModel
+from ..motion import VehicleMotion
+from .distance import pair_distances
+from .pairs import CheckedPairs
+from .shapes import WORLD
+
+__all__ = ["BUFFER", "keep_clear", "wanted_distance"]
+
+BUFFER = 0.01  # [m] b: how far beyond the margin the step starts to act
+_DAMPING = 1e-3  # λ of the damped least squares [m]
+_SMOOTHING = 0.02  # [s] σ of the Gaussian that smooths the step in time
+
+
+def wanted_distance(d: np.ndarray, margin: float, buffer: float = BUFFER) -> np.ndarray:
+    """φ(d) [m]: where the step asks a pair at distance ``d`` [m] to go (module docstring)."""
+    u = np.clip((margin + buffer - d) / buffer, 0.0, None)
+    h = np.where(u < 1.0, u - u * u / 2.0, 0.5)
+    return np.where(u > 0.0, margin + buffer - buffer * h, d)
+
+
+def _damped_pinv(a: np.ndarray) -> np.ndarray:
+    """Batched ``aᵀ (a aᵀ + λ² I)⁻¹`` of (M, r, n) arrays."""
+    gram = a @ np.swapaxes(a, 1, 2) + _DAMPING**2 * np.eye(a.shape[1])
+    return np.swapaxes(np.linalg.solve(gram, a), 1, 2)
+
+
+def keep_clear(robot: RobotModel, check: CheckedPairs, motion: VehicleMotion, q: np.ndarray,
+               kin: Kinematics, *, task: EndpointTask | None = None,
+               buffer: float = BUFFER) -> tuple[np.ndarray, Kinematics]:
+    """One clearance step on a joint trajectory (the module's).
+
+    Parameters
+    ----------
+    robot : RobotModel
+    check : CheckedPairs
+    motion : VehicleMotion
+        The vehicle's (where the world's obstacles are seen from O').
+    q : (N, n) array
+        The solve's joints [rad] or [m].
+    kin : Kinematics
+        Its kinematics.
+    task : EndpointTask, optional
+        Held above the pairs.
+    buffer : float
+        b [m].
+
+    Returns
+    -------
+    q : (N, n) array
+    kin : Kinematics
+        Unchanged where no pair is nearer than ``margin + buffer``.
+    """
+    if not len(check.pairs):
+        return q, kin
+    world = bool(np.any(check.bodies.frame[check.pairs] == WORLD))
+    act = check.margin + buffer
+    d = pair_distances(check.bodies, check.pairs, kin,
+                       (motion.origin, motion.rotation) if world else None, act, least=False)
+    near = d.exact & (d.value < act)
+    if not near.any():
+        return q, kin
+    samples, pairs = np.nonzero(near)
+    bodies = check.bodies
+    a, b = check.pairs[pairs, 0], check.pairs[pairs, 1]
+    pa, pb, nrm = d.point_a[samples, pairs], d.point_b[samples, pairs], d.normal[samples, pairs]
+    jac = (np.einsum("mr,mrn->mn", nrm, robot.point_jacobian(kin, samples, bodies.frame[b], pb))
+           - np.einsum("mr,mrn->mn", nrm, robot.point_jacobian(kin, samples, bodies.frame[a], pa)))
+    want = wanted_distance(d.value[samples, pairs], check.margin, buffer) - d.value[samples, pairs]
+    # per sample: its pairs' rows, at most the joints' count (the nearest first)
+    n = robot.n_joints
+    rows_of = {}
+    for m in np.lexsort((d.value[samples, pairs], samples)):
+        rows_of.setdefault(int(samples[m]), []).append(m)
+    step_samples = np.array(sorted(rows_of), dtype=int)
+    width = min(n, max(len(v) for v in rows_of.values()))
+    top = np.zeros((len(step_samples), width, n))
+    goal = np.zeros((len(step_samples), width))
+    for i, s in enumerate(step_samples):
+        rows = rows_of[int(s)][:width]
+        top[i, :len(rows)] = jac[rows]
+        goal[i, :len(rows)] = want[rows]
+    if task is not None:  # the task first: held where the solve left it
+        jt = robot.endpoint_jacobian(kin)[step_samples, :task.dimensions]
+        top = np.concatenate([jt, top], axis=1)
+        goal = np.concatenate([np.zeros((len(step_samples), task.dimensions)), goal], axis=1)
+    top_pinv = _damped_pinv(top)  # (S, n, r)
+    dq_top = np.einsum("snr,sr->sn", top_pinv, goal)
+    null = np.eye(n) - top_pinv @ top  # (S, n, n)
+    jc = robot.arm_com_jacobian(kin)[step_samples, :2]  # the centre of mass kept where it is
+    jc_null = jc @ null
+    dq = dq_top + np.einsum("snr,sr->sn", null @ _damped_pinv(jc_null),
+                            -np.einsum("srn,sn->sr", jc, dq_top))
+    # smooth in time: the nearest points jump between features from sample to sample, and a
+    # rough step is amplified by 1/dt² in the ZMP; each iteration of the loop pushes again
+    full = np.zeros_like(np.asarray(q, dtype=float))
+    full[step_samples] = dq
+    full = gaussian_filter1d(full, _SMOOTHING / motion.dt, axis=0, mode="nearest")
+    q = np.clip(np.asarray(q, dtype=float) + full, robot.limits[:, 0], robot.limits[:, 1])
+    return q, robot.forward(q)

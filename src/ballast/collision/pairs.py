@@ -1,0 +1,163 @@
+"""Which pairs of bodies are checked (SPEC §19), and why the others are not.
+
+Every pair of bodies that can move relative to each other is a candidate: two parts of the
+robot on different ballast joints' frames (one frame carries rigid parts whose distance
+never changes), and each obstacle with each part of the robot that moves relative to it.
+Left out, and reported, as MoveIt's setup assistant does: adjacent links (joined by a
+joint), the SRDF's disabled pairs, the scenario's ``ignore``, and robot pairs already within
+the margin at the initial posture. An obstacle that intersects the robot at the start is
+the scenario's error.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..exceptions import ScenarioError
+from ..model import RobotModel
+from ..motion import VehicleMotion
+from .distance import pair_distances
+from .shapes import WORLD, Bodies, bodies_of
+from .srdf import read_srdf
+
+__all__ = ["CheckedPairs", "build_pairs"]
+
+
+@dataclass(frozen=True, eq=False)
+class CheckedPairs:
+    """The collision check of one robot among its obstacles.
+
+    Attributes
+    ----------
+    bodies : Bodies
+    pairs : (P, 2) int array
+        The checked pairs (indices into ``bodies``).
+    margin : float
+        [m] the least distance allowed.
+    avoid : bool
+        Whether the compensation keeps the margin (else it is only reported).
+    excluded : tuple of (str, str, str)
+        The link pairs not checked, with the reason.
+    """
+
+    bodies: Bodies
+    pairs: np.ndarray
+    margin: float
+    avoid: bool
+    excluded: tuple
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """(P,) each pair as ``"link_a / link_b"``."""
+        links = self.bodies.links
+        return tuple(f"{links[a]} / {links[b]}" for a, b in self.pairs)
+
+    def start_check(self, source: str, robot: RobotModel, motion: VehicleMotion) -> None:
+        """Raise a one-line :class:`ScenarioError` if an obstacle intersects the robot at the
+        motion's first sample (the arm at its posture)."""
+        with_obstacle = self.bodies.obstacle[self.pairs].any(axis=1)
+        if not with_obstacle.any():
+            return
+        pairs = self.pairs[with_obstacle]
+        d = pair_distances(self.bodies, pairs, robot.frozen(1), (motion.origin[:1],
+                                                                 motion.rotation[:1]), 0.0)
+        hit = np.flatnonzero((d.value[0] < 0.0) & d.exact[0])
+        if len(hit):
+            a, b = pairs[hit[0]]
+            obstacle, part = (a, b) if self.bodies.obstacle[a] else (b, a)
+            raise ScenarioError(
+                f"{source}: obstacle: '{self.bodies.names[obstacle]}' intersects the robot's "
+                f"{self.bodies.links[part]} at the start ({-d.value[0, hit[0]] * 1e3:.1f} mm "
+                "deep); move it, or the drive's start")
+
+
+def _closest(name: str, options) -> str:
+    near = difflib.get_close_matches(name, list(options), n=1)
+    return f" (did you mean '{near[0]}'?)" if near else ""
+
+
+def build_pairs(scenario, robot: RobotModel, source: str) -> CheckedPairs | None:
+    """The pairs a scenario checks, or None where nothing is checked (a particle robot
+    without radii or a box, and no obstacle).
+
+    Raises
+    ------
+    ScenarioError
+        An unknown link in ``collision.ignore``, an SRDF's pair whose links the robot does
+        not have (ignored, as MoveIt does, only when both are unknown), a vehicle-fixed
+        obstacle that intersects the robot at its posture.
+    """
+    spec = scenario.collision
+    obstacles = tuple(scenario.obstacle)
+    if not robot.geometry or (not scenario.is_urdf and spec is None and not obstacles):
+        if obstacles and not robot.geometry:
+            raise ScenarioError(
+                f"{source}: obstacle: the robot has no collision geometry to check them "
+                "against; give the particles a radius ([[arm.joints]] radius, [payload] "
+                "radius) or the vehicle a box ([vehicle] box)")
+        return None
+    margin = 0.0 if spec is None else spec.margin
+    bodies = bodies_of(robot, obstacles)
+    links = {link.name: link for link in robot.links}
+    known = set(links) | set(bodies.links)
+    skip: dict[frozenset, str] = {}
+    for link in robot.links:  # adjacent: joined by a joint
+        if link.parent is not None:
+            skip.setdefault(frozenset((link.name, link.parent)), "adjacent")
+    if spec is not None and spec.srdf is not None:
+        for a, b, reason in read_srdf(spec.srdf):
+            if a in known and b in known:
+                skip.setdefault(frozenset((a, b)), f"srdf: {reason or 'disabled'}")
+    if spec is not None:
+        for k, pair in enumerate(spec.ignore):
+            for name in pair:
+                if name not in known:
+                    raise ScenarioError(f"{source}: collision.ignore.{k}: no link '{name}' in "
+                                        f"the robot or the obstacles{_closest(name, known)}")
+            skip.setdefault(frozenset(pair), "ignore")
+    frame = bodies.frame
+    candidates, excluded = [], {}
+    for a in range(len(bodies)):
+        for b in range(a + 1, len(bodies)):
+            if bodies.obstacle[a] and bodies.obstacle[b]:
+                continue
+            if frame[a] == frame[b] and frame[a] != WORLD:
+                continue  # rigid together: their distance never changes
+            key = frozenset((bodies.links[a], bodies.links[b]))
+            if len(key) == 1:
+                continue  # two shapes of one link
+            if key in skip:
+                excluded[tuple(sorted(key))] = skip[key]
+                continue
+            candidates.append((a, b))
+    pairs = np.array(candidates, dtype=int).reshape(-1, 2)
+    # robot pairs within the margin at the posture: reported, not checked (they touch by design)
+    robot_pair = ~bodies.obstacle[pairs].any(axis=1)
+    keep = np.ones(len(pairs), dtype=bool)
+    if robot_pair.any():
+        index = np.flatnonzero(robot_pair)
+        d = pair_distances(bodies, pairs[index], robot.frozen(1), None, margin)
+        for i in np.flatnonzero((d.value[0] < margin) & d.exact[0]):
+            a, b = pairs[index[i]]
+            keep[index[i]] = False
+            name = tuple(sorted((bodies.links[a], bodies.links[b])))
+            excluded[name] = (f"within the margin at the initial posture "
+                              f"({d.value[0, i] * 1e3:.1f} mm)")
+    pairs = pairs[keep]
+    vehicle_obstacle = bodies.obstacle[pairs].any(axis=1) & (frame[pairs] != WORLD).all(axis=1)
+    if vehicle_obstacle.any():  # a rack on the vehicle must not cut through the robot
+        d = pair_distances(bodies, pairs[vehicle_obstacle], robot.frozen(1), None, 0.0)
+        hit = np.flatnonzero((d.value[0] < 0.0) & d.exact[0])
+        if len(hit):
+            a, b = pairs[vehicle_obstacle][hit[0]]
+            obstacle, part = (a, b) if bodies.obstacle[a] else (b, a)
+            raise ScenarioError(
+                f"{source}: obstacle: '{bodies.names[obstacle]}' intersects the robot's "
+                f"{bodies.links[part]} at the initial posture "
+                f"({-d.value[0, hit[0]] * 1e3:.1f} mm deep); move it")
+    return CheckedPairs(bodies=bodies, pairs=pairs, margin=margin,
+                        avoid=spec is not None and spec.avoid,
+                        excluded=tuple((a, b, why) for (a, b), why in sorted(excluded.items())))

@@ -1,0 +1,185 @@
+"""coal's shapes for the robot's collision geometry and the scenario's obstacles (SPEC §19).
+
+Each body is a coal shape on a frame: a ballast joint's (``frame >= 0``), the vehicle's O'
+(``-1``) or the world's O-XYZ (``-2``, an obstacle that stays where it is). A mesh is kept
+twice: as its convex hull (GJK, fast) and, when the mesh is not convex, as itself (a
+bounding-volume hierarchy, exact and slower); a convex mesh's hull *is* its solid, so its
+distances are the mesh's. Every body has a bounding sphere for the broad phase.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from ..exceptions import MissingExtraError
+from ..model import RobotModel
+
+__all__ = ["VEHICLE", "WORLD", "Bodies", "bodies_of", "obstacle_rotation", "require_coal"]
+
+VEHICLE = -1  # the frame of a body fixed to O'
+WORLD = -2  # the frame of a body fixed to O-XYZ
+_ON_FACET = 1e-7  # [m] a mesh's triangle this near a facet's plane lies in it
+
+
+def require_coal():
+    """Import coal (pinocchio's collision library), or say which extra to install."""
+    try:
+        import coal
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise MissingExtraError("collision checks need coal: pip install 'ballast[urdf]'") from None
+    return coal
+
+
+@dataclass(frozen=True, eq=False)
+class Bodies:
+    """Every body that collisions are checked between, G of them.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The shapes' names (G,).
+    links : tuple of str
+        The link each belongs to, or the obstacle's name (G,).
+    frame : (G,) int array
+        The ballast joint carrying it, :data:`VEHICLE` or :data:`WORLD`.
+    rotation : (G, 3, 3) array
+        Its orientation in that frame.
+    position : (G, 3) array
+        Its origin in that frame [m].
+    shapes : tuple
+        coal shapes for GJK: primitives, and meshes by their convex hulls (G,).
+    exact : tuple
+        coal's mesh itself where its hull is not the mesh (a concave mesh), else None (G,).
+    center : (G, 3) array
+        The bounding sphere's centre in the body's frame [m].
+    radius : (G,) array
+        The bounding sphere's radius [m].
+    obstacle : (G,) bool array
+        The body is an obstacle of the scenario, not a part of the robot.
+    """
+
+    names: tuple[str, ...]
+    links: tuple[str, ...]
+    frame: np.ndarray
+    rotation: np.ndarray
+    position: np.ndarray
+    shapes: tuple
+    exact: tuple
+    center: np.ndarray
+    radius: np.ndarray
+    obstacle: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+
+def obstacle_rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """(3, 3) array ``Rz(yaw) Ry(pitch) Rx(roll)`` (URDF's rpy), angles in radians."""
+    cr, sr, cp, sp, cy, sy = (np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch),
+                              np.cos(yaw), np.sin(yaw))
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def _mesh_is_convex(vertices: np.ndarray, faces: np.ndarray | None, hull: ConvexHull) -> bool:
+    """Whether a triangle mesh is its own convex hull: each of its triangles lies in one of
+    the hull's facets (within ``_ON_FACET`` [m])."""
+    if faces is None:  # given as a convex shape already
+        return True
+    # (F, 3, H): each face's vertices against each facet's plane n·x + d = 0
+    off = np.abs(vertices[faces] @ hull.equations[:, :3].T + hull.equations[:, 3])
+    return bool(np.all(np.any(np.all(off < _ON_FACET, axis=1), axis=1)))
+
+
+def _mesh_shapes(coal, vertices: np.ndarray, faces: np.ndarray | None):
+    """(hull, exact or None, centre (3,), radius) of a mesh."""
+    hull = ConvexHull(vertices)
+    points = vertices[hull.vertices]
+    convex = coal.BVHModelOBBRSS()
+    convex.beginModel(len(vertices), len(hull.simplices))
+    convex.addVertices(vertices)
+    convex.addTriangles(hull.simplices.astype(np.int64))
+    convex.endModel()
+    convex.buildConvexHull(True, "Qt")
+    exact = None
+    if not _mesh_is_convex(vertices, faces, hull):
+        exact = coal.BVHModelOBBRSS()
+        exact.beginModel(len(vertices), len(faces))
+        exact.addVertices(vertices)
+        exact.addTriangles(faces.astype(np.int64))
+        exact.endModel()
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre = (lo + hi) / 2.0
+    return convex.convex, exact, centre, float(np.linalg.norm(points - centre, axis=1).max())
+
+
+def _primitive(coal, kind: str, size: np.ndarray):
+    """(shape, centre (3,), radius) of a sphere, box (half sides), cylinder or capsule
+    (radius, half length)."""
+    if kind == "sphere":
+        return coal.Sphere(float(size[0])), np.zeros(3), float(size[0])
+    if kind == "box":
+        return coal.Box(*(2.0 * size)), np.zeros(3), float(np.linalg.norm(size))
+    if kind == "cylinder":
+        return (coal.Cylinder(float(size[0]), 2.0 * float(size[1])), np.zeros(3),
+                float(np.hypot(size[0], size[1])))
+    if kind == "capsule":
+        return (coal.Capsule(float(size[0]), 2.0 * float(size[1])), np.zeros(3),
+                float(size[0] + size[1]))
+    raise ValueError(f"unknown shape kind {kind!r}")
+
+
+@lru_cache(maxsize=16)  # per model (read-only, hashed by identity) and obstacles
+def bodies_of(robot: RobotModel, obstacles: tuple = ()) -> Bodies:
+    """The robot's collision geometry (:attr:`RobotModel.geometry`) and the scenario's
+    ``[[obstacle]]`` entries as coal bodies.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    obstacles : tuple of ObstacleSpec
+        In the world's O-XYZ or on the vehicle's O' (``frame``).
+    """
+    coal = require_coal()
+    names, links, frames, rots, poss, shapes, exact, centres, radii, obst = ([] for _ in range(10))
+    for part in robot.geometry:
+        if part.kind == "mesh":
+            shape, concave, centre, radius = _mesh_shapes(coal, part.vertices, part.faces)
+        else:
+            (shape, centre, radius), concave = _primitive(coal, part.kind, part.size), None
+        names.append(part.name)
+        links.append(part.link)
+        frames.append(part.frame)
+        rots.append(part.rotation)
+        poss.append(part.position)
+        shapes.append(shape)
+        exact.append(concave)
+        centres.append(centre)
+        radii.append(radius)
+        obst.append(False)
+    for k, spec in enumerate(obstacles):
+        size = np.asarray(spec.size, dtype=float)
+        half = {"box": size / 2.0, "sphere": size, "cylinder": np.array([size[0], size[1] / 2.0])}
+        shape, centre, radius = _primitive(coal, spec.shape, half[spec.shape])
+        name = spec.name or f"obstacle_{k}"
+        names.append(name)
+        links.append(name)
+        frames.append(WORLD if spec.frame == "world" else VEHICLE)
+        rots.append(obstacle_rotation(*np.radians(spec.pose[3:])))
+        poss.append(np.asarray(spec.pose[:3], dtype=float))
+        shapes.append(shape)
+        exact.append(None)
+        centres.append(centre)
+        radii.append(radius)
+        obst.append(True)
+    g = len(names)
+    return Bodies(names=tuple(names), links=tuple(links), frame=np.array(frames, dtype=int),
+                  rotation=np.array(rots, dtype=float).reshape(g, 3, 3),
+                  position=np.array(poss, dtype=float).reshape(g, 3), shapes=tuple(shapes),
+                  exact=tuple(exact), center=np.array(centres, dtype=float).reshape(g, 3),
+                  radius=np.array(radii, dtype=float), obstacle=np.array(obst, dtype=bool))
