@@ -94,7 +94,7 @@ def body_poses(bodies: Bodies, kin: Kinematics,
         pos[:, on_joint] = kin.joint_origins[:, f] + np.einsum(
             "nkrc,kc->nkr", r_j, bodies.position[on_joint])
     in_world = bodies.frame == WORLD
-    if np.any(in_world):  # O-XYZ → O': p' = Rᵀ (p − o), R' = Rᵀ R_obstacle
+    if np.any(in_world) and vehicle is not None:  # (None: the caller asks for no such pair)  # O-XYZ → O': p' = Rᵀ (p − o), R' = Rᵀ R_obstacle
         origin, rotation = vehicle
         r_t = np.swapaxes(rotation, 1, 2)  # (N, 3, 3)
         rot[:, in_world] = np.einsum("nrc,kcd->nkrd", r_t, bodies.rotation[in_world])

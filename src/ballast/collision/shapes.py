@@ -164,8 +164,10 @@ def bodies_of(robot: RobotModel, obstacles: tuple = ()) -> Bodies:
         obst.append(False)
     for k, spec in enumerate(obstacles):
         size = np.asarray(spec.size, dtype=float)
-        half = {"box": size / 2.0, "sphere": size, "cylinder": np.array([size[0], size[1] / 2.0])}
-        shape, centre, radius = _primitive(coal, spec.shape, half[spec.shape])
+        half = size / 2.0 if spec.shape == "box" else size.copy()  # sides, or [r] / [r, length]
+        if spec.shape == "cylinder":
+            half[1] = size[1] / 2.0
+        shape, centre, radius = _primitive(coal, spec.shape, half)
         name = spec.name or f"obstacle_{k}"
         names.append(name)
         links.append(name)
