@@ -283,6 +283,15 @@ def _verify_table(summary: dict, out: Path,
                 "max_tilt"):
         table.add_row(label(key).removesuffix(", compensated"),
                       *(cell(key, summary[m][key]) for m in ("frozen", "compensated")))
+    if "contacts" in summary["compensated"]:  # SPEC §19: pairs nearer than the margin
+        def contacts(m: str) -> str:
+            found = summary[m]["contacts"]
+            if not found:
+                return "[green]none[/]"
+            return "[red]" + ", ".join(f"{k} {v['first']:.3f}–{v['last']:.3f} s"
+                                       for k, v in found.items()) + "[/]"
+
+        table.add_row("bodies within the margin", contacts("frozen"), contacts("compensated"))
     if "task_tracking" in summary:
         tr = summary["task_tracking"]
         table.add_row(label("task_tracking.max"), "—",

@@ -6,7 +6,10 @@ distances along a motion, and the step that keeps the arm clear.
 - :mod:`.pairs`: which pairs are checked (adjacent links, the SRDF, ``ignore`` and the
   initial posture's contacts left out, and reported);
 - :mod:`.distance`: every checked pair's distance along a motion, with a broad phase;
-- :mod:`.clearance`: the arm's step that keeps every pair at least ``margin`` apart.
+- :mod:`.check`: a plan's check, its ``collision`` spans and summary.
+
+The arm's step that keeps every pair at least ``margin`` apart is the compensation's
+(:mod:`ballast.compensation.clearance`).
 """
 
 from .srdf import read_srdf

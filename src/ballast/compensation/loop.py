@@ -54,6 +54,8 @@ _IK_STEPS = 8  # Newton steps per iteration at most, with a task too: the loop c
 # what they leave
 _IK_TOLERANCE = 0.1  # IK error allowed, as a fraction of its worst-case effect on the ZMP
 _ANDERSON_MEMORY = 4  # past iterates that the reference update extrapolates from
+_CLEAR_ITERATIONS = 6  # iterations whose solves are cleared (SPEC §19); later ones keep the
+# cleared posture by the null space's pull alone, so that the loop settles
 
 
 class _Anderson:
@@ -278,6 +280,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         q = np.array(q_start, dtype=float)
         kin = robot.forward(q)
     history: list[float] = []
+    pull = posture  # the posture a redundant arm's null space is pulled toward
     best = best_scored = None
     growth = 0
     stop = "max_iterations"
@@ -310,14 +313,16 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         clock = _tick(stages, "linear_step", clock)
         ik = solve_arm_com(robot, mass_target, q, tol=ik_tolerance, task=task,
                            max_iterations=_IK_STEPS,
-                           min_iterations=1, kinematics=kin, posture=posture)
+                           min_iterations=1, kinematics=kin, posture=pull)
         clock = _tick(stages, "inverse_kinematics", clock)
         q, kin = ik.q, ik.kinematics
-        if clear is not None:
-            q, cleared = clear(q, kin)
-            if cleared is not kin:
-                kin = cleared
+        if clear is not None and len(history) < _CLEAR_ITERATIONS:
+            q_clear, cleared = clear(q, kin)
+            if cleared is not kin:  # the null space's pull follows: the next solve keeps clear
+                pull = np.broadcast_to(robot.q0 if pull is None else pull, q.shape) + (q_clear - q)
+                q, kin = q_clear, cleared
                 ik = replace(ik, q=q, kinematics=kin)
+                accelerator.reset()  # a new posture: the past iterates are another problem's
             clock = _tick(stages, "clearance", clock)
         if pin is not None:
             q = pin(q)

@@ -22,8 +22,8 @@ from functools import partial
 
 import numpy as np
 
-from ..collision.avoid import keep_clear
 from ..collision.check import check_clearance
+from ..compensation.clearance import keep_clear
 from ..compensation.loop import compensate, held_motion
 from ..endpoint.null_space import reachable_direction, target_along, task_null_space
 from ..endpoint.task import task_error

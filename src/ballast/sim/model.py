@@ -24,7 +24,8 @@ import numpy as np
 from ..constants import G
 from ..model import RobotModel
 
-__all__ = ["DRIVE_JOINTS", "FREE_JOINTS", "GROUND_CONTACT", "LEVEL_GROUND", "WHEEL_RADIUS", "mjcf"]
+__all__ = ["DRIVE_JOINTS", "FREE_JOINTS", "GROUND_CONTACT", "LEVEL_GROUND", "WHEEL_RADIUS",
+           "collision_xml", "mjcf"]
 
 WHEEL_RADIUS = 0.02  # [m]
 DRIVE_JOINTS = ("drive_x", "drive_y", "drive_yaw")
@@ -59,7 +60,44 @@ def _inertial(mass: float, com: np.ndarray, inertia: np.ndarray) -> str:
     return f'<inertial pos="{_v(com)}" mass="{mass:.12g}" fullinertia="{full}"/>'
 
 
-def _joint_body(robot: RobotModel, j: int, indent: str) -> str:
+
+
+def collision_xml(check) -> tuple[str, dict[int, str], str]:
+    """The checked bodies (SPEC §19) as MJCF geoms whose contacts MuJoCo detects within the
+    check's margin, for a probe model that is only ever placed, never stepped (the replay's
+    own model has none of them: they would push the robot), named ``collision{g}`` after
+    their index in ``check.bodies``; meshes by their vertices (MuJoCo collides their convex
+    hulls). Returns the assets, the geoms per frame (a ballast joint, or -1 for the vehicle)
+    and the world's geoms."""
+    bodies = check.bodies
+    probe = f'contype="2" conaffinity="2" margin="{check.margin + 1e-4:.12g}"'
+    assets, per_frame, world = [], {}, []
+    for g in range(len(bodies)):
+        shape = bodies.shapes[g]
+        kind = type(shape).__name__
+        placement = f'pos="{_v(bodies.position[g])}" quat="{_quat(bodies.rotation[g])}"'
+        if kind == "Sphere":
+            body = f'type="sphere" size="{shape.radius:.12g}"'
+        elif kind == "Box":
+            body = f'type="box" size="{_v(np.asarray(shape.halfSide))}"'
+        elif kind == "Cylinder":
+            body = f'type="cylinder" size="{shape.radius:.12g} {shape.halfLength:.12g}"'
+        elif kind == "Capsule":
+            body = f'type="capsule" size="{shape.radius:.12g} {shape.halfLength:.12g}"'
+        else:  # a mesh's convex hull (coal's), which is what MuJoCo collides anyway
+            points = np.asarray(shape.points(), dtype=float)
+            assets.append(f'<mesh name="collision_mesh{g}" vertex="{_v(points.ravel())}"/>')
+            body = f'type="mesh" mesh="collision_mesh{g}"'
+        geom = f'<geom name="collision{g}" {body} {placement} {probe} rgba="0.8 0.3 0.3 0.3"/>'
+        frame = int(bodies.frame[g])
+        if frame == -2:
+            world.append(geom)
+        else:
+            per_frame[frame] = per_frame.get(frame, "") + geom
+    return "".join(assets), per_frame, "".join(world)
+
+
+def _joint_body(robot: RobotModel, j: int, indent: str, geoms: dict | None = None) -> str:
     """The MJCF body of joint ``j``, its welded bodies and, nested, its children."""
     name = robot.joint_names[j]
     kind = "slide" if robot.prismatic[j] else "hinge"
@@ -74,8 +112,10 @@ def _joint_body(robot: RobotModel, j: int, indent: str) -> str:
         out += (f'{indent}  <body name="body{b}_{robot.body_names[b]}">\n'
                 f'{indent}    {_inertial(robot.body_mass[b], robot.body_com[b], robot.body_inertia[b])}\n'
                 f'{indent}  </body>\n')
+    if geoms and j in geoms:
+        out += f"{indent}  {geoms[j]}\n"
     for child in np.flatnonzero(robot.parent == j):
-        out += _joint_body(robot, int(child), indent + "  ")
+        out += _joint_body(robot, int(child), indent + "  ", geoms)
     return out + f"{indent}</body>\n"
 
 
@@ -84,7 +124,7 @@ LEVEL_GROUND = f'<geom name="ground" type="plane" size="0 0 1" {GROUND_CONTACT}/
 
 
 def mjcf(robot: RobotModel, support: np.ndarray, timestep: float, name: str = "robot",
-         ground: tuple[str, str] = ("", LEVEL_GROUND)) -> str:
+         ground: tuple[str, str] = ("", LEVEL_GROUND), collision=None) -> str:
     """MJCF text of the robot.
 
     Parameters
@@ -97,6 +137,8 @@ def mjcf(robot: RobotModel, support: np.ndarray, timestep: float, name: str = "r
     name : str
     ground : (str, str)
         The ground's asset and geom (:func:`ballast.sim.ground.ground_xml`); default level.
+    collision : CheckedPairs, optional
+        The bodies whose contacts are counted (:func:`collision_xml`): a probe model's.
     """
     support = np.asarray(support, dtype=float)
     inertia = robot.body_inertia[0]
@@ -109,8 +151,10 @@ def mjcf(robot: RobotModel, support: np.ndarray, timestep: float, name: str = "r
         f'pos="{_v([x, y, WHEEL_RADIUS])}" contype="1" conaffinity="1" condim="1" '
         f'solref="{_CONTACT_SOLREF}"/>'
         for i, (x, y) in enumerate(support))
-    arm = "".join(_joint_body(robot, int(j), "      ") for j in np.flatnonzero(robot.parent < 0))
-    vehicle = _inertial(robot.vehicle_mass, robot.vehicle_com, inertia)
+    assets, geoms, world = ("", {}, "") if collision is None else collision_xml(collision)
+    arm = "".join(_joint_body(robot, int(j), "      ", geoms)
+                  for j in np.flatnonzero(robot.parent < 0))
+    vehicle = _inertial(robot.vehicle_mass, robot.vehicle_com, inertia) + geoms.get(-1, "")
     if robot.endpoint_joint < 0:
         vehicle += f'\n      <site name="endpoint" pos="{_v(robot.endpoint_offset)}" size="0.01"/>'
 
@@ -120,9 +164,9 @@ def mjcf(robot: RobotModel, support: np.ndarray, timestep: float, name: str = "r
     <flag autoreset="disable"/>
   </option>
   <size memory="64M"/>
-  <asset>{ground[0]}</asset>
+  <asset>{ground[0]}{assets}</asset>
   <worldbody>
-    {ground[1]}
+    {ground[1]}{world}
     <body name="vehicle">
       <joint name="drive_x" type="slide" axis="1 0 0"/>
       <joint name="drive_y" type="slide" axis="0 1 0"/>

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -91,6 +91,10 @@ class Replay:
     lift_off_time : float or None
         First time a wheel stayed unloaded for ``LIFT_OFF_DURATION`` [s].
     tipped : bool
+    contacts : dict
+        SPEC §19: each checked pair MuJoCo found nearer than the margin (touching at margin 0;
+        MuJoCo collides a mesh's convex hull), ``name →
+        {"samples": how many, "first": t [s], "last": t [s]}``; empty without a check.
     """
 
     t: np.ndarray
@@ -104,6 +108,7 @@ class Replay:
     lift_off: bool
     lift_off_time: float | None
     tipped: bool
+    contacts: dict = field(default_factory=dict)
 
     @property
     def min_wheel_load(self) -> float:
@@ -139,17 +144,19 @@ def collected_warnings() -> Iterator[list[str]]:
 
 def replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarray, q: np.ndarray,
            *, push: Push | None = None, lead_in: float | None = None,
-           force: np.ndarray | None = None, terrain: Terrain | None = None) -> Replay:
+           force: np.ndarray | None = None, terrain: Terrain | None = None,
+           collision=None) -> Replay:
     """Simulate the robot following a vehicle pose and joint trajectory (see :func:`_replay`),
     MuJoCo's warnings raised as a :class:`NumericalError` (:func:`collected_warnings`)."""
     with collected_warnings():
         return _replay(robot, support, t, pose, q, push=push, lead_in=lead_in, force=force,
-                       terrain=terrain)
+                       terrain=terrain, collision=collision)
 
 
 def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarray,
             q: np.ndarray, *, push: Push | None = None, lead_in: float | None = None,
-            force: np.ndarray | None = None, terrain: Terrain | None = None) -> Replay:
+            force: np.ndarray | None = None, terrain: Terrain | None = None,
+            collision=None) -> Replay:
     """Simulate the robot following a vehicle pose and joint trajectory.
 
     Parameters
@@ -176,6 +183,8 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
         ``xfrc_applied``, the force's moment about the body's centre of mass added.
     terrain : Terrain, optional
         The ground (SPEC §18); default level.
+    collision : CheckedPairs, optional
+        The pairs whose contacts are counted (SPEC §19), without a force on the robot.
 
     Returns
     -------
@@ -188,7 +197,7 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
     """
     dt = float(t[1] - t[0])
     n = len(t)
-    rig = Rig(robot, support, dt, n, _MESSAGES, terrain, drive_area(pose))
+    rig = Rig(robot, support, dt, n, _MESSAGES, terrain, drive_area(pose), collision)
     substeps, h = rig.substeps, rig.h
     reference = CubicSpline(t, np.column_stack([pose, q]), axis=0)
     d_ref, dd_ref = reference.derivative(1), reference.derivative(2)
@@ -261,9 +270,15 @@ def measured_replay(rig: Rig, t: np.ndarray, support: np.ndarray) -> Replay:
     pinned = unloaded.any(axis=1) & (edge < PINNED_DISTANCE)
     tipped = bool(np.nanmax(np.abs(tilt)) > TIP_ANGLE) or \
         _runs(pinned, max(1, int(round(PINNED_DURATION / dt)))).size > 0
+    contacts = {}
+    for k in np.flatnonzero(rig.touching.any(axis=0)):
+        at = np.flatnonzero(rig.touching[:, k])
+        contacts[rig.pair_names[k]] = {"samples": int(len(at)), "first": float(t[at[0]]),
+                                       "last": float(t[at[-1]])}
     return Replay(t=np.asarray(t), cop=cop, wheel_load=loads, tilt=tilt, com=rig.com,
                   q_error=rig.error[:, 3:], endpoint=rig.endpoint, pose_error=rig.error[:, :3],
-                  lift_off=lift_off, lift_off_time=lift_time, tipped=tipped)
+                  lift_off=lift_off, lift_off_time=lift_time, tipped=tipped,
+                  contacts=contacts)
 
 
 def _distance_to_edge(p: np.ndarray, support: np.ndarray) -> np.ndarray:

@@ -84,7 +84,7 @@ class Rig:
 
     def __init__(self, robot: RobotModel, support: np.ndarray, dt: float, samples: int,
                  messages: list[str], terrain: Terrain | None = None,
-                 area: np.ndarray | None = None):
+                 area: np.ndarray | None = None, collision=None):
         self.mujoco = mujoco = require_mujoco()
         self.substeps = max(1, int(np.ceil(dt / MAX_SIM_STEP - 1e-9)))
         self.h = dt / self.substeps
@@ -120,6 +120,22 @@ class Rig:
         self.joints = np.zeros((samples, len(names)))
         self.error = np.zeros((samples, len(names)))
         self.fallen_at: int | None = None
+        # SPEC §19: the checked pairs, by MuJoCo's geom ids; each pair's samples in contact
+        # (nearer than the margin; touching at margin 0)
+        self._pair_of: dict[tuple[int, int], int] = {}
+        self.pair_names: tuple[str, ...] = ()
+        self._margin = 0.0 if collision is None else collision.margin
+        self._probe = None
+        if collision is not None:  # a copy with the bodies, placed at each sample, never stepped
+            probe = mujoco.MjModel.from_xml_string(
+                mjcf(robot, support, self.h, ground=(asset, geom), collision=collision))
+            fill_height_field(probe, field)
+            self._probe = (probe, mujoco.MjData(probe))
+            ids = [probe.geom(f"collision{g}").id for g in range(len(collision.bodies))]
+            self._pair_of = {tuple(sorted((ids[a], ids[b]))): k
+                             for k, (a, b) in enumerate(collision.pairs)}
+            self.pair_names = collision.names
+        self.touching = np.zeros((samples, len(self.pair_names)), dtype=bool)
 
     def place(self, r: np.ndarray) -> None:
         """Put the controlled joints at ``r`` (3 + n,), the vehicle on the ground under it,
@@ -192,13 +208,15 @@ class Rig:
         data, qadr = self.data, self.qadr
         ncon = data.ncon
         geoms = data.contact.geom[:ncon]
+        if self._probe is not None:
+            self._count_contacts(k, state)
+        contact_pos, contact_frame = data.contact.pos[:ncon], data.contact.frame[:ncon, :3]
         fn = data.efc_force[data.contact.efc_address[:ncon]]
         wheel = np.argmax(geoms[:, :, None] == self._wheel_geoms[None, None, :], axis=2).max(1)
         np.add.at(self.loads[k], wheel, fn)
         xy, yaw = state[qadr[:2]][None], state[qadr[2:3]]
         origin, rot, pitch, roll = self.ground.at(xy[0, 0], xy[0, 1], yaw[0])
-        self.cop[k] = _centre_of_pressure(data.contact.pos[:ncon], data.contact.frame[:ncon, :3],
-                                          fn, origin, rot)
+        self.cop[k] = _centre_of_pressure(contact_pos, contact_frame, fn, origin, rot)
         self.tilt[k] = state[self._free_q[1:]] - (pitch, roll)
         com_world = data.subtree_com[self._vehicle_body]
         self.com[k, :2] = world_to_vehicle(com_world[None, :2], xy, yaw)[0]
@@ -210,6 +228,23 @@ class Rig:
         self.error[k] = state[qadr] - r
         if np.abs(self.tilt[k]).max() > FALLEN_ANGLE:
             self.fallen_at = k
+
+    def _count_contacts(self, k: int, state: np.ndarray) -> None:
+        """SPEC §19: the probe model placed at ``state``; each checked pair nearer than the
+        margin (touching at margin 0) is marked at sample ``k``."""
+        probe, pdata = self._probe
+        pdata.qpos[:] = state
+        self.mujoco.mj_kinematics(probe, pdata)
+        self.mujoco.mj_collision(probe, pdata)
+        n = pdata.ncon
+        if not n:
+            return
+        geoms = pdata.contact.geom[:n]
+        near = pdata.contact.dist[:n] < max(self._margin, 1e-12)
+        for g1, g2 in geoms[near]:
+            k_pair = self._pair_of.get((min(g1, g2), max(g1, g2)))
+            if k_pair is not None:
+                self.touching[k, k_pair] = True
 
     def end(self) -> None:
         """After a fall: what follows is not the motion's (NaN, no load, the last tilt)."""

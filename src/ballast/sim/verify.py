@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..collision.pairs import build_pairs
 from ..constants import G
 from ..endpoint.force import build_force
 from ..exceptions import OutputError
@@ -124,6 +125,8 @@ class Verification:
         Level 2: the endpoint's task in O' [m].
     loads, loads_free : (N, K) arrays or None
         The predicted wheel loads of the two motions [N] (SPEC §14).
+    collision : CheckedPairs or None
+        The pairs whose MuJoCo contacts were counted (SPEC §19).
     """
 
     scenario_name: str
@@ -138,6 +141,7 @@ class Verification:
     task: np.ndarray | None = None
     loads: np.ndarray | None = None
     loads_free: np.ndarray | None = None
+    collision: Any = None
 
     def _metrics(self, rep: Replay, predicted: np.ndarray) -> dict[str, Any]:
         e = np.linalg.norm(rep.cop - predicted, axis=1)
@@ -159,6 +163,9 @@ class Verification:
             "tipped": rep.tipped,
             "max_tilt": float(np.nanmax(np.abs(rep.tilt))),
             "joint_tracking_rms": float(np.sqrt(np.nanmean(rep.q_error**2))),
+            **({} if self.collision is None else {  # SPEC §19, per checked pair
+                "contacts": rep.contacts,
+                "contact_samples": int(sum(c["samples"] for c in rep.contacts.values()))}),
         }
 
     def summary(self) -> dict[str, Any]:
@@ -291,14 +298,16 @@ def verify(plan: Plan | MotionRecord | str | Path, *, push: bool | Push = False)
         else record.q_free
     frozen_pose = record.pose if record.pose_free is None else record.pose_free
     terrain = build_terrain(sc, support)
+    check = build_pairs(sc, robot, sc.name)
     frozen = replay(robot, support, record.t, frozen_pose, frozen_q, push=the_push,
                     force=endpoint_force(sc, robot, record.t, frozen_pose, frozen_q, terrain),
-                    terrain=terrain)
+                    terrain=terrain, collision=check)
     compensated = replay(robot, support, record.t, record.pose, record.q, push=the_push,
                          force=endpoint_force(sc, robot, record.t, record.pose, record.q,
-                                              terrain), terrain=terrain)
+                                              terrain), terrain=terrain, collision=check)
     return Verification(scenario_name=sc.name, t=record.t, zmp_free=record.zmp_free,
                         zmp=record.zmp, frozen=frozen, compensated=compensated,
                         regions=regions, push=the_push, support=support, task=record.task,
                         loads=record.loads if the_push is None else None,
-                        loads_free=record.loads_free if the_push is None else None)
+                        loads_free=record.loads_free if the_push is None else None,
+                        collision=check)

@@ -1,20 +1,17 @@
 """The arm's step that keeps every checked pair at least ``margin`` apart (SPEC §19).
 
 After each inverse-kinematics solve of the compensation's loop, every (sample, pair)
-nearer than ``margin + buffer`` gets a task-priority step, as OCS2's self-collision
-constraint does with pinocchio's distances: the pair's distance ``d`` is a task row whose
-Jacobian at the nearest points is ``J_d = n·(J_b(p_b) − J_a(p_a))``, asked to move to
-
-.. math::
-
-    φ(d) = d_a − b \\, h\\!\\left(\\frac{d_a − d}{b}\\right), \\qquad
-    h(u) = u − u^2 / 2 \\;(0 ≤ u ≤ 1), \\; 1/2 \\;(u > 1),
-
-with ``d_a = margin + b`` where it starts to act and ``b`` the buffer: φ is C¹ in ``d``
-(the step grows smoothly from zero, so the joints' accelerations stay finite) and never
-below ``margin + b/2``. Above it (first priority) the task, if any, is held; the arm's
-centre of mass keeps where the solve put it in what the pairs leave free, so that the
-balance loses only what clearance takes. Its ZMP error is the loop's to correct.
+nearer than ``d_a = margin + b`` (``b`` the buffer) is a row of a task-priority step, as
+OCS2's self-collision constraint is with pinocchio's distances: the pair's distance ``d``,
+whose Jacobian at the nearest points is ``J_d = n·(J_b(p_b) − J_a(p_a))``, is asked to grow
+by ``max(margin + b/2 − d, 0)`` (a pair between the two holds its distance: an active
+inequality). Above it (first priority) the task, if any, is held; the arm's centre of
+mass keeps where the solve put it in what the pairs leave free, so that the balance loses
+only what clearance takes. The step is smoothed in time (a Gaussian, σ = 80 ms): the
+nearest points jump between features from sample to sample, and the ZMP amplifies a rough
+joint trajectory by 1/dt². The loop then pulls its redundant arm toward the cleared
+posture (:func:`ballast.compensation.loop.compensate`), so the steps shrink to nothing once
+every pair is clear, and the ZMP error the step leaves is the loop's to correct.
 """
 
 from __future__ import annotations
@@ -22,25 +19,25 @@ from __future__ import annotations
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
+from ..collision.distance import pair_distances
+from ..collision.pairs import CheckedPairs
+from ..collision.shapes import WORLD
 from ..endpoint.task import EndpointTask
 from ..model import Kinematics, RobotModel
 from ..motion import VehicleMotion
-from .distance import pair_distances
-from .pairs import CheckedPairs
-from .shapes import WORLD
+from .task_priority import MAX_STEP
 
 __all__ = ["BUFFER", "keep_clear", "wanted_distance"]
 
 BUFFER = 0.01  # [m] b: how far beyond the margin the step starts to act
 _DAMPING = 1e-3  # λ of the damped least squares [m]
-_SMOOTHING = 0.02  # [s] σ of the Gaussian that smooths the step in time
+_SMOOTHING = 0.08  # [s] σ of the Gaussian that smooths the step in time
+_STEP = MAX_STEP / 12.0  # [rad] the largest clearance step per solve (0.05 rad)
 
 
 def wanted_distance(d: np.ndarray, margin: float, buffer: float = BUFFER) -> np.ndarray:
-    """φ(d) [m]: where the step asks a pair at distance ``d`` [m] to go (module docstring)."""
-    u = np.clip((margin + buffer - d) / buffer, 0.0, None)
-    h = np.where(u < 1.0, u - u * u / 2.0, 0.5)
-    return np.where(u > 0.0, margin + buffer - buffer * h, d)
+    """Where the step asks a pair at distance ``d`` [m] to go: ``max(d, margin + b/2)`` [m]."""
+    return np.maximum(d, margin + buffer / 2.0)
 
 
 def _damped_pinv(a: np.ndarray) -> np.ndarray:
@@ -117,8 +114,9 @@ def keep_clear(robot: RobotModel, check: CheckedPairs, motion: VehicleMotion, q:
                             -np.einsum("srn,sn->sr", jc, dq_top))
     # smooth in time: the nearest points jump between features from sample to sample, and a
     # rough step is amplified by 1/dt² in the ZMP; each iteration of the loop pushes again
+    size = np.linalg.norm(dq, axis=1, keepdims=True)  # at most _STEP [rad] per solve
     full = np.zeros_like(np.asarray(q, dtype=float))
-    full[step_samples] = dq
+    full[step_samples] = dq * np.minimum(1.0, _STEP / np.maximum(size, 1e-300))
     full = gaussian_filter1d(full, _SMOOTHING / motion.dt, axis=0, mode="nearest")
     q = np.clip(np.asarray(q, dtype=float) + full, robot.limits[:, 0], robot.limits[:, 1])
     return q, robot.forward(q)
