@@ -133,6 +133,43 @@ def _block_sweep(rot: np.ndarray, centre: np.ndarray, radius: np.ndarray,
     return (shift + radius * turn).max(axis=1)
 
 
+def _closed_form(shape_a, shape_b, rot_a, pos_a, rot_b, pos_b):
+    """Sphere–sphere and sphere–box distances in closed form, vectorised over M placements,
+    or None for other shapes: d (M,), the nearest points (M, 3) ×2 and the normal (M, 3).
+
+    A sphere's centre inside a box is ``−(its depth to the nearest face) − r`` away, as coal's
+    signed distance is."""
+    kinds = (type(shape_a).__name__, type(shape_b).__name__)
+    if kinds == ("Sphere", "Sphere"):
+        gap = pos_b - pos_a
+        length = np.linalg.norm(gap, axis=1, keepdims=True)
+        u = np.where(length > 0.0, gap / np.where(length > 0.0, length, 1.0), [[1.0, 0.0, 0.0]])
+        ra, rb = shape_a.radius, shape_b.radius
+        return length[:, 0] - ra - rb, pos_a + ra * u, pos_b - rb * u, u
+    if kinds == ("Box", "Sphere"):
+        d, pb, pa, u = _closed_form(shape_b, shape_a, rot_b, pos_b, rot_a, pos_a)
+        return d, pa, pb, -u
+    if kinds != ("Sphere", "Box"):
+        return None
+    half, r = np.asarray(shape_b.halfSide, dtype=float), shape_a.radius
+    local = np.einsum("mrc,mr->mc", rot_b, pos_a - pos_b)  # the centre in the box's frame
+    clamped = np.clip(local, -half, half)
+    outside = np.linalg.norm(local - clamped, axis=1)
+    inside = outside == 0.0
+    depth = half - np.abs(local)  # (M, 3) to each face pair
+    face = np.argmin(depth, axis=1)
+    if inside.any():  # the nearest face's point
+        rows = np.flatnonzero(inside)
+        clamped[rows, face[rows]] = np.sign(local[rows, face[rows]] + 1e-300) * half[face[rows]]
+    surface = np.einsum("mrc,mc->mr", rot_b, clamped) + pos_b  # on the box, in O'
+    toward = surface - pos_a  # from the centre to the box
+    length = np.linalg.norm(toward, axis=1, keepdims=True)
+    u = toward / np.where(length > 0.0, length, 1.0)
+    d = np.where(inside, -depth[np.arange(len(face)), face] - r, outside - r)
+    u = np.where(inside[:, None], -u, u)  # inside: the box's point pushes the centre out
+    return d, pos_a + r * np.where(inside[:, None], -u, u), surface, u
+
+
 def _exact(bodies: Bodies, g: int):
     """Body ``g``'s shape for its exact distance: the mesh where it is concave."""
     return bodies.shapes[g] if bodies.exact[g] is None else bodies.exact[g]
@@ -208,6 +245,12 @@ def pair_distances(bodies: Bodies, pairs: np.ndarray, kin: Kinematics,
     normal = np.full((n, p, 3), np.nan)
     concave = np.array([bodies.exact[a] is not None or bodies.exact[b] is not None
                         for a, b in pairs], dtype=bool)
+    for k, (a, b) in enumerate(pairs):  # spheres and boxes: every sample in closed form
+        found = _closed_form(bodies.shapes[a], bodies.shapes[b], rot[:, a], pos[:, a],
+                             rot[:, b], pos[:, b])
+        if found is not None:
+            value[:, k], point_a[:, k], point_b[:, k], normal[:, k] = found
+            level[:, k] = _EXACT
 
     def refine(mask: np.ndarray) -> None:
         """Take every (sample, pair) of ``mask`` one bound further."""
