@@ -15,6 +15,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..collision.check import check_clearance
+from ..collision.pairs import build_pairs
 from ..planner.result import Plan
 from ..spans import mask_spans
 from .responses import RESPONSES, EStop, Response, _Context, frozen_response, planned_response, react
@@ -189,7 +191,7 @@ def response_plan(response: Response, plan: Plan, frozen: Response, stop: EStop)
     ZMPs and degrees): ``zmp_free`` is the frozen arm's on the same braked drive (its samples
     without a ZMP, at the trigger, carry the sample before), ``zmp_target`` the potential
     field's correction; spans where the ZMP leaves the valid and the stable region after the
-    trigger."""
+    trigger, and where a checked pair comes within its margin (SPEC §19)."""
     motion = response.motion
     robot = plan.model
     kin = robot.forward(response.q)
@@ -207,6 +209,10 @@ def response_plan(response: Response, plan: Plan, frozen: Response, stop: EStop)
         + mask_spans("tipped", after & ~regions.stable.contains(zmp), motion.t,
                      f"{response.response} arm: ZMP outside the stable region (it tips)"))
     residual = float(np.linalg.norm(zmp - response.target, axis=1).max())
+    check = build_pairs(plan.scenario, robot, plan.scenario.name)  # SPEC §19
+    clearance = None if check is None else check_clearance(check, kin, motion)
+    if clearance is not None:
+        spans = spans + clearance.spans
     return Plan(scenario=plan.scenario, t=motion.t, position=motion.position, yaw=motion.yaw,
                 speed=motion.speed, path_accel=motion.path_accel,
                 lateral_accel=motion.lateral_accel, joint_names=plan.joint_names, q=response.q,
@@ -219,7 +225,7 @@ def response_plan(response: Response, plan: Plan, frozen: Response, stop: EStop)
                 motion_time=float(motion.motion_end - motion.motion_start),
                 estop={"response": response.response, "t_trigger": response.t_trigger,
                        "decel": stop.decel, "jerk": stop.jerk, "latency": stop.latency,
-                       **response.measures}, ground=motion.ground)
+                       **response.measures}, ground=motion.ground, clearance=clearance)
 
 
 _CSV_COLUMNS = ("t_trigger", "response", "min_degree", "max_outside_valid", "max_outside_stable",

@@ -122,6 +122,8 @@ def _scene(fig, go, scenario, model, cols, frames_idx):
               ground(valid, "valid region (frozen arm)", "green", "dash", at=shift,
                      legend=False)]
     terrain = _ground_in_vehicle(scenario, model, cols, frames_idx)
+    obstacles, pair_at = _collisions(go, scenario, model, cols, frames_idx, kin, shift)
+    static += obstacles
 
     def markers(k):
         out = [point(zmp[k], 0.0, "ZMP (compensated)", "#1f77b4", "diamond"),
@@ -134,6 +136,8 @@ def _scene(fig, go, scenario, model, cols, frames_idx):
                                showscale=False, opacity=0.35, colorscale="Greys",
                                showlegend=True),
                     line(np.vstack([com[k], com[k] + 0.3 * down]), "gravity", "#9467bd", 5)]
+        if pair_at is not None:  # SPEC §19: the world's obstacles, the closest pair
+            out += pair_at(k)
         return out
     moving = [p for p in parts if p.moving]
     fixed = [p for p in parts if not p.moving]
@@ -181,6 +185,78 @@ def _scene(fig, go, scenario, model, cols, frames_idx):
                                                                               "redraw": False}}]}]}],
         sliders=[{"active": 0, "steps": steps, "x": 0.12, "len": 0.86, "y": 0.02,
                   "currentvalue": {"prefix": "t = ", "suffix": " s"}}])
+
+
+def _obstacle_mesh(trimesh, spec):
+    """An ``[[obstacle]]``'s triangle mesh in its own frame: vertices (V, 3) [m], faces (F, 3)."""
+    size = np.asarray(spec.size, dtype=float)
+    if spec.shape == "box":
+        mesh = trimesh.creation.box(extents=size)
+    elif spec.shape == "sphere":
+        mesh = trimesh.creation.icosphere(subdivisions=2, radius=size[0])
+    else:
+        mesh = trimesh.creation.cylinder(radius=size[0], height=size[1], sections=24)
+    return np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int64)
+
+
+def _collisions(go, scenario, model, cols, frames_idx, kin, shift):
+    """SPEC §19 in the 3D view: the obstacles (those on the vehicle once, the world's per frame,
+    seen from O') and, per frame, the closest checked pair's nearest points joined by a line
+    named with its distance (``shift``: where the frozen arm's view is). Returns (static
+    traces, per-frame traces for frame k), or
+    ``([], None)`` where nothing is checked."""
+    from ..collision.distance import pair_distances
+    from ..collision.pairs import build_pairs
+    from ..collision.shapes import WORLD, obstacle_rotation
+    from ..motion.ground import frame_rotation
+    from .shapes import _trimesh
+
+    check = build_pairs(scenario, model, scenario.name)
+    if check is None or not len(check.pairs):
+        return [], None
+    k = np.asarray(frames_idx)
+    zero = np.zeros(len(k))
+    rot = frame_rotation(cols["yaw"][k], cols["pitch"][k] if "pitch" in cols else zero,
+                         cols["roll"][k] if "roll" in cols else zero)
+    origin = np.column_stack([cols["x"][k], cols["y"][k],
+                              cols["ground_z"][k] if "ground_z" in cols else zero])
+    d = pair_distances(check.bodies, check.pairs, kin, (origin, rot), check.margin)
+    closest = d.closest
+    rows = np.arange(len(k))
+    a, b = d.point_a[rows, closest], d.point_b[rows, closest]
+    names = check.names
+    trimesh = _trimesh()
+    static, moving = [], []
+    for spec in scenario.obstacle:
+        if trimesh is None:
+            break
+        v, f = _obstacle_mesh(trimesh, spec)
+        placed = v @ obstacle_rotation(*np.radians(spec.pose[3:])).T + np.asarray(spec.pose[:3])
+        name = spec.name or f"obstacle_{len(static) + len(moving)}"
+        if spec.frame == "vehicle":  # beside both views
+            static += [go.Mesh3d(x=p[:, 0], y=p[:, 1], z=p[:, 2], i=f[:, 0], j=f[:, 1],
+                                 k=f[:, 2], color="#8c564b", opacity=0.5, name=name,
+                                 showlegend=legend, hoverinfo="name")
+                       for p, legend in ((placed, True), (placed + shift, False))]
+        else:  # O-XYZ → O' per frame: Rᵀ (p − o)
+            seen = np.einsum("fji,fvj->fvi", rot, placed[None] - origin[:, None, :])
+            moving.append((name, seen.astype(np.float32), f))
+    assert WORLD == -2
+
+    def frame(i: int) -> list:
+        out = [go.Mesh3d(x=v[i, :, 0], y=v[i, :, 1], z=v[i, :, 2], i=f[:, 0], j=f[:, 1],
+                         k=f[:, 2], color="#8c564b", opacity=0.5, name=name, showlegend=True,
+                         hoverinfo="name") for name, v, f in moving]
+        near = d.value[i, closest[i]]
+        colour = "#d62728" if near < check.margin else "#ff7f0e"
+        out.append(go.Scatter3d(
+            x=[a[i, 0], b[i, 0]], y=[a[i, 1], b[i, 1]], z=[a[i, 2], b[i, 2]],
+            mode="lines+markers", line={"color": colour, "width": 5},
+            marker={"size": 3, "color": colour},
+            name=f"closest: {names[closest[i]]}, {near * 1e3:.1f} mm", showlegend=True))
+        return out
+
+    return static, frame
 
 
 def _ground_in_vehicle(scenario, model, cols, frames_idx, half: float = 1.0, nodes: int = 21):
