@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
+from .collision.srdf import read_srdf
 from .endpoint.force import read_force_file
 from .endpoint.task import read_task_trajectory
 from .endpoint.world_task import check_world_trajectory
-from .collision.srdf import read_srdf
 from .exceptions import ScenarioError
 from .model import RobotModel, build_model
 from .model.packages import resolve_uri

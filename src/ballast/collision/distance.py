@@ -27,6 +27,7 @@ __all__ = ["PairDistances", "body_poses", "pair_distances"]
 
 _SPHERE, _HULL, _EXACT = 0, 1, 2  # how far a (sample, pair) value has been refined
 _BLOCK = 16  # samples whose distances one evaluation at their middle bounds
+_ON_PLANE = 1e-9  # [m] a hull's nearest point this near a true plane lies on the mesh
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,18 +39,24 @@ class PairDistances:
     value : (N, P) array
         Each pair's distance at each sample [m]: exact where ``exact``, else a lower bound.
     exact : (N, P) bool array
-    point_a, point_b : (N, P, 3) arrays
-        The nearest points on the pair's two bodies in O' [m], where ``exact`` (NaN elsewhere).
-    normal : (N, P, 3) array
-        The unit direction from body a to body b in which their distance grows, where
-        ``exact``.
+    points : dict
+        Pair index → (N, 3, 3) array: at each sample the nearest point on body a, on body b
+        (in O' [m]) and the unit normal from a to b in which their distance grows, where
+        computed (NaN elsewhere); only the pairs ever computed (:meth:`nearest`).
     """
 
     value: np.ndarray
     exact: np.ndarray
-    point_a: np.ndarray
-    point_b: np.ndarray
-    normal: np.ndarray
+    points: dict
+
+    def nearest(self, samples: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The nearest points on a and b and the normal (each (M, 3)) at (sample, pair)s."""
+        out = np.full((len(samples), 3, 3), np.nan)
+        for k in np.unique(pairs):
+            if int(k) in self.points:
+                at = pairs == k
+                out[at] = self.points[int(k)][samples[at]]
+        return out[:, 0], out[:, 1], out[:, 2]
 
     @property
     def least(self) -> np.ndarray:
@@ -94,7 +101,8 @@ def body_poses(bodies: Bodies, kin: Kinematics,
         pos[:, on_joint] = kin.joint_origins[:, f] + np.einsum(
             "nkrc,kc->nkr", r_j, bodies.position[on_joint])
     in_world = bodies.frame == WORLD
-    if np.any(in_world) and vehicle is not None:  # (None: the caller asks for no such pair)  # O-XYZ → O': p' = Rᵀ (p − o), R' = Rᵀ R_obstacle
+    if np.any(in_world) and vehicle is not None:  # O-XYZ → O': p' = Rᵀ (p − o), R' = Rᵀ R
+        # (None: the caller asks for no pair with the world's bodies)
         origin, rotation = vehicle
         r_t = np.swapaxes(rotation, 1, 2)  # (N, 3, 3)
         rot[:, in_world] = np.einsum("nrc,kcd->nkrd", r_t, bodies.rotation[in_world])
@@ -170,6 +178,21 @@ def _closed_form(shape_a, shape_b, rot_a, pos_a, rot_b, pos_b):
     return d, pos_a + r * np.where(inside[:, None], -u, u), surface, u
 
 
+def _on_mesh(bodies: Bodies, g: int, rot: np.ndarray, pos: np.ndarray,
+             point: np.ndarray) -> np.ndarray:
+    """(M,) bool: the hull's nearest points (M, 3) in O' lie on body ``g``'s own surface (in
+    one of its true planes, :func:`~ballast.collision.shapes._mesh_planes`); always True for
+    a body that is its hull."""
+    planes = bodies.surface[g]
+    if bodies.exact[g] is None:
+        return np.ones(len(point), dtype=bool)
+    if planes is None or not len(planes):
+        return np.zeros(len(point), dtype=bool)
+    local = np.einsum("mrc,mr->mc", rot, point - pos)
+    off = np.abs(local @ planes[:, :3].T + planes[:, 3])
+    return off.min(axis=1) < _ON_PLANE
+
+
 def _exact(bodies: Bodies, g: int):
     """Body ``g``'s shape for its exact distance: the mesh where it is concave."""
     return bodies.shapes[g] if bodies.exact[g] is None else bodies.exact[g]
@@ -177,22 +200,26 @@ def _exact(bodies: Bodies, g: int):
 
 def _narrow(coal, shape_a, shape_b, rot_a, pos_a, rot_b, pos_b):
     """coal's distance between two shapes at M placements: d (M,), nearest points (M, 3) ×2
-    and the normal from a to b (M, 3).
+    and the normal from a to b (M, 3), in O'.
 
-    The narrow phase: one call per placement (coal has no batch over placements)."""
+    The narrow phase: one call per placement (coal has no batch over placements), with body
+    b placed in body a's frame (one transform handed to coal per call, not two)."""
     m = len(rot_a)
+    rel_rot = np.einsum("mji,mjk->mik", rot_a, rot_b)  # R_aᵀ R_b
+    rel_pos = np.einsum("mji,mj->mi", rot_a, pos_b - pos_a)  # R_aᵀ (p_b − p_a)
     d, pa, pb, nrm = np.empty(m), np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3))
     request, result = coal.DistanceRequest(), coal.DistanceResult()
     request.enable_signed_distance = True
     compute = coal.ComputeDistance(shape_a, shape_b)
+    origin = coal.Transform3s()
     for i in range(m):
         result.clear()
-        d[i] = compute(coal.Transform3s(rot_a[i], pos_a[i]), coal.Transform3s(rot_b[i], pos_b[i]),
-                       request, result)
+        d[i] = compute(origin, coal.Transform3s(rel_rot[i], rel_pos[i]), request, result)
         pa[i] = result.getNearestPoint1()
         pb[i] = result.getNearestPoint2()
         nrm[i] = result.normal
-    return d, pa, pb, nrm
+    back = lambda v: np.einsum("mij,mj->mi", rot_a, v)  # noqa: E731 - a's frame → O'
+    return d, back(pa) + pos_a, back(pb) + pos_a, back(nrm)
 
 
 def pair_distances(bodies: Bodies, pairs: np.ndarray, kin: Kinematics,
@@ -215,41 +242,59 @@ def pair_distances(bodies: Bodies, pairs: np.ndarray, kin: Kinematics,
         Also make each sample's least distance exact (False: only the band, the
         avoidance's question).
     """
-    coal = require_coal()
     rot, pos = body_poses(bodies, kin, vehicle)
+    return _distances(require_coal(), bodies, pairs, rot, pos, band, least)
+
+
+def _distances(coal, bodies: Bodies, pairs: np.ndarray, rot: np.ndarray, pos: np.ndarray,
+               band, least: bool) -> PairDistances:
+    """:func:`pair_distances` of bodies placed at (N, G, 3, 3) and (N, G, 3); ``band`` [m] a
+    scalar or an (N, P) array.
+
+    Over more than two blocks of :data:`_BLOCK` samples, the blocks' middles are solved
+    first (the same problem on N / _BLOCK samples, recursively): a middle's value less how
+    far the pair's bodies sweep over its block bounds the whole block, and the middle's least
+    plus that sweep bounds the block's least from above. Only what may come below either is
+    looked at sample by sample.
+
+    Returns
+    -------
+    PairDistances
+    """
     n, p = len(rot), len(pairs)
     centre = pos + np.einsum("ngrc,gc->ngr", rot, bodies.center)
-    if n > 2 * _BLOCK:  # blocks of samples: a bound at the middle, less the sweeps, bounds all
+    band = np.broadcast_to(np.asarray(band, dtype=float), (n, p)) if np.ndim(band) else band
+    if n > 2 * _BLOCK and p:
         block = np.arange(n) // _BLOCK
         middle = np.minimum(np.arange(0, n, _BLOCK) + _BLOCK // 2, n - 1)
         sweep = _block_sweep(rot, centre, bodies.radius, middle)  # (K, G)
         spread = sweep[:, pairs[:, 0]] + sweep[:, pairs[:, 1]]  # (K, P)
-        bound = _sphere_gaps(bodies, pairs, centre[middle]) - spread
-        for k in np.flatnonzero((bound < band).any(axis=0)):  # GJK at the middle: tighter
-            a, b = pairs[k]
-            near = np.flatnonzero(bound[:, k] < band)
-            m = middle[near]
-            d = _narrow(coal, bodies.shapes[a], bodies.shapes[b], rot[m, a], pos[m, a],
-                        rot[m, b], pos[m, b])[0]
-            bound[near, k] = np.maximum(bound[near, k], d - spread[near, k])
-        value = bound[block]
-        loose = np.flatnonzero((bound < band).any(axis=1))  # blocks where a pair may be near
-        rows = np.flatnonzero(np.isin(block, loose))
-        if len(rows):  # there, each sample's own spheres
-            value[rows] = np.maximum(value[rows], _sphere_gaps(bodies, pairs, centre[rows]))
+        mid_band = (band[middle] if np.ndim(band) else band) + spread
+        mid = _distances(coal, bodies, pairs, rot[middle], pos[middle], mid_band, least)
+        if least:  # what may be the least somewhere in the block: exact at the middle too
+            k_star = mid.closest
+            rows_k = np.arange(len(middle))
+            upper = mid.value[rows_k, k_star] + spread[rows_k, k_star]  # (K,) ≥ the least
+            mid = _distances(coal, bodies, pairs, rot[middle], pos[middle],
+                             np.maximum(mid_band, upper[:, None] + 2.0 * spread), False)
+        value = (mid.value - spread)[block]  # lower bounds over each block
     else:
         value = _sphere_gaps(bodies, pairs, centre)
     level = np.zeros((n, p), dtype=np.int8)
-    point_a = np.full((n, p, 3), np.nan)
-    point_b = np.full((n, p, 3), np.nan)
-    normal = np.full((n, p, 3), np.nan)
+    points: dict[int, np.ndarray] = {}
+
+    def keep(k: int, rows, pa, pb, nr) -> None:
+        if k not in points:
+            points[k] = np.full((n, 3, 3), np.nan)
+        points[k][rows, 0], points[k][rows, 1], points[k][rows, 2] = pa, pb, nr
     concave = np.array([bodies.exact[a] is not None or bodies.exact[b] is not None
                         for a, b in pairs], dtype=bool)
     for k, (a, b) in enumerate(pairs):  # spheres and boxes: every sample in closed form
         found = _closed_form(bodies.shapes[a], bodies.shapes[b], rot[:, a], pos[:, a],
                              rot[:, b], pos[:, b])
         if found is not None:
-            value[:, k], point_a[:, k], point_b[:, k], normal[:, k] = found
+            value[:, k] = found[0]
+            keep(k, slice(None), *found[1:])
             level[:, k] = _EXACT
 
     def refine(mask: np.ndarray) -> None:
@@ -262,8 +307,12 @@ def pair_distances(bodies: Bodies, pairs: np.ndarray, kin: Kinematics,
                 d, pa, pb, nr = _narrow(coal, bodies.shapes[a], bodies.shapes[b], rot[hull, a],
                                         pos[hull, a], rot[hull, b], pos[hull, b])
                 value[hull, k] = d
-                level[hull, k] = _HULL if concave[k] else _EXACT
-                point_a[hull, k], point_b[hull, k], normal[hull, k] = pa, pb, nr
+                # a concave pair's hulls meet where both meshes are their hulls: exact there
+                on = (_on_mesh(bodies, a, rot[hull, a], pos[hull, a], pa)
+                      & _on_mesh(bodies, b, rot[hull, b], pos[hull, b], pb) & (d > 0.0)) \
+                    if concave[k] else np.ones(len(hull), dtype=bool)
+                level[hull, k] = np.where(on, _EXACT, _HULL)
+                keep(k, hull, pa, pb, nr)
             mesh = rows[level[rows, k] == _HULL] if concave[k] else rows[:0]
             mesh = np.setdiff1d(mesh, hull) if len(hull) else mesh
             if len(mesh):
@@ -271,7 +320,7 @@ def pair_distances(bodies: Bodies, pairs: np.ndarray, kin: Kinematics,
                                         rot[mesh, a], pos[mesh, a], rot[mesh, b], pos[mesh, b])
                 value[mesh, k] = d
                 level[mesh, k] = _EXACT
-                point_a[mesh, k], point_b[mesh, k], normal[mesh, k] = pa, pb, nr
+                keep(k, mesh, pa, pb, nr)
 
     if p:
         while True:  # everything that may be within the band, to the exact distance
@@ -288,5 +337,4 @@ def pair_distances(bodies: Bodies, pairs: np.ndarray, kin: Kinematics,
             mask = np.zeros((n, p), dtype=bool)
             mask[rows[loose], k[loose]] = True
             refine(mask)
-    return PairDistances(value=value, exact=level == _EXACT, point_a=point_a, point_b=point_b,
-                         normal=normal)
+    return PairDistances(value=value, exact=level == _EXACT, points=points)

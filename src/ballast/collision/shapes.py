@@ -54,6 +54,9 @@ class Bodies:
         coal shapes for GJK: primitives, and meshes by their convex hulls (G,).
     exact : tuple
         coal's mesh itself where its hull is not the mesh (a concave mesh), else None (G,).
+    surface : tuple
+        A concave mesh's hull planes that are its own surface (:func:`_mesh_planes`, (Q, 4)
+        arrays in its frame), else None (G,).
     center : (G, 3) array
         The bounding sphere's centre in the body's frame [m].
     radius : (G,) array
@@ -69,6 +72,7 @@ class Bodies:
     position: np.ndarray
     shapes: tuple
     exact: tuple
+    surface: tuple
     center: np.ndarray
     radius: np.ndarray
     obstacle: np.ndarray
@@ -96,8 +100,23 @@ def _mesh_is_convex(vertices: np.ndarray, faces: np.ndarray | None, hull: Convex
     return bool(np.all(np.any(np.all(off < _ON_FACET, axis=1), axis=1)))
 
 
+def _mesh_planes(vertices: np.ndarray, faces: np.ndarray, hull: ConvexHull) -> np.ndarray:
+    """(Q, 4) array: the hull's facet planes ``n·x + d = 0`` whose whole facet is the mesh's own
+    surface (every hull triangle in that plane is one of the mesh's triangles). A nearest point
+    of the hull in such a plane is a point of the mesh."""
+    _, weld = np.unique(np.round(vertices, 9), axis=0, return_inverse=True)
+    weld = weld.reshape(-1)
+    mesh = {tuple(sorted(t)) for t in weld[faces].tolist()}
+    plane = np.round(hull.equations, 9)
+    keys, group = np.unique(plane, axis=0, return_inverse=True)
+    own = np.array([tuple(sorted(t)) in mesh for t in weld[hull.simplices].tolist()])
+    true = np.ones(len(keys), dtype=bool)
+    np.logical_and.at(true, group.reshape(-1), own)
+    return keys[true]
+
+
 def _mesh_shapes(coal, vertices: np.ndarray, faces: np.ndarray | None):
-    """(hull, exact or None, centre (3,), radius) of a mesh."""
+    """(hull, exact or None, its true planes or None, centre (3,), radius) of a mesh."""
     hull = ConvexHull(vertices)
     points = vertices[hull.vertices]
     convex = coal.BVHModelOBBRSS()
@@ -106,16 +125,18 @@ def _mesh_shapes(coal, vertices: np.ndarray, faces: np.ndarray | None):
     convex.addTriangles(hull.simplices.astype(np.int64))
     convex.endModel()
     convex.buildConvexHull(True, "Qt")
-    exact = None
+    exact = planes = None
     if not _mesh_is_convex(vertices, faces, hull):
         exact = coal.BVHModelOBBRSS()
         exact.beginModel(len(vertices), len(faces))
         exact.addVertices(vertices)
         exact.addTriangles(faces.astype(np.int64))
         exact.endModel()
+        planes = _mesh_planes(vertices, faces, hull)
     lo, hi = points.min(axis=0), points.max(axis=0)
     centre = (lo + hi) / 2.0
-    return convex.convex, exact, centre, float(np.linalg.norm(points - centre, axis=1).max())
+    return (convex.convex, exact, planes, centre,
+            float(np.linalg.norm(points - centre, axis=1).max()))
 
 
 def _primitive(coal, kind: str, size: np.ndarray):
@@ -146,12 +167,15 @@ def bodies_of(robot: RobotModel, obstacles: tuple = ()) -> Bodies:
         In the world's O-XYZ or on the vehicle's O' (``frame``).
     """
     coal = require_coal()
-    names, links, frames, rots, poss, shapes, exact, centres, radii, obst = ([] for _ in range(10))
+    names, links, frames, rots, poss, shapes, exact, surface, centres, radii, obst = (
+        [] for _ in range(11))
     for part in robot.geometry:
         if part.kind == "mesh":
-            shape, concave, centre, radius = _mesh_shapes(coal, part.vertices, part.faces)
+            shape, concave, planes, centre, radius = _mesh_shapes(coal, part.vertices,
+                                                                  part.faces)
         else:
-            (shape, centre, radius), concave = _primitive(coal, part.kind, part.size), None
+            (shape, centre, radius), concave, planes = _primitive(coal, part.kind, part.size), \
+                None, None
         names.append(part.name)
         links.append(part.link)
         frames.append(part.frame)
@@ -159,6 +183,7 @@ def bodies_of(robot: RobotModel, obstacles: tuple = ()) -> Bodies:
         poss.append(part.position)
         shapes.append(shape)
         exact.append(concave)
+        surface.append(planes)
         centres.append(centre)
         radii.append(radius)
         obst.append(False)
@@ -176,6 +201,7 @@ def bodies_of(robot: RobotModel, obstacles: tuple = ()) -> Bodies:
         poss.append(np.asarray(spec.pose[:3], dtype=float))
         shapes.append(shape)
         exact.append(None)
+        surface.append(None)
         centres.append(centre)
         radii.append(radius)
         obst.append(True)
@@ -183,5 +209,6 @@ def bodies_of(robot: RobotModel, obstacles: tuple = ()) -> Bodies:
     return Bodies(names=tuple(names), links=tuple(links), frame=np.array(frames, dtype=int),
                   rotation=np.array(rots, dtype=float).reshape(g, 3, 3),
                   position=np.array(poss, dtype=float).reshape(g, 3), shapes=tuple(shapes),
-                  exact=tuple(exact), center=np.array(centres, dtype=float).reshape(g, 3),
+                  exact=tuple(exact), surface=tuple(surface),
+                  center=np.array(centres, dtype=float).reshape(g, 3),
                   radius=np.array(radii, dtype=float), obstacle=np.array(obst, dtype=bool))

@@ -84,7 +84,7 @@ def keep_clear(robot: RobotModel, check: CheckedPairs, motion: VehicleMotion, q:
     samples, pairs = np.nonzero(near)
     bodies = check.bodies
     a, b = check.pairs[pairs, 0], check.pairs[pairs, 1]
-    pa, pb, nrm = d.point_a[samples, pairs], d.point_b[samples, pairs], d.normal[samples, pairs]
+    pa, pb, nrm = d.nearest(samples, pairs)
     jac = (np.einsum("mr,mrn->mn", nrm, robot.point_jacobian(kin, samples, bodies.frame[b], pb))
            - np.einsum("mr,mrn->mn", nrm, robot.point_jacobian(kin, samples, bodies.frame[a], pa)))
     want = wanted_distance(d.value[samples, pairs], check.margin, buffer) - d.value[samples, pairs]

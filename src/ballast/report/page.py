@@ -223,7 +223,7 @@ def _collisions(go, scenario, model, cols, frames_idx, kin, shift):
     d = pair_distances(check.bodies, check.pairs, kin, (origin, rot), check.margin)
     closest = d.closest
     rows = np.arange(len(k))
-    a, b = d.point_a[rows, closest], d.point_b[rows, closest]
+    a, b, _ = d.nearest(rows, closest)
     names = check.names
     trimesh = _trimesh()
     static, moving = [], []
