@@ -503,6 +503,70 @@ def terrain_targets(tr: dict) -> list[dict]:
     return rows
 
 
+def bench_collision(runs: int, log) -> dict:
+    """Issue 34's numbers (SPEC §19), medians of interleaved runs in this process:
+    plan_motion on tiago-estop with its collision check and with the same setting unchecked;
+    the avoidance where it binds (tiago-rack against tiago-rack-free, both checked) and where
+    no pair comes within 2 × margin (tiago-estop at a 5 mm margin, avoiding and not)."""
+    from dataclasses import replace
+
+    from ballast.planner.core import plan_motion
+    from ballast.planner.problem import build_drive, build_setting
+
+    def problem(name: str, change=None):
+        sc = ballast.load_scenario(name)
+        if change is not None:
+            sc = ballast.scenario_from_dict({**sc.model_dump(mode="json", exclude_none=True),
+                                             **change}, f"{name}.toml")
+        setting = build_setting(sc)
+        return setting, build_drive(sc, setting)
+
+    estop = problem("tiago-estop")
+    cases = {
+        "checked": estop,
+        "unchecked": (replace(estop[0], collision=None), estop[1]),
+        "binding": problem("tiago-rack"),
+        "binding_off": problem("tiago-rack-free"),
+        "clear": problem("tiago-estop", {"collision": {"margin": 0.005, "avoid": True}}),
+        "clear_off": problem("tiago-estop", {"collision": {"margin": 0.005, "avoid": False}}),
+    }
+    for setting, drive in cases.values():
+        plan_motion(setting, drive)  # compiled, warm
+    times = {name: [] for name in cases}
+    for _ in range(runs):
+        for name, (setting, drive) in cases.items():
+            t0 = time.perf_counter()
+            plan_motion(setting, drive)
+            times[name].append(time.perf_counter() - t0)
+    out = {name: float(np.median(v)) for name, v in times.items()}
+    out["check_over"] = out["checked"] / out["unchecked"] - 1.0
+    out["binding_ratio"] = out["binding"] / out["binding_off"]
+    out["clear_over"] = out["clear"] / out["clear_off"] - 1.0
+    log(f"collision check on plan_motion(tiago-estop): {out['checked'] * 1e3:.0f} ms against "
+        f"{out['unchecked'] * 1e3:.0f} ms unchecked ({out['check_over'] * 100:+.0f} %); "
+        f"avoidance binding {out['binding_ratio']:.2f}x, clear {out['clear_over'] * 100:+.0f} %")
+    return out
+
+
+def collision_targets(co: dict) -> list[dict]:
+    """Issue 34's rows, from :func:`bench_collision`'s numbers."""
+    return [
+        {"target": "the collision check adds <= 25 % to plan(tiago-estop)", "before": "—",
+         "measured": f"{co['check_over'] * 100:+.0f} % ({co['checked'] * 1e3:.0f} ms against "
+                     f"{co['unchecked'] * 1e3:.0f} ms unchecked)",
+         "pass": co["check_over"] <= 0.25},
+        {"target": "the avoidance <= 2x where it binds (tiago-rack)", "before": "—",
+         "measured": f"{co['binding_ratio']:.2f}x ({co['binding'] * 1e3:.0f} ms against "
+                     f"{co['binding_off'] * 1e3:.0f} ms, tiago-rack-free)",
+         "pass": co["binding_ratio"] <= 2.0},
+        {"target": "the avoidance adds nothing measurable where no pair is within 2 x margin",
+         "before": "—",
+         "measured": f"{co['clear_over'] * 100:+.1f} % (tiago-estop at a 5 mm margin: "
+                     f"{co['clear'] * 1e3:.0f} against {co['clear_off'] * 1e3:.0f} ms)",
+         "pass": abs(co["clear_over"]) <= 0.05},
+    ]
+
+
 def bench_online(log) -> dict:
     """Issue 31's numbers: one cycle of the online stabiliser at H = 1.6 s and 100 Hz, every
     cycle of paper-online's and tiago-online's drive on the ideal plant (p50, p99, max),
@@ -827,6 +891,7 @@ def _main(args) -> int:
     results["online"] = bench_online(log)
     results["node"] = bench_node(log)
     results["terrain"] = bench_terrain(runs, log)
+    results["collision"] = bench_collision(runs, log)
     results["optimum"] = bench_optimum(runs, log)
     results["cli"] = bench_cli(log)
     results["others"] = bench_others(runs, log)
@@ -989,6 +1054,9 @@ def targets(results) -> list[dict]:
     tr = results.get("terrain")
     if tr:  # issue 33
         out += terrain_targets(tr)
+    co = results.get("collision")
+    if co:  # issue 34
+        out += collision_targets(co)
     ex = results.get("export")
     if ex:  # issue 21
         ratio = ex["bag_bytes"] / ex["plan_csv_bytes"]

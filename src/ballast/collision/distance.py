@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..model import Kinematics
 from .shapes import VEHICLE, WORLD, Bodies, require_coal
@@ -71,6 +72,69 @@ class PairDistances:
         return np.argmin(self.value, axis=1)
 
 
+@njit(cache=True, nogil=True)
+def _place_kernel(frame, rot_local, pos_local, joint_rot, joint_origin):  # pragma: no cover
+    """``R = R_j R_local``, ``p = o_j + R_j p_local`` for every body on a joint frame ``j``
+    (the others where they are), at every sample: (N, G, 3, 3) and (N, G, 3)."""
+    n, g = joint_rot.shape[0], frame.shape[0]
+    rot = np.empty((n, g, 3, 3))
+    pos = np.empty((n, g, 3))
+    for i in range(n):
+        for b in range(g):
+            j = frame[b]
+            if j < 0:
+                for r in range(3):
+                    pos[i, b, r] = pos_local[b, r]
+                    for c in range(3):
+                        rot[i, b, r, c] = rot_local[b, r, c]
+                continue
+            for r in range(3):
+                o = joint_origin[i, j, r]
+                for c in range(3):
+                    o += joint_rot[i, j, r, c] * pos_local[b, c]
+                    rot[i, b, r, c] = (joint_rot[i, j, r, 0] * rot_local[b, 0, c]
+                                       + joint_rot[i, j, r, 1] * rot_local[b, 1, c]
+                                       + joint_rot[i, j, r, 2] * rot_local[b, 2, c])
+                pos[i, b, r] = o
+    return rot, pos
+
+
+@njit(cache=True, nogil=True)
+def _sweep_kernel(rot, centre, radius, middle, size):  # pragma: no cover
+    """:func:`_block_sweep`'s loops: blocks of ``size`` samples, each from its first."""
+    n, g = centre.shape[0], centre.shape[1]
+    out = np.zeros((middle.shape[0], g))
+    for k in range(middle.shape[0]):
+        m = middle[k]
+        for i in range(k * size, min((k + 1) * size, n)):
+            for b in range(g):
+                shift = 0.0
+                turn = 0.0
+                for r in range(3):
+                    dc = centre[i, b, r] - centre[m, b, r]
+                    shift += dc * dc
+                    for c in range(3):
+                        dr = rot[i, b, r, c] - rot[m, b, r, c]
+                        turn += dr * dr
+                value = np.sqrt(shift) + radius[b] * np.sqrt(turn)
+                if value > out[k, b]:
+                    out[k, b] = value
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _centre_kernel(rot, pos, local):  # pragma: no cover
+    """(N, G, 3) array: the bounding spheres' centres ``p + R c`` in O'."""
+    n, g = pos.shape[0], pos.shape[1]
+    out = np.empty((n, g, 3))
+    for i in range(n):
+        for b in range(g):
+            for r in range(3):
+                out[i, b, r] = pos[i, b, r] + rot[i, b, r, 0] * local[b, 0] \
+                    + rot[i, b, r, 1] * local[b, 1] + rot[i, b, r, 2] * local[b, 2]
+    return out
+
+
 def body_poses(bodies: Bodies, kin: Kinematics,
                vehicle: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray]:
     """Every body in O' along a trajectory.
@@ -90,16 +154,15 @@ def body_poses(bodies: Bodies, kin: Kinematics,
     position : (N, G, 3) array
         [m]
     """
-    n, g = kin.q.shape[0], len(bodies)
-    rot = np.broadcast_to(bodies.rotation, (n, g, 3, 3)).copy()
-    pos = np.broadcast_to(bodies.position, (n, g, 3)).copy()
     on_joint = bodies.frame >= 0
     if np.any(on_joint):
-        f = bodies.frame[on_joint]
-        r_j = kin.rotations[:, f]  # (N, k, 3, 3)
-        rot[:, on_joint] = r_j @ bodies.rotation[on_joint]
-        pos[:, on_joint] = kin.joint_origins[:, f] + np.einsum(
-            "nkrc,kc->nkr", r_j, bodies.position[on_joint])
+        rot, pos = _place_kernel(bodies.frame, bodies.rotation, bodies.position,
+                                 np.ascontiguousarray(kin.rotations),
+                                 np.ascontiguousarray(kin.joint_origins))
+    else:
+        n, g = kin.q.shape[0], len(bodies)
+        rot = np.broadcast_to(bodies.rotation, (n, g, 3, 3)).copy()
+        pos = np.broadcast_to(bodies.position, (n, g, 3)).copy()
     in_world = bodies.frame == WORLD
     if np.any(in_world) and vehicle is not None:  # O-XYZ → O': p' = Rᵀ (p − o), R' = Rᵀ R
         # (None: the caller asks for no pair with the world's bodies)
@@ -120,25 +183,14 @@ def _sphere_gaps(bodies: Bodies, pairs: np.ndarray,
     return gap - bodies.radius[a] - bodies.radius[b]
 
 
-def _blocks(a: np.ndarray, k: int) -> np.ndarray:
-    """(K, BLOCK, ...) view of ``a`` (N, ...) in blocks of :data:`_BLOCK` samples, the last
-    padded with its last sample (K = ``k``)."""
-    pad = k * _BLOCK - len(a)
-    if pad:
-        a = np.concatenate([a, np.repeat(a[-1:], pad, axis=0)])
-    return a.reshape(k, _BLOCK, *a.shape[1:])
-
-
 def _block_sweep(rot: np.ndarray, centre: np.ndarray, radius: np.ndarray,
                  middle: np.ndarray) -> np.ndarray:
     """(K, G) array: how far any point of each body's bounding sphere moves in O' from a
     block's middle sample over the block [m], ``max_t |c(t) − c(t_m)| + r ‖R(t) − R(t_m)‖_F``
     (a bound: ``‖·‖_F`` bounds the rotation's largest stretch)."""
-    k = len(middle)
-    c, r = _blocks(centre, k), _blocks(rot, k)
-    shift = np.linalg.norm(c - centre[middle][:, None], axis=-1)  # (K, BLOCK, G)
-    turn = np.sqrt(((r - rot[middle][:, None]) ** 2).sum(axis=(-2, -1)))
-    return (shift + radius * turn).max(axis=1)
+    return _sweep_kernel(np.ascontiguousarray(rot), np.ascontiguousarray(centre),
+                         np.ascontiguousarray(radius, dtype=float),
+                         np.ascontiguousarray(middle, dtype=np.int64), _BLOCK)
 
 
 def _closed_form(shape_a, shape_b, rot_a, pos_a, rot_b, pos_b):
@@ -262,7 +314,7 @@ def _distances(coal, bodies: Bodies, pairs: np.ndarray, rot: np.ndarray, pos: np
     PairDistances
     """
     n, p = len(rot), len(pairs)
-    centre = pos + np.einsum("ngrc,gc->ngr", rot, bodies.center)
+    centre = _centre_kernel(np.ascontiguousarray(rot), np.ascontiguousarray(pos), bodies.center)
     band = np.broadcast_to(np.asarray(band, dtype=float), (n, p)) if np.ndim(band) else band
     if n > 2 * _BLOCK and p:
         block = np.arange(n) // _BLOCK

@@ -29,7 +29,7 @@ from .task_priority import MAX_STEP
 
 __all__ = ["BUFFER", "keep_clear", "wanted_distance"]
 
-BUFFER = 0.01  # [m] b: how far beyond the margin the step starts to act
+BUFFER = 0.005  # [m] b: how far beyond the margin the step starts to act
 _DAMPING = 1e-3  # λ of the damped least squares [m]
 _SMOOTHING = 0.08  # [s] σ of the Gaussian that smooths the step in time
 _STEP = MAX_STEP / 12.0  # [rad] the largest clearance step per solve (0.05 rad)
@@ -90,17 +90,17 @@ def keep_clear(robot: RobotModel, check: CheckedPairs, motion: VehicleMotion, q:
     want = wanted_distance(d.value[samples, pairs], check.margin, buffer) - d.value[samples, pairs]
     # per sample: its pairs' rows, at most the joints' count (the nearest first)
     n = robot.n_joints
-    rows_of = {}
-    for m in np.lexsort((d.value[samples, pairs], samples)):
-        rows_of.setdefault(int(samples[m]), []).append(m)
-    step_samples = np.array(sorted(rows_of), dtype=int)
-    width = min(n, max(len(v) for v in rows_of.values()))
+    order = np.lexsort((d.value[samples, pairs], samples))
+    step_samples, first, count = np.unique(samples[order], return_index=True,
+                                           return_counts=True)
+    rank = np.arange(len(order)) - np.repeat(first, count)  # 0 for each sample's nearest
+    width = int(min(n, count.max()))
+    kept = rank < width
+    slot = np.repeat(np.arange(len(step_samples)), count)[kept]
     top = np.zeros((len(step_samples), width, n))
     goal = np.zeros((len(step_samples), width))
-    for i, s in enumerate(step_samples):
-        rows = rows_of[int(s)][:width]
-        top[i, :len(rows)] = jac[rows]
-        goal[i, :len(rows)] = want[rows]
+    top[slot, rank[kept]] = jac[order[kept]]
+    goal[slot, rank[kept]] = want[order[kept]]
     if task is not None:  # the task first: held where the solve left it
         jt = robot.endpoint_jacobian(kin)[step_samples, :task.dimensions]
         top = np.concatenate([jt, top], axis=1)
