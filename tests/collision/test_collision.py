@@ -191,17 +191,8 @@ def test_adjacent_links_srdf_pairs_and_initial_contacts_are_left_out(case, tmp_p
     assert np.all(d.value[0][d.exact[0]] >= check.margin)
 
 
-def _rack(avoid: bool) -> dict:
-    data = _builtin("tiago-estop")
-    data["collision"] = {"margin": 0.02, "avoid": avoid}
-    data["obstacle"] = [{"shape": "box", "size": [0.06, 0.4, 0.2],
-                         "pose": [0.36, 0.25, 0.72, 0, 0, 0], "frame": "vehicle",
-                         "name": "rack"}]
-    return data
-
-
-def test_the_avoidance_keeps_the_margin_where_the_unconstrained_plan_collides(tmp_path):
-    free = ballast.plan(scenario_from_dict(_rack(avoid=False)))
+def test_the_avoidance_keeps_the_margin_where_the_unconstrained_plan_collides():
+    free = ballast.plan(ballast.load_scenario("tiago-rack-free"))
     near = free.clearance.distance < 0.02
     spans = [s for s in free.spans if s.reason == "collision"]
     assert near.any() and spans
@@ -211,8 +202,44 @@ def test_the_avoidance_keeps_the_margin_where_the_unconstrained_plan_collides(tm
     assert np.all(inside[near])  # every sample below the margin lies in a span
     for s in spans:  # and every span holds one
         assert near[(free.t >= s.t_start - 1e-9) & (free.t <= s.t_end + 1e-9)].any()
-    kept = ballast.plan(scenario_from_dict(_rack(avoid=True)))
-    assert kept.clearance.distance.min() >= 0.02
-    assert not [s for s in kept.spans if s.reason == "collision"]
-    # the price in stability, reported beside the unconstrained plan's
+    kept = ballast.plan(ballast.load_scenario("tiago-rack"))
+    assert kept.feasible and kept.clearance.distance.min() >= 0.02
+    # the price in stability, beside the unconstrained plan's: at most what balance lost
     assert kept.degree.min() <= free.degree.min() + 1e-3
+    assert kept.degree.min() >= free.degree.min() - 0.01
+
+
+def test_mujoco_finds_the_bodies_within_the_margin_where_the_plan_has_its_span(tmp_path):
+    from ballast.sim import verify
+
+    for name, expect in (("tiago-rack-free", True), ("tiago-rack", False)):
+        plan = ballast.plan(ballast.load_scenario(name))
+        summary = verify(plan).summary()
+        found = summary["compensated"]["contacts"]
+        assert not summary["frozen"]["contacts"]
+        if not expect:
+            assert not found
+            continue
+        (pair, entry), = found.items()
+        span = next(s for s in plan.spans if s.reason == "collision")
+        assert pair == "arm_5_link / rack" and pair in span.detail
+        # MuJoCo collides the meshes' hulls, nearer than the meshes: its stretch holds the span's
+        assert entry["first"] <= span.t_start + 0.002 and entry["last"] >= span.t_end - 0.002
+
+
+def test_the_estops_written_responses_carry_distances_that_pinocchio_recomputes():
+    from ballast.estop.analysis import analyse, response_plan
+    from ballast.estop.responses import EStop
+
+    data = _builtin("tiago-estop")
+    drive = ballast.plan(scenario_from_dict(data))
+    stop = EStop(3.0, 30.0, 0.05)
+    analysis = analyse(drive, stop, [2.5], responses=("frozen", "reactive"))
+    frozen = analysis.worst["frozen"]
+    summary = drive.summary()
+    for name in ("frozen", "reactive"):
+        rp = response_plan(analysis.worst[name], drive, frozen, stop)
+        cols = rp.columns()
+        rows = np.linspace(0, len(cols["t"]) - 1, 12).astype(int)
+        expected = _pinocchio_min_distances(data, summary, cols, rows)
+        assert np.abs(cols["min_distance"][rows] - expected).max() < 1e-6

@@ -321,6 +321,29 @@ def limits(plan: Plan) -> Figure:
     return fig
 
 
+def clearance(plan: Plan) -> Figure:
+    """SPEC §19: the least distance of the checked pairs against time, the margin, and the
+    stretches where a pair comes within it (its ``collision`` spans)."""
+    c = plan.clearance
+    fig = Figure(figsize=(7.5, 3.2), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(plan.t, c.distance * 1e3, color=_C_ZMP, lw=1.2, label="least distance")
+    ax.axhline(c.margin * 1e3, color="k", ls="--", lw=1.0, label=f"margin {c.margin * 1e3:g} mm")
+    for s in plan.spans:
+        if s.reason == "collision":
+            ax.axvspan(s.t_start, s.t_end, color=_C_FREE, alpha=0.2, lw=0)
+    k = int(np.argmin(c.distance))
+    ax.annotate(f"{c.names[int(c.closest[k])]}: {c.distance[k] * 1e3:.1f} mm",
+                (plan.t[k], c.distance[k] * 1e3), textcoords="offset points", xytext=(6, -12),
+                fontsize=8)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("least distance [mm]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.suptitle(f"Collisions ({plan.scenario_name})")
+    return fig
+
+
 def estop(analysis, name: str) -> Figure:
     """E-stops: the minimum stability degree after the trigger against the trigger's time, for
     each response, with the tipping line (degree 0: the ZMP on the stable region's edge) and
@@ -378,6 +401,8 @@ def save_figures(plan: Plan, directory: str | Path, dpi: int = 120) -> list[Path
         figures["carry.png"] = carry
     if plan.measures is not None:
         figures["limits.png"] = limits
+    if plan.clearance is not None and len(plan.clearance.names):
+        figures["clearance.png"] = clearance
     for name, make in figures.items():
         path = directory / name
         make(plan).savefig(path, dpi=dpi)
