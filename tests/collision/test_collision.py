@@ -45,21 +45,13 @@ def _pinocchio_min_distances(data: dict, summary: dict, cols: dict, rows) -> np.
     model = pin.buildModelFromUrdf(path)
     geom = pin.buildGeomFromUrdf(model, path, pin.GeometryType.COLLISION,
                                  package_dirs=[str(r) for r in package_roots()])
-    geom.addAllCollisionPairs()
-    ballast_joints = set(robot["ballast_joints"])
-
-    def carrier(j):  # the nearest ballast joint above (what moves it)
-        while j > 0 and model.names[j] not in ballast_joints:
-            j = model.parents[j]
-        return j
-
+    geom.addAllCollisionPairs()  # every pair of links but the pairs summary.json leaves out
     objs = geom.geometryObjects
     link = [model.frames[o.parentFrame].name for o in objs]
     excluded = {frozenset(e[:2]) for e in summary["collision"]["excluded"]}
     keep = [k for k, cp in enumerate(geom.collisionPairs)
             if link[cp.first] != link[cp.second]
-            and frozenset((link[cp.first], link[cp.second])) not in excluded
-            and carrier(objs[cp.first].parentJoint) != carrier(objs[cp.second].parentJoint)]
+            and frozenset((link[cp.first], link[cp.second])) not in excluded]
     gdata, mdata = pin.GeometryData(geom), model.createData()
     out = []
     for i in rows:

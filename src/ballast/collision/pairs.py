@@ -119,33 +119,45 @@ def build_pairs(scenario, robot: RobotModel, source: str) -> CheckedPairs | None
                                         f"the robot or the obstacles{_closest(name, known)}")
             skip.setdefault(frozenset(pair), "ignore")
     frame = bodies.frame
-    candidates, excluded = [], {}
+    candidates, rigid, excluded = [], [], {}
     for a in range(len(bodies)):
         for b in range(a + 1, len(bodies)):
             if bodies.obstacle[a] and bodies.obstacle[b]:
                 continue
-            if frame[a] == frame[b] and frame[a] != WORLD:
-                continue  # rigid together: their distance never changes
             key = frozenset((bodies.links[a], bodies.links[b]))
             if len(key) == 1:
                 continue  # two shapes of one link
             if key in skip:
                 excluded[tuple(sorted(key))] = skip[key]
                 continue
+            if frame[a] == frame[b] and frame[a] != WORLD and not bodies.obstacle[[a, b]].any():
+                rigid.append((a, b))  # one frame carries both: their distance never changes
+                continue
             candidates.append((a, b))
     pairs = np.array(candidates, dtype=int).reshape(-1, 2)
-    # robot pairs within the margin at the posture: reported, not checked (they touch by design)
+    # link pairs within the margin at the posture: reported, not checked (they touch by
+    # design), as are the rigid ones (reported with their constant distance)
     robot_pair = ~bodies.obstacle[pairs].any(axis=1)
-    keep = np.ones(len(pairs), dtype=bool)
-    if robot_pair.any():
-        index = np.flatnonzero(robot_pair)
-        d = pair_distances(bodies, pairs[index], robot.frozen(1), None, margin)
-        for i in np.flatnonzero((d.value[0] < margin) & d.exact[0]):
-            a, b = pairs[index[i]]
-            keep[index[i]] = False
+    posture = np.concatenate([pairs[robot_pair], np.array(rigid, dtype=int).reshape(-1, 2)])
+    n_moving = int(robot_pair.sum())
+    touching: dict[tuple, float] = {}
+    constant: dict[tuple, float] = {}
+    if len(posture):
+        d = pair_distances(bodies, posture, robot.frozen(1), None, np.inf, least=False)
+        for i, (a, b) in enumerate(posture):
             name = tuple(sorted((bodies.links[a], bodies.links[b])))
-            excluded[name] = (f"within the margin at the initial posture "
-                              f"({d.value[0, i] * 1e3:.1f} mm)")
+            value = float(d.value[0, i])
+            if value < margin:
+                touching[name] = min(value, touching.get(name, np.inf))
+            elif i >= n_moving:
+                constant[name] = min(value, constant.get(name, np.inf))
+    for name, value in touching.items():
+        excluded[name] = f"within the margin at the initial posture ({value * 1e3:.1f} mm)"
+    for name, value in constant.items():
+        if name not in touching:
+            excluded[name] = f"rigid together ({value * 1e3:.1f} mm apart, always)"
+    keep = np.array([tuple(sorted((bodies.links[a], bodies.links[b]))) not in touching
+                     for a, b in pairs], dtype=bool)
     pairs = pairs[keep]
     vehicle_obstacle = bodies.obstacle[pairs].any(axis=1) & (frame[pairs] != WORLD).all(axis=1)
     if vehicle_obstacle.any():  # a rack on the vehicle must not cut through the robot
