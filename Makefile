@@ -56,8 +56,12 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast report runs/tiago-ramp
 	$(BIN)/ballast sweep ramp-envelope --out runs/ramp-envelope
 	$(BIN)/ballast plan dock-plate --out runs/dock-plate --report
-	# collisions (SPEC §19): TIAGo's arm beside a rack on its vehicle, unconstrained and
-	# keeping the margin (MuJoCo counts the pairs within it); a level-3 carry past a shelf
+	# collisions (SPEC §19): TIAGo's arm swinging into its torso, and beside a rack on its
+	# vehicle, unconstrained and keeping the margin (MuJoCo counts the pairs within it); a
+	# level-3 carry past a shelf
+	$(BIN)/ballast verify tiago-torso-free --out runs/tiago-torso-free
+	$(BIN)/ballast verify tiago-torso --out runs/tiago-torso
+	$(BIN)/ballast report runs/tiago-torso
 	$(BIN)/ballast verify tiago-rack-free --out runs/tiago-rack-free
 	$(BIN)/ballast verify tiago-rack --out runs/tiago-rack
 	$(BIN)/ballast report runs/tiago-rack
@@ -117,7 +121,7 @@ figures: demo readme
 	cp runs/paper-envelope/figures/envelope.png docs/figures/paper_envelope.png
 	cp runs/ramp-envelope/figures/envelope.png docs/figures/ramp_envelope.png
 	cp runs/ramp-brake/figures/verify.png docs/figures/ramp_brake_verify.png
-	cp runs/tiago-rack/figures/clearance_before_after.png docs/figures/tiago_rack_clearance.png
+	cp runs/tiago-torso/figures/clearance_before_after.png docs/figures/tiago_clearance.png
 	cp runs/paper-push/figures/zmp_time.png docs/figures/paper_push_zmp_time.png
 	cp runs/tray-carry/figures/carry.png docs/figures/tray_carry.png
 	cp runs/tiago-push/figures/carry.png docs/figures/tiago_push.png

@@ -183,8 +183,9 @@ def test_adjacent_links_srdf_pairs_and_initial_contacts_are_left_out(case, tmp_p
     assert np.all(d.value[0][d.exact[0]] >= check.margin)
 
 
-def test_the_avoidance_keeps_the_margin_where_the_unconstrained_plan_collides():
-    free = ballast.plan(ballast.load_scenario("tiago-rack-free"))
+@pytest.mark.parametrize("case", ["tiago-torso", "tiago-rack"])
+def test_the_avoidance_keeps_the_margin_where_the_unconstrained_plan_collides(case):
+    free = ballast.plan(ballast.load_scenario(f"{case}-free"))
     near = free.clearance.distance < 0.02
     spans = [s for s in free.spans if s.reason == "collision"]
     assert near.any() and spans
@@ -194,7 +195,7 @@ def test_the_avoidance_keeps_the_margin_where_the_unconstrained_plan_collides():
     assert np.all(inside[near])  # every sample below the margin lies in a span
     for s in spans:  # and every span holds one
         assert near[(free.t >= s.t_start - 1e-9) & (free.t <= s.t_end + 1e-9)].any()
-    kept = ballast.plan(ballast.load_scenario("tiago-rack"))
+    kept = ballast.plan(ballast.load_scenario(case))
     assert kept.feasible and kept.clearance.distance.min() >= 0.02
     # the price in stability, beside the unconstrained plan's: at most what balance lost
     assert kept.degree.min() <= free.degree.min() + 1e-3
@@ -204,7 +205,7 @@ def test_the_avoidance_keeps_the_margin_where_the_unconstrained_plan_collides():
 def test_mujoco_finds_the_bodies_within_the_margin_where_the_plan_has_its_span(tmp_path):
     from ballast.sim import verify
 
-    for name, expect in (("tiago-rack-free", True), ("tiago-rack", False)):
+    for name, expect in (("tiago-torso-free", True), ("tiago-torso", False)):
         plan = ballast.plan(ballast.load_scenario(name))
         summary = verify(plan).summary()
         found = summary["compensated"]["contacts"]
@@ -214,7 +215,7 @@ def test_mujoco_finds_the_bodies_within_the_margin_where_the_plan_has_its_span(t
             continue
         (pair, entry), = found.items()
         span = next(s for s in plan.spans if s.reason == "collision")
-        assert pair == "arm_5_link / rack" and pair in span.detail
+        assert pair == "torso_lift_link / arm_3_link" and pair in span.detail
         # MuJoCo collides the meshes' hulls, nearer than the meshes: its stretch holds the span's
         assert entry["first"] <= span.t_start + 0.002 and entry["last"] >= span.t_end - 0.002
 

@@ -270,6 +270,13 @@ def _narrow(coal, shape_a, shape_b, rot_a, pos_a, rot_b, pos_b):
         pa[i] = result.getNearestPoint1()
         pb[i] = result.getNearestPoint2()
         nrm[i] = result.normal
+    # the normal from the nearest points where they are apart (coal leaves it unset for
+    # some shape pairs); coal's own where they touch or overlap, if it gave one
+    gap = pb - pa
+    length = np.linalg.norm(gap, axis=1, keepdims=True)
+    given = np.abs(np.linalg.norm(nrm, axis=1, keepdims=True) - 1.0) < 1e-6
+    nrm = np.where(length > 1e-9, gap / np.where(length > 1e-9, length, 1.0),
+                   np.where(given, nrm, 0.0))
     back = lambda v: np.einsum("mij,mj->mi", rot_a, v)  # noqa: E731 - a's frame → O'
     return d, back(pa) + pos_a, back(pb) + pos_a, back(nrm)
 

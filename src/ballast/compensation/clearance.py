@@ -32,7 +32,8 @@ __all__ = ["BUFFER", "keep_clear", "wanted_distance"]
 BUFFER = 0.005  # [m] b: how far beyond the margin the step starts to act
 _DAMPING = 1e-3  # λ of the damped least squares [m]
 _SMOOTHING = 0.08  # [s] σ of the Gaussian that smooths the step in time
-_STEP = MAX_STEP / 12.0  # [rad] the largest clearance step per solve (0.05 rad)
+_STEP = MAX_STEP / 12.0  # [rad] the largest clearance step per pass (0.05 rad)
+_PASSES = 4  # clearance steps per solve at most
 
 
 def wanted_distance(d: np.ndarray, margin: float, buffer: float = BUFFER) -> np.ndarray:
@@ -48,8 +49,10 @@ def _damped_pinv(a: np.ndarray) -> np.ndarray:
 
 def keep_clear(robot: RobotModel, check: CheckedPairs, motion: VehicleMotion, q: np.ndarray,
                kin: Kinematics, *, task: EndpointTask | None = None,
-               buffer: float = BUFFER) -> tuple[np.ndarray, Kinematics]:
-    """One clearance step on a joint trajectory (the module's).
+               buffer: float = BUFFER, passes: int = _PASSES) -> tuple[np.ndarray, Kinematics]:
+    """Clearance steps on a joint trajectory (the module's), until no pair is nearer than
+    ``margin + buffer / 2`` or after ``passes``; ``kin`` itself where none was nearer than
+    ``margin + buffer``.
 
     Parameters
     ----------
@@ -65,6 +68,8 @@ def keep_clear(robot: RobotModel, check: CheckedPairs, motion: VehicleMotion, q:
         Held above the pairs.
     buffer : float
         b [m].
+    passes : int
+        Steps at most.
 
     Returns
     -------
@@ -75,12 +80,21 @@ def keep_clear(robot: RobotModel, check: CheckedPairs, motion: VehicleMotion, q:
     if not len(check.pairs):
         return q, kin
     world = bool(np.any(check.bodies.frame[check.pairs] == WORLD))
-    act = check.margin + buffer
-    d = pair_distances(check.bodies, check.pairs, kin,
-                       (motion.origin, motion.rotation) if world else None, act, least=False)
-    near = d.exact & (d.value < act)
-    if not near.any():
-        return q, kin
+    vehicle = (motion.origin, motion.rotation) if world else None
+    act, goal = check.margin + buffer, check.margin + buffer / 2.0
+    for _ in range(passes):
+        d = pair_distances(check.bodies, check.pairs, kin, vehicle, act, least=False)
+        near = d.exact & (d.value < act)
+        if not near.any() or d.value[near].min() >= goal - 1e-6:
+            break
+        q, kin = _step(robot, check, motion, q, kin, d, near, task, buffer)
+    return q, kin
+
+
+def _step(robot: RobotModel, check: CheckedPairs, motion: VehicleMotion, q: np.ndarray,
+          kin: Kinematics, d, near: np.ndarray, task: EndpointTask | None,
+          buffer: float) -> tuple[np.ndarray, Kinematics]:
+    """One task-priority step on every (sample, pair) of ``near`` (N, P)."""
     samples, pairs = np.nonzero(near)
     bodies = check.bodies
     a, b = check.pairs[pairs, 0], check.pairs[pairs, 1]

@@ -54,7 +54,7 @@ _IK_STEPS = 8  # Newton steps per iteration at most, with a task too: the loop c
 # what they leave
 _IK_TOLERANCE = 0.1  # IK error allowed, as a fraction of its worst-case effect on the ZMP
 _ANDERSON_MEMORY = 4  # past iterates that the reference update extrapolates from
-_CLEAR_ITERATIONS = 6  # iterations whose solves are cleared (SPEC §19); later ones keep the
+_CLEAR_ITERATIONS = 50  # iterations whose solves are cleared (SPEC §19); later ones keep the
 # cleared posture by the null space's pull alone, so that the loop settles
 
 
