@@ -102,6 +102,13 @@ def _summary_table(summary: dict, out: Path) -> Table:
                   format_value("max_required_friction", summary["max_required_friction"])
                   + ("" if mu is None else f" (μ = {mu:g})")),
                  format_pair(summary, "min_wheel_load_free", "min_wheel_load")]
+    collision = summary.get("collision")
+    if collision is not None and collision.get("checked_pairs"):  # SPEC §19
+        rows.append(("closest bodies", f"{collision['closest_pair']}: "
+                                       f"{collision['min_distance'] * 1e3:.1f} mm at "
+                                       f"{collision['min_distance_time']:.3f} s (margin "
+                                       f"{collision['margin'] * 1e3:g} mm, "
+                                       f"{collision['checked_pairs']} pairs checked)"))
     rows += [
         (label("feasible"), ok),
         one("seconds"),
