@@ -128,6 +128,8 @@ def _run(data: dict, tmp_path, extra_files=None):
     ({"collision": {"srdf": "robot.srdf"}}, {"robot.srdf": "<robot><disable_collisions"},
      "collision.srdf"),
     ({"collision": {"srdf": "missing.srdf"}}, {}, "collision.srdf"),
+    ({"collision": {"srdf": "package://example-robot-data/robots/none.srdf"}}, {},
+     "collision.srdf"),
     ({"obstacle": [{"shape": "box", "size": [0.2, 0.2, 0.2], "pose": [0.0, 0.0, 0.5, 0, 0, 0]}]},
      {}, "obstacle"),
     ({"obstacle": [{"shape": "box", "size": [0.2, 0.2]}]}, {}, "obstacle[0].size"),
@@ -154,9 +156,10 @@ def test_adjacent_links_srdf_pairs_and_initial_contacts_are_left_out(case, tmp_p
     else:
         data = tomllib.loads((_HERE.parent / "scenarios_urdf" / f"{case}.toml").read_text())
     srdf = None
-    if case == "pr2_right_arm":
-        srdf = resolve_uri("package://example-robot-data/robots/pr2_description/srdf/pr2.srdf")
-        data["collision"] = {"srdf": str(srdf), "margin": 0.0}
+    if case == "pr2_right_arm":  # the SRDF by its package:// URI, as the URDF is named
+        uri = "package://example-robot-data/robots/pr2_description/srdf/pr2.srdf"
+        srdf = resolve_uri(uri)
+        data["collision"] = {"srdf": uri, "margin": 0.0}
     sc = scenario_from_dict(data)
     setting = build_setting(sc)
     check = setting.collision

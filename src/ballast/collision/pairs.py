@@ -18,6 +18,7 @@ import numpy as np
 
 from ..exceptions import ScenarioError
 from ..model import RobotModel
+from ..model.packages import resolve_uri
 from ..motion import VehicleMotion
 from .distance import pair_distances
 from .shapes import WORLD, Bodies, bodies_of
@@ -108,7 +109,7 @@ def build_pairs(scenario, robot: RobotModel, source: str) -> CheckedPairs | None
         if link.parent is not None:
             skip.setdefault(frozenset((link.name, link.parent)), "adjacent")
     if spec is not None and spec.srdf is not None:
-        for a, b, reason in read_srdf(spec.srdf):
+        for a, b, reason in read_srdf(resolve_uri(spec.srdf)):
             if a in known and b in known:
                 skip.setdefault(frozenset((a, b)), f"srdf: {reason or 'disabled'}")
     if spec is not None:

@@ -646,14 +646,20 @@ class CollisionSpec(_Section):
     the obstacles, and the pairs that are not checked."""
 
     margin: NonNegative = 0.02  # [m] the least distance between bodies that may not touch
-    srdf: Annotated[str, Field(min_length=1)] | None = None  # its disabled pairs not checked
+    srdf: Annotated[str, Field(min_length=1)] | None = None  # a path or package:// URI: its
+    # disabled pairs are not checked
     ignore: tuple[tuple[Name, Name], ...] = ()  # link pairs not checked
     avoid: bool = True  # False: only report (the compensation does not keep the margin)
 
     @field_validator("srdf")
     @classmethod
     def _readable(cls, value: str | None, info: ValidationInfo) -> str | None:
-        return None if value is None else _checked_file(value, info, _checks(info).srdf)
+        if value is None:
+            return None
+        if value.startswith("package://"):  # as a URDF's: kept, re-resolved where read
+            _checks(info).srdf(_checks(info).urdf(value, None))
+            return value
+        return _checked_file(value, info, _checks(info).srdf)
 
 
 _SHAPE_SIZES = {"box": 3, "sphere": 1, "cylinder": 2}
