@@ -682,6 +682,26 @@ def scenarios_command() -> None:
         console.print(f"[bold]{name:<16}[/] {description}", highlight=False, soft_wrap=True)
 
 
+@app.command("schema")
+def schema_command(
+    out: Annotated[Path | None, typer.Option(
+        "--out", help="Write the schema to this file instead of printing it.")] = None,
+) -> None:
+    """Print the scenario file's JSON Schema (draft 2020-12), for editors that complete and
+    check TOML against one (Even Better TOML / taplo: put `#:schema ./scenario.schema.json`
+    on a scenario's first line)."""
+    import json
+
+    from .scenario.schema import scenario_json_schema
+
+    text = json.dumps(scenario_json_schema(), indent=2) + "\n"
+    if out is None:
+        sys.stdout.write(text)
+        return
+    out.write_text(text)
+    console.print(f"written {out}")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI with ``argv`` (default: the process arguments); returns the exit status."""
     try:

@@ -49,6 +49,7 @@ __all__ = [
     "RobotSpec",
     "SCurveMotion",
     "Scenario",
+    "scenario_json_schema",
     "SolverSpec",
     "StabilitySpec",
     "SupportSpec",
@@ -62,6 +63,7 @@ __all__ = [
 Real = Annotated[float, Strict(), Field(allow_inf_nan=False)]
 Positive = Annotated[float, Strict(), Field(gt=0.0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Strict(), Field(ge=0.0, allow_inf_nan=False)]
+Flag = Annotated[bool, Strict()]  # true or false, not a string or a number
 Vec2 = tuple[Real, Real]
 Vec3 = tuple[Real, Real, Real]
 
@@ -234,7 +236,7 @@ class _Limits(_Section):
     max_decel: Positive | None = None  # [m/s²], default max_accel
     yaw: Real | None = None  # [deg] fixed heading (holonomic base); default along the path
     yaw_end: Real | None = None  # [deg] with yaw: turn from yaw to yaw_end in step with the path
-    fastest: bool = False  # level 3: the fastest profile the compensated plan can stabilise
+    fastest: Flag = False  # level 3: the fastest profile the compensated plan can stabilise
 
     @model_validator(mode="after")
     def _yaw_pair(self) -> _Limits:
@@ -431,7 +433,7 @@ class TaskSpec(_Section):
     max_accel: Positive | None = None  # [m/s²]
     max_jerk: Positive | None = None  # [m/s³]
     max_lateral_accel: Positive | None = None  # [m/s²], default max_accel
-    orientation: bool = False  # also hold the endpoint frame's orientation
+    orientation: Flag = False  # also hold the endpoint frame's orientation
     tolerance: Positive = 0.001  # [m] allowed |endpoint − task|
 
     @field_validator("file")
@@ -541,7 +543,7 @@ class DerivedMotion(_Section):
     max_decel: Positive | None = None  # [m/s²], default max_accel
     max_lateral_accel: Positive | None = None  # [m/s²], default max_accel
     max_yaw_rate: Positive | None = None  # [deg/s]
-    holonomic: bool = False  # False: a differential drive moves along its heading
+    holonomic: Flag = False  # False: a differential drive moves along its heading
 
     @property
     def decel(self) -> float:
@@ -649,7 +651,7 @@ class CollisionSpec(_Section):
     srdf: Annotated[str, Field(min_length=1)] | None = None  # a path or package:// URI: its
     # disabled pairs are not checked
     ignore: tuple[tuple[Name, Name], ...] = ()  # link pairs not checked
-    avoid: bool = True  # False: only report (the compensation does not keep the margin)
+    avoid: Flag = True  # False: only report (the compensation does not keep the margin)
 
     @field_validator("srdf")
     @classmethod
@@ -764,3 +766,13 @@ class Scenario(_Section):
                     f"(max_accel / max_jerk) lasts {ramp:.4g} s; dt must be <= "
                     f"{ramp / _SAMPLES_PER_RAMP:.4g} s ({_SAMPLES_PER_RAMP} samples per ramp)")
         return self
+
+
+def scenario_json_schema() -> dict[str, Any]:
+    """The scenario file's JSON Schema (draft 2020-12): every section and key with its type,
+    range and default, unknown keys refused, from :class:`Scenario` itself (so it cannot
+    drift). What needs more than the file's text (a URDF's joints, a data file's columns) is
+    checked when the scenario is read, not by the schema."""
+    schema = Scenario.model_json_schema()
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema",
+            "title": "ballast scenario", **{k: v for k, v in schema.items() if k != "title"}}
