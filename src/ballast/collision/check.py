@@ -64,9 +64,8 @@ class Clearance:
 
 def check_clearance(check: CheckedPairs, kin: Kinematics, motion: VehicleMotion) -> Clearance:
     """The collision check of an arm's kinematics on a motion (N samples)."""
-    world = bool(np.any(check.bodies.frame[check.pairs] == -2)) if len(check.pairs) else False
-    d = pair_distances(check.bodies, check.pairs, kin,
-                       (motion.origin, motion.rotation) if world else None, check.margin)
+    d = pair_distances(check.bodies, check.pairs, kin, check.vehicle_frames(motion),
+                       check.margin)
     names, t = check.names, motion.t
     exact = np.where(d.exact, d.value, np.inf)
     below = exact < check.margin

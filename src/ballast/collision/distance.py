@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit
 
 from ..model import Kinematics
-from .shapes import VEHICLE, WORLD, Bodies, require_coal
+from .shapes import WORLD, Bodies, require_coal
 
 __all__ = ["PairDistances", "body_poses", "pair_distances"]
 
@@ -171,7 +171,7 @@ def body_poses(bodies: Bodies, kin: Kinematics,
         rot[:, in_world] = np.einsum("nrc,kcd->nkrd", r_t, bodies.rotation[in_world])
         pos[:, in_world] = np.einsum("nrc,nkc->nkr", r_t, bodies.position[in_world][None]
                                      - origin[:, None, :])
-    assert VEHICLE == -1  # the rest stay where they are in O'
+    # the vehicle's own bodies (frame VEHICLE) stay where they are in O'
     return rot, pos
 
 

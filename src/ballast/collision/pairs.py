@@ -11,7 +11,6 @@ the scenario's error.
 
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +18,7 @@ import numpy as np
 from ..exceptions import ScenarioError
 from ..model import RobotModel
 from ..model.packages import resolve_uri
+from ..model.rigid import did_you_mean
 from ..motion import VehicleMotion
 from .distance import pair_distances
 from .shapes import WORLD, Bodies, bodies_of
@@ -50,6 +50,13 @@ class CheckedPairs:
     avoid: bool
     excluded: tuple
 
+    def vehicle_frames(self, motion: VehicleMotion):
+        """``(origin (N, 3), rotation (N, 3, 3))`` of O' along ``motion`` where a checked pair
+        has a body in the world (the distances need O' to see it), else None."""
+        if len(self.pairs) and np.any(self.bodies.frame[self.pairs] == WORLD):
+            return motion.origin, motion.rotation
+        return None
+
     @property
     def names(self) -> tuple[str, ...]:
         """(P,) each pair as ``"link_a / link_b"``."""
@@ -73,11 +80,6 @@ class CheckedPairs:
                 f"{source}: obstacle: '{self.bodies.names[obstacle]}' intersects the robot's "
                 f"{self.bodies.links[part]} at the start ({-d.value[0, hit[0]] * 1e3:.1f} mm "
                 "deep); move it, or the drive's start")
-
-
-def _closest(name: str, options) -> str:
-    near = difflib.get_close_matches(name, list(options), n=1)
-    return f" (did you mean '{near[0]}'?)" if near else ""
 
 
 def build_pairs(scenario, robot: RobotModel, source: str) -> CheckedPairs | None:
@@ -117,7 +119,7 @@ def build_pairs(scenario, robot: RobotModel, source: str) -> CheckedPairs | None
             for name in pair:
                 if name not in known:
                     raise ScenarioError(f"{source}: collision.ignore.{k}: no link '{name}' in "
-                                        f"the robot or the obstacles{_closest(name, known)}")
+                                        f"the robot or the obstacles{did_you_mean(name, known)}")
             skip.setdefault(frozenset(pair), "ignore")
     frame = bodies.frame
     candidates, rigid, excluded = [], [], {}

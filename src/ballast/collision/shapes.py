@@ -17,8 +17,10 @@ from scipy.spatial import ConvexHull
 
 from ..exceptions import MissingExtraError
 from ..model import RobotModel
+from ..motion.ground import frame_rotation
 
-__all__ = ["VEHICLE", "WORLD", "Bodies", "bodies_of", "obstacle_rotation", "require_coal"]
+__all__ = ["VEHICLE", "WORLD", "Bodies", "bodies_of", "obstacle_placement",
+           "require_coal"]
 
 VEHICLE = -1  # the frame of a body fixed to O'
 WORLD = -2  # the frame of a body fixed to O-XYZ
@@ -81,13 +83,11 @@ class Bodies:
         return len(self.names)
 
 
-def obstacle_rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """(3, 3) array ``Rz(yaw) Ry(pitch) Rx(roll)`` (URDF's rpy), angles in radians."""
-    cr, sr, cp, sp, cy, sy = (np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch),
-                              np.cos(yaw), np.sin(yaw))
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
+def obstacle_placement(spec) -> tuple[np.ndarray, np.ndarray]:
+    """An ``[[obstacle]]``'s rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` (3, 3) and position (3,)
+    [m] in its frame, from ``pose`` [m, deg]."""
+    roll, pitch, yaw = (np.radians([a]) for a in spec.pose[3:])
+    return frame_rotation(yaw, pitch, roll)[0], np.asarray(spec.pose[:3], dtype=float)
 
 
 def _mesh_is_convex(vertices: np.ndarray, faces: np.ndarray | None, hull: ConvexHull) -> bool:
@@ -197,8 +197,9 @@ def bodies_of(robot: RobotModel, obstacles: tuple = ()) -> Bodies:
         names.append(name)
         links.append(name)
         frames.append(WORLD if spec.frame == "world" else VEHICLE)
-        rots.append(obstacle_rotation(*np.radians(spec.pose[3:])))
-        poss.append(np.asarray(spec.pose[:3], dtype=float))
+        rotation, position = obstacle_placement(spec)
+        rots.append(rotation)
+        poss.append(position)
         shapes.append(shape)
         exact.append(None)
         surface.append(None)

@@ -21,7 +21,6 @@ from scipy.ndimage import gaussian_filter1d
 
 from ..collision.distance import pair_distances
 from ..collision.pairs import CheckedPairs
-from ..collision.shapes import WORLD
 from ..endpoint.task import EndpointTask
 from ..model import Kinematics, RobotModel
 from ..motion import VehicleMotion
@@ -79,8 +78,7 @@ def keep_clear(robot: RobotModel, check: CheckedPairs, motion: VehicleMotion, q:
     """
     if not len(check.pairs):
         return q, kin
-    world = bool(np.any(check.bodies.frame[check.pairs] == WORLD))
-    vehicle = (motion.origin, motion.rotation) if world else None
+    vehicle = check.vehicle_frames(motion)
     act, goal = check.margin + buffer, check.margin + buffer / 2.0
     for _ in range(passes):
         d = pair_distances(check.bodies, check.pairs, kin, vehicle, act, least=False)

@@ -23,7 +23,7 @@ from .packages import package_roots, resolve_uri
 from .support import Shape, ground_points, support_polygon
 from .tree import HeldJoint, LinkFrame, RobotModel
 
-__all__ = ["require_pinocchio", "urdf_model"]
+__all__ = ["did_you_mean", "require_pinocchio", "urdf_model"]
 
 _REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
 _CONTINUOUS = ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ",
@@ -40,7 +40,8 @@ def require_pinocchio():
     return pinocchio
 
 
-def _closest(name: str, options) -> str:
+def did_you_mean(name: str, options) -> str:
+    """`` (did you mean 'X'?)`` with the nearest of ``options`` to ``name``, or ``""``."""
     near = difflib.get_close_matches(name, list(options), n=1)
     return f" (did you mean '{near[0]}'?)" if near else ""
 
@@ -183,11 +184,11 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
         if name in fixed_joints:
             raise fail(key, f"'{name}' is a fixed joint; a ballast joint must be revolute, "
                             "continuous or prismatic")
-        raise fail(key, f"no joint '{name}' in {path.name}{_closest(name, joint_ids)}")
+        raise fail(key, f"no joint '{name}' in {path.name}{did_you_mean(name, joint_ids)}")
 
     def link_id(key: str, name: str) -> int:
         if name not in links:
-            raise fail(key, f"no link '{name}' in {path.name}{_closest(name, links)}")
+            raise fail(key, f"no link '{name}' in {path.name}{did_you_mean(name, links)}")
         return full.getFrameId(name, pin.FrameType.BODY)
 
     kinds = {}

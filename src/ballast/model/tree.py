@@ -609,12 +609,11 @@ class RobotModel:
             rows 3–5: ``a_k`` (revolute) or 0 [rad/rad]; columns of joints that do not move
             the endpoint are 0.
         """
-        lever = kin.endpoint[:, None, :] - kin.joint_origins  # (N, n, 3)
-        linear = np.where(self.prismatic[None, :, None], kin.joint_axes,
-                          cross(kin.joint_axes, lever))
-        angular = kin.joint_axes * (~self.prismatic)[None, :, None]
-        jac = np.concatenate([linear, angular], axis=2) * self._moves_endpoint[None, :, None]
-        return np.swapaxes(jac, 1, 2)
+        n_samples = kin.q.shape[0]
+        linear = self.point_jacobian(kin, np.arange(n_samples),
+                                     np.full(n_samples, self.endpoint_joint), kin.endpoint)
+        angular = kin.joint_axes * ((~self.prismatic) & self._moves_endpoint)[None, :, None]
+        return np.concatenate([linear, np.swapaxes(angular, 1, 2)], axis=1)
 
     def point_jacobian(self, kin: Kinematics, sample: np.ndarray, frame: np.ndarray,
                        point: np.ndarray) -> np.ndarray:

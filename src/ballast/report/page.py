@@ -207,7 +207,7 @@ def _collisions(go, scenario, model, cols, frames_idx, kin, shift):
     ``([], None)`` where nothing is checked."""
     from ..collision.distance import pair_distances
     from ..collision.pairs import build_pairs
-    from ..collision.shapes import WORLD, obstacle_rotation
+    from ..collision.shapes import obstacle_placement
     from ..motion.ground import frame_rotation
     from .shapes import _trimesh
 
@@ -231,7 +231,8 @@ def _collisions(go, scenario, model, cols, frames_idx, kin, shift):
         if trimesh is None:
             break
         v, f = _obstacle_mesh(trimesh, spec)
-        placed = v @ obstacle_rotation(*np.radians(spec.pose[3:])).T + np.asarray(spec.pose[:3])
+        rotation, position = obstacle_placement(spec)
+        placed = v @ rotation.T + position
         name = spec.name or f"obstacle_{len(static) + len(moving)}"
         if spec.frame == "vehicle":  # beside both views
             static += [go.Mesh3d(x=p[:, 0], y=p[:, 1], z=p[:, 2], i=f[:, 0], j=f[:, 1],
@@ -241,7 +242,6 @@ def _collisions(go, scenario, model, cols, frames_idx, kin, shift):
         else:  # O-XYZ → O' per frame: Rᵀ (p − o)
             seen = np.einsum("fji,fvj->fvi", rot, placed[None] - origin[:, None, :])
             moving.append((name, seen.astype(np.float32), f))
-    assert WORLD == -2
 
     def frame(i: int) -> list:
         out = [go.Mesh3d(x=v[i, :, 0], y=v[i, :, 1], z=v[i, :, 2], i=f[:, 0], j=f[:, 1],
