@@ -69,7 +69,11 @@ STALE_AFTER = 0.25  # [s]
 MAX_PATH_POSES = 100_000
 START_TOLERANCE = 0.05  # [m] how far the drive ahead may start from the measured pose
 START_YAW_TOLERANCE = 0.1  # [rad]
-DISCOVERY = 1.5  # [s] the graph's topics are checked against the node's for this long at start
+# [s] the graph's topics are checked against the node's until this long after the node was
+# made. Fast DDS announces a new participant a few times, then every 3 s; when the first
+# announcements go unanswered the peers meet at the next one (seen up to 2.9 s on a 2-core
+# machine under load, where 1.5 s missed a topic of another type already on the graph).
+DISCOVERY = 4.0
 
 
 class ParameterError(ScenarioError):
@@ -201,6 +205,7 @@ class StabiliserNode:
         if scenario.level == 3:
             raise ParameterError(f"{scenario.name}: task.frame: a world task derives its own "
                                  "drive (level 3); ballast node runs a given drive (levels 1, 2)")
+        self._made = time.monotonic()  # the participant's age counts from here (DISCOVERY)
         self.scenario, self.node = scenario, node
         self.setting = build_setting(scenario)
         self.robot = robot = self.setting.robot
@@ -227,7 +232,6 @@ class StabiliserNode:
         self._estop = None  # "pending" from the message to the next cycle, then the reactive Response
         self._status = (OK, "waiting for the first inputs", {})
         self._commanded = None  # (times [ns] (P,), joints (P, n)) of the last trajectory
-        self._made = time.monotonic()
 
     # -- start -------------------------------------------------------------------------------
 
