@@ -117,3 +117,19 @@ def test_the_tests_mirror_the_folders():
         rel = test.relative_to(TESTS)
         if len(rel.parts) > 1:
             assert rel.parts[0] in folders, rel
+
+
+def _strings(path: Path) -> list[tuple[int, str]]:
+    """Every string constant of a module (docstrings, messages, help texts, labels)."""
+    return [(node.lineno, node.value) for node in ast.walk(ast.parse(path.read_text()))
+            if isinstance(node, ast.Constant) and isinstance(node.value, str)]
+
+
+def test_user_facing_text_names_docs_pages_not_the_teams_spec():
+    """Users have the docs, not the team's SPEC: no docstring, message, help text or label,
+    and no comment of a built-in scenario, sends them to "SPEC §N"."""
+    found = [f"{path.relative_to(SRC)}:{line}" for path in SRC.rglob("*.py")
+             for line, text in _strings(path) if re.search(r"SPEC\s*§", text)]
+    found += [f"{path.relative_to(SRC)}:{i}" for path in SRC.rglob("*.toml")
+              for i, text in enumerate(path.read_text().splitlines(), 1) if "SPEC" in text]
+    assert not found, found

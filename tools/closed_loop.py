@@ -1,4 +1,4 @@
-"""``make demo``'s closed loop (SPEC §17): ``ballast node`` and ``ballast sim-robot`` as two
+"""``make demo``'s closed loop (:doc:`/guide/node`): ``ballast node`` and ``ballast sim-robot`` as two
 processes on this machine's ROS 2 graph, then what the bag holds.
 
     python tools/closed_loop.py late-brake --out runs/late-brake-node [--estop-at T]

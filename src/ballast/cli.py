@@ -202,7 +202,7 @@ def verify_command(
                                       "the tolerated disturbance.")] = None,
     estop: Annotated[float | None, typer.Option(
         "--estop", help="Replay the emergency stop triggered at this time [s] with the frozen "
-                        "and the reactive arm instead (SPEC §13; [estop] parameters).")] = None,
+                        "and the reactive arm instead (docs: guide/estop; [estop] parameters).")] = None,
     debug: DebugOpt = False,
 ) -> None:
     """Replay a plan in MuJoCo, frozen arm and compensated, and measure the CoP.
@@ -317,7 +317,7 @@ def _verify_table(summary: dict, out: Path,
 @app.command("sweep")
 def sweep_command(
     sweep: Annotated[str | None, typer.Argument(
-        help="A built-in sweep's name or a sweep file (SPEC §11); none: list the built-ins.")
+        help="A built-in sweep's name or a sweep file (docs: guide/sweeps); none: list the built-ins.")
     ] = None,
     out: OutOpt = None,
     scheduler: Annotated[str | None, typer.Option(
@@ -405,11 +405,11 @@ def export_command(
     start_time: Annotated[int, typer.Option("--start-time", help="[ns] the first message's "
                                             "stamp.")] = 0,
     topics: Annotated[str | None, typer.Option("--topics", help="Comma-separated topics to "
-                                               "write [default: all of SPEC §15].")] = None,
+                                               "write [default: all; docs: guide/bags lists them].")] = None,
     debug: DebugOpt = False,
 ) -> None:
     """Write a plan as a ROS 2 bag (MCAP or SQLite 3) that Foxglove, RViz and `ros2 bag play`
-    open, or its /joint_trajectory as a FollowJointTrajectory goal in YAML (SPEC §15)."""
+    open, or its /joint_trajectory as a FollowJointTrajectory goal in YAML (docs: guide/bags)."""
     try:
         from .ros.bag_writer import export_plan
 
@@ -425,7 +425,7 @@ def export_command(
 
 
 def _estop_parameters(sc, decel, jerk, latency, triggers, at):
-    """The stop's parameters: the flags over ``[estop]`` over its defaults, checked (SPEC §13).
+    """The stop's parameters: the flags over ``[estop]`` over its defaults, checked (docs: guide/estop).
 
     Raises
     ------
@@ -472,7 +472,7 @@ def estop_command(
         "--at", help="Plan the one trigger at this time [s]; writes DIR/<response>/.")] = None,
     debug: DebugOpt = False,
 ) -> None:
-    """What happens when an emergency stop fires at any moment of the drive (SPEC §13): the
+    """What happens when an emergency stop fires at any moment of the drive (docs: guide/estop): the
     frozen, reactive (causal) and planned arm at every trigger; estop.csv, estop.json,
     figures/estop.png, worst/<response>/plan.csv. Exit 3 when the reactive arm tips."""
     try:
@@ -552,7 +552,7 @@ def online_command(
     debug: DebugOpt = False,
 ) -> None:
     """Run the drive through the online stabiliser, cycle by cycle, the drive revealed a
-    horizon ahead (SPEC §16): plan.csv of the executed motion, online.json (per-cycle solve
+    horizon ahead (docs: guide/online): plan.csv of the executed motion, online.json (per-cycle solve
     times, the frozen arm, preview control and the offline plan compared), figures/.
     Exit 3 when the robot tips."""
     try:
@@ -627,7 +627,7 @@ def node_command(
     scenario: ScenarioArg = "late-brake",
     debug: DebugOpt = False,
 ) -> None:
-    """Run the online stabiliser as a ROS 2 node (SPEC §17; extra 'ros2'), until
+    """Run the online stabiliser as a ROS 2 node (docs: guide/node; extra 'ros2'), until
     interrupted. Parameters follow --ros-args: horizon, rate, stale_after, the topic names,
     joint_names, use_sim_time, ... Exit 2 on a bad parameter."""
     try:

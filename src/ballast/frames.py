@@ -1,4 +1,5 @@
-"""Frames (SPEC §1): the world O-XYZ and the vehicle frame O' that moves with the base.
+"""Frames (:doc:`/explanation/how-it-works`): the world O-XYZ and the vehicle frame O' that moves with
+the base.
 
 A point ``p̄`` in O' is ``p = q + R(ψ) p̄`` in the world (the paper's eq. 3), with ``q``
 the origin of O' and ``ψ`` its heading; ``R(ψ)`` turns about z. The helpers below take

@@ -1,5 +1,5 @@
 """The entry point: plan a scenario with its level's strategy (the paper's §1 and ours,
-SPEC §9–12).
+:doc:`/guide/task`, :doc:`/guide/fastest`, :doc:`/guide/sweeps`, :doc:`/guide/level3`).
 
 Every strategy is a loop around the planner's core (:func:`ballast.planner.core.plan_motion`)
 that keeps the better of a plan and doing nothing:

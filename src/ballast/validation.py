@@ -88,7 +88,7 @@ def check_can_stand(scenario: Scenario, model: RobotModel, source: str) -> None:
 
 
 def driven_contacts(scenario: Scenario, model: RobotModel) -> np.ndarray:
-    """(D,) int array: the contacts that transmit traction (SPEC §14; default all)."""
+    """(D,) int array: the contacts that transmit traction (:doc:`/guide/limits`; default all)."""
     if scenario.is_urdf:
         given = None if scenario.robot.support is None else scenario.robot.support.driven
     else:
@@ -109,7 +109,7 @@ def check_support_keys(scenario: Scenario, model: RobotModel, source: str) -> No
 
 def check_task(scenario: Scenario, model: RobotModel, source: str) -> None:
     """Raise a one-line :class:`ScenarioError` if the arm has no redundancy left to balance
-    with once the task has taken its joints (SPEC §9)."""
+    with once the task has taken its joints (:doc:`/guide/task`)."""
     task = scenario.task
     if task is None:
         return
@@ -155,7 +155,7 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>",
 
 
 def check_announced(scenario: Scenario, source: str) -> None:
-    """``[online] announced`` and ``reveal`` (SPEC §16): ``reveal`` inside the drive, and the
+    """``[online] announced`` and ``reveal`` (:doc:`/guide/online`): ``reveal`` inside the drive, and the
     announced drive the executed one until then.
 
     Raises

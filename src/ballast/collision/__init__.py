@@ -1,4 +1,4 @@
-"""Collisions (SPEC §19): the robot's bodies and the obstacles, the pairs checked, their
+"""Collisions (:doc:`/guide/collisions`): the robot's bodies and the obstacles, the pairs checked, their
 distances along a motion, and the step that keeps the arm clear.
 
 - :mod:`.srdf`: an SRDF's disabled pairs;

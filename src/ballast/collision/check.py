@@ -1,4 +1,4 @@
-"""A plan's collision check (SPEC §19): the least distance of the checked pairs at every
+"""A plan's collision check (:doc:`/guide/collisions`): the least distance of the checked pairs at every
 sample, the closest pair, and a ``collision`` span wherever a pair comes within the margin."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Every checked pair's distance along a motion (SPEC §19), with a broad phase.
+"""Every checked pair's distance along a motion (:doc:`/guide/collisions`), with a broad phase.
 
 The bodies are placed in O' at every sample (vectorised). Then three bounds, each
 tighter and dearer than the one before, are refined only where they matter:

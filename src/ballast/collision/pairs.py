@@ -1,4 +1,4 @@
-"""Which pairs of bodies are checked (SPEC §19), and why the others are not.
+"""Which pairs of bodies are checked (:doc:`/guide/collisions`), and why the others are not.
 
 Every pair of bodies that can move relative to each other is a candidate: two parts of the
 robot on different ballast joints' frames (one frame carries rigid parts whose distance

@@ -1,4 +1,4 @@
-"""coal's shapes for the robot's collision geometry and the scenario's obstacles (SPEC §19).
+"""coal's shapes for the robot's collision geometry and the scenario's obstacles (:doc:`/guide/collisions`).
 
 Each body is a coal shape on a frame: a ballast joint's (``frame >= 0``), the vehicle's O'
 (``-1``) or the world's O-XYZ (``-2``, an obstacle that stays where it is). A mesh is kept

@@ -1,4 +1,4 @@
-"""An SRDF's disabled collision pairs (MoveIt's ``<disable_collisions>``), SPEC §19."""
+"""An SRDF's disabled collision pairs (MoveIt's ``<disable_collisions>``), :doc:`/guide/collisions`."""
 
 from __future__ import annotations
 

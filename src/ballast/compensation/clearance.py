@@ -1,4 +1,4 @@
-"""The arm's step that keeps every checked pair at least ``margin`` apart (SPEC §19).
+"""The arm's step that keeps every checked pair at least ``margin`` apart (:doc:`/guide/collisions`).
 
 After each inverse-kinematics solve of the compensation's loop, every (sample, pair)
 nearer than ``d_a = margin + b`` (``b`` the buffer) is a row of a task-priority step, as

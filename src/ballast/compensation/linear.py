@@ -48,7 +48,7 @@ def vehicle_acceleration(motion: VehicleMotion) -> np.ndarray:
     [m/s²]: the in-plane part of ``Rᵀ (ö + g ẑ)``, by the same finite differences as the
     nonlinear ZMP, so that a target the frozen arm already meets asks for no motion. On level
     ground it is the vehicle's acceleration; on a slope gravity's component along it adds
-    (SPEC §18)."""
+    (:doc:`/guide/terrain`)."""
     inertial = second_derivative(motion.origin, motion.dt)
     inertial[:, 2] += G
     return np.einsum("nji,nj->ni", motion.rotation, inertial)[:, :2]
@@ -59,7 +59,8 @@ def linear_forcing(robot: RobotModel, motion: VehicleMotion, reference: np.ndarr
                    external: tuple | None = None) -> np.ndarray:
     r"""ψ(t) of eqs. 9–10 for a ZMP reference, in O'.
 
-    With an endpoint force (SPEC §3's general form) the moment balance about the ZMP
+    With an endpoint force (the ZMP's general form, :doc:`/explanation/how-it-works`) the moment balance
+    about the ZMP
     gains the force's moment and its vertical part carries weight:
 
     .. math::

@@ -1,4 +1,4 @@
-"""The nonlinear loop (Takanishi's iterative method, the paper's ref. [9], SPEC §5 step 3).
+"""The nonlinear loop (Takanishi's iterative method, the paper's ref. [9], :doc:`/explanation/how-it-works`).
 
 Each iteration solves the linearised eqs. 9–10 (:mod:`ballast.compensation.linear`,
 :mod:`ballast.compensation.periodic`) for the arm's mass, maps that mass position to joint
@@ -251,7 +251,7 @@ def compensate(robot: RobotModel, motion: VehicleMotion, target: np.ndarray, *,
         (:func:`~ballast.compensation.ik.solve_arm_com`); default the initial posture.
     clear : callable, optional
         ``clear(q, kin) -> (q, kin)``: the step after each solve that keeps the arm's bodies
-        apart (SPEC §19, :func:`ballast.collision.avoid.keep_clear`).
+        apart (:doc:`/guide/collisions`, :func:`ballast.collision.avoid.keep_clear`).
 
     Returns
     -------

@@ -1,4 +1,4 @@
-"""The periodic solution of the linearised ZMP equation (paper eqs. 11–13, SPEC §5 step 3).
+"""The periodic solution of the linearised ZMP equation (paper eqs. 11–13, :doc:`/explanation/how-it-works`).
 
 Holding the moving mass's height ``z`` constant, each horizontal axis obeys
 ``z ẍ − g x = ψ(t)`` (eqs. 9–10, :mod:`ballast.compensation`). Over the padded horizon

@@ -1,4 +1,4 @@
-"""The endpoint's force (SPEC §12, "The endpoint's force"; §3's general ZMP).
+"""The endpoint's force (:doc:`/guide/forces`; the general ZMP of :doc:`/explanation/how-it-works`).
 
 ``[force]`` gives what the environment exerts ON the robot at its endpoint: a force
 ``f`` [N] and a moment ``τ`` [N m], constant or a time series, in one of three frames:
@@ -129,7 +129,7 @@ def build_force(spec, t: np.ndarray, motion_start: float) -> EndpointForce | Non
 
 def zmp_terms(endpoint_world: np.ndarray, force: np.ndarray, moment: np.ndarray
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The force's terms in the ZMP's general form (SPEC §3), all in O-XYZ.
+    """The force's terms in the ZMP's general form (:doc:`/explanation/how-it-works`), all in O-XYZ.
 
     Parameters
     ----------

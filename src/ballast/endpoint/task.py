@@ -1,4 +1,4 @@
-"""Level 2 (SPEC §9): the endpoint's task, which has priority over the balance.
+"""Level 2 (:doc:`/guide/task`): the endpoint's task, which has priority over the balance.
 
 A task is a target for the endpoint over the whole sampled horizon, in O':
 

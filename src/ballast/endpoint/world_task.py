@@ -1,4 +1,4 @@
-"""Level 3's task (SPEC §12): the endpoint's motion in the world, sampled on the plan's grid.
+"""Level 3's task (:doc:`/guide/level3`): the endpoint's motion in the world, sampled on the plan's grid.
 
 Two forms:
 
@@ -6,7 +6,8 @@ Two forms:
   endpoint starts to move, at rest at both ends; resampled with a C² spline whose end
   velocities are zero ("clamped"), as a recorded drive is;
 - ``path``: waypoints ``[x, y, z]``; in the x–y plane the straight segments and blended
-  corners of §6's paths (:func:`ballast.motion.path.waypoint_path`), timed by the endpoint's
+  corners of the scenario's waypoint paths (:func:`ballast.motion.path.waypoint_path`), timed by the
+  endpoint's
   own jerk-limited profile (:func:`ballast.motion.path_profile`: ``max_speed``,
   ``max_accel`` for speeding up and braking, ``max_jerk``, and corners slowed to
   ``max_lateral_accel``). Its height follows the arc length between the waypoints'
@@ -103,7 +104,7 @@ def _smoothstep(u: np.ndarray) -> np.ndarray:
 
 
 def build_world_task(spec, dt: float, rest: float) -> WorldTask:
-    """Sample a world ``[task]`` description (SPEC §12) at step ``dt`` with ``rest`` padded.
+    """Sample a world ``[task]`` description (:doc:`/guide/level3`) at step ``dt`` with ``rest`` padded.
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Unplanned emergency stops (SPEC §13): the braked drive (:mod:`.brake`), the arm's three
+"""Unplanned emergency stops (:doc:`/guide/estop`): the braked drive (:mod:`.brake`), the arm's three
 responses with the causal reactive arm (:mod:`.responses`), and the analysis over trigger
 times and the hardest survivable deceleration (:mod:`.analysis`)."""
 

@@ -1,4 +1,4 @@
-"""What happens when the stop fires at any moment of a drive (SPEC §13): every trigger and
+"""What happens when the stop fires at any moment of a drive (:doc:`/guide/estop`): every trigger and
 response, the worst trigger of each, and the hardest deceleration no trigger tips at.
 
 Triggers are spread evenly over the moving part of the drive (its interior: at its ends
@@ -91,7 +91,7 @@ class EStopAnalysis:
         return any(r["tipped"] for r in self.rows if r["response"] == "reactive")
 
     def summary(self) -> dict:
-        """The estop.json record (SPEC §13)."""
+        """The estop.json record (:doc:`/guide/estop`)."""
         out = {"decel": self.stop.decel, "jerk": self.stop.jerk, "latency": self.stop.latency,
                "triggers": len(self.triggers), "responses": {}}
         for name, resp in self.worst.items():
@@ -109,7 +109,7 @@ class EStopAnalysis:
 def analyse(plan: Plan, stop: EStop, triggers: int | np.ndarray, *,
             responses: tuple[str, ...] = RESPONSES, find_decel: bool = False,
             workers: int | None = None) -> EStopAnalysis:
-    """Every trigger time against every response (SPEC §13).
+    """Every trigger time against every response (:doc:`/guide/estop`).
 
     Parameters
     ----------
@@ -191,7 +191,7 @@ def response_plan(response: Response, plan: Plan, frozen: Response, stop: EStop)
     ZMPs and degrees): ``zmp_free`` is the frozen arm's on the same braked drive (its samples
     without a ZMP, at the trigger, carry the sample before), ``zmp_target`` the potential
     field's correction; spans where the ZMP leaves the valid and the stable region after the
-    trigger, and where a checked pair comes within its margin (SPEC §19)."""
+    trigger, and where a checked pair comes within its margin (:doc:`/guide/collisions`)."""
     motion = response.motion
     robot = plan.model
     kin = robot.forward(response.q)

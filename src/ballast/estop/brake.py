@@ -1,4 +1,4 @@
-"""The braked drive (SPEC §13): at a trigger the vehicle leaves its drive and stops along the
+"""The braked drive (:doc:`/guide/estop`): at a trigger the vehicle leaves its drive and stops along the
 same path, jerk-limited.
 
 At the trigger ``t_k`` the vehicle has speed ``v₀`` and acceleration ``a₀`` along its path.
@@ -156,7 +156,7 @@ def continued_motion(path: DrivePath, position: np.ndarray, yaw: np.ndarray, dt:
 def braked_motion(drive: VehicleMotion, k: int, brake: Brake, rest: float,
                   path: DrivePath | None = None) -> VehicleMotion:
     """The drive up to sample ``k``, then the brake along its path to rest, then ``rest``
-    seconds still (SPEC §13).
+    seconds still (:doc:`/guide/estop`).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""The arm's three responses to an unplanned emergency stop (SPEC §13).
+"""The arm's three responses to an unplanned emergency stop (:doc:`/guide/estop`).
 
 - ``frozen``: the arm holds its angles at the trigger;
 - ``reactive``: causal. Until ``t_k + latency`` the arm follows the drive's plan, bit for
@@ -73,7 +73,7 @@ _W_ACCEL = 2e-4  # [m / (m/s²)] weight of the moving mass's acceleration, per p
 
 @dataclass(frozen=True)
 class EStop:
-    """The stop's parameters (SPEC §13)."""
+    """The stop's parameters (:doc:`/guide/estop`)."""
 
     decel: float  # [m/s²]
     jerk: float  # [m/s³]
@@ -144,7 +144,7 @@ class Response:
     @cached_property
     def measures(self) -> dict:
         """``min_degree``, ``max_outside_valid``, ``max_outside_stable`` [m], ``tipped``,
-        ``joint_limit`` after the trigger (SPEC §13)."""
+        ``joint_limit`` after the trigger (:doc:`/guide/estop`)."""
         z = self.zmp[self.judged]
         degree = self.degree[self.judged]
         valid = float(np.maximum(-self.regions.valid.signed_distance(z), 0.0).max())
@@ -464,7 +464,7 @@ def measured_state(context: _Context, k: int, r: int, brake: Brake) -> tuple[flo
 def react(plan: Plan, t_trigger: float, brake: Brake, latency: float | None = None,
           context: _Context | None = None,
           arm: tuple[np.ndarray, np.ndarray] | None = None) -> Response:
-    """The reactive response to a stop triggered at ``t_trigger`` [s] (SPEC §13): causal, it
+    """The reactive response to a stop triggered at ``t_trigger`` [s] (:doc:`/guide/estop`): causal, it
     knows nothing of the stop before ``t_trigger + latency``; from then on it knows the brake
     and brings the arm to rest (:class:`ReactiveArm`, run on the braked drive).
 

@@ -1,11 +1,11 @@
-"""The vehicle's motion that carries the endpoint along its world task (level 3, SPEC §12).
+"""The vehicle's motion that carries the endpoint along its world task (level 3, :doc:`/guide/level3`).
 
 The endpoint sits at ``(x̄(t), ȳ₀)`` in O' and at ``e(t)`` in the world, so the vehicle's
 origin is ``P = e − R(ψ) (x̄, ȳ₀)``: the arm reaching further (x̄ larger) puts the vehicle
 further behind. What is left is the heading ψ, an (N,) array handed to
 :func:`carried_motion`:
 
-- :func:`carry_heading`, the rigid carry's (SPEC §12: along the endpoint path's tangent).
+- :func:`carry_heading`, the rigid carry's (:doc:`/guide/level3`: along the endpoint path's tangent).
   The tangent is taken as a function of the distance the endpoint travels, smoothed over
   :data:`TURN_LENGTH` of it (more where the vehicle's yaw rate would exceed its limit), and
   that distance grows only while the endpoint moves faster than :data:`HOLD_SPEED`, with a

@@ -1,4 +1,4 @@
-"""Level 3 as the paper defines it (SPEC §12): only the endpoint's task is given; the
+"""Level 3 as the paper defines it (:doc:`/guide/level3`): only the endpoint's task is given; the
 vehicle's motion and the arm's are derived together.
 
 What chooses the vehicle's motion
@@ -48,7 +48,7 @@ vehicle can drive the rigid carry: where neither helps, the plan is the rigid ca
 says so. A rigid carry beyond the vehicle's limits is the comparison only.
 
 A plan is feasible when its own ZMP stays in the valid region and its own limits hold
-(the joints', the contacts' friction, the vehicle's). The **rigid carry** (SPEC §12) is the
+(the joints', the contacts' friction, the vehicle's). The **rigid carry** (:doc:`/guide/level3`) is the
 comparison, not a requirement: the arm frozen at its initial posture and the vehicle alone
 carrying the endpoint along its task, heading along the endpoint path's tangent
 (:func:`~ballast.level3.carry.carry_heading`: held at rest and below 0.05 m/s, turning
@@ -375,7 +375,7 @@ def _solve_offset(basis: ClampedSpline, coef: np.ndarray, zmp: np.ndarray, t: np
 
 def vehicle_limit_spans(motion: VehicleMotion, limits, whose: str = "the derived drive"
                         ) -> list[Span]:
-    """Where the derived drive breaks the vehicle's limits (SPEC §12), as spans with their
+    """Where the derived drive breaks the vehicle's limits (:doc:`/guide/level3`), as spans with their
     peak (:func:`~ballast.stability.limits.vehicle_limits`): speed, acceleration, braking
     and jerk along the vehicle's own path, lateral acceleration across it
     (:func:`~ballast.motion.path_frame`), yaw rate, and for a differential drive a velocity

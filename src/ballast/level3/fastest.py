@@ -1,4 +1,4 @@
-"""Level 3 (SPEC §10): the fastest drive the arm can stabilise, and its frozen-arm baselines.
+"""Level 3 (:doc:`/guide/fastest`): the fastest drive the arm can stabilise, and its frozen-arm baselines.
 
 With ``[motion] fastest = true`` the speed profile along the path is no longer the
 limits' own but the fastest jerk-limited one whose compensated plan is feasible. The
@@ -74,7 +74,7 @@ _RETRY_WITHIN = 0.1  # a warm plan that fails is planned again cold if its start
 
 @dataclass(frozen=True)
 class FastestDrive:
-    """How the fastest drive was found, and its baselines (SPEC §10).
+    """How the fastest drive was found, and its baselines (:doc:`/guide/fastest`).
 
     Attributes
     ----------
@@ -343,7 +343,7 @@ def warm_start(near: Plan, motion) -> Start | None:
 
 
 def plan_fastest(scenario: Scenario) -> Plan:
-    """Level 3: plan the fastest drive the compensated arm can stabilise (SPEC §10).
+    """Level 3: plan the fastest drive the compensated arm can stabilise (:doc:`/guide/fastest`).
 
     Returns
     -------
@@ -378,7 +378,7 @@ def plan_fastest(scenario: Scenario) -> Plan:
 
 def drive_profiles(scenario: Scenario, limits: dict, limits_frozen: dict, toppra: bool = True
                    ) -> dict[str, tuple[float, np.ndarray, np.ndarray]]:
-    """The drives SPEC §10 compares: ``{name: (duration [s], arc length (K,) [m], speed
+    """The drives :doc:`/guide/fastest` compares: ``{name: (duration [s], arc length (K,) [m], speed
     (K,) [m/s])}`` for the limits' own profile, the fastest with the ballast arm
     (``limits``), the fastest with the arm frozen (``limits_frozen``) and toppra's frozen-arm
     optimum (jerk unlimited).

@@ -1,4 +1,4 @@
-"""Inverse dynamics of the ballast joints on the driven vehicle (SPEC §14): the joint
+"""Inverse dynamics of the ballast joints on the driven vehicle (:doc:`/guide/limits`): the joint
 efforts a motion asks for.
 
 The recursive Newton–Euler algorithm over the model's tree, vectorised over time, in the

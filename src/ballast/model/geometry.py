@@ -1,5 +1,5 @@
 """The robot's collision geometry as plain data, placed on its ballast joints' frames
-(SPEC §19).
+(:doc:`/guide/collisions`).
 
 A URDF robot carries its links' collision shapes (pinocchio reads them, :mod:`.rigid`);
 a particle robot a sphere round each particle given a ``radius`` and the vehicle's box.

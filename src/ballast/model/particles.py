@@ -1,4 +1,4 @@
-"""The paper's robot form (SPEC §2, paper §3.1): particles on a serial revolute chain.
+"""The paper's robot form (:doc:`/explanation/paper-robot`, paper §3.1): particles on a serial revolute chain.
 
 Particles, in this order: the vehicle, one per arm link, the payload at the endpoint.
 At zero joint angles every link frame is parallel to O'. Joint ``i`` sits at ``o_i``;

@@ -1,4 +1,4 @@
-"""A robot from its URDF (SPEC §8): rigid bodies, ballast joints, support from geometry.
+"""A robot from its URDF (:doc:`/guide/urdf`): rigid bodies, ballast joints, support from geometry.
 
 pinocchio reads the URDF and its collision geometry. Every joint that is not a
 ballast joint is locked at its posture (``buildReducedModel``), which merges the

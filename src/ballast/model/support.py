@@ -1,4 +1,4 @@
-"""The support polygon from a robot's collision geometry (SPEC §8).
+"""The support polygon from a robot's collision geometry (:doc:`/guide/urdf`).
 
 At the initial posture, every collision shape whose lowest point lies within
 ``GROUND_TOLERANCE`` of the ground plane (z̄ = 0 of O') contributes its points

@@ -1,7 +1,7 @@
 """The model interface: a vehicle and its ballast joints as a tree of rigid bodies.
 
-Both robot forms build one :class:`RobotModel`: a particle scenario (SPEC §2) is the
-special case whose bodies have no rotational inertia, a URDF (SPEC §8) gives rigid
+Both robot forms build one :class:`RobotModel`: a particle scenario (:doc:`/explanation/paper-robot`) is the
+special case whose bodies have no rotational inertia, a URDF (:doc:`/guide/urdf`) gives rigid
 bodies with the file's inertias. Everything downstream (the planner, the
 compensation, the regions, the plots, the simulation) sees only this class.
 
@@ -213,7 +213,7 @@ def _angular_momentum_kernel(qd, axes, rotations, ancestors, prismatic, body_joi
 @dataclass(frozen=True)
 class HeldJoint:
     """A URDF joint held at its posture (not a ballast joint) that carries load: what its
-    effort needs (SPEC §14).
+    effort needs (:doc:`/guide/limits`).
 
     Attributes
     ----------
@@ -396,11 +396,11 @@ class RobotModel:
     speed_limit, accel_limit, effort_limit : (n,) arrays
         Each ballast joint's limits [rad/s, rad/s², N m] or [m/s, m/s², N]; inf where none.
     held : tuple of HeldJoint
-        A URDF's joints held at their posture that carry load (their efforts, SPEC §14).
+        A URDF's joints held at their posture that carry load (their efforts, :doc:`/guide/limits`).
     links : tuple of LinkFrame
-        Every link of the robot's description, for ``/tf`` (SPEC §15).
+        Every link of the robot's description, for ``/tf`` (:doc:`/guide/bags`).
     geometry : tuple of GeometryPart
-        The collision shapes (SPEC §19, :mod:`ballast.model.geometry`).
+        The collision shapes (:doc:`/guide/collisions`, :mod:`ballast.model.geometry`).
     """
 
     joint_names: tuple[str, ...]
@@ -708,7 +708,7 @@ class RobotModel:
                                         rate)
 
     def safety_room(self, safety_room: float | None, disturbance_accel: float | None) -> float:
-        """Safety room r [m] (SPEC §4).
+        """Safety room r [m] (:doc:`/explanation/how-it-works`).
 
         Either given, or ``r = a_d Σ m_i z_i / (M g)``: the quasi-static ZMP shift of a
         disturbance that accelerates the robot horizontally by ``a_d`` [m/s²], at the

@@ -1,4 +1,4 @@
-"""Drives that change their mind (SPEC §16): what the local planner has announced at each time.
+"""Drives that change their mind (:doc:`/guide/online`): what the local planner has announced at each time.
 
 A scenario's ``[motion]`` is the drive the vehicle executes. With ``[online] announced`` (a
 ``t, x, y, yaw`` file on the plan's time axis, the same times as ``plan.csv``'s ``t``) and

@@ -1,4 +1,4 @@
-"""Poses against time from one topic of a ROS bag (SPEC §15): recorded drives and tasks.
+"""Poses against time from one topic of a ROS bag (:doc:`/guide/bags`): recorded drives and tasks.
 
 A bag is a rosbag2 folder (any storage rosbags reads: MCAP, SQLite 3), a bare
 ``.mcap`` file, or a ROS 1 ``.bag``. The topic's messages may be

@@ -1,4 +1,4 @@
-"""The vehicle's sampled motion from a scenario's ``[motion]`` (SPEC §6): an S-curve, a
+"""The vehicle's sampled motion from a scenario's ``[motion]`` (:doc:`/reference/scenario`): an S-curve, a
 path with its corners, or a recorded trajectory, padded with rest."""
 
 from __future__ import annotations

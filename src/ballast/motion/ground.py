@@ -1,4 +1,4 @@
-"""The vehicle's pose on the ground under its wheels (SPEC §18): height, pitch and roll per
+"""The vehicle's pose on the ground under its wheels (:doc:`/guide/terrain`): height, pitch and roll per
 sample, and the frame O' they make with the planar pose.
 
 O' has its origin at the ground point ``(x, y, ground_z)`` under the vehicle's reference

@@ -234,7 +234,7 @@ class VehicleMotion:
     motion_start, motion_end : float
         When the vehicle starts and stops moving [s].
     ground : GroundPose or None
-        The ground's height, pitch and roll under the vehicle (SPEC §18); None: level
+        The ground's height, pitch and roll under the vehicle (:doc:`/guide/terrain`); None: level
         ground at z = 0. Set by :meth:`on_ground`.
     """
 
@@ -421,7 +421,7 @@ def motion_from_pose(t: np.ndarray, position: np.ndarray, yaw: np.ndarray, motio
 
 @dataclass(frozen=True)
 class PathFrame:
-    """A motion along and across the vehicle's own path (SPEC §12's limits: "accelerations
+    """A motion along and across the vehicle's own path (the limits of :doc:`/guide/level3`: "accelerations
     and jerk along the path, max_lateral_accel across it").
 
     Attributes

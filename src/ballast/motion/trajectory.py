@@ -1,5 +1,5 @@
 """Recorded vehicle trajectories: a CSV file with columns ``t, x, y, yaw`` [s, m, m, rad],
-or a topic of a ROS bag (:mod:`ballast.motion.bag`, SPEC §15).
+or a topic of a ROS bag (:mod:`ballast.motion.bag`, :doc:`/guide/bags`).
 
 Any sample rate, uniform or not. The file must start and end at rest: ballast pads
 ``[solver] rest`` seconds of standstill before and after, holding the first and last
@@ -101,7 +101,7 @@ def read_trajectory(path: str | Path, topic: str | None = None) -> tuple[np.ndar
 
 
 def read_announced(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """An announced drive (SPEC §16, ``[online] announced``): a ``t, x, y, yaw`` CSV file on
+    """An announced drive (:doc:`/guide/online`, ``[online] announced``): a ``t, x, y, yaw`` CSV file on
     the plan's time axis, not necessarily at rest at its ends (a drive as a local planner
     announced it).
 

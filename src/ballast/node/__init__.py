@@ -1,4 +1,4 @@
-"""The online stabiliser on a ROS 2 graph (SPEC §17; extra ``ros2``).
+"""The online stabiliser on a ROS 2 graph (:doc:`/guide/node`; extra ``ros2``).
 
 - :mod:`.stabiliser_node`: ``ballast node``, the stabiliser in the robot's loop;
 - :mod:`.sim_robot`: ``ballast sim-robot``, MuJoCo publishing what a robot would;

@@ -1,4 +1,4 @@
-"""The node's inputs, read and checked: topics are untrusted (SPEC §17).
+"""The node's inputs, read and checked: topics are untrusted (:doc:`/guide/node`).
 
 Each reader takes one message and returns what the stabiliser needs, or raises
 :class:`InputError` saying which topic and what was wrong: a value that is not finite, a

@@ -1,5 +1,5 @@
 """What the node says: ``/ballast/stability`` (diagnostic_msgs/DiagnosticArray) and the
-RViz / Foxglove markers (visualization_msgs/MarkerArray) (SPEC §17)."""
+RViz / Foxglove markers (visualization_msgs/MarkerArray) (:doc:`/guide/node`)."""
 
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 
 ROS 2 Jazzy's ``ROS_AUTOMATIC_DISCOVERY_RANGE`` decides which hosts DDS discovers; unset, it
 is the subnet. ballast's node and its simulated robot set it to ``LOCALHOST`` when the user
-has not set it (SPEC §17), before rclpy is imported: a test rig sends nothing off the
+has not set it (:doc:`/guide/node`), before rclpy is imported: a test rig sends nothing off the
 machine unless someone asks.
 """
 

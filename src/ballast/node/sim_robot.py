@@ -1,4 +1,4 @@
-"""``ballast sim-robot``: a simulated robot that publishes what a real one would (SPEC §17).
+"""``ballast sim-robot``: a simulated robot that publishes what a real one would (:doc:`/guide/node`).
 
 MuJoCo is the plant (:class:`ballast.sim.closed_loop.MujocoPlant`: the vehicle on the
 executed drive, the arm by computed torque). Each period ``1 / rate`` it publishes

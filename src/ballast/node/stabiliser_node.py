@@ -1,4 +1,4 @@
-"""``ballast node``: the online stabiliser as a ROS 2 node (SPEC §17).
+"""``ballast node``: the online stabiliser as a ROS 2 node (:doc:`/guide/node`).
 
 It listens to the robot's state (``/odom``, ``/joint_states``), the local planner's drive
 ahead (``/ballast/drive_ahead``, a nav_msgs/Path whose pose stamps are the times) and the
@@ -20,7 +20,7 @@ Each cycle the trajectory over the horizon, ``header.stamp = t_k``, one point ev
 trajectory controller's cubic through positions and velocities reproduces them) and the
 horizon's last, with positions, velocities and accelerations.
 
-It fails safe (SPEC §17): odometry or joint states older than ``stale_after`` on the
+It fails safe (:doc:`/guide/node`): odometry or joint states older than ``stale_after`` on the
 node's clock (by when they arrived), a drive ahead that does not cover the cycle's time, or
 a message that fails its checks (:mod:`.inputs`), makes it hold the arm (one point at rest
 where the arm was last told to be, stamped 0: start now) and report ERROR
@@ -82,7 +82,7 @@ class ParameterError(ScenarioError):
 
 @dataclass(frozen=True)
 class NodeSettings:
-    """The node's parameters, checked (SPEC §17; names as the ROS parameters)."""
+    """The node's parameters, checked (:doc:`/guide/node`; names as the ROS parameters)."""
 
     horizon: float  # [s]
     rate: float  # [Hz]

@@ -1,4 +1,4 @@
-"""Online: the drive known only a horizon ahead, in the control loop (SPEC §16).
+"""Online: the drive known only a horizon ahead, in the control loop (:doc:`/guide/online`).
 
 - :mod:`.finite_horizon`: the linear step from a measured state, the unstable mode pinned;
 - :mod:`.preview`: Kajita's preview servo, the baseline;

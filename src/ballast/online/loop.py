@@ -1,4 +1,4 @@
-"""The control loop (SPEC §16): a drive run through the online stabiliser cycle by cycle.
+"""The control loop (:doc:`/guide/online`): a drive run through the online stabiliser cycle by cycle.
 
 Every ``1 / rate`` seconds the plant is measured (the vehicle's state, the arm's angles and
 rates), the drive ahead over ``[t_k, t_k + H]`` is taken as announced at ``t_k``

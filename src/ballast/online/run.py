@@ -1,4 +1,4 @@
-"""``ballast online``: a scenario's drive through the stabiliser, and its comparisons (SPEC §16).
+"""``ballast online``: a scenario's drive through the stabiliser, and its comparisons (:doc:`/guide/online`).
 
 One run makes, on the same executed drive:
 
@@ -120,7 +120,7 @@ class OnlineResult:
     plant: Plant | None = None
 
     def summary(self) -> dict:
-        """``online.json`` (SPEC §16)."""
+        """``online.json`` (:doc:`/guide/online`)."""
         out = {"scenario": self.plan.scenario.name, "controller": self.controller,
                "horizon": self.horizon, "rate": self.rate, "cycles": int(len(self.run.seconds)),
                "cycle_seconds": cycle_seconds(self.run.seconds)} | measures(self.plan)

@@ -1,4 +1,4 @@
-"""The online stabiliser: one cycle of the control loop (SPEC §16).
+"""The online stabiliser: one cycle of the control loop (:doc:`/guide/online`).
 
 Built once for a robot (a :class:`~ballast.planner.problem.Setting`), it is called every
 cycle with what the robot knows then: the time ``t_k``, the vehicle's measured state, the

@@ -46,7 +46,7 @@ _NUMBER = dict(digits=3)
 LABELS: dict[str, Quantity] = {
     # summary.json
     "scenario": Quantity("scenario"),
-    "level": Quantity("level (SPEC §9, §12)", digits=0),
+    "level": Quantity("level (1 the drive given, 2 and an endpoint task, 3 the drive derived)", digits=0),
     "robot_form": Quantity("robot model"),
     "samples": Quantity("samples", digits=0),
     "dt": Quantity("time step", unit="ms", scale=1e3, digits=3),

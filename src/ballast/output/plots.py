@@ -278,7 +278,7 @@ def carry(plan: Plan, footprints: int = 10) -> Figure:
 
 
 def limits(plan: Plan) -> Figure:
-    """SPEC §14: each wheel's load (with ``min_wheel_load``), the friction the motion needs
+    """:doc:`/guide/limits`: each wheel's load (with ``min_wheel_load``), the friction the motion needs
     (with μ), the joints' speeds and efforts as fractions of their limits, and the Force-Angle
     measure of the un-corrected and the compensated motion, against time."""
     m, f = plan.measures, plan.measures_free
@@ -322,7 +322,7 @@ def limits(plan: Plan) -> Figure:
 
 
 def clearance(plan: Plan) -> Figure:
-    """SPEC §19: the least distance of the checked pairs against time, the margin, and the
+    """:doc:`/guide/collisions`: the least distance of the checked pairs against time, the margin, and the
     stretches where a pair comes within it (its ``collision`` spans)."""
     c = plan.clearance
     fig = Figure(figsize=(7.5, 3.2), layout="constrained")
@@ -388,7 +388,7 @@ FIGURES = {
 
 
 def save_figures(plan: Plan, directory: str | Path, dpi: int = 120) -> list[Path]:
-    """Write SPEC §7's four figures into ``directory``; returns their paths."""
+    """Write the four figures of :doc:`/reference/outputs` into ``directory``; returns their paths."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     out = []

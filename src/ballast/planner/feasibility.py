@@ -32,7 +32,7 @@ def by_reason(spans) -> tuple[Span, ...]:
 
 def feasibility(setting: Setting, drive: Drive, correction: Correction, comp: Compensation,
                 task_miss: np.ndarray | None) -> tuple[Span, ...]:
-    """The spans where a plan falls short (SPEC §5 step 4), before its physical limits.
+    """The spans where a plan falls short (:doc:`/explanation/how-it-works`), before its physical limits.
 
     Parameters
     ----------

@@ -43,17 +43,17 @@ class Setting:
         settings.
     robot : RobotModel
     regions : StabilityRegions
-        Stable, valid and prohibitive regions and the goal (SPEC §4).
+        Stable, valid and prohibitive regions and the goal (:doc:`/explanation/how-it-works`).
     driven : (D,) int array
-        The contacts that transmit traction (SPEC §14).
+        The contacts that transmit traction (:doc:`/guide/limits`).
     limits : tuple of Limit
-        SPEC §14's limits that apply (:func:`~ballast.stability.limits.joint_limits`):
+        The limits that apply (:doc:`/guide/limits`, :func:`~ballast.stability.limits.joint_limits`):
         slip with a friction coefficient, every finite joint limit. Without any, the plan's
         measures are computed only when first read.
     terrain : Terrain
-        The ground every drive stands on (SPEC §18; level without ``[terrain]``).
+        The ground every drive stands on (:doc:`/guide/terrain`; level without ``[terrain]``).
     collision : CheckedPairs or None
-        The pairs of bodies checked (SPEC §19), or None where nothing is.
+        The pairs of bodies checked (:doc:`/guide/collisions`), or None where nothing is.
     """
 
     scenario: Scenario
@@ -105,7 +105,7 @@ class Drive:
     task : EndpointTask or None
         The endpoint's task in O' (level 2), on the motion's samples.
     force : EndpointForce or None
-        What the environment exerts at the endpoint (SPEC §12), on the motion's samples.
+        What the environment exerts at the endpoint (:doc:`/guide/level3`), on the motion's samples.
     derived : bool
         Whether the vehicle's motion was derived with the arm's (level 3): the task's spans
         then name the vehicle too, and the loop's convergence is not judged (the reach

@@ -23,7 +23,7 @@ __all__ = ["Plan"]
 
 @dataclass(frozen=True)
 class Plan:
-    """A planned motion: every quantity of SPEC §7, the regions and the convergence history.
+    """A planned motion: every quantity of :doc:`/reference/outputs`, the regions and the convergence history.
 
     All arrays have time as their first axis, N samples at step ``dt``.
 
@@ -80,23 +80,23 @@ class Plan:
     drive : ballast.level3.fastest.FastestDrive or None
         The fastest drive: how it was found, and its baselines.
     force, moment : (N, 3) arrays or None
-        The endpoint's force [N] and moment [N m] on the robot, in O-XYZ (SPEC §12).
+        The endpoint's force [N] and moment [N m] on the robot, in O-XYZ (:doc:`/guide/level3`).
     carry : ballast.level3.derived.Carry or None
         Level 3: the world task and the rigid carry it is compared with.
     estop : dict or None
         An emergency stop's response (``ballast estop``): which, when, and its measures.
     measures, measures_free : ballast.stability.Measures or None
-        SPEC §14's physical measures of the plan and of its un-corrected motion.
+        The physical measures (:doc:`/guide/limits`) of the plan and of its un-corrected motion.
     friction : float or None
         The ground's friction coefficient μ, when given.
     zmp_reference : (N, 2) array or None
         The nonlinear loop's final ZMP reference of the linear step, in O' [m]: a warm
         start for a neighbouring drive (the fastest search's).
     ground : GroundPose or None
-        The ground under the vehicle (SPEC §18): height, pitch and roll; None on level
+        The ground under the vehicle (:doc:`/guide/terrain`): height, pitch and roll; None on level
         ground.
     clearance : Clearance or None
-        The collision check (SPEC §19): the least distance of the checked pairs at each
+        The collision check (:doc:`/guide/collisions`): the least distance of the checked pairs at each
         sample, the closest pair; None where nothing is checked.
     """
 
@@ -198,7 +198,7 @@ class Plan:
         return float(np.linalg.norm(self.endpoint - self.task, axis=1).max())
 
     def summary(self) -> dict[str, Any]:
-        """The summary.json record (SPEC §7), JSON-ready."""
+        """The summary.json record (:doc:`/reference/outputs`), JSON-ready."""
         free_peak = int(np.argmax(np.abs(self.zmp_free[:, 0])))
         return {
             "scenario": self.scenario_name,
@@ -247,7 +247,7 @@ class Plan:
         }
 
     def _terrain_summary(self) -> dict[str, Any]:
-        """SPEC §18: the steepest slope the vehicle met [rad], when, and its greatest pitch
+        """:doc:`/guide/terrain`: the steepest slope the vehicle met [rad], when, and its greatest pitch
         and roll [rad]."""
         g = self.ground
         if g is None:
@@ -260,7 +260,8 @@ class Plan:
                 "max_abs_roll": float(np.abs(g.roll).max())}
 
     def _physical_summary(self) -> dict[str, Any]:
-        """SPEC §14's summary: friction, wheel loads, Force-Angle, each joint's peaks."""
+        """The physical limits' summary (:doc:`/guide/limits`): friction, wheel loads, Force-Angle, each
+        joint's peaks."""
         m, f = self.measures, self.measures_free
         if m is None:
             return {}
@@ -294,7 +295,7 @@ class Plan:
         return out
 
     def columns(self) -> dict[str, np.ndarray]:
-        """plan.csv's columns in SPEC §7 order: name → (N,) array, SI units."""
+        """plan.csv's columns in :doc:`/reference/outputs` order: name → (N,) array, SI units."""
         cols = {"t": self.t, "x": self.position[:, 0], "y": self.position[:, 1], "yaw": self.yaw}
         if self.ground is not None:  # SPEC §18
             cols |= {"pitch": self.ground.pitch + 0.0, "roll": self.ground.roll + 0.0,

@@ -200,7 +200,8 @@ def _obstacle_mesh(trimesh, spec):
 
 
 def _collisions(go, scenario, model, cols, frames_idx, kin, shift):
-    """SPEC §19 in the 3D view: the obstacles (those on the vehicle once, the world's per frame,
+    """:doc:`/guide/collisions` in the 3D view: the obstacles (those on the vehicle once, the world's per
+    frame,
     seen from O') and, per frame, the closest checked pair's nearest points joined by a line
     named with its distance (``shift``: where the frozen arm's view is). Returns (static
     traces, per-frame traces for frame k), or

@@ -2,12 +2,12 @@
 when the plan has no data for it:
 
 - :func:`fastest`: the fastest drive's speed profiles against arc length and where
-  stability binds (SPEC §10);
+  stability binds (:doc:`/guide/fastest`);
 - :func:`world_task`: the world plane, with the vehicle's derived path, the endpoint's
-  task and the rigid carry (SPEC §12);
+  task and the rigid carry (:doc:`/guide/level3`);
 - :func:`limits`: the wheels' loads against ``min_wheel_load``, the friction required
-  against μ, and the joints' speeds and efforts as fractions of their limits (SPEC §14);
-- :func:`online`: ``ballast online``'s comparisons (``online.json``, SPEC §16).
+  against μ, and the joints' speeds and efforts as fractions of their limits (:doc:`/guide/limits`);
+- :func:`online`: ``ballast online``'s comparisons (``online.json``, :doc:`/guide/online`).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ _ARMS = ("frozen", "preview", "online", "offline")
 
 def fastest(go, summary: dict, scenario) -> str:
     """The fastest drive (``summary["fastest"]``): the speed profiles [m/s] against arc
-    length [m] that SPEC §10 compares (recomputed from the scenario and the limits found:
+    length [m] that :doc:`/guide/fastest` compares (recomputed from the scenario and the limits found:
     the limits' own, the fastest with the ballast arm, with the arm frozen, and toppra's
     frozen-arm optimum where toppra is installed), the stretches where stability binds
     shaded, and the drive times compared."""
@@ -180,7 +180,7 @@ def _num(value, digits: int) -> str:
 
 
 def online(go, record: dict | None) -> str:
-    """``online.json`` (SPEC §16): the executed controller, the frozen arm, the other
+    """``online.json`` (:doc:`/guide/online`): the executed controller, the frozen arm, the other
     controller at the same horizon and the offline plan, each's minimum stability degree,
     largest excursion outside the valid region and whether it tipped, with the cycles' wall
     times; a bar chart of the minimum degrees."""

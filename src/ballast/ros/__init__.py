@@ -1,4 +1,4 @@
-"""ROS 2's file formats without a ROS installation (SPEC §15, extra ``ros``): ballast's
+"""ROS 2's file formats without a ROS installation (:doc:`/guide/bags`, extra ``ros``): ballast's
 plans out.
 
 - :mod:`.description`: ``/robot_description``, the URDF (generated for particle robots);

@@ -1,4 +1,4 @@
-"""``ballast export`` (SPEC §15): a plan directory as a rosbag2 folder, or as the
+"""``ballast export`` (:doc:`/guide/bags`): a plan directory as a rosbag2 folder, or as the
 ``FollowJointTrajectory`` goal's YAML.
 
 The bag holds, every message stamped (header and log time) ``start_time + t`` [ns]:

@@ -1,4 +1,4 @@
-"""``/robot_description`` (SPEC §15): the robot as a URDF.
+"""``/robot_description`` (:doc:`/guide/bags`): the robot as a URDF.
 
 A URDF robot's is its own file. A particle robot gets one generated from its model:
 ``base_link`` (O') carries the vehicle, each joint a link ``<joint>_link`` at the

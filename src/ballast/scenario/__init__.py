@@ -1,4 +1,5 @@
-"""Scenarios: the schema of SPEC §6 and §8–9 (:mod:`.schema`) and reading files (:mod:`.files`).
+"""Scenarios: the schema of :doc:`/reference/scenario` (:mod:`.schema`) and reading files
+(:mod:`.files`).
 
 A scenario is a description, with no physics: the model layer builds a robot from
 it (:func:`ballast.model.build_model`). This layer imports nothing of ballast but its

@@ -1,4 +1,4 @@
-"""Scenario files (SPEC §6): a TOML file becomes a validated :class:`~.schema.Scenario`.
+"""Scenario files (:doc:`/reference/scenario`): a TOML file becomes a validated :class:`~.schema.Scenario`.
 
 This is the boundary of the library: everything past it trusts its input. Every
 error is a :class:`~ballast.exceptions.ScenarioError` whose message is a single line
@@ -59,7 +59,7 @@ def _format_error(source: str, err: ValidationError) -> str:
         got = f"{ctx['tag']!r} is not allowed" if "tag" in ctx else "required field is missing"
         msg = f"{got}; allowed: {allowed}"
     elif first["type"] == "extra_forbidden":
-        msg = "unknown key (check the spelling against SPEC §6)"
+        msg = "unknown key (docs: reference/scenario lists every key)"
     elif first["type"] == "missing":
         msg = "required field is missing"
     elif "input" in first and first["type"] not in {"value_error", "assertion_error"}:

@@ -1,4 +1,5 @@
-"""The scenario schema (SPEC §6, §8): what a scenario file may say, as immutable descriptions.
+"""The scenario schema (:doc:`/reference/scenario`, :doc:`/guide/urdf`): what a scenario file may say, as
+immutable descriptions.
 
 Parsing a file gives a :class:`Scenario`, a validated description with no physics:
 every field has its type, range and unit, unknown keys are errors, and a robot is
@@ -285,7 +286,7 @@ class PathMotion(_Limits):
 
 class TrajectoryMotion(_Section):
     """``[motion] kind = "trajectory"``: a recorded ``t, x, y, yaw`` CSV file, or a bag's
-    topic of poses (SPEC §15; default ``/odom``)."""
+    topic of poses (:doc:`/guide/bags`; default ``/odom``)."""
 
     kind: Literal["trajectory"]
     topic: Annotated[str, Field(min_length=1)] | None = None  # a bag's; before file
@@ -361,7 +362,7 @@ class SupportSpec(_Section):
 
 
 class RobotSpec(_Section):
-    """``[robot]``: a robot from its URDF (SPEC §8)."""
+    """``[robot]``: a robot from its URDF (:doc:`/guide/urdf`)."""
 
     urdf: Name  # a package:// URI (kept: a summary's spec re-resolves it where it is read),
     # or a path relative to the scenario file (made absolute)
@@ -416,7 +417,7 @@ class RobotSpec(_Section):
 
 
 class TaskSpec(_Section):
-    """``[task]``: the endpoint's task (SPEC §9, §12).
+    """``[task]``: the endpoint's task (:doc:`/guide/task`, :doc:`/guide/level3`).
 
     In O' (``frame = "vehicle"``, level 2) the endpoint keeps to it while the arm
     balances the given drive; in the world (``frame = "world"``, level 3) the vehicle's
@@ -498,7 +499,7 @@ class TaskSpec(_Section):
 
 
 class EStopSpec(_Section):
-    """``[estop]`` (SPEC §13): an unplanned emergency stop, for ``ballast estop``."""
+    """``[estop]`` (:doc:`/guide/estop`): an unplanned emergency stop, for ``ballast estop``."""
 
     decel: Positive = 3.0  # [m/s²] the brake's deceleration
     jerk: Positive = 30.0  # [m/s³] how fast the brake builds up
@@ -507,7 +508,7 @@ class EStopSpec(_Section):
 
 
 class OnlineSpec(_Section):
-    """``[online]`` (SPEC §16): the drive known only a horizon ahead, for ``ballast online``."""
+    """``[online]`` (:doc:`/guide/online`): the drive known only a horizon ahead, for ``ballast online``."""
 
     horizon: Positive = 1.6  # [s] H: how far ahead the drive is known
     rate: Positive = 100.0  # [Hz] one cycle every 1/rate s
@@ -533,7 +534,7 @@ class OnlineSpec(_Section):
 
 
 class DerivedMotion(_Section):
-    """``[motion] kind = "derived"`` (SPEC §12): the vehicle's limits; its motion comes
+    """``[motion] kind = "derived"`` (:doc:`/guide/level3`): the vehicle's limits; its motion comes
     from the world task."""
 
     kind: Literal["derived"]
@@ -557,7 +558,7 @@ class DerivedMotion(_Section):
 
 
 class ForceSpec(_Section):
-    """``[force]`` (SPEC §12): what the environment exerts on the robot at its endpoint."""
+    """``[force]`` (:doc:`/guide/level3`): what the environment exerts on the robot at its endpoint."""
 
     frame: Literal["world", "vehicle", "endpoint"] = "world"
     value: Vec3 | None = None  # [N]
@@ -586,7 +587,7 @@ _MAX_SLOPE = 45.0  # [deg]
 
 
 class PlaneTerrain(_Section):
-    """``[terrain] kind = "plane"`` (SPEC §18): the whole ground tilted, level at the world's
+    """``[terrain] kind = "plane"`` (:doc:`/guide/terrain`): the whole ground tilted, level at the world's
     origin."""
 
     kind: Literal["plane"]
@@ -644,7 +645,7 @@ TerrainSpec = Annotated[PlaneTerrain | RampsTerrain | HeightmapTerrain,
 
 
 class CollisionSpec(_Section):
-    """``[collision]`` (SPEC §19): how close the robot's bodies may come to each other and to
+    """``[collision]`` (:doc:`/guide/collisions`): how close the robot's bodies may come to each other and to
     the obstacles, and the pairs that are not checked."""
 
     margin: NonNegative = 0.02  # [m] the least distance between bodies that may not touch
@@ -668,7 +669,7 @@ _SHAPE_SIZES = {"box": 3, "sphere": 1, "cylinder": 2}
 
 
 class ObstacleSpec(_Section):
-    """``[[obstacle]]`` (SPEC §19): a box, sphere or cylinder fixed in the world (O-XYZ) or on
+    """``[[obstacle]]`` (:doc:`/guide/collisions`): a box, sphere or cylinder fixed in the world (O-XYZ) or on
     the vehicle (O')."""
 
     shape: Literal["box", "sphere", "cylinder"]
@@ -693,7 +694,7 @@ MotionSpec = Annotated[SCurveMotion | PathMotion | TrajectoryMotion | DerivedMot
 
 
 class Scenario(_Section):
-    """A validated, immutable scenario (SPEC §6)."""
+    """A validated, immutable scenario (:doc:`/reference/scenario`)."""
 
     name: Annotated[str, Field(min_length=1)]
     vehicle: VehicleSpec | None = None

@@ -1,4 +1,4 @@
-"""MuJoCo as the plant of the online control loop (``ballast online --verify``, SPEC §16).
+"""MuJoCo as the plant of the online control loop (``ballast online --verify``, :doc:`/guide/online`).
 
 Each cycle the loop reads the simulated state (the vehicle's pose, velocity and
 acceleration, the arm's angles and rates), the stabiliser plans from it, and the simulation

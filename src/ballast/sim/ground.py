@@ -1,4 +1,4 @@
-"""The scenario's ground in MuJoCo (SPEC §18) and the vehicle's frame on it.
+"""The scenario's ground in MuJoCo (:doc:`/guide/terrain`) and the vehicle's frame on it.
 
 - level ground: MuJoCo's plane at z = 0;
 - ``plane``: the same plane, turned so that it falls by ``slope`` toward ``downhill``;

@@ -63,7 +63,7 @@ def _inertial(mass: float, com: np.ndarray, inertia: np.ndarray) -> str:
 
 
 def collision_xml(check) -> tuple[str, dict[int, str], str]:
-    """The checked bodies (SPEC §19) as MJCF geoms whose contacts MuJoCo detects within the
+    """The checked bodies (:doc:`/guide/collisions`) as MJCF geoms whose contacts MuJoCo detects within the
     check's margin, for a probe model that is only ever placed, never stepped (the replay's
     own model has none of them: they would push the robot), named ``collision{g}`` after
     their index in ``check.bodies``; meshes by their vertices (MuJoCo collides their convex

@@ -37,7 +37,7 @@ class Push:
     ``a(t) = accel · sin(π (t − t_start) / duration)`` over ``[t_start, t_start + duration]``,
     a smooth half-sine. At its peak it is the disturbance that would accelerate the
     free robot by ``accel`` [m/s²], whose quasi-static ZMP shift is the safety room
-    ``a Σ m z / (M g)`` (SPEC §4).
+    ``a Σ m z / (M g)`` (:doc:`/explanation/how-it-works`).
 
     Attributes
     ----------
@@ -92,7 +92,7 @@ class Replay:
         First time a wheel stayed unloaded for ``LIFT_OFF_DURATION`` [s].
     tipped : bool
     contacts : dict
-        SPEC §19: each checked pair MuJoCo found nearer than the margin (touching at margin 0;
+        :doc:`/guide/collisions`: each checked pair MuJoCo found nearer than the margin (touching at margin 0;
         MuJoCo collides a mesh's convex hull), ``name →
         {"samples": how many, "first": t [s], "last": t [s]}``; empty without a check.
     """
@@ -182,9 +182,9 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
         (held over its simulation steps), applied at the endpoint site: on its body as
         ``xfrc_applied``, the force's moment about the body's centre of mass added.
     terrain : Terrain, optional
-        The ground (SPEC §18); default level.
+        The ground (:doc:`/guide/terrain`); default level.
     collision : CheckedPairs, optional
-        The pairs whose contacts are counted (SPEC §19), without a force on the robot.
+        The pairs whose contacts are counted (:doc:`/guide/collisions`), without a force on the robot.
 
     Returns
     -------

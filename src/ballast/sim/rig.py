@@ -54,7 +54,7 @@ class Rig:
         MuJoCo's warning texts (filled by the caller's warning callback), quoted when it
         becomes unstable.
     terrain : Terrain, optional
-        The ground (SPEC §18); default level. On terrain the drive's traction is applied as
+        The ground (:doc:`/guide/terrain`); default level. On terrain the drive's traction is applied as
         the ground would transmit it, along the support plane: the tracking's force on the
         drive joints is the horizontal part of a force in that plane at O's origin, and its
         yaw torque the vertical part of a moment along the plane's normal; what those leave
@@ -230,7 +230,7 @@ class Rig:
             self.fallen_at = k
 
     def _count_contacts(self, k: int, state: np.ndarray) -> None:
-        """SPEC §19: the probe model placed at ``state``; each checked pair nearer than the
+        """:doc:`/guide/collisions`: the probe model placed at ``state``; each checked pair nearer than the
         margin (touching at margin 0) is marked at sample ``k``."""
         probe, pdata = self._probe
         pdata.qpos[:] = state

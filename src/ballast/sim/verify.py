@@ -124,9 +124,9 @@ class Verification:
     task : (N, 3) array or None
         Level 2: the endpoint's task in O' [m].
     loads, loads_free : (N, K) arrays or None
-        The predicted wheel loads of the two motions [N] (SPEC §14).
+        The predicted wheel loads of the two motions [N] (:doc:`/guide/limits`).
     collision : CheckedPairs or None
-        The pairs whose MuJoCo contacts were counted (SPEC §19).
+        The pairs whose MuJoCo contacts were counted (:doc:`/guide/collisions`).
     """
 
     scenario_name: str
@@ -185,7 +185,7 @@ class Verification:
 
     def _load_comparison(self) -> dict[str, Any]:
         """Each contact's simulated normal force against the compliant-plane prediction
-        (SPEC §14): rms and max per contact [N], while every wheel touches."""
+        (:doc:`/guide/limits`): rms and max per contact [N], while every wheel touches."""
         out = {}
         for name, rep, predicted in (("compensated", self.compensated, self.loads),
                                      ("frozen", self.frozen, self.loads_free)):
@@ -235,7 +235,7 @@ class Verification:
 def endpoint_force(scenario: Scenario, robot: RobotModel, t: np.ndarray, pose: np.ndarray,
                     q: np.ndarray, terrain: Terrain | None = None) -> np.ndarray | None:
     """(N, 6) array: the scenario's endpoint force and moment in O-XYZ along a replayed motion
-    (SPEC §12) on its ground (default level), or None without one."""
+    (:doc:`/guide/level3`) on its ground (default level), or None without one."""
     force = build_force(scenario.force, t, scenario.solver.rest)
     if force is None:
         return None

@@ -1,4 +1,4 @@
-"""Stability measures beyond the ZMP's place (SPEC §14), each a function of the same
+"""Stability measures beyond the ZMP's place (:doc:`/guide/limits`), each a function of the same
 trajectory arrays: the ground reaction and the friction it needs (:mod:`.friction`), the
 load on every wheel (:mod:`.wheel_loads`) and the Force-Angle measure (:mod:`.force_angle`).
 """

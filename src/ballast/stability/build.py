@@ -1,4 +1,4 @@
-"""The stability regions of a robot as its scenario sets them (SPEC §4)."""
+"""The stability regions of a robot as its scenario sets them (:doc:`/explanation/how-it-works`)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ __all__ = ["build_regions"]
 
 
 def build_regions(scenario: Scenario, robot: RobotModel) -> StabilityRegions:
-    """Stable, valid and prohibitive regions and the goal state (SPEC §4); the polygons are
+    """Stable, valid and prohibitive regions and the goal state (:doc:`/explanation/how-it-works`); the
+    polygons are
     cached by :class:`~ballast.stability.regions.ConvexRegion` (one inscribed-circle LP per support)."""
     s = scenario.stability
     room = robot.safety_room(s.safety_room, s.disturbance_accel)

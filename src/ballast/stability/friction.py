@@ -1,4 +1,4 @@
-"""The ground reaction and the friction it needs (SPEC §14).
+"""The ground reaction and the friction it needs (:doc:`/guide/limits`).
 
 The ground pushes on the robot with ``F = Σ m_i (p̈_i + g ẑ) − f`` (Newton's second law
 for every body, world frame; ``f`` the endpoint's external force; the bodies' rotation adds

@@ -1,4 +1,5 @@
-"""Physical limits (SPEC §12, §14), one class per limit, each finding where a plan breaks
+"""Physical limits (:doc:`/guide/level3`, :doc:`/guide/limits`), one class per limit, each finding where
+a plan breaks
 it as spans.
 
 A robot's joint limits and its contacts' friction are checked on the plan's measures
@@ -37,7 +38,7 @@ class Limit(Protocol):
 
 @dataclass(frozen=True)
 class Slip:
-    """The driven contacts need no more friction than ``mu`` (SPEC §14)."""
+    """The driven contacts need no more friction than ``mu`` (:doc:`/guide/limits`)."""
 
     mu: float
     reason: str = "slip"
@@ -92,7 +93,7 @@ class HeldEffort(_JointBound):
 
 
 def joint_limits(robot: RobotModel, friction: float | None) -> tuple[Limit, ...]:
-    """The limits of SPEC §14 that apply to ``robot``: slip where a friction coefficient
+    """The limits of :doc:`/guide/limits` that apply to ``robot``: slip where a friction coefficient
     is given, and every finite joint limit, in the order their spans are reported."""
     found: list[Limit] = [] if friction is None else [Slip(friction)]
     units = {JointSpeed: ("rad/s", "m/s"), JointAccel: ("rad/s²", "m/s²"),
@@ -117,7 +118,7 @@ def limit_spans(t: np.ndarray, limits: tuple[Limit, ...], measures) -> list[Span
 
 @dataclass(frozen=True)
 class VehicleLimit:
-    """A bound on a derived drive (level 3, SPEC §12): ``measure(motion, frame)`` (N,) at most
+    """A bound on a derived drive (level 3, :doc:`/guide/level3`): ``measure(motion, frame)`` (N,) at most
     ``bound`` (with a relative tolerance of 1e-6), ``frame`` the motion along its own path
     (:func:`~ballast.motion.path_frame`)."""
 

@@ -1,4 +1,4 @@
-"""Every physical measure of one motion (SPEC §14), from the same trajectory arrays: the
+"""Every physical measure of one motion (:doc:`/guide/limits`), from the same trajectory arrays: the
 ground reaction, the wheel loads, the friction it needs, the Force-Angle measure, and the
 joints' speeds, accelerations and efforts (the planner's finite-difference stencils: central
 first differences for rates, central second differences for accelerations, as the ZMP)."""
@@ -107,7 +107,7 @@ def measure(robot: RobotModel, polygon: np.ndarray, driven: np.ndarray, kin, mot
 
     The wheel loads share the ground's force along the support plane's normal; the friction
     the driven contacts need is the ratio of its part in the plane to what they carry (on a
-    slope they also hold the weight's component along it, SPEC §18).
+    slope they also hold the weight's component along it, :doc:`/guide/terrain`).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""The corrected ZMP by a stability potential field (paper eq. 4, SPEC §5 step 2).
+"""The corrected ZMP by a stability potential field (paper eq. 4, :doc:`/explanation/how-it-works`).
 
 Every sample outside the valid stable region takes normalised gradient steps
 of length ΔS down the potential

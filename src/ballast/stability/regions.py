@@ -1,4 +1,4 @@
-"""Stability regions of the ZMP in the vehicle plane (SPEC §4, paper §2).
+"""Stability regions of the ZMP in the vehicle plane (:doc:`/explanation/how-it-works`, paper §2).
 
 A :class:`ConvexRegion` is a convex polygon in O'. The stable region is the
 convex hull of the wheel contacts; the valid stable region is it shrunk inward
@@ -186,7 +186,7 @@ class ConvexRegion:
 
 @dataclass(frozen=True)
 class StabilityRegions:
-    """The paper's three regions and the goal state (SPEC §4).
+    """The paper's three regions and the goal state (:doc:`/explanation/how-it-works`).
 
     Attributes
     ----------
@@ -213,7 +213,7 @@ class StabilityRegions:
     def build(cls, support, safety_room: float, prohibitive_margin: float,
               goal=None, load_cut: tuple | None = None) -> StabilityRegions:
         """The regions of a support polygon (K, 2) [m]; ``load_cut`` (normals, offsets) cuts
-        the valid region further (the ZMPs where every wheel keeps a load, SPEC §14)."""
+        the valid region further (the ZMPs where every wheel keeps a load, :doc:`/guide/limits`)."""
         stable = ConvexRegion.from_points(support)
         valid = stable.offset(-safety_room)
         if load_cut is not None:

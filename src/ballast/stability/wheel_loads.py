@@ -1,4 +1,4 @@
-"""The normal load on every wheel (SPEC §14): the compliant-plane model.
+"""The normal load on every wheel (:doc:`/guide/limits`): the compliant-plane model.
 
 Four or more contacts share the normal load statically indeterminately. With equally stiff
 vertical contacts under a rigid vehicle, each contact's load is affine in its position in

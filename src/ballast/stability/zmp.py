@@ -1,4 +1,4 @@
-"""The zero moment point of a system of particles (paper eqs. 1–3, SPEC §3).
+"""The zero moment point of a system of particles (paper eqs. 1–3, :doc:`/explanation/how-it-works`).
 
 .. math::
 
@@ -12,7 +12,7 @@ driven or turning vehicle they include its acceleration and the centripetal
 and Coriolis terms.
 
 Rigid bodies add the rate of their angular momentum about their own centres of
-mass, ``L̇`` (SPEC §3's general form, no external force):
+mass, ``L̇`` (the general form of :doc:`/explanation/how-it-works`, no external force):
 
 .. math::
 
@@ -22,7 +22,7 @@ mass, ``L̇`` (SPEC §3's general form, no external force):
                    {\\sum m_i (\\ddot z_i + g)}
 
 that is, the point of the ground about which the horizontal moment of the ground
-reaction vanishes. On terrain (SPEC §18) O' stands tilted on the support plane and the same
+reaction vanishes. On terrain (:doc:`/guide/terrain`) O' stands tilted on the support plane and the same
 balance is taken about the plane (:func:`zmp_on_support_plane`, the one kernel: level ground
 is its case ``R = Rz(yaw)``).
 """
@@ -149,7 +149,7 @@ def zmp_on_support_plane(mass: np.ndarray, particles_vehicle: np.ndarray, origin
                          angular_momentum: np.ndarray | None = None,
                          external: tuple | None = None, strict: bool = True) -> np.ndarray:
     """ZMP in O' of particles given in O' on a vehicle whose frame moves and tilts with the
-    ground (SPEC §3's general form on the support plane, SPEC §18).
+    ground (the general form of :doc:`/explanation/how-it-works` on the support plane, :doc:`/guide/terrain`).
 
     World positions ``p_i = o + R p̄_i`` (eq. 3) are differenced twice; the ground must push
     ``F = Σ m_i (p̈_i + g ẑ) − f`` with moment ``M = Σ m_i (p_i − o) × (p̈_i + g ẑ) + L̇ −
@@ -310,7 +310,7 @@ def robot_zmp(model, kin, position: np.ndarray, yaw: np.ndarray, dt: float,
 
 def motion_zmp(model, kin, motion, force=None, strict: bool = True) -> np.ndarray:
     """(N, 2) array: the ZMP in O' [m] of a robot model's motion on a vehicle's motion, on the
-    ground the motion stands on (SPEC §3's general form, §18).
+    ground the motion stands on (the general form of :doc:`/explanation/how-it-works`, :doc:`/guide/terrain`).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Sweeps (SPEC §11): a grid of scenario values planned on a Dask cluster.
+"""Sweeps (:doc:`/guide/sweeps`): a grid of scenario values planned on a Dask cluster.
 
 - :mod:`.spec`: sweep files, the grid, validation of every combination;
 - :mod:`.run`: batches on the workers, results streamed to ``results.parquet``, resume;

@@ -1,4 +1,4 @@
-"""The stability envelope of a sweep: its first two varied fields as axes (SPEC §11)."""
+"""The stability envelope of a sweep: its first two varied fields as axes (:doc:`/guide/sweeps`)."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ def envelope(table, fields: tuple[str, ...], title: str = "",
         The varied fields; the first two are the axes (one field: a single row of cells).
     friction : float, optional
         The ground's μ: the left panel also draws where the plans start to need more
-        (``max_required_friction = μ``, SPEC §14).
+        (``max_required_friction = μ``, :doc:`/guide/limits`).
     """
     fx = fields[0]
     fy = fields[1] if len(fields) > 1 else None

@@ -1,4 +1,4 @@
-"""Running a sweep on Dask (SPEC §11): batches of plans on the workers, results streamed.
+"""Running a sweep on Dask (:doc:`/guide/sweeps`): batches of plans on the workers, results streamed.
 
 The base scenario travels to every worker once (``Client.scatter(..., broadcast=True)``);
 each task plans a batch of combinations there and returns their rows. Rows stream in as

@@ -1,4 +1,4 @@
-"""Sweep files (SPEC §11): a grid of scenario values, validated whole before any plan runs.
+"""Sweep files (:doc:`/guide/sweeps`): a grid of scenario values, validated whole before any plan runs.
 
     scenario = "paper"                          # a built-in or a file, relative to this one
     [vary]

@@ -1,4 +1,4 @@
-"""Terrain (SPEC §18): the ground's height (:mod:`.surface`: a tilted plane, ramps along the
+"""Terrain (:doc:`/guide/terrain`): the ground's height (:mod:`.surface`: a tilted plane, ramps along the
 path, a heightmap) and the vehicle's pose on it, the least-squares plane through its wheel
 contacts (:mod:`.ground`)."""
 

@@ -1,4 +1,4 @@
-"""The vehicle's pose on the ground under its wheels (SPEC §18).
+"""The vehicle's pose on the ground under its wheels (:doc:`/guide/terrain`).
 
 Each wheel contact ``c̄_k`` (O', on the support plane) is at ``o + R c̄_k`` in the world. The
 support plane is the least-squares plane ``z = a + b Δx + c Δy`` through the ground's

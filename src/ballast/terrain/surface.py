@@ -1,4 +1,4 @@
-"""The ground's height z(x, y) [m] in O-XYZ for each kind of ``[terrain]`` (SPEC §18).
+"""The ground's height z(x, y) [m] in O-XYZ for each kind of ``[terrain]`` (:doc:`/guide/terrain`).
 
 - :class:`Level`: z = 0.
 - :class:`Plane`: the whole ground tilted by ``slope`` toward ``downhill``, level (z = 0) at
