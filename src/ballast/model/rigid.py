@@ -20,6 +20,7 @@ import numpy as np
 from ..exceptions import MissingExtraError, ScenarioError
 from .geometry import GeometryPart
 from .packages import package_roots, resolve_uri
+from .passive import passive_joints
 from .support import Shape, ground_points, support_polygon
 from .tree import HeldJoint, LinkFrame, RobotModel
 
@@ -307,6 +308,21 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
                                   f"{', '.join(touching) or 'none'}); give [robot.support] "
                                   "contacts = [[x, y], ...]") from None
 
+    # -- passive joints: what moves a ground contact, and the scenario's ----------------
+    for name in spec.passive_joints:
+        if name in fixed_joints:
+            raise fail("passive_joints", f"'{name}' is a fixed joint: it has no effort, speed or "
+                                         "acceleration to check")
+        joint_id("passive_joints", name)
+    contacts = [obj.parentJoint for obj in geom.geometryObjects if obj.name in touching] \
+        if geom is not None else []
+    passive = passive_joints(list(full.names), list(full.parents), contacts, spec.passive_joints)
+    for name in spec.rate_limits("effort"):
+        joint_id("limits.effort", name)
+        if name in passive:
+            raise fail(f"limits.effort.{name}", f"'{name}' is passive ({passive[name]}): no "
+                                                "effort is checked on it")
+
     # -- lock everything else, keep the ballast joints ----------------------------------
     lock = [j for name, j in joint_ids.items() if name not in spec.ballast_joints]
     reduced = pin.buildReducedModel(full, lock, q_full)
@@ -390,7 +406,7 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
         return out
 
     held = _held_joints(pin, full, data, spec, joint_ids, kinds, order, reduced,
-                        data.oMf[base_frame], index)
+                        data.oMf[base_frame], index, passive)
     links = _links(pin, full, data, spec, joint_ids, data.oMf[base_frame])
     geometry = _geometry_parts(pin, full, data, geom, None if geom is None else gdata, spec,
                                joint_ids, data.oMf[base_frame])
@@ -421,6 +437,7 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
         accel_limit=accel_limit,
         effort_limit=effort_limit,
         held=held,
+        passive=passive,
         links=links,
         geometry=geometry,
     )
@@ -448,9 +465,11 @@ def _links(pin, full, data, spec, joint_ids, base) -> tuple[LinkFrame, ...]:
     return tuple(out)
 
 
-def _held_joints(pin, full, data, spec, joint_ids, kinds, order, reduced, base, index):
+def _held_joints(pin, full, data, spec, joint_ids, kinds, order, reduced, base, index, passive):
     """The joints held at their posture that carry load (:class:`HeldJoint`), from the full
-    model at the posture (``data`` placed there; ``base`` the frame of O' in it)."""
+    model at the posture (``data`` placed there; ``base`` the frame of O' in it); a passive
+    joint's (``passive``: name → reason) has no effort limit."""
+    table = spec.rate_limits("effort")
     ballast = {joint_ids[name]: k for k, name in enumerate(spec.ballast_joints)}
     payload_joint = None
     if spec.payload is not None and spec.payload.mass > 0.0:
@@ -485,11 +504,13 @@ def _held_joints(pin, full, data, spec, joint_ids, kinds, order, reduced, base, 
         placed = frame.actInv(data.oMi[h])
         axis = placed.rotation @ _axis(pin, full.joints[h])
         limit = float(full.effortLimit[full.joints[h].idx_v])
+        limit = min(limit if limit > 0.0 else math.inf, table.get(name, math.inf))
         out.append(HeldJoint(name=name, parent=-1 if a == 0 else ballast[a],
                              origin=np.array(placed.translation), axis=axis,
                              prismatic=_kind(full.joints[h]) == "prismatic",
                              mass=float(part.mass), com=np.array(part.lever),
                              inertia=np.array(part.inertia), beyond=tuple(sorted(beyond)),
                              endpoint=ep_joint in sub,
-                             effort_limit=limit if limit > 0.0 else np.inf))
+                             effort_limit=math.inf if name in passive else limit,
+                             passive=passive.get(name)))
     return tuple(out)

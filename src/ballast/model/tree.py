@@ -234,7 +234,10 @@ class HeldJoint:
     endpoint : bool
         The endpoint is beyond it (its external force loads it).
     effort_limit : float
-        [N m] or [N]; inf where none.
+        [N m] or [N]; inf where none, and for a passive joint.
+    passive : str or None
+        Why the joint belongs to the vehicle and its effort is not checked
+        (``RobotModel.passive``); None for a held actuated joint.
     """
 
     name: str
@@ -248,6 +251,7 @@ class HeldJoint:
     beyond: tuple
     endpoint: bool
     effort_limit: float
+    passive: str | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -397,6 +401,10 @@ class RobotModel:
         Each ballast joint's limits [rad/s, rad/s², N m] or [m/s, m/s², N]; inf where none.
     held : tuple of HeldJoint
         A URDF's joints held at their posture that carry load (their efforts, :doc:`/guide/limits`).
+    passive : dict
+        A URDF's passive joints, name → reason (``"moves a ground contact"`` or
+        ``"scenario"``): the vehicle's wheels, casters and suspension, no effort, speed or
+        acceleration check applies to them (:mod:`ballast.model.passive`).
     links : tuple of LinkFrame
         Every link of the robot's description, for ``/tf`` (:doc:`/guide/bags`).
     geometry : tuple of GeometryPart
@@ -426,6 +434,7 @@ class RobotModel:
     accel_limit: np.ndarray | None = None
     effort_limit: np.ndarray | None = None
     held: tuple = ()
+    passive: dict = field(default_factory=dict)
     links: tuple = ()
     geometry: tuple = ()
 

@@ -291,7 +291,9 @@ class Plan:
             out["joints"][joint.name] = {
                 "held": True, "peak_effort": peak,
                 "effort_limit": float(joint.effort_limit) if finite else None,
-                "effort_ratio": peak / joint.effort_limit if finite else None}
+                "effort_ratio": peak / joint.effort_limit if finite else None,
+                **({} if joint.passive is None else {"passive": joint.passive})}
+        out["passive_joints"] = dict(model.passive)  # the vehicle's: no limit checked
         return out
 
     def columns(self) -> dict[str, np.ndarray]:

@@ -368,10 +368,13 @@ class RobotSpec(_Section):
     # or a path relative to the scenario file (made absolute)
     base_link: Name | None = None  # the link whose frame is O'; default: the root link
     ballast_joints: Annotated[tuple[Name, ...], Field(min_length=1)]
+    passive_joints: tuple[Name, ...] = ()  # the vehicle's joints (wheels, casters,
+    # suspension) besides those found to move a ground contact: no limit checked on them
     endpoint: Name | None = None  # the link whose origin is ee_*
     posture: dict[str, Real] = {}  # [deg] revolute and continuous, [m] prismatic
     limits: dict[str, Vec2 | dict[str, Positive]] = {}  # same units, tighter than the URDF's;
-    # tables velocity [deg/s or m/s], accel [deg/s² or m/s²], effort [N m or N]
+    # tables velocity [deg/s or m/s], accel [deg/s² or m/s²], effort [N m or N] (effort: a
+    # ballast joint or one held at its posture)
     payload: RobotPayloadSpec | None = None
     support: SupportSpec | None = None
 
@@ -387,11 +390,21 @@ class RobotSpec(_Section):
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
             raise ValueError(f"ballast_joints: each joint once, repeated: {', '.join(dup)}")
+        passive = list(self.passive_joints)
+        dup = sorted({n for n in passive if passive.count(n) > 1})
+        if dup:
+            raise ValueError(f"passive_joints: each joint once, repeated: {', '.join(dup)}")
+        both = [n for n in passive if n in names]
+        if both:
+            raise ValueError(f"passive_joints: '{both[0]}' is a ballast joint; a ballast joint "
+                             "moves the arm and cannot be passive")
         for name, value in self.limits.items():
             if name in _RATE_TABLES:
                 if not isinstance(value, dict):
                     raise ValueError(f"limits.{name}: a table of joint = limit "
                                      f"({_RATE_TABLES[name]})")
+                if name == "effort":  # a held joint's too: checked against the URDF's joints
+                    continue
                 unknown = sorted(set(value) - set(names))
                 if unknown:
                     raise ValueError(f"limits.{name}.{unknown[0]}: not a ballast joint "
