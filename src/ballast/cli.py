@@ -18,7 +18,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from .exceptions import BallastError, MissingExtraError, OutputError, ScenarioError
-from .output.labels import format_pair, format_value, label
+from .output.labels import format_pair, format_time, format_value, label
 
 __all__ = ["app", "main", "run"]
 
@@ -139,12 +139,13 @@ def _drive_table(summary: dict) -> Table:
 SPANS_SHOWN = 10  # rows of the terminal's span table; summary.json keeps every span
 
 
-def _spans_table(spans: list[dict]) -> Table:
+def _spans_table(spans: list[dict], dt: float) -> Table:
     table = Table(title="where the plan falls short")
     for col in ("reason", "from [s]", "to [s]", "detail"):
         table.add_column(col)
     for s in spans[:SPANS_SHOWN]:
-        table.add_row(s["reason"], f"{s['t_start']:.3f}", f"{s['t_end']:.3f}", s["detail"])
+        table.add_row(s["reason"], format_time(s["t_start"], dt), format_time(s["t_end"], dt),
+                      s["detail"])
     if len(spans) > SPANS_SHOWN:
         table.caption = (f"and {len(spans) - SPANS_SHOWN} more span"
                          f"{'s' if len(spans) - SPANS_SHOWN > 1 else ''} in summary.json")
@@ -186,7 +187,7 @@ def plan_command(scenario: ScenarioArg = "paper", out: OutOpt = None,
     if result.drive is not None:
         console.print(_drive_table(summary))
     if not result.feasible:
-        console.print(_spans_table(summary["spans"]))
+        console.print(_spans_table(summary["spans"], summary["dt"]))
         raise typer.Exit(EXIT_INFEASIBLE)
 
 

@@ -11,7 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["LABELS", "Quantity", "format_pair", "format_value", "label", "quantity"]
+__all__ = ["LABELS", "Quantity", "format_pair", "format_time", "format_value", "label",
+           "quantity", "with_prefix"]
 
 
 @dataclass(frozen=True)
@@ -27,7 +28,8 @@ class Quantity:
     scale : float
         Shown value = stored (SI) value × scale.
     digits : int
-        Decimals shown (-1: three significant digits in scientific notation).
+        Decimals shown (-1: three significant digits with the unit's SI prefix that puts
+        the shown value in [1, 1000): ``4.42e-06`` rad as ``4.42 µrad``).
     """
 
     label: str
@@ -94,7 +96,8 @@ LABELS: dict[str, Quantity] = {
     "lift_off_time": Quantity("lift-off at", **_S),
     "tipped": Quantity("tipped"),
     "max_tilt": Quantity("max pitch or roll", **_DEG),
-    "joint_tracking_rms": Quantity("joint tracking error, rms [rad or m]", digits=-1),
+    "joint_tracking_rms": Quantity("joint tracking error, rms (a prismatic joint's in m)",
+                                   unit="rad", digits=-1),
     "task_tracking.max": Quantity("endpoint − task in MuJoCo, max", **_MM),
     "task_tracking.rms": Quantity("endpoint − task in MuJoCo, rms", **_MM),
     # estop.json, per response
@@ -147,8 +150,35 @@ def format_value(key: str, value) -> str:
     if q.unit == "ms" and abs(value) >= 1.0:  # a time of a second or more reads in s
         q = Quantity(q.label, "s", 1.0, 2)
     shown = value * q.scale
-    text = f"{shown:.2e}" if q.digits < 0 else f"{shown:.{q.digits}f}"
+    if q.digits < 0:
+        return with_prefix(shown, q.unit)
+    text = f"{shown:.{q.digits}f}"
     return f"{text} {q.unit}" if q.unit else text
+
+
+_PREFIXES = {9: "G", 6: "M", 3: "k", 0: "", -3: "m", -6: "µ", -9: "n", -12: "p"}
+
+
+def with_prefix(value: float, unit: str = "") -> str:
+    """``value`` [unit] to three significant digits, with the SI prefix that puts the
+    shown number in [1, 1000): ``with_prefix(4.42e-06, "rad")`` is ``"4.42 µrad"``,
+    ``with_prefix(0.0, "m")`` is ``"0 m"``. Beyond the prefixes (below 1e-12 or from
+    1e12) the number is shown in scientific notation with the bare unit."""
+    rounded = float(f"{value:.3g}")  # rounded first: 0.9996e-3 is 1.00 mrad, not 1000 µrad
+    if rounded == 0.0 or not math.isfinite(rounded):
+        return f"{rounded:g} {unit}".rstrip()
+    exponent = 3 * (math.floor(math.log10(abs(rounded))) // 3)
+    if exponent not in _PREFIXES:
+        return f"{value:.2e} {unit}".rstrip()
+    shown = f"{rounded / 10.0**exponent:#.3g}".rstrip(".")
+    return f"{shown} {_PREFIXES[exponent]}{unit}".rstrip()
+
+
+def format_time(seconds: float, dt: float) -> str:
+    """A time [s] on a grid of step ``dt`` [s] with the decimals the step resolves:
+    ``format_time(5.08, 0.01)`` is ``"5.08"``, ``format_time(5.0833, 0.001)`` ``"5.083"``."""
+    decimals = max(0, -math.floor(math.log10(dt) + 1e-9)) if dt > 0 else 3
+    return f"{seconds:.{decimals}f}"
 
 
 def format_pair(summary: dict, free_key: str, key: str) -> tuple[str, str]:

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.packages import resolve_uri
+from ..output.labels import format_time
 from . import sections
 from .common import document, figure_html, require_plotly
 from .tables import quantity_table, scalars
@@ -335,8 +336,10 @@ def build_report(run_dir: str | Path) -> str:
     spans_html = ("<p class='ok'>feasible: no infeasible span.</p>" if not spans else
                   "<table id='spans'><tr><th>reason</th><th>from [s]</th><th>to [s]</th>"
                   "<th>detail</th></tr>" + "".join(
-                      f"<tr><td>{html.escape(s['reason'])}</td><td>{s['t_start']:.3f}</td>"
-                      f"<td>{s['t_end']:.3f}</td><td>{html.escape(s['detail'])}</td></tr>"
+                      f"<tr><td>{html.escape(s['reason'])}</td>"
+                      f"<td>{format_time(s['t_start'], summary['dt'])}</td>"
+                      f"<td>{format_time(s['t_end'], summary['dt'])}</td>"
+                      f"<td>{html.escape(s['detail'])}</td></tr>"
                       for s in spans) + "</table>")
     verify_html = ""
     if verify is not None:
