@@ -19,6 +19,7 @@ from rich.table import Table
 
 from .exceptions import BallastError, MissingExtraError, OutputError, ScenarioError
 from .output.labels import format_pair, format_time, format_value, label
+from .output.progress import bar
 
 __all__ = ["app", "main", "run"]
 
@@ -162,7 +163,8 @@ def _plan_and_write(scenario: str, out: Path | None, figures: bool):
     out_dir = out if out is not None else Path("runs") / sc.name
     if out_dir.exists() and not out_dir.is_dir():
         raise OutputError(f"--out {out_dir}: is a file; give a directory path")
-    result = plan(sc)
+    with bar("the fastest drive: drives tried", err_console) as progress:
+        result = plan(sc, progress=progress)
     write_plan(result, out_dir, figures=figures)
     return result, out_dir
 
@@ -236,7 +238,8 @@ def verify_command(
             robot = build_model(record.scenario)
             base = default_push(record, build_regions(record.scenario, robot), robot)
             the_push = replace(base, accel=push_accel)
-        ver = verify(record, push=the_push)
+        with bar("MuJoCo replays: samples", err_console) as progress:
+            ver = verify(record, push=the_push, progress=progress)
         ver.write(out_dir)
     except (BallastError, OSError) as exc:
         _fail(exc, debug)
@@ -497,7 +500,8 @@ def estop_command(
             raise ScenarioError(f"{sc.name}: --at: {at:g} s is outside the moving part of the "
                                 f"drive, ({start:.3f}, {end:.3f}) s")
         times = [at] if at is not None else values["triggers"]
-        analysis = analyse(drive, stop, times, find_decel=find_decel)
+        with bar("e-stop triggers: responses", err_console) as progress:
+            analysis = analyse(drive, stop, times, find_decel=find_decel, progress=progress)
         chosen = None
         if at is not None:
             chosen = dict(analysis.worst)
@@ -570,8 +574,9 @@ def online_command(
             from .sim.closed_loop import MujocoPlant
 
             plant_for = partial(MujocoPlant, sc)
-        result = run_online(sc, horizon=horizon, rate=rate, controller=controller,
-                            plant_for=plant_for)
+        with bar("online: cycles", err_console) as progress:
+            result = run_online(sc, horizon=horizon, rate=rate, controller=controller,
+                                plant_for=plant_for, progress=progress)
         ver = None if plant_for is None else result.plant.verification(result)
         write_online(result, out_dir, figures=figures)
         if ver is not None:

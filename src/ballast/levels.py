@@ -47,13 +47,17 @@ def _strategy(name: str) -> Callable[[Scenario], Plan]:
     return getattr(importlib.import_module(module), function)
 
 
-def plan(scenario: Scenario) -> Plan:
+def plan(scenario: Scenario, progress=None) -> Plan:
     """Plan the arm motion that keeps the robot stable while the vehicle drives.
 
     Parameters
     ----------
     scenario : Scenario
         From :func:`ballast.load_scenario`.
+    progress : callable, optional
+        ``progress(done, total)`` for the fastest drive's search, the one strategy that
+        plans many drives (:func:`ballast.level3.fastest.plan_fastest`); the others plan
+        one, in about a second at most, and do not call it.
 
     Returns
     -------
@@ -61,4 +65,7 @@ def plan(scenario: Scenario) -> Plan:
         Always a plan; where it falls short, ``plan.spans`` says when and why. With
         ``fastest = true``, ``plan.drive`` records the search and its baselines.
     """
-    return _strategy(strategy_of(scenario))(scenario)
+    name = strategy_of(scenario)
+    if name == "fastest":
+        return _strategy(name)(scenario, progress=progress)
+    return _strategy(name)(scenario)

@@ -41,9 +41,19 @@ def context(drive):
     return _Context(drive)
 
 
+PROGRESS: list[tuple[int, int]] = []
+
+
 @pytest.fixture(scope="module")
 def analysis(drive):
-    return analyse(drive, STOP, 60)
+    return analyse(drive, STOP, 60, progress=lambda done, total: PROGRESS.append((done, total)))
+
+
+def test_the_triggers_report_their_progress_once_per_response(analysis):
+    """Every trigger of every response counted once (from worker threads): 1, 2, ... up to
+    the rows of estop.csv."""
+    assert [d for d, _ in PROGRESS] == list(range(1, len(analysis.rows) + 1))
+    assert {t for _, t in PROGRESS} == {len(analysis.rows)}
 
 
 # -- the brake ------------------------------------------------------------------------------

@@ -20,12 +20,24 @@ def _text(name: str) -> str:
     return resources.files("ballast.scenario").joinpath("builtin", f"{name}.toml").read_text()
 
 
+TRIED: list[tuple[int, None]] = []
+
+
 @pytest.fixture(scope="module")
 def fast(tmp_path_factory):
     sc = ballast.load_scenario("paper-fast")
-    plan = ballast.plan(sc)
+    plan = ballast.plan(sc, progress=lambda done, total: TRIED.append((done, total)))
     out = write_plan(plan, tmp_path_factory.mktemp("fast"), figures=False)
     return sc, plan, read_plan_csv(out / "plan.csv")
+
+
+def test_the_search_counts_every_drive_it_tries_with_no_total_known(fast):
+    """Both searches' drives counted one by one; as many as it planned at most (a cached
+    drive is tried without a plan, a plan is never made without a try)."""
+    _, plan, _ = fast
+    assert [d for d, _ in TRIED] == list(range(1, len(TRIED) + 1))
+    assert all(total is None for _, total in TRIED)
+    assert len(TRIED) >= plan.drive.outer_iterations
 
 
 def test_the_fastest_plan_is_feasible_and_recomputes(fast):

@@ -218,7 +218,11 @@ def test_the_joint_limits_hold_when_they_bind(tmp_path):
     path.write_text(_short("paper-online", **{r"^limits = \[-135\.0, 135\.0\]":
                                                "limits = [40.0, 135.0]"}))
     sc = ballast.load_scenario(path)
-    result = run_online(sc, horizon=0.8, compare=False)
+    seen: list[tuple[int, int]] = []
+    result = run_online(sc, horizon=0.8, compare=False,
+                        progress=lambda done, total: seen.append((done, total)))
+    cycles = len(result.run.cycle_start)  # the progress bar's count ends at every cycle
+    assert seen[-1] == (cycles, cycles) and [d for d, _ in seen] == sorted(d for d, _ in seen)
     pitch = np.degrees(result.plan.q[:, 1])
     assert pitch.min() >= 40.0 - 1e-9
     assert pitch.min() < 40.5  # the limit did bind

@@ -90,9 +90,20 @@ def test_tip_over_threshold_brackets_the_static_critical_acceleration(paper, fra
         assert rep.min_wheel_load > 1.0
 
 
+PROGRESS: list[tuple[int, int]] = []
+
+
 @pytest.fixture(scope="module")
 def paper_verification(paper_plan):
-    return verify(paper_plan)
+    return verify(paper_plan, progress=lambda done, total: PROGRESS.append((done, total)))
+
+
+def test_the_replays_report_their_progress_up_to_both_motions_samples(paper_verification,
+                                                                      paper_plan):
+    """A progress bar's count: never back, ending at both replays' samples, 2 N."""
+    done = [d for d, _ in PROGRESS]
+    assert done == sorted(done) and len(done) > 2
+    assert PROGRESS[-1] == (2 * len(paper_plan.t), 2 * len(paper_plan.t))
 
 
 def test_paper_compensated_cop_tracks_the_planned_zmp(paper_verification):

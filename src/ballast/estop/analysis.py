@@ -10,6 +10,7 @@ response, with every trigger as the oracle: tip-free at the answer, to 0.5 %.
 from __future__ import annotations
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 
@@ -47,14 +48,39 @@ def respond(context: _Context, name: str, t_trigger: float, stop: EStop) -> Resp
     return react(context.plan, t_trigger, stop.brake, stop.latency, context)
 
 
+class _Count:
+    """The responses computed so far, for a ``progress(done, total)`` callback (None: not
+    counted); ``total`` grows as the deceleration search adds its rounds."""
+
+    def __init__(self, progress, total: int):
+        self.progress, self.total, self.done = progress, total, 0
+        self.lock = threading.Lock()
+
+    def add(self, jobs: int) -> None:
+        self.total += jobs
+
+    def one(self) -> None:
+        if self.progress is not None:
+            with self.lock:
+                self.done += 1
+                self.progress(self.done, self.total)
+
+
 def _run(context: _Context, jobs: list[tuple[str, float]], stop: EStop,
-         workers: int | None) -> list[Response]:
+         workers: int | None, count: _Count | None = None) -> list[Response]:
     workers = max(1, workers or os.cpu_count() or 1)
     context.reach  # noqa: B018 - computed once before the threads share it
+
+    def one(job: tuple[str, float]) -> Response:
+        response = respond(context, job[0], job[1], stop)
+        if count is not None:
+            count.one()
+        return response
+
     if workers == 1 or len(jobs) < 4:
-        return [respond(context, name, t, stop) for name, t in jobs]
+        return [one(job) for job in jobs]
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(lambda job: respond(context, job[0], job[1], stop), jobs))
+        return list(pool.map(one, jobs))
 
 
 @dataclass(frozen=True)
@@ -108,7 +134,7 @@ class EStopAnalysis:
 
 def analyse(plan: Plan, stop: EStop, triggers: int | np.ndarray, *,
             responses: tuple[str, ...] = RESPONSES, find_decel: bool = False,
-            workers: int | None = None) -> EStopAnalysis:
+            workers: int | None = None, progress=None) -> EStopAnalysis:
     """Every trigger time against every response (:doc:`/guide/estop`).
 
     Parameters
@@ -123,29 +149,37 @@ def analyse(plan: Plan, stop: EStop, triggers: int | np.ndarray, *,
         Also search each response's hardest tip-free deceleration (:func:`hardest_decel`).
     workers : int, optional
         Threads; default the CPUs.
+    progress : callable, optional
+        ``progress(responses computed, total)``; the total grows with the deceleration
+        search's rounds (:mod:`ballast.output.progress`).
     """
     context = _Context(plan)
     times = trigger_times(plan, triggers) if np.isscalar(triggers) else np.asarray(triggers)
     jobs = [(name, float(t)) for name in responses for t in times]
-    results = _run(context, jobs, stop, workers)
+    count = _Count(progress, len(jobs))
+    results = _run(context, jobs, stop, workers, count)
     rows, worst = [], {}
     for (name, _), resp in zip(jobs, results, strict=True):
         rows.append({"t_trigger": resp.t_trigger, "response": name, **resp.measures})
         if name not in worst or resp.measures["min_degree"] < worst[name].measures["min_degree"]:
             worst[name] = resp
-    hardest = {name: (hardest_decel(plan, stop, times, name, context=context, workers=workers)
+    hardest = {name: (hardest_decel(plan, stop, times, name, context=context, workers=workers,
+                                    count=count)
                       if find_decel else None) for name in responses}
     return EStopAnalysis(stop, times, rows, worst, hardest)
 
 
 def _tip_free(context: _Context, stop: EStop, times: np.ndarray, name: str,
-              workers: int | None) -> bool:
+              workers: int | None, count: _Count | None = None) -> bool:
+    if count is not None:
+        count.add(len(times))
     return not any(r.measures["tipped"] for r in _run(context, [(name, float(t)) for t in times],
-                                                      stop, workers))
+                                                      stop, workers, count))
 
 
 def hardest_decel(plan: Plan, stop: EStop, times: np.ndarray, response: str, *,
-                  context: _Context | None = None, workers: int | None = None) -> float:
+                  context: _Context | None = None, workers: int | None = None,
+                  count: _Count | None = None) -> float:
     """The hardest brake deceleration [m/s²] at which no trigger of ``times`` tips the robot
     with ``response`` (the brake's jerk and latency as ``stop``'s): a bracket grown from
     ``stop.decel`` by factors of 1.5 (up to ``_DECEL_MAX``), then bisected to
@@ -153,7 +187,7 @@ def hardest_decel(plan: Plan, stop: EStop, times: np.ndarray, response: str, *,
     context = _Context(plan) if context is None else context
 
     def ok(decel: float) -> bool:
-        return _tip_free(context, replace(stop, decel=decel), times, response, workers)
+        return _tip_free(context, replace(stop, decel=decel), times, response, workers, count)
 
     lo, hi = None, None
     d = stop.decel

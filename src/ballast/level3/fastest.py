@@ -162,9 +162,10 @@ class _Search:
     instead of its middle, every other step at least halving the bracket.
     """
 
-    def __init__(self, scenario: Scenario, oracle):
+    def __init__(self, scenario: Scenario, oracle, tried=None):
         self.scenario = scenario
         self.oracle = oracle
+        self.on_tried = tried  # called after each oracle call (a progress bar's count)
         self.plans = 0
         self.found: dict[tuple, object] = {}
         self.tried: dict[tuple, bool] = {}
@@ -177,6 +178,8 @@ class _Search:
         feasible, result, margin, planned = self.oracle(_with_limits(self.scenario, limits),
                                                         self._nearest(key))
         self.plans += planned
+        if self.on_tried is not None:
+            self.on_tried()
         if feasible:
             self.found[key] = result
         self.tried[key] = feasible
@@ -342,8 +345,15 @@ def warm_start(near: Plan, motion) -> Start | None:
     return Start(at(near.q), at(near.zmp_reference - near.zmp_target))
 
 
-def plan_fastest(scenario: Scenario) -> Plan:
+def plan_fastest(scenario: Scenario, progress=None) -> Plan:
     """Level 3: plan the fastest drive the compensated arm can stabilise (:doc:`/guide/fastest`).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    progress : callable, optional
+        ``progress(drives tried, None)`` over both searches, the ballast arm's and the frozen
+        arm's (their count is not known ahead; :mod:`ballast.output.progress`).
 
     Returns
     -------
@@ -354,12 +364,19 @@ def plan_fastest(scenario: Scenario) -> Plan:
     """
     started = time.perf_counter()
     setting = build_setting(scenario)  # the robot once; each drive is built anew
-    search = _Search(scenario, partial(_arm_feasible, setting))
+    tried = [0]
+
+    def one_more() -> None:
+        tried[0] += 1
+        if progress is not None:
+            progress(tried[0], None)
+
+    search = _Search(scenario, partial(_arm_feasible, setting), one_more)
     limits, rounds = search.run()
     best = _with_limits(scenario, limits)
     cached = search.found.get(_key(limits))  # the search planned it already
     result = cached if cached is not None else plan(best)
-    frozen_limits, _ = _Search(scenario, partial(_frozen_feasible, setting)).run()
+    frozen_limits, _ = _Search(scenario, partial(_frozen_feasible, setting), one_more).run()
     profiles = drive_profiles(scenario, limits, frozen_limits)
     t_own, s_own, v_own = profiles["limits"]
     t_fast, s_fast, v_fast = profiles["fastest (ballast arm)"]

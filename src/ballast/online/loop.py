@@ -108,7 +108,8 @@ class OnlineRun:
 
 
 def run_loop(setting: Setting, drive: Drive, announcements: Announcements, *, horizon: float,
-             rate: float, controller: str = "online", plant: Plant | None = None) -> OnlineRun:
+             rate: float, controller: str = "online", plant: Plant | None = None,
+             progress=None) -> OnlineRun:
     """Run the drive through the stabiliser, one cycle every ``1 / rate`` s.
 
     Parameters
@@ -126,6 +127,9 @@ def run_loop(setting: Setting, drive: Drive, announcements: Announcements, *, ho
         ``"online"`` or ``"preview"`` (:data:`~ballast.online.stabiliser.CONTROLLERS`).
     plant : Plant, optional
         Default :class:`IdealPlant`.
+    progress : callable, optional
+        ``progress(cycles run, cycles)`` after every tenth cycle and the last
+        (:mod:`ballast.output.progress`).
 
     Returns
     -------
@@ -155,4 +159,6 @@ def run_loop(setting: Setting, drive: Drive, announcements: Announcements, *, ho
         span = motion.t[k:end + 1]
         predicted[k:end + 1] = np.column_stack(
             [np.interp(span, cycle.t_loop, cycle.zmp[:, j]) for j in range(2)])
+        if progress is not None and (c % 10 == 9 or c == len(starts) - 1):
+            progress(c + 1, len(starts))
     return OnlineRun(q=plant.executed_q(), seconds=seconds, cycle_start=starts, predicted=predicted)

@@ -146,7 +146,7 @@ def executed_plan(setting: Setting, drive: Drive, q: np.ndarray) -> Plan:
 def run_online(scenario: Scenario, *, horizon: float | None = None, rate: float | None = None,
                controller: str = "online",
                plant_for: Callable[[Setting, Drive], Plant] | None = None,
-               compare: bool = True) -> OnlineResult:
+               compare: bool = True, progress=None) -> OnlineResult:
     """Run a scenario's drive through the online stabiliser (or preview control), and the
     comparisons (see the module's text).
 
@@ -164,6 +164,9 @@ def run_online(scenario: Scenario, *, horizon: float | None = None, rate: float 
         commanded). The comparisons run on the ideal plant.
     compare : bool
         Also make the frozen arm, the other controller and the offline plan.
+    progress : callable, optional
+        ``progress(cycles run, cycles)`` over the controller's run and the other's
+        (:mod:`ballast.output.progress`).
 
     Raises
     ------
@@ -182,7 +185,15 @@ def run_online(scenario: Scenario, *, horizon: float | None = None, rate: float 
     announcements = announcements_of(scenario, drive)
     loop = partial(run_loop, setting, drive, announcements, horizon=h, rate=r)
     plant = None if plant_for is None else plant_for(setting, drive)
-    run = loop(controller=controller, plant=plant)
+    runs = 2 if compare else 1
+    first = second = None
+    if progress is not None:
+        def first(c, cycles):
+            progress(c, runs * cycles)
+
+        def second(c, cycles):
+            progress(cycles + c, runs * cycles)
+    run = loop(controller=controller, plant=plant, progress=first)
     try:
         executed = executed_plan(setting, drive, run.q)
     except NumericalError as exc:
@@ -194,7 +205,7 @@ def run_online(scenario: Scenario, *, horizon: float | None = None, rate: float 
     if compare:
         other = CONTROLLERS[1 - CONTROLLERS.index(controller)]
         others["frozen"] = unbalanced_plan(setting, drive)
-        other_run = loop(controller=other)
+        other_run = loop(controller=other, progress=second)
         try:
             others[other] = executed_plan(setting, drive, other_run.q)
         except NumericalError as exc:  # its arm thrown about: the ground cannot hold it

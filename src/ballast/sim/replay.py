@@ -28,6 +28,7 @@ LIFT_OFF_DURATION = 0.020  # [s] unloaded for this long is a lift-off
 TIP_ANGLE = np.radians(10.0)  # [rad] pitch or roll beyond this is a tip-over
 PINNED_DURATION = 0.5  # [s] CoP pinned on an edge with a wheel unloaded this long: tipping
 PINNED_DISTANCE = 0.002  # [m] "on the edge"
+PROGRESS_EVERY = 25  # samples between two progress reports
 
 
 @dataclass(frozen=True)
@@ -145,18 +146,18 @@ def collected_warnings() -> Iterator[list[str]]:
 def replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarray, q: np.ndarray,
            *, push: Push | None = None, lead_in: float | None = None,
            force: np.ndarray | None = None, terrain: Terrain | None = None,
-           collision=None) -> Replay:
+           collision=None, progress=None) -> Replay:
     """Simulate the robot following a vehicle pose and joint trajectory (see :func:`_replay`),
     MuJoCo's warnings raised as a :class:`NumericalError` (:func:`collected_warnings`)."""
     with collected_warnings():
         return _replay(robot, support, t, pose, q, push=push, lead_in=lead_in, force=force,
-                       terrain=terrain, collision=collision)
+                       terrain=terrain, collision=collision, progress=progress)
 
 
 def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndarray,
             q: np.ndarray, *, push: Push | None = None, lead_in: float | None = None,
             force: np.ndarray | None = None, terrain: Terrain | None = None,
-            collision=None) -> Replay:
+            collision=None, progress=None) -> Replay:
     """Simulate the robot following a vehicle pose and joint trajectory.
 
     Parameters
@@ -185,6 +186,9 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
         The ground (:doc:`/guide/terrain`); default level.
     collision : CheckedPairs, optional
         The pairs whose contacts are counted (:doc:`/guide/collisions`), without a force on the robot.
+    progress : callable, optional
+        ``progress(samples done, N)``, called every ``PROGRESS_EVERY`` samples and at the end
+        (:mod:`ballast.output.progress`).
 
     Returns
     -------
@@ -211,6 +215,8 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
     for k in range(n):  # the simulation is sequential by nature
         if rig.fallen_at is not None:
             break
+        if progress is not None and k % PROGRESS_EVERY == 0:
+            progress(k, n)
         for s in range(substeps):
             i = k * substeps + s
             rig.control(r_all[i], rd_all[i], rdd_all[i])
@@ -224,6 +230,8 @@ def _replay(robot: RobotModel, support: np.ndarray, t: np.ndarray, pose: np.ndar
                 rig.record(k, state, r_all[i])
                 if rig.fallen_at is not None:
                     break  # it is falling over: what follows is not a replay of the plan
+    if progress is not None:
+        progress(n, n)
     return measured_replay(rig, t, support)
 
 

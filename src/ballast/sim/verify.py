@@ -269,7 +269,8 @@ def default_push(record: MotionRecord, regions: StabilityRegions, robot: RobotMo
                 direction_vehicle=regions.valid.normals[edge].copy())
 
 
-def verify(plan: Plan | MotionRecord | str | Path, *, push: bool | Push = False) -> Verification:
+def verify(plan: Plan | MotionRecord | str | Path, *, push: bool | Push = False,
+           progress=None) -> Verification:
     """Replay a plan in MuJoCo with the arm frozen and with its compensatory motion.
 
     Parameters
@@ -278,6 +279,8 @@ def verify(plan: Plan | MotionRecord | str | Path, *, push: bool | Push = False)
     push : bool or Push
         Apply a horizontal disturbance pulse to both replays: ``True`` for
         :func:`default_push`, or a :class:`Push`.
+    progress : callable, optional
+        ``progress(samples replayed, 2 N)`` over both replays (:mod:`ballast.output.progress`).
 
     Returns
     -------
@@ -299,12 +302,20 @@ def verify(plan: Plan | MotionRecord | str | Path, *, push: bool | Push = False)
     frozen_pose = record.pose if record.pose_free is None else record.pose_free
     terrain = build_terrain(sc, support)
     check = build_pairs(sc, robot, sc.name)
+    first = second = None
+    if progress is not None:
+        def first(k, n):
+            progress(k, 2 * n)
+
+        def second(k, n):
+            progress(n + k, 2 * n)
     frozen = replay(robot, support, record.t, frozen_pose, frozen_q, push=the_push,
                     force=endpoint_force(sc, robot, record.t, frozen_pose, frozen_q, terrain),
-                    terrain=terrain, collision=check)
+                    terrain=terrain, collision=check, progress=first)
     compensated = replay(robot, support, record.t, record.pose, record.q, push=the_push,
                          force=endpoint_force(sc, robot, record.t, record.pose, record.q,
-                                              terrain), terrain=terrain, collision=check)
+                                              terrain), terrain=terrain, collision=check,
+                         progress=second)
     return Verification(scenario_name=sc.name, t=record.t, zmp_free=record.zmp_free,
                         zmp=record.zmp, frozen=frozen, compensated=compensated,
                         regions=regions, push=the_push, support=support, task=record.task,
