@@ -902,7 +902,7 @@ def _main(args) -> int:
     (HERE / "results.md").write_text(markdown(results))
     plot(results, HERE / "time_vs_n.png")
     if not args.quick:
-        embed_in_readme(HERE.parent / "README.md", markdown(results))
+        embed_in_page(HERE.parent / "docs" / "explanation" / "benchmarks.md", markdown(results))
     log((HERE / "results.md").read_text())
     log(f"benchmarks took {results['seconds']:.0f} s")
     return 0
@@ -1177,7 +1177,8 @@ def markdown(results) -> str:
              "| target | before | now | result |", "|---|---|---|---|"]
     for t in results["targets"]:
         verdict = "—" if t["pass"] is None else ("PASS" if t["pass"] else "FAIL")
-        lines.append(f"| {t['target']} | {t['before']} | {t['measured']} | {verdict} |")
+        cells = [str(t[k]).replace("|", "\\|") for k in ("target", "before", "measured")]
+        lines.append(f"| {' | '.join(cells)} | {verdict} |")
     old = {r["scenario"]: r for r in results.get("before_builtins", [])}
     lines += ["", "Every built-in scenario, `ballast.plan` median, before and now in this run "
               "(iterations and residual must stay the same or get better):", "",
@@ -1195,7 +1196,7 @@ def markdown(results) -> str:
             + f"{r['iterations']} | " + (f"{b['residual']:.3e} → " if b else "")
             + f"{r['residual']:.3e} | {r['min_degree']:.4f} | {per_sample:.1f}× |")
     lines += ["", "A level-3 plan's residual is to the rigid carry's correction, which is not "
-              "its requirement (README, Level 3)."]
+              "its requirement (docs: guide/level3)."]
     if "batch_paired" in results:
         b, n = results["before_batch"], results["batch_paired"]
         lines += ["", f"`plan_many` of {n['plans']} paper plans, before and now back to back in "
@@ -1265,13 +1266,13 @@ def markdown(results) -> str:
     return "\n".join(lines) + "\n"
 
 
-def embed_in_readme(readme: Path, table: str) -> None:
-    """Replace the text between the README's bench markers with the new results."""
+def embed_in_page(page: Path, table: str) -> None:
+    """Replace the text between the benchmarks page's markers with the new results."""
     start, end = "<!-- bench:start -->", "<!-- bench:end -->"
-    text = readme.read_text()
+    text = page.read_text()
     if start in text and end in text:
         head, rest = text.split(start, 1)
-        readme.write_text(head + start + "\n" + table + end + rest.split(end, 1)[1])
+        page.write_text(head + start + "\n" + table + end + rest.split(end, 1)[1])
 
 
 def plot(results, path: Path) -> None:

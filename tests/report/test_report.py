@@ -232,9 +232,11 @@ def _run_sweep(tmp_path):
     return out
 
 
-def test_the_sweep_report_hover_names_each_row(tmp_path):
-    """A sweep directory's page: one heatmap cell per combination, each cell's hover text
-    names its row's values (from results.parquet), no request, no error."""
+def test_the_sweep_report_maps_each_outcome_with_units_and_its_boundary(tmp_path):
+    """A sweep directory's page: one cell per combination, green (outcome 0) exactly where
+    results.parquet says feasible; each hover names its row's values with their units; the
+    boundary line has one segment per pair of neighbouring cells, one feasible and one not;
+    no request, no error."""
     import pyarrow.parquet as pq
 
     sync_api = _browser()
@@ -242,19 +244,28 @@ def test_the_sweep_report_hover_names_each_row(tmp_path):
     page_path = write_report(out)
     rows = pq.read_table(out / "results.parquet").to_pylist()
     requests, errors, value = _open(sync_api, page_path, """() => {
-        const t = document.querySelector('[id^=sweep-heatmap]')._fullData[0];
-        return [Array.from(t.x), Array.from(t.y), Array.from(t.z, r => Array.from(r)), t.text];
+        const gd = document.querySelector('[id^=sweep-map]')._fullData;
+        const t = gd[0], line = gd[1];
+        return [Array.from(t.x), Array.from(t.y), Array.from(t.z, r => Array.from(r)), t.text,
+                Array.from(line.x), document.querySelector('#sweep-outcomes').textContent];
     }""")
     assert requests == [] and errors == [], errors
-    xs, ys, z, text = value
+    xs, ys, z, text, line_x, outcomes = value
     assert len(xs) * len(ys) == len(rows)
+    feasible = {}
     for row in rows:
         i, j = ys.index(row["motion.max_decel"]), xs.index(row["payload.mass"])
-        assert abs(z[i][j] - row["min_degree"]) < 1e-12
+        feasible[i, j] = row["feasible"]
+        assert (z[i][j] < 1.0) == row["feasible"]
         hover = text[i][j]
-        assert f"payload.mass = {row['payload.mass']:g}" in hover
-        assert f"motion.max_decel = {row['motion.max_decel']:g}" in hover
+        assert f"payload.mass [kg] = {row['payload.mass']:g}" in hover
+        assert f"motion.max_decel [m/s²] = {row['motion.max_decel']:g}" in hover
         assert ("feasible: yes" if row["feasible"] else "feasible: no") in hover
+    pairs = sum(feasible[i, j] != feasible[i + di, j + dj] for (i, j) in feasible
+                for di, dj in ((0, 1), (1, 0)) if (i + di, j + dj) in feasible)
+    assert len(line_x) == 3 * pairs  # each segment: two ends and a break
+    assert any(not f for f in feasible.values()) and any(feasible.values())  # the test can see a border
+    assert f"{sum(feasible.values())}" in outcomes
 
 
 def test_the_comparison_of_two_runs_draws_both_and_their_difference(reports):

@@ -1,6 +1,6 @@
 """What ``ballast online --out DIR`` writes (:doc:`/guide/online`).
 
-- ``plan.csv``, ``summary.json`` and ``figures/`` of the executed motion (:doc:`/reference/outputs` columns);
+- ``plan.csv``, ``summary.json`` and ``figures/`` of the executed motion (:doc:`/guide/paper` columns);
 - ``online.json``: the horizon, rate, cycles, per-cycle wall times and the measures, with
   ``compare`` (the frozen arm, the other controller, the offline plan);
 - ``figures/online.png``: the four motions' ZMP and stability degree against time.

@@ -1,4 +1,4 @@
-"""Plan output files (:doc:`/reference/outputs`), written atomically.
+"""Plan output files (:doc:`/guide/paper`), written atomically.
 
 ``DIR/plan.csv``, ``DIR/summary.json`` and ``DIR/figures/`` are first written to a
 temporary sibling directory that is renamed into place only when complete, so

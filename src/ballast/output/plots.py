@@ -388,7 +388,7 @@ FIGURES = {
 
 
 def save_figures(plan: Plan, directory: str | Path, dpi: int = 120) -> list[Path]:
-    """Write the four figures of :doc:`/reference/outputs` into ``directory``; returns their paths."""
+    """Write the four figures of :doc:`/guide/paper` into ``directory``; returns their paths."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     out = []

@@ -23,7 +23,7 @@ __all__ = ["Plan"]
 
 @dataclass(frozen=True)
 class Plan:
-    """A planned motion: every quantity of :doc:`/reference/outputs`, the regions and the convergence history.
+    """A planned motion: every quantity of :doc:`/guide/paper`, the regions and the convergence history.
 
     All arrays have time as their first axis, N samples at step ``dt``.
 
@@ -198,7 +198,7 @@ class Plan:
         return float(np.linalg.norm(self.endpoint - self.task, axis=1).max())
 
     def summary(self) -> dict[str, Any]:
-        """The summary.json record (:doc:`/reference/outputs`), JSON-ready."""
+        """The summary.json record (:doc:`/guide/paper`), JSON-ready."""
         free_peak = int(np.argmax(np.abs(self.zmp_free[:, 0])))
         return {
             "scenario": self.scenario_name,
@@ -297,7 +297,7 @@ class Plan:
         return out
 
     def columns(self) -> dict[str, np.ndarray]:
-        """plan.csv's columns in :doc:`/reference/outputs` order: name → (N,) array, SI units."""
+        """plan.csv's columns in :doc:`/guide/paper` order: name → (N,) array, SI units."""
         cols = {"t": self.t, "x": self.position[:, 0], "y": self.position[:, 1], "yaw": self.yaw}
         if self.ground is not None:  # SPEC §18
             cols |= {"pitch": self.ground.pitch + 0.0, "roll": self.ground.roll + 0.0,

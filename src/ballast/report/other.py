@@ -61,9 +61,72 @@ def estop_page(directory: Path, links: dict | None = None) -> str:
     return document(f"e-stop analysis ({directory.name})", body)
 
 
+# What binds where a sweep's plan is infeasible: the first span's reason, grouped as an
+# engineer reads them; each group one colour of the sweep's map.
+OUTCOMES = (  # (name, colour, reasons)
+    ("feasible", "#2ca02c", ("",)),
+    ("stability: the ZMP would leave the valid region", "#d62728",
+     ("prohibitive", "outside_valid", "frozen_kept", "correction", "not_converged")),
+    ("slips: friction", "#ff7f0e", ("slip",)),
+    ("a joint: range, speed, acceleration or effort", "#9467bd",
+     ("joint_limit", "joint_speed", "joint_accel", "joint_effort", "unreachable")),
+    ("the endpoint's task", "#8c564b", ("task", "task_error")),
+    ("the vehicle's limits", "#e377c2", ("vehicle_limit",)),
+    ("a collision", "#17becf", ("collision", "clearance")),
+    ("other (error)", "#7f7f7f", ()),
+)
+
+
+def _outcome(row: dict) -> int:
+    """The index in :data:`OUTCOMES` of a sweep row (its feasibility, else its reason)."""
+    if row.get("feasible"):
+        return 0
+    reason = str(row.get("reason") or "")
+    for i, (_, _, reasons) in enumerate(OUTCOMES[1:-1], start=1):
+        if reason in reasons:
+            return i
+    return len(OUTCOMES) - 1
+
+
+def _axis_title(key: str) -> str:
+    from ..scenario.units import unit_of
+
+    unit = unit_of(key)
+    return f"{key} [{unit}]" if unit else key
+
+
+def _boundary(xs: list, ys: list, outcome: np.ndarray) -> tuple[list, list]:
+    """The feasible cells' border against infeasible neighbours, as line segments on the
+    cells' edges (x, y lists with None between segments). ``outcome`` (len(ys), len(xs))."""
+    def edges(values: list) -> np.ndarray:
+        v = np.asarray(values, dtype=float)
+        if len(v) == 1:
+            return np.array([v[0] - 0.5, v[0] + 0.5])
+        mid = 0.5 * (v[1:] + v[:-1])
+        return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+
+    ex, ey = edges(xs), edges(ys)
+    feasible = outcome == 0
+    lx: list = []
+    ly: list = []
+    rows, cols = feasible.shape
+    for i in range(rows):
+        for j in range(cols):
+            if j + 1 < cols and feasible[i, j] != feasible[i, j + 1]:
+                lx += [ex[j + 1], ex[j + 1], None]
+                ly += [ey[i], ey[i + 1], None]
+            if i + 1 < rows and feasible[i, j] != feasible[i + 1, j]:
+                lx += [ex[j], ex[j + 1], None]
+                ly += [ey[i + 1], ey[i + 1], None]
+    return lx, ly
+
+
 def sweep_page(directory: Path) -> str:
-    """A sweep: the envelope as heatmaps of the compensated minimum degree over its first
-    two fields (one per value of a third), each cell's hover naming its row."""
+    """A sweep: for every slice (each value of the fields after the first two), a map over
+    the first two fields of what each plan's outcome is: feasible, or the reason that binds
+    (tipping, slip, a joint, ...), the feasible/infeasible boundary drawn on the cells'
+    edges, units on every axis; each cell's hover names its row, minimum degrees included.
+    A table counts the outcomes per slice."""
     import plotly.graph_objects as go
     import pyarrow.parquet as pq
 
@@ -79,7 +142,11 @@ def sweep_page(directory: Path) -> str:
         groups.setdefault(key, []).append(row)
     shown = ("feasible", "min_degree_free", "min_degree", "residual", "iterations",
              "max_required_friction", "reason")
-    parts = []
+    n_out = len(OUTCOMES)
+    colourscale = []
+    for i, (_, colour, _) in enumerate(OUTCOMES):  # one flat band per outcome
+        colourscale += [[i / n_out, colour], [(i + 1) / n_out, colour]]
+    parts, counts = [], []
     for n, (key, rows) in enumerate(sorted(groups.items())):
         xs = sorted({r[fx] for r in rows})
         ys = sorted({r[fy] for r in rows}) if fy is not None else [0]
@@ -88,22 +155,44 @@ def sweep_page(directory: Path) -> str:
         for r in rows:
             i = ys.index(r[fy]) if fy is not None else 0
             j = xs.index(r[fx])
-            z[i, j] = r["min_degree"] if r["min_degree"] is not None else np.nan
+            z[i, j] = _outcome(r)
             text[i][j] = "<br>".join(
-                [f"{f} = {r[f]:g}" for f in fields if f is not None]
+                [f"{OUTCOMES[int(z[i, j])][0]}"]
+                + [f"{_axis_title(f)} = {r[f]:g}" for f in fields if f is not None]
                 + [f"{label(k)}: {format_value(k, r.get(k))}" for k in shown if k in r])
-        fig = go.Figure(go.Heatmap(x=xs, y=ys, z=z, text=text, hoverinfo="text",
-                                   colorscale="RdYlGn", zmid=0.0,
-                                   colorbar={"title": "min degree"}))
-        fig.update_layout(height=460, xaxis_title=fx, yaxis_title=fy or "",
-                          margin={"l": 70, "r": 20, "t": 40, "b": 50},
-                          title=", ".join(f"{f} = {v:g}" for f, v in zip(rest, key, strict=True))
-                          or "the envelope")
-        parts.append(figure_html(fig, f"sweep-heatmap-{n}"))
+        slice_name = ", ".join(f"{_axis_title(f)} = {v:g}" for f, v in zip(rest, key, strict=True))
+        fig = go.Figure(go.Heatmap(
+            x=xs, y=ys, z=z + 0.5, text=text, hoverinfo="text", zmin=0.0, zmax=float(n_out),
+            colorscale=colourscale, showscale=False, xgap=1, ygap=1))
+        lx, ly = _boundary(xs, ys, np.nan_to_num(z, nan=n_out - 1).astype(int))
+        fig.add_trace(go.Scatter(x=lx, y=ly, mode="lines", line={"color": "black", "width": 3},
+                                 name="feasible | infeasible", hoverinfo="skip"))
+        present = sorted({int(v) for v in z[np.isfinite(z)]})
+        for i in present:  # the legend: the outcomes this slice has
+            fig.add_trace(go.Scatter(x=[None], y=[None], mode="markers", name=OUTCOMES[i][0],
+                                     marker={"color": OUTCOMES[i][1], "size": 12,
+                                             "symbol": "square"}))
+        fig.update_layout(height=480, xaxis_title=_axis_title(fx),
+                          yaxis_title=_axis_title(fy) if fy is not None else "",
+                          margin={"l": 80, "r": 20, "t": 50, "b": 60},
+                          legend={"orientation": "h", "y": -0.18},
+                          title=slice_name or "the envelope")
+        parts.append(figure_html(fig, f"sweep-map-{n}"))
+        tally = [sum(1 for r in rows if _outcome(r) == i) for i in range(n_out)]
+        counts.append((slice_name or "all", len(rows), tally))
+    used = [i for i in range(n_out) if any(t[i] for _, _, t in counts)]
+    head = "".join(f"<th>{html.escape(OUTCOMES[i][0])}</th>" for i in used)
+    body_rows = "".join(
+        f"<tr><td>{html.escape(name)}</td><td>{total}</td>"
+        + "".join(f"<td>{tally[i]}</td>" for i in used) + "</tr>"
+        for name, total, tally in counts)
+    tally_html = (f"<table id='sweep-outcomes'><tr><th>slice</th><th>plans</th>{head}</tr>"
+                  f"{body_rows}</table>")
     body = (f"<p>{html.escape(str(meta.get('source', '')))}: {meta.get('combinations')} plans "
-            f"over {', '.join(html.escape(f) for f in meta['fields'])}. Colour: the compensated "
-            "plan's minimum stability degree (below 0 it tips); hover a cell for its row.</p>"
-            + "".join(parts))
+            f"over {', '.join(html.escape(_axis_title(f)) for f in meta['fields'])}. Each cell "
+            "is one plan: green where it is feasible, else coloured by the reason that binds "
+            "first; the black line is the feasible/infeasible boundary. Hover a cell for its "
+            "row.</p>" + tally_html + "".join(parts))
     return document(f"sweep ({directory.name})", f"<section id='section-sweep'>{body}</section>")
 
 
