@@ -138,6 +138,7 @@ def _drive_table(summary: dict) -> Table:
 
 
 SPANS_SHOWN = 10  # rows of the terminal's span table; summary.json keeps every span
+FIGURE_PROCESSES = 2  # the figures are drawn in two processes, half each (output.plots)
 
 
 def _spans_table(spans: list[dict], dt: float) -> Table:
@@ -165,7 +166,7 @@ def _plan_and_write(scenario: str, out: Path | None, figures: bool):
         raise OutputError(f"--out {out_dir}: is a file; give a directory path")
     with bar("the fastest drive: drives tried", err_console) as progress:
         result = plan(sc, progress=progress)
-    write_plan(result, out_dir, figures=figures)
+    write_plan(result, out_dir, figures=figures, figure_processes=FIGURE_PROCESSES)
     return result, out_dir
 
 

@@ -38,11 +38,12 @@ def _json_ready(value):
 
 def write_plan(plan: Plan, directory: str | Path, *, figures: bool = True,
                extra_summary: dict | None = None,
-               extra: Callable[[Path], None] | None = None) -> Path:
+               extra: Callable[[Path], None] | None = None, figure_processes: int = 1) -> Path:
     """Write ``plan.csv``, ``summary.json`` and (optionally) ``figures/`` into ``directory``.
 
     ``extra(staging)`` writes more files beside them (``ballast online``'s ``online.json``),
-    in the same all-or-nothing replacement of the directory.
+    in the same all-or-nothing replacement of the directory. ``figure_processes`` is
+    :func:`~ballast.output.plots.save_figures`'s ``processes`` (the CLI draws in two).
 
     Raises
     ------
@@ -75,7 +76,7 @@ def write_plan(plan: Plan, directory: str | Path, *, figures: bool = True,
         if figures:
             from .plots import save_figures
 
-            save_figures(plan, staging / "figures")
+            save_figures(plan, staging / "figures", processes=figure_processes)
         if extra is not None:
             extra(staging)
         _replace_directory(staging, directory)

@@ -7,12 +7,16 @@ touch the global pyplot state. Not imported by ``import ballast``.
 
 from __future__ import annotations
 
+import os
+import threading
+import traceback
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
+from ..exceptions import OutputError
 from ..frames import vehicle_to_world
 from ..planner.result import Plan
 from ..stability.regions import ConvexRegion
@@ -387,11 +391,27 @@ FIGURES = {
 }
 
 
-def save_figures(plan: Plan, directory: str | Path, dpi: int = 120) -> list[Path]:
-    """Write the four figures of :doc:`/guide/paper` into ``directory``; returns their paths."""
+def save_figures(plan: Plan, directory: str | Path, dpi: int = 120, processes: int = 1
+                 ) -> list[Path]:
+    """Write the four figures of :doc:`/guide/paper` into ``directory``; returns their paths.
+
+    Parameters
+    ----------
+    plan : Plan
+    directory : str or Path
+    dpi : int
+    processes : int
+        1 draws them here; 2 also in a forked copy of this process, half each (about half
+        the time on two cores: drawing is most of a short plan's command). The fork is made
+        only where it is safe: a POSIX system and no other thread running.
+
+    Raises
+    ------
+    OutputError
+        When the forked process could not draw its figures.
+    """
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    out = []
     figures = dict(FIGURES)
     if plan.task is not None:
         figures["task.png"] = task
@@ -403,11 +423,35 @@ def save_figures(plan: Plan, directory: str | Path, dpi: int = 120) -> list[Path
         figures["limits.png"] = limits
     if plan.clearance is not None and len(plan.clearance.names):
         figures["clearance.png"] = clearance
-    for name, make in figures.items():
-        path = directory / name
-        make(plan).savefig(path, dpi=dpi)
-        out.append(path)
-    return out
+    names = list(figures)
+
+    def draw(which: list[str]) -> None:
+        for name in which:
+            figures[name](plan).savefig(directory / name, dpi=dpi)
+
+    if processes < 2 or len(names) < 2 or not hasattr(os, "fork") \
+            or threading.active_count() > 1:
+        draw(names)
+        return [directory / name for name in names]
+    theirs = names[1::2]
+    pid = os.fork()
+    if pid == 0:  # the copy: draws its half, says nothing but a traceback, leaves at once
+        status = 0
+        try:
+            draw(theirs)
+        except BaseException:  # noqa: BLE001 - reported by the exit status to the parent
+            traceback.print_exc()
+            status = 1
+        finally:
+            os._exit(status)
+    try:
+        draw(names[0::2])
+    finally:
+        _, status = os.waitpid(pid, 0)
+    if status != 0:
+        raise OutputError(f"{directory}: the figures {', '.join(theirs)} could not be drawn "
+                          "(the traceback above)")
+    return [directory / name for name in names]
 
 
 def verification(ver) -> Figure:
