@@ -24,7 +24,7 @@ from .passive import passive_joints
 from .support import Shape, ground_points, support_polygon
 from .tree import HeldJoint, LinkFrame, RobotModel
 
-__all__ = ["did_you_mean", "require_pinocchio", "urdf_model"]
+__all__ = ["collision_shapes", "did_you_mean", "require_pinocchio", "urdf_model"]
 
 _REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
 _CONTINUOUS = ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ",
@@ -138,6 +138,54 @@ def _axis(pin, joint) -> np.ndarray:
     s = np.asarray(data.S).reshape(6)
     a = s[:3] if np.linalg.norm(s[:3]) > 0.5 else s[3:]
     return a / np.linalg.norm(a)
+
+
+def collision_shapes(urdf, posture: dict[str, float], base_link: str | None = None):
+    """Every collision shape of a URDF placed in O' at a posture, as the default support
+    sees them (:func:`~ballast.model.support.ground_points`), and the joint carrying each.
+
+    Parameters
+    ----------
+    urdf : path
+        The URDF file.
+    posture : dict
+        Joint name → value, SI ([rad] or [m]); unlisted joints are 0.
+    base_link : str, optional
+        The link whose frame is O'; default the root link.
+
+    Returns
+    -------
+    shapes : list of Shape
+    carrier : dict
+        Shape name → the index of the joint that carries it in pinocchio's model of the
+        URDF (0: the root).
+
+    Raises
+    ------
+    ValueError
+        The collision geometry does not load (its message says why).
+    """
+    pin = require_pinocchio()
+    full = pin.buildModelFromUrdf(str(urdf))
+    q = pin.neutral(full)
+    for name, value in posture.items():
+        joint = full.joints[full.getJointId(name)]
+        if _kind(joint) == "continuous":
+            q[joint.idx_q:joint.idx_q + 2] = (math.cos(value), math.sin(value))
+        else:
+            q[joint.idx_q] = value
+    data = full.createData()
+    pin.framesForwardKinematics(full, data, q)
+    base = full.getFrameId(base_link or full.frames[1].name, pin.FrameType.BODY)
+    try:
+        geom = pin.buildGeomFromUrdf(full, str(urdf), pin.GeometryType.COLLISION,
+                                     package_dirs=[str(r) for r in package_roots()])
+    except Exception as exc:  # a mesh that cannot be read, or no collision section at all
+        raise ValueError(" ".join(str(exc).split())) from None
+    gdata = geom.createData()
+    pin.updateGeometryPlacements(full, data, geom, gdata, q)
+    shapes = _shapes(pin, geom, gdata, data.oMf[base].inverse())
+    return shapes, {obj.name: obj.parentJoint for obj in geom.geometryObjects}
 
 
 def urdf_model(spec, source: str = "<scenario>") -> RobotModel:

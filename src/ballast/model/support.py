@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull
 
-__all__ = ["GROUND_TOLERANCE", "Shape", "ground_points", "support_polygon"]
+__all__ = ["GROUND_TOLERANCE", "Shape", "ground_points", "lowest_point", "support_polygon"]
 
 GROUND_TOLERANCE = 0.002  # [m]
 _CIRCLE_POINTS = 16  # points round an upright cylinder's bottom circle
@@ -75,6 +75,11 @@ def _lowest_candidates(shape: Shape) -> np.ndarray:
     if k == "mesh":
         return c + shape.vertices @ r.T
     raise ValueError(f"unknown shape kind {k!r}")
+
+
+def lowest_point(shape: Shape) -> float:
+    """The height of ``shape``'s lowest point above the ground plane of O' [m]."""
+    return float(_lowest_candidates(shape)[:, 2].min())
 
 
 def ground_points(shapes: list[Shape]) -> tuple[np.ndarray, list[str]]:
