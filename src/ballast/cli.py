@@ -709,6 +709,35 @@ def schema_command(
     console.print(f"written {out}")
 
 
+@app.command("init")
+def init_command(
+    scenario: Annotated[Path, typer.Argument(help="The scenario file to write (.toml).")],
+    urdf: Annotated[str, typer.Option(
+        "--urdf", help="A URDF path, a package:// URI or an example-robot-data robot's name "
+                       "(tiago, tiago_dual, pr2, ur5, ...).")],
+    endpoint: Annotated[str | None, typer.Option(
+        "--endpoint", help="The endpoint link [default: the end of the longest arm].")] = None,
+    payload: Annotated[float | None, typer.Option(
+        "--payload", help="A point mass at the endpoint [kg].")] = None,
+    base_link: Annotated[str | None, typer.Option(
+        "--base-link", help="The link whose frame is O' [default: the URDF's root].")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite SCENARIO.")] = False,
+    debug: DebugOpt = False,
+) -> None:
+    """Write a commented scenario for a robot from its URDF, and check it by planning it."""
+    from .init import init_scenario, report_lines
+
+    try:
+        result = init_scenario(scenario, urdf, endpoint=endpoint, payload=payload,
+                               base_link=base_link, force=force)
+    except (BallastError, OSError) as exc:
+        _fail(exc, debug)
+    for line in report_lines(result):
+        console.print(escape(line), highlight=False, soft_wrap=True)
+    if not result.feasible:
+        raise typer.Exit(EXIT_INFEASIBLE)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI with ``argv`` (default: the process arguments); returns the exit status."""
     try:
