@@ -11,7 +11,6 @@ of such a robot, so that the file works wherever example-robot-data is installed
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -56,7 +55,8 @@ class RobotSource:
         The file, absolute.
     uri : str
         What the scenario's ``[robot] urdf`` says: the ``package://`` URI for a package's
-        robot, else the path relative to the scenario's folder (absolute where none is).
+        robot, else the path relative to the scenario's folder where the URDF is inside it,
+        else the absolute path.
     how : str
         How it was found, for the user: ``"path"``, ``"package"`` or ``"example-robot-data
         name"``.
@@ -111,11 +111,9 @@ def resolve_robot(value: str, scenario_dir: Path) -> RobotSource:
     path = Path(value).expanduser()
     if path.is_file():
         path = path.resolve()
-        try:
-            uri = os.path.relpath(path, scenario_dir.resolve())
-        except ValueError:  # another drive
-            uri = str(path)
-        return RobotSource(path, Path(uri).as_posix(), "path")
+        inside = path.is_relative_to(scenario_dir.resolve())
+        uri = path.relative_to(scenario_dir.resolve()).as_posix() if inside else str(path)
+        return RobotSource(path, uri, "path")
     if path.suffix == ".urdf" or len(path.parts) > 1:
         raise ScenarioError(f"--urdf: '{value}': no such file ({path.resolve()})")
     robots = example_robots()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -142,7 +143,9 @@ def scenario_text(name: str, urdf: str, urdf_how: str, base_link: str, base_reas
            "# Check it: `ballast plan` this file (feasible or not, and why), `ballast estop` it",
            "# (an unplanned stop at any moment). Every key: docs: reference/scenario.",
            f"name = {_s(name)}", "", "[robot]",
-           _line(f"urdf = {_s(urdf)}", "package:// URIs resolve in the installed packages"),
+           _line(f"urdf = {_s(urdf)}", "resolved in the installed packages"
+                 if urdf.startswith("package://") else "a path, relative to this file's folder"
+                 if not Path(urdf).is_absolute() else "an absolute path"),
            _line(f"base_link = {_s(base_link)}", f"O': {base_reason}; X' forward, Z' up"),
            _line("ballast_joints = [" + ", ".join(_s(j) for j in split.ballast) + "]",
                  "the arm, base to endpoint: the planner moves these"),
