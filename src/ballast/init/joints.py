@@ -121,9 +121,13 @@ def split_joints(pin, full, data, passive: dict[str, str], endpoint: str | None,
     arm_like = [j for j in range(1, n) if full.names[j] in info
                 and info[full.names[j]].kind in _ONE_DOF and full.names[j] not in passive]
     if not arm_like:
-        what = f" besides the vehicle's ({', '.join(passive)})" if passive else ""
-        raise ScenarioError(f"--urdf: no movable joint{what}: nothing can balance "
-                            "(a revolute, continuous or prismatic joint)")
+        if passive:
+            raise ScenarioError(f"--urdf: no movable joint but the vehicle's: each of "
+                                f"{', '.join(list(passive)[:4])}{', ...' if len(passive) > 4 else ''}"
+                                " moves a body on the ground at the URDF's zero; nothing can "
+                                "balance")
+        raise ScenarioError("--urdf: no movable joint (revolute, continuous or prismatic): "
+                            "nothing can balance")
     usable = set(arm_like)
     children = {j: [c for c in range(1, n) if full.parents[c] == j and c in usable]
                 for j in range(n)}

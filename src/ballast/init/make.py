@@ -20,7 +20,7 @@ import math
 import os
 import tempfile
 import tomllib
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -72,7 +72,6 @@ class InitResult:
     support: SupportFound
     plan: object | None = None
     load_error: str | None = None
-    notes: list = field(default_factory=list)
 
     @property
     def feasible(self) -> bool:
