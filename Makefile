@@ -4,13 +4,13 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 PIP    := $(BIN)/python -m pip install --quiet --disable-pip-version-check
 
-.PHONY: demo test lint figures readme bench clean
+.PHONY: demo test lint figures readme bench docs clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(PIP) -e '.[sim,test,urdf,fastest,sweep,report,browser-test,ros,ros2]'
+	$(PIP) -e '.[sim,test,urdf,fastest,sweep,report,browser-test,ros,ros2,docs]'
 	touch $@
 
 demo: $(VENV)/.installed
@@ -90,17 +90,18 @@ lint: $(VENV)/.installed
 	$(PIP) ruff
 	$(BIN)/ruff check src tests benchmarks
 
-# Benchmarks (not part of make test): writes benchmarks/results.{json,md} and time_vs_n.png.
+# Benchmarks (not part of make test): writes benchmarks/results.{json,md}, the tables of
+# docs/explanation/benchmarks.md and docs/figures/time_vs_n.png.
 bench: $(VENV)/.installed
 	$(PIP) -e '.[sim,test,urdf,fastest,sweep,report,browser-test,ros,ros2,bench]'
 	$(BIN)/python benchmarks/run.py
 
-# The README's run-produced numbers, read again from the runs of `make demo` (and the
-# bench's results); `make bench` writes its own block.
+# The run-produced numbers of README.md and docs/**/*.md, read again from the runs of
+# `make demo` (and the bench's results); `make bench` writes its own block.
 readme: $(VENV)/.installed
 	$(BIN)/python docs/readme_numbers.py
 
-# Regenerate the figures embedded in the README (committed under docs/) and its numbers.
+# Regenerate the figures of the docs pages (committed under docs/figures) and their numbers.
 figures: demo readme
 	mkdir -p docs/figures
 	cp runs/paper/figures/vehicle_motion.png runs/paper/figures/zmp_path.png \
@@ -134,5 +135,11 @@ figures: demo readme
 	$(BIN)/python docs/screenshot_report.py runs/tiago-estop/report.html \
 	  docs/figures/report_tiago_estop.png
 
+# The documentation site (the 'docs' extra, installed with the others): offline, warnings as
+# errors, the tutorials executed, into docs/_build/html.
+docs: $(VENV)/.installed
+	MPLBACKEND=Agg $(BIN)/python -m sphinx -W --keep-going -q -b html docs docs/_build/html
+	@echo "the site: docs/_build/html/index.html"
+
 clean:
-	rm -rf $(VENV) runs
+	rm -rf $(VENV) runs docs/_build docs/auto_tutorials docs/reference/_generated
