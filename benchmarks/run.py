@@ -6,8 +6,9 @@ evaluator: joint angles by inverse kinematics, then the nonlinear particle ZMP o
 SPEC §3 by finite differences (``ballast.stability.zmp.zmp_vehicle_frame``). Times are medians
 of repeated runs after a warm-up, all peers in this one process on the same inputs.
 
-Writes ``benchmarks/results.json``, ``benchmarks/results.md`` and
-``benchmarks/time_vs_n.png``.
+Writes ``benchmarks/results.json``, ``benchmarks/results.md``, the figure
+``docs/figures/time_vs_n.png`` and (unless ``--quick``) the tables of
+``docs/explanation/benchmarks.md``.
 """
 
 from __future__ import annotations
@@ -900,7 +901,7 @@ def _main(args) -> int:
     results["seconds"] = time.perf_counter() - started
     (HERE / "results.json").write_text(json.dumps(results, indent=2) + "\n")
     (HERE / "results.md").write_text(markdown(results))
-    plot(results, HERE / "time_vs_n.png")
+    plot(results, HERE.parent / "docs" / "figures" / "time_vs_n.png")
     if not args.quick:
         embed_in_page(HERE.parent / "docs" / "explanation" / "benchmarks.md", markdown(results))
     log((HERE / "results.md").read_text())

@@ -1,8 +1,11 @@
-"""Fill the README's run-produced numbers from the runs that produce them.
+"""Fill the run-produced numbers of the README and the documentation's pages from the runs
+that produce them.
 
-Every such number in ``README.md`` sits between two markers, ``<!--v SOURCE KEY
-FORMAT-->0.347<!--/v-->``; this script replaces the text between them with the value
-read now (``make readme``, after ``make demo``; ``make bench`` writes its own block).
+Every such number in ``README.md`` and in ``docs/**/*.md`` sits between two markers,
+``<!--v SOURCE KEY FORMAT-->0.347<!--/v-->``; this script replaces the text between them
+with the value read now (``make readme``, after ``make demo``; ``make bench`` writes its own
+block into ``docs/explanation/benchmarks.md``). Generated pages (``docs/_build``,
+``docs/auto_tutorials``, ``docs/reference/_generated``) are not read.
 
 SOURCE
     ``NAME`` for ``runs/NAME/summary.json``, ``NAME/verify`` for ``runs/NAME/verify.json``,
@@ -29,9 +32,10 @@ KEY
 FORMAT
     A format spec, optionally after a scale: ``.3f``, ``1e3*.1f`` (m → mm), ``-1*.3f``.
 
-Usage: ``python docs/readme_numbers.py [--check]``; ``--check`` exits 1 if a number
-would change (the README is stale), naming each. A number whose source is missing is
-left as it is and named; the exit status is then 1.
+Usage: ``python docs/readme_numbers.py [--check] [FILE ...]``; ``--check`` exits 1 if a
+number would change (a page is stale), naming each with its file. A number whose source is
+missing is left as it is and named; the exit status is then 1. Without FILE, every file
+:func:`pages` lists.
 """
 
 from __future__ import annotations
@@ -172,7 +176,7 @@ def render(source: str, key: str, fmt: str) -> str:
 
 
 def fill(text: str) -> tuple[str, list[str], list[str]]:
-    """The README with every marked number read again, what changed, and what could not be
+    """``text`` with every marked number read again, what changed, and what could not be
     read (left as it was)."""
     changes: list[str] = []
     missing: list[str] = []
@@ -191,22 +195,42 @@ def fill(text: str) -> tuple[str, list[str], list[str]]:
     return MARKER.sub(one, text), changes, missing
 
 
+GENERATED = ("_build", "auto_tutorials", "_generated")  # folders of docs/ not read
+
+
+def pages(root: Path = ROOT) -> list[Path]:
+    """The files whose markers are filled: ``README.md`` and every ``docs/**/*.md`` but the
+    generated ones."""
+    docs = sorted(p for p in (root / "docs").rglob("*.md")
+                  if not set(p.relative_to(root / "docs").parts) & set(GENERATED))
+    return [root / "README.md", *docs]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true", help="only say what would change")
+    ap.add_argument("files", nargs="*", type=Path, help="default: README.md and docs/**/*.md")
     args = ap.parse_args(argv)
-    readme = ROOT / "README.md"
-    text, changes, missing = fill(readme.read_text())
-    for line in changes:
-        print(line)
-    for line in missing:
-        print(f"not read (run make demo / make bench first?): {line}", file=sys.stderr)
+    stale = unread = 0
+    for path in args.files or pages():
+        old = path.read_text()
+        text, changes, missing = fill(old)
+        name = path.relative_to(ROOT) if path.is_relative_to(ROOT) else path
+        for line in changes:
+            print(f"{name}: {line}")
+        for line in missing:
+            print(f"{name}: not read (run make demo / make bench first?): {line}",
+                  file=sys.stderr)
+        stale += len(changes)
+        unread += len(missing)
+        if not args.check and text != old:
+            path.write_text(text)
+        if not args.check and (changes or missing or MARKER.search(old)):
+            print(f"{name}: {len(MARKER.findall(text))} numbers, {len(changes)} changed, "
+                  f"{len(missing)} not read")
     if args.check:
-        return 1 if changes or missing else 0
-    readme.write_text(text)
-    print(f"README.md: {len(MARKER.findall(text))} numbers, {len(changes)} changed, "
-          f"{len(missing)} not read")
-    return 1 if missing else 0
+        return 1 if stale or unread else 0
+    return 1 if unread else 0
 
 
 if __name__ == "__main__":
