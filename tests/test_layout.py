@@ -111,8 +111,10 @@ def test_the_package_root_holds_at_most_ten_modules():
 
 
 def test_the_tests_mirror_the_folders():
-    """Every test file in a folder of tests/ tests a folder of the package of that name."""
+    """Every test file in a folder of tests/ tests a folder of the package of that name
+    (or, in tests/docs, the documentation site)."""
     folders = {p.name for p in SRC.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    folders.add("docs")
     for test in TESTS.rglob("test_*.py"):
         rel = test.relative_to(TESTS)
         if len(rel.parts) > 1:
