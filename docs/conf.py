@@ -53,7 +53,6 @@ myst_heading_anchors = 3
 # autodoc + numpydoc: the docstrings' own sections, no member tables of their own
 autodoc_member_order = "bysource"
 autodoc_typehints = "none"
-autodoc_default_options = {"show-inheritance": False}
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
