@@ -64,6 +64,6 @@ for mass in (20.0, 100.0):
 # Where the braking found is the drive's own ``max_decel``, the motors bind, not stability:
 # the payload is light enough. The heavier the payload, the gentler the fastest brake, and the
 # frozen arm's drive slows down much faster than the ballast arm's: moving the payload back
-# over the wheels is what lets the vehicle brake hard. On the robot, ``ballast plan your-robot.toml`` with ``fastest = true``
-# gives the same numbers for your path, and ``ballast verify`` replays the fastest drive in
-# MuJoCo (:doc:`/guide/verify`).
+# over the wheels is what lets the vehicle brake hard. For your robot, ``ballast plan
+# your-robot.toml`` with ``fastest = true`` gives the same numbers for your path, and
+# ``ballast verify`` replays the fastest drive in MuJoCo (:doc:`/guide/verify`).

@@ -100,7 +100,7 @@ def test_the_numbers_moved_into_the_pages_are_filled_there():
     assert not any("_build" in p.parts or "auto_tutorials" in p.parts for p in pages)
     markers = [(p, m) for p in pages for m in readme_numbers.MARKER.finditer(p.read_text())]
     assert len(markers) > 250
-    for path, m in markers:
+    for _, m in markers:
         scale, _, spec = m.group(3).rpartition("*")
         if spec != "s":
             format(1.0 if not spec.endswith("d") else 1, spec)  # raises on a bad spec
