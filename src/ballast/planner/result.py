@@ -64,7 +64,7 @@ class Plan:
     moved_path_time : float
         The time of that sample [s].
     history : (K,) array
-        max |zmp − zmp_target| per iteration of the nonlinear loop [m].
+        ``max |zmp − zmp_target|`` per iteration of the nonlinear loop [m].
     converged : bool
     stop_reason : str
     tolerance : float
@@ -179,7 +179,7 @@ class Plan:
 
     @property
     def residual(self) -> float:
-        """max |zmp − zmp_target| [m]."""
+        """``max |zmp − zmp_target|`` [m]."""
         return float(np.linalg.norm(self.zmp - self.zmp_target, axis=1).max())
 
     @property

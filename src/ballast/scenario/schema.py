@@ -165,7 +165,7 @@ class VehicleSpec(_Section):
     com: Vec3  # [m] in O'
     support: tuple[Vec2, ...]  # [m] wheel contacts in O'
     driven: tuple[Annotated[int, Strict()], ...] | None = None  # contacts with traction
-    box: tuple[Vec3, Vec3] | None = None  # [m] opposite corners in O' (SPEC §19's body)
+    box: tuple[Vec3, Vec3] | None = None  # [m] opposite corners in O' (the vehicle's body for collisions)
 
     @model_validator(mode="after")
     def _support_is_a_polygon(self) -> VehicleSpec:
@@ -192,7 +192,7 @@ class JointSpec(_Section):
     max_speed: Positive | None = None  # [deg/s]
     max_accel: Positive | None = None  # [deg/s²]
     max_effort: Positive | None = None  # [N m]
-    radius: Positive | None = None  # [m] a sphere round the link's particle (SPEC §19)
+    radius: Positive | None = None  # [m] a sphere round the link's particle, checked for collisions
 
     @model_validator(mode="after")
     def _geometry_and_limits(self) -> JointSpec:
@@ -227,7 +227,7 @@ class PayloadSpec(_Section):
     """``[payload]``: a particle at the arm's endpoint (mass 0 means none)."""
 
     mass: NonNegative = 0.0  # [kg]
-    radius: Positive | None = None  # [m] a sphere round it (SPEC §19)
+    radius: Positive | None = None  # [m] a sphere round it, checked for collisions
 
 
 class _Limits(_Section):
@@ -342,7 +342,7 @@ class RobotPayloadSpec(_Section):
     link: Name
     mass: NonNegative  # [kg]
     offset: Vec3 = (0.0, 0.0, 0.0)  # [m] in that link's frame
-    radius: Positive | None = None  # [m] a sphere round it, checked for collisions (SPEC §19)
+    radius: Positive | None = None  # [m] a sphere round it, checked for collisions
 
 
 class SupportSpec(_Section):
@@ -571,7 +571,7 @@ class DerivedMotion(_Section):
 
 
 class ForceSpec(_Section):
-    """``[force]`` (:doc:`/guide/level3`): what the environment exerts on the robot at its endpoint."""
+    """``[force]`` (:doc:`/guide/forces`): what the environment exerts on the robot at its endpoint."""
 
     frame: Literal["world", "vehicle", "endpoint"] = "world"
     value: Vec3 | None = None  # [N]
@@ -718,9 +718,9 @@ class Scenario(_Section):
     force: ForceSpec | None = None
     estop: EStopSpec | None = None
     online: OnlineSpec | None = None
-    terrain: TerrainSpec | None = None  # SPEC §18; None: level ground
-    collision: CollisionSpec | None = None  # SPEC §19; None: a URDF robot at margin 0
-    obstacle: tuple[ObstacleSpec, ...] = ()  # SPEC §19: [[obstacle]]
+    terrain: TerrainSpec | None = None  # ramps, slopes, uneven ground; None: level ground
+    collision: CollisionSpec | None = None  # None: a URDF robot checked at margin 0, not avoided
+    obstacle: tuple[ObstacleSpec, ...] = ()  # [[obstacle]]: boxes, spheres, cylinders
     motion: MotionSpec
     stability: StabilitySpec = StabilitySpec()
     solver: SolverSpec = SolverSpec()
