@@ -210,7 +210,7 @@ def test_spans_closer_than_50_ms_are_one_and_the_terminal_lists_ten():
     many = [{"reason": "slip", "t_start": float(i), "t_end": float(i) + 0.01,
              "detail": "x"} for i in range(25)]
     console = Console(width=120, record=True)
-    console.print(_spans_table(many))
+    console.print(_spans_table(many, 0.002))
     text = console.export_text()
     assert text.count("slip") == 10 and "15 more spans" in text
 

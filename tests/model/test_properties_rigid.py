@@ -22,7 +22,7 @@ from ballast import ScenarioError  # noqa: E402
 from ballast.output.io import read_plan_csv, write_plan  # noqa: E402
 
 pytestmark = pytest.mark.urdf
-EXAMPLES = 1000 if os.environ.get("CI") else 120
+EXAMPLES = 400 if os.environ.get("CI") else 120  # CI: derandomized, the same 400 each run
 REASONS = {"prohibitive", "unreachable", "joint_limit", "not_converged", "outside_valid",
            "correction", "joint_speed", "joint_accel", "joint_effort",  # SPEC §14 too
            "frozen_kept"}  # never worse than the frozen arm

@@ -113,7 +113,8 @@ def test_the_report_loads_offline_draws_and_animates_in_chromium(reports, name):
 
 # the units a person reads, to SI: the test's own table, not ballast.labels'
 UNITS = {"mm": 1e-3, "m": 1.0, "ms": 1e-3, "s": 1.0, "N": 1.0, "deg": np.pi / 180, "N m": 1.0,
-         "m/s²": 1.0, "m/s³": 1.0, "": 1.0}
+         "m/s²": 1.0, "m/s³": 1.0, "": 1.0, "rad": 1.0, "mrad": 1e-3, "µrad": 1e-6,
+         "nrad": 1e-9}
 
 
 def _parse(text: str):
