@@ -14,21 +14,40 @@ example-robot-data). Everything here is also a scenario file for ``ballast plan`
 """
 
 # %%
-# 1. Write the scenario
-# ---------------------
+# 1. Let ``ballast init`` write a first scenario
+# ----------------------------------------------
 #
-# A scenario names the URDF (a path, or a ``package://`` URI that ballast resolves in the
-# installed packages), the link whose frame is the vehicle's frame O' (on the ground,
+# ``ballast init my-robot.toml --urdf ROBOT`` reads the URDF (a path, a ``package://`` URI
+# or an example-robot-data robot's name), splits its joints into ballast joints (the arm
+# from the base to the endpoint) and held ones, each with its reason, finds the support
+# polygon in the collision geometry, and writes a commented file with a moderate drive to
+# start from and an ``[estop]`` section. It then plans the file and says what to look at
+# (:doc:`/guide/init`). The same from Python, for TIAGo with 2 kg in its hand:
+
+import tempfile
+from pathlib import Path
+
+from ballast.init import init_scenario, report_lines
+
+folder = Path(tempfile.mkdtemp())
+first = init_scenario(folder / "my-tiago.toml", "tiago", payload=2.0)
+print("\n".join(report_lines(first)))
+
+# %%
+# The file it wrote is an ordinary scenario: ``ballast plan``, ``verify``, ``estop`` and
+# ``report`` take it as they take a built-in. Its first lines:
+
+print("\n".join(first.path.read_text().splitlines()[:30]))
+
+# %%
+# 2. The same keys by hand
+# ------------------------
+#
+# A scenario names the URDF, the link whose frame is the vehicle's frame O' (on the ground,
 # X' forward, Z' up), the joints the planner may move (the *ballast joints*) and the
 # posture of every other joint, which is held. Here the torso lift and three arm joints
-# balance, with 2 kg in the hand, while the vehicle drives 2 m and stops at 0.8 m/s².
-#
-# .. note::
-#
-#    ``ballast init my-robot.toml --urdf ROBOT.urdf --endpoint LINK --payload KG``
-#    writes such a scenario for a URDF, commented, with the joints it found and why it
-#    chose them (:doc:`/guide/init`). This tutorial writes the same keys by hand, so that
-#    you know what each one means when you edit what ``ballast init`` wrote.
+# balance, with 2 kg in the hand, while the vehicle drives 2 m and stops at 0.8 m/s²: a
+# harder stop than ``ballast init``'s first drive, with the arm reaching forward.
 
 import ballast
 from ballast import plots
@@ -60,7 +79,7 @@ scenario = ballast.scenario_from_dict(my_robot, source="my-tiago")
 # is not in the URDF, a posture outside its limits or a robot whose centre of mass is not
 # over its wheels is one line naming the key (:doc:`/reference/exit-status`).
 #
-# 2. What ballast read from the URDF
+# 3. What ballast read from the URDF
 # ----------------------------------
 #
 # The model: every link with mass is a rigid body; every joint that is not a ballast joint is
@@ -72,7 +91,7 @@ print(f"mass {robot.total_mass:.2f} kg, of which the ballast joints move {robot.
 print("ballast joints:", ", ".join(scenario.robot.ballast_joints))
 
 # %%
-# 3. Plan the stop
+# 4. Plan the stop
 # ----------------
 #
 # ``ballast.plan`` returns a frozen :class:`~ballast.Plan` of arrays, time first, SI units.
@@ -99,7 +118,7 @@ fig = plots.zmp_path(plan)
 fig = plots.zmp_time(plan)
 
 # %%
-# 4. What to look at next
+# 5. What to look at next
 # -----------------------
 #
 # - ``ballast plan my-tiago.toml --report`` writes the same plan with an HTML page: the robot
