@@ -15,13 +15,9 @@ Neither imports Sphinx: ``tests/docs`` imports this module to check what it writ
 
 from __future__ import annotations
 
-import ast
 import inspect
-import io
 import json
 import re
-import textwrap
-import tokenize
 from dataclasses import dataclass, field
 
 # The pages a former "SPEC §N" stands for (the internal specification's sections, which
@@ -86,39 +82,6 @@ def _cell(text: str) -> str:
 
 # ---------------------------------------------------------------------------------------
 # the scenario file
-
-
-def field_comments(model) -> dict[str, str]:
-    """``{field: comment}`` of a pydantic model: the comment after each field in its class's
-    source (and the comment-only lines that continue it), over the model's bases."""
-    out: dict[str, str] = {}
-    for klass in reversed(model.__mro__):
-        if not hasattr(klass, "model_fields") or klass.__module__.startswith("pydantic"):
-            continue
-        try:
-            source = textwrap.dedent(inspect.getsource(klass))
-        except (OSError, TypeError):
-            continue
-        comments = {tok.start[0]: tok.string.lstrip("#").strip()
-                    for tok in tokenize.generate_tokens(io.StringIO(source).readline)
-                    if tok.type == tokenize.COMMENT}
-        lines = source.splitlines()
-        body = ast.parse(source).body[0].body
-        for i, node in enumerate(body):
-            if not (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)):
-                continue
-            end = node.end_lineno
-            if end not in comments:
-                continue
-            text = [comments[end]]
-            stop = body[i + 1].lineno if i + 1 < len(body) else len(lines) + 1
-            for line in range(end + 1, stop):
-                if line in comments and lines[line - 1].strip().startswith("#"):
-                    text.append(comments[line])
-                else:
-                    break
-            out[node.target.id] = " ".join(text)
-    return out
 
 
 @dataclass
@@ -248,6 +211,8 @@ def _model_of(name: str):
 
 
 def _key_rows(spec: dict, model, path: str, headers: dict) -> list[Key]:
+    from ballast.scenario.units import field_comments  # the one reader of the fields' comments
+
     comments = field_comments(model) if model is not None else {}
     fields = getattr(model, "model_fields", {})
     rows = []

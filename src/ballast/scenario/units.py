@@ -8,9 +8,11 @@ a field of the schema, has none (None).
 
 from __future__ import annotations
 
+import ast
 import inspect
 import io
 import re
+import textwrap
 import tokenize
 import types
 import typing
@@ -22,29 +24,42 @@ from .schema import Scenario
 
 __all__ = ["field_comments", "unit_of"]
 
-_UNIT = re.compile(r"^#\s*\[([^\]]+)\]")
+_UNIT = re.compile(r"^\[([^\]]+)\]")
 
 
 @cache
 def field_comments(model: type[BaseModel]) -> dict[str, str]:
-    """``{field: comment}`` of a pydantic model's fields declared on its own class body,
-    from the comment on the field's line ("" where none; inherited fields from their
-    class)."""
-    comments: dict[str, str] = {}
+    """``{field: comment}`` of a pydantic model: the comment after each field in its class's
+    source, "#" removed (and the comment-only lines that continue it), over the model's
+    bases; a field without one is not a key."""
+    out: dict[str, str] = {}
     for klass in reversed(model.__mro__):
-        if not (isinstance(klass, type) and issubclass(klass, BaseModel)) or klass is BaseModel:
+        if not hasattr(klass, "model_fields") or klass.__module__.startswith("pydantic"):
             continue
         try:
-            source = inspect.getsource(klass)
+            source = textwrap.dedent(inspect.getsource(klass))
         except (OSError, TypeError):
             continue
-        tokens = list(tokenize.generate_tokens(io.StringIO(source).readline))
-        by_line = {tok.start[0]: tok.string for tok in tokens if tok.type == tokenize.COMMENT}
-        for k, tok in enumerate(tokens[:-1]):  # NAME at the body's indent, then ":"
-            if (tok.type == tokenize.NAME and tok.start[1] == 4 and tokens[k + 1].string == ":"
-                    and tok.string in klass.model_fields):
-                comments[tok.string] = by_line.get(tok.start[0], "")
-    return comments
+        comments = {tok.start[0]: tok.string.lstrip("#").strip()
+                    for tok in tokenize.generate_tokens(io.StringIO(source).readline)
+                    if tok.type == tokenize.COMMENT}
+        lines = source.splitlines()
+        body = ast.parse(source).body[0].body
+        for i, node in enumerate(body):
+            if not (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)):
+                continue
+            end = node.end_lineno
+            if end not in comments:
+                continue
+            text = [comments[end]]
+            stop = body[i + 1].lineno if i + 1 < len(body) else len(lines) + 1
+            for line in range(end + 1, stop):
+                if line in comments and lines[line - 1].strip().startswith("#"):
+                    text.append(comments[line])
+                else:
+                    break
+            out[node.target.id] = " ".join(text)
+    return out
 
 
 def _models(annotation) -> list[type[BaseModel]]:
