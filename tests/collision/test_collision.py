@@ -239,3 +239,26 @@ def test_the_estops_written_responses_carry_distances_that_pinocchio_recomputes(
         rows = np.linspace(0, len(cols["t"]) - 1, 12).astype(int)
         expected = _pinocchio_min_distances(data, summary, cols, rows)
         assert np.abs(cols["min_distance"][rows] - expected).max() < 1e-6
+
+
+def test_a_hull_coal_cannot_hold_is_kept_as_its_own_triangles_at_the_same_distance():
+    """A cone whose apex has 300 hull neighbours: coal's Convex keeps at most 255 per vertex
+    ("Too many neighbors", Centauro's meshes raised it). The hull is kept as a BVH of its
+    triangles: a sphere of radius 0.1 m centred 0.6 m above the apex is 0.5 m from it."""
+    from ballast.collision.shapes import _mesh_shapes
+    from ballast.collision.distance import _narrow
+
+    coal = pytest.importorskip("coal")
+    k = 300
+    angle = 2 * np.pi * np.arange(k) / k
+    vertices = np.vstack([[0.0, 0.0, 1.0], [0.0, 0.0, 0.0],
+                          np.column_stack([np.cos(angle), np.sin(angle), np.zeros(k)])])
+    ring = 2 + np.arange(k)
+    faces = np.vstack([np.column_stack([np.zeros(k, int), ring, np.roll(ring, -1)]),
+                       np.column_stack([np.ones(k, int), np.roll(ring, -1), ring])])
+    shape, _, _, _, radius = _mesh_shapes(coal, vertices, faces)
+    assert radius == pytest.approx(np.sqrt(1.0 + 0.25))  # the box's centre (0, 0, 0.5)
+    sphere = coal.Sphere(0.1)
+    eye = np.eye(3)[None]
+    d = _narrow(coal, shape, sphere, eye, np.zeros((1, 3)), eye, np.array([[0.0, 0.0, 1.6]]))
+    assert d[0] == pytest.approx(0.5, abs=1e-9)

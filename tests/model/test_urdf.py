@@ -346,3 +346,20 @@ def test_other_robots_plan_and_recompute_with_pinocchio(path, tmp_path):
         np.testing.assert_array_equal(plan.model.support, data["robot"]["support"]["contacts"])
     else:
         assert len(plan.model.support) >= 3
+
+
+def test_a_urdf_whose_link_and_joint_share_a_name_is_one_line_not_a_traceback(tmp_path, capsys):
+    """pinocchio cannot lock the held joints of a tree where a link and a joint are both
+    'wrist' (Unitree's z1 has 'gripperStator' twice): exit 2, one line naming the key."""
+    from ballast.cli import main
+
+    urdf = Path(__file__).parents[1] / "scenarios_urdf" / "link_and_joint_share_a_name.urdf"
+    path = tmp_path / "s.toml"
+    path.write_text(f'name = "dup"\n[robot]\nurdf = "{urdf}"\nbase_link = "base_footprint"\n'
+                    'ballast_joints = ["j2"]\n[motion]\nkind = "s-curve"\nstart = [0.0, 0.0]\n'
+                    'goal = [1.0, 0.0]\nmax_speed = 0.5\nmax_accel = 0.5\nmax_jerk = 5.0\n')
+    assert main(["plan", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert "robot.urdf" in err and "wrist" in err and "distinct names" in err, err
+    assert not (tmp_path / "out").exists()

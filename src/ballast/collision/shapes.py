@@ -124,7 +124,11 @@ def _mesh_shapes(coal, vertices: np.ndarray, faces: np.ndarray | None):
     convex.addVertices(vertices)
     convex.addTriangles(hull.simplices.astype(np.int64))
     convex.endModel()
-    convex.buildConvexHull(True, "Qt")
+    try:
+        convex.buildConvexHull(True, "Qt")
+        hull_shape = convex.convex
+    except RuntimeError:  # coal's Convex keeps at most 255 neighbours per vertex ("Too many
+        hull_shape = convex  # neighbors"): the hull's own triangles as a BVH, the same surface
     exact = planes = None
     if not _mesh_is_convex(vertices, faces, hull):
         exact = coal.BVHModelOBBRSS()
@@ -135,7 +139,7 @@ def _mesh_shapes(coal, vertices: np.ndarray, faces: np.ndarray | None):
         planes = _mesh_planes(vertices, faces, hull)
     lo, hi = points.min(axis=0), points.max(axis=0)
     centre = (lo + hi) / 2.0
-    return (convex.convex, exact, planes, centre,
+    return (hull_shape, exact, planes, centre,
             float(np.linalg.norm(points - centre, axis=1).max()))
 
 

@@ -373,7 +373,11 @@ def _build(spec, source: str) -> RobotModel:  # noqa: C901 - one boundary, check
 
     # -- lock everything else, keep the ballast joints ----------------------------------
     lock = [j for name, j in joint_ids.items() if name not in spec.ballast_joints]
-    reduced = pin.buildReducedModel(full, lock, q_full)
+    try:
+        reduced = pin.buildReducedModel(full, lock, q_full)
+    except ValueError as exc:  # pinocchio cannot lock a tree whose frames repeat a name
+        raise fail("urdf", f"pinocchio cannot lock the held joints of this URDF ({exc}); "
+                           "give its links and joints distinct names") from None
     r_ids = {reduced.names[i]: i for i in range(1, reduced.njoints)}
     order = [r_ids[n] for n in spec.ballast_joints]  # ours → pinocchio's joint index
     index = {rid: k for k, rid in enumerate(order)}
