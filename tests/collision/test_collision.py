@@ -245,8 +245,8 @@ def test_a_hull_coal_cannot_hold_is_kept_as_its_own_triangles_at_the_same_distan
     """A cone whose apex has 300 hull neighbours: coal's Convex keeps at most 255 per vertex
     ("Too many neighbors", Centauro's meshes raised it). The hull is kept as a BVH of its
     triangles: a sphere of radius 0.1 m centred 0.6 m above the apex is 0.5 m from it."""
-    from ballast.collision.shapes import _mesh_shapes
     from ballast.collision.distance import _narrow
+    from ballast.collision.shapes import _mesh_shapes
 
     coal = pytest.importorskip("coal")
     k = 300
