@@ -282,3 +282,35 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(tmp_path, args, words)
     assert code == 2
     assert len(err.strip().splitlines()) == 1 and words in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["statue.urdf"]
+
+
+def test_a_urdf_whose_mesh_loads_as_a_convex_shape_is_read():
+    """simple_humanoid swaps a cylinder for a convex mesh (``<collision_checking>``): coal
+    loads it as a Convex, whose vertices are ``points()``, not ``vertices()`` (it raised
+    AttributeError). The file is written and planned: exit 0, no traceback."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        code, out, err = _run(["init", str(Path(tmp) / "h.toml"), "--urdf", "simple_humanoid"])
+        assert code == 0, err
+        assert "Traceback" not in err and "feasible" in out
+
+
+def test_a_convex_shape_s_vertices_are_its_hull_s():
+    """``mesh_vertices`` of coal's Convex: exactly the corners scipy's hull finds."""
+    coal = pytest.importorskip("coal")
+    from scipy.spatial import ConvexHull
+
+    from ballast.model.rigid import mesh_vertices
+
+    points = np.random.default_rng(3).random((40, 3))
+    bvh = coal.BVHModelOBBRSS()
+    bvh.beginModel(len(points), 0)
+    bvh.addVertices(points)
+    bvh.endModel()
+    bvh.buildConvexHull(True, "Qt")
+    got = mesh_vertices(bvh.convex)
+    corners = points[ConvexHull(points).vertices]
+    assert len(got) == len(corners)
+    assert np.abs(np.sort(got, axis=0) - np.sort(corners, axis=0)).max() < 1e-12
+    assert np.array_equal(mesh_vertices(bvh), points)

@@ -58,6 +58,13 @@ def _kind(joint) -> str:
     return short.removeprefix("JointModel").lower()
 
 
+def mesh_vertices(geo) -> np.ndarray:
+    """(V, 3) vertices [m] of a coal mesh in its own frame: a BVH model's ``vertices()``, a
+    convex shape's ``points()`` (a URDF's mesh may load as either)."""
+    points = geo.points() if hasattr(geo, "points") else geo.vertices()
+    return np.asarray(points, dtype=float)
+
+
 def _shapes(pin, geom_model, geom_data, from_root) -> list[Shape]:
     """Collision shapes placed in O' (``from_root``: root frame → O')."""
     out = []
@@ -74,7 +81,7 @@ def _shapes(pin, geom_model, geom_data, from_root) -> list[Shape]:
         elif kind == "Box":
             k, size = "box", np.array(geo.halfSide, dtype=float)
         elif kind.startswith(("BVHModel", "Convex")):
-            k, vertices = "mesh", np.asarray(geo.vertices(), dtype=float)
+            k, vertices = "mesh", mesh_vertices(geo)
         else:  # planes, cones, height fields...: not a wheel
             continue
         out.append(Shape(obj.name, k, np.array(placement.rotation), np.array(placement.translation),
@@ -107,7 +114,7 @@ def _geometry_parts(pin, full, data, geom, gdata, spec, joint_ids,
         elif kind == "Box":
             k, size = "box", np.array(geo.halfSide, dtype=float)
         elif kind.startswith(("BVHModel", "Convex")):
-            k, vertices = "mesh", np.asarray(geo.vertices(), dtype=float).copy()
+            k, vertices = "mesh", mesh_vertices(geo).copy()
             if kind.startswith("BVHModel"):
                 faces = np.array([[t[0], t[1], t[2]] for t in
                                   (geo.tri_indices(f) for f in range(geo.num_tris))], dtype=int)
