@@ -37,3 +37,17 @@ def test_a_span_time_shows_the_decimals_its_step_resolves():
     assert format_time(5.08, 0.01) == "5.08"
     assert format_time(5.0833, 0.001) == "5.083"
     assert format_time(2.0, 0.1) == "2.0"
+
+
+def test_a_step_that_is_not_a_power_of_ten_shows_every_sample_apart():
+    """Every sample of a 0.25 s or 25 ms grid reads differently (0.75, not 0.8), and a step
+    that is not positive and finite reads with three decimals."""
+    for dt in (0.25, 0.025, 0.002, 1e-7):
+        shown = [format_time(k * dt, dt) for k in range(40)]
+        assert len(set(shown)) == 40, (dt, shown)
+    assert format_time(1.0, float("inf")) == "1.000" and format_time(1.0, 0.0) == "1.000"
+
+
+def test_not_a_number_and_minus_zero_read_as_a_person_expects():
+    assert with_prefix(-0.0, "m") == "0 m"
+    assert with_prefix(float("inf"), "m") == "—" and with_prefix(float("nan"), "m") == "—"

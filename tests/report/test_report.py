@@ -514,3 +514,23 @@ def test_an_online_run_gets_its_section_with_the_numbers_of_online_json(tmp_path
     assert main(["plan", str(path), "--no-figures", "--out", str(plain)]) == 0
     assert main(["report", str(plain)]) == 0
     assert "section-online" not in (plain / "report.html").read_text()
+
+
+def test_a_sweep_over_words_draws_them_at_their_positions(tmp_path):
+    """A sweep may vary a field of words (``motion.kind``): its map puts them at 0, 1, ...
+    with the words as tick labels, each cell's hover naming them (it raised on ':g')."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from ballast.report.other import sweep_page
+
+    rows = [{"payload.mass": m, "motion.kind": k, "feasible": m < 50.0, "min_degree": 0.4,
+             "min_degree_free": 0.3, "reason": "" if m < 50.0 else "slip"}
+            for m in (0.0, 60.0) for k in ("path", "s-curve")]
+    (tmp_path / "results.parquet").mkdir()
+    pq.write_table(pa.Table.from_pylist(rows), tmp_path / "results.parquet" / "part-0.parquet")
+    (tmp_path / "sweep.json").write_text(json.dumps(
+        {"source": "words", "fields": ["payload.mass", "motion.kind"], "combinations": 4}))
+    page = sweep_page(tmp_path)
+    assert '"ticktext":["path","s-curve"]' in page.replace(" ", "")
+    assert page.count("motion.kind = s-curve") == 2 and page.count("motion.kind = path") == 2

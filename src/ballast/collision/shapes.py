@@ -128,7 +128,10 @@ def _mesh_shapes(coal, vertices: np.ndarray, faces: np.ndarray | None):
         convex.buildConvexHull(True, "Qt")
         hull_shape = convex.convex
     except RuntimeError:  # coal's Convex keeps at most 255 neighbours per vertex ("Too many
-        hull_shape = convex  # neighbors"): the hull's own triangles as a BVH, the same surface
+        # neighbors"): the hull's own triangles as a BVH, the same surface. Its distance is to
+        # the surface: right outside and across it, but a body wholly inside reads as clear
+        # (a motion from a clear start crosses the surface first and is caught there).
+        hull_shape = convex
     exact = planes = None
     if not _mesh_is_convex(vertices, faces, hull):
         exact = coal.BVHModelOBBRSS()

@@ -60,7 +60,8 @@ class InitResult:
     plan : Plan or None
         The file planned (None when it does not load: ``load_error``).
     load_error : str or None
-        Why the written file does not load (a robot that cannot stand at the posture).
+        Why the written file does not load (a robot that cannot stand at the posture), or,
+        with ``plan``, that it plans on another support than the one written.
     """
 
     path: Path
@@ -269,6 +270,12 @@ def _check(result: InitResult) -> InitResult:
     except ScenarioError as exc:
         return replace(result, load_error=str(exc))
     planned = plan(scenario)
-    assert np.allclose(planned.model.support, result.support.polygon, atol=1e-6), \
-        "the support written is the one the plan uses"
+    written, used = np.asarray(result.support.polygon), np.asarray(planned.model.support)
+    if written.shape != used.shape or not np.allclose(used, written, atol=1e-6):
+        # the posture written (inside the limits, the effort eased) is not the one the
+        # support was found at, and other shapes touch the ground there
+        return replace(result, plan=planned, load_error=(
+            f"{result.path}: robot.support: the plan stands on {len(used)} contacts at the "
+            f"posture written, not the {len(written)} found at the URDF's zero; check "
+            "[robot.posture] and give [robot.support] contacts"))
     return replace(result, plan=planned)

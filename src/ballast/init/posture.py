@@ -102,6 +102,7 @@ def start_posture(pin, full, split: JointSplit, payload: float | None, base_link
     if not checked or zero.max() <= EFFORT_SHARE or not hold:
         return posture, "the URDF's zero (ballast joints 10 % of their range inside their limits)"
     from scipy.optimize import minimize
+    from scipy.special import logsumexp
 
     worst = checked[int(np.argmax(zero))]
 
@@ -115,7 +116,7 @@ def start_posture(pin, full, split: JointSplit, payload: float | None, base_link
     def cost(x: np.ndarray) -> float:
         values = posture | dict(zip(free, x, strict=True))
         s = shares(values)
-        return float(np.log(np.exp(_SOFTMAX * s).sum()) / _SOFTMAX) + _LOW_WEIGHT * low(values)
+        return float(logsumexp(_SOFTMAX * s) / _SOFTMAX) + _LOW_WEIGHT * low(values)  # no overflow
 
     bounds = [_bounds(info[n], ROOM) for n in free]
     best = minimize(cost, np.array([posture[n] for n in free]), method="L-BFGS-B",

@@ -73,6 +73,8 @@ def report_lines(result: InitResult) -> list[str]:
                    f"planned ({plan.seconds:.1f} s)")
         for span in plan.spans[:_SPANS]:
             out.append(f"  {span.reason} {span.t_start:.2f}-{span.t_end:.2f} s: {span.detail}")
+        if result.load_error is not None:  # planned, but on another support than written
+            out.append(f"  warning: {result.load_error}")
         if len(plan.spans) > _SPANS:
             out.append(f"  and {len(plan.spans) - _SPANS} more spans")
     out.append("look at:")

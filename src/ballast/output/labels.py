@@ -164,9 +164,11 @@ def with_prefix(value: float, unit: str = "") -> str:
     shown number in [1, 1000): ``with_prefix(4.42e-06, "rad")`` is ``"4.42 µrad"``,
     ``with_prefix(0.0, "m")`` is ``"0 m"``. Beyond the prefixes (below 1e-12 or from
     1e12) the number is shown in scientific notation with the bare unit."""
-    rounded = float(f"{value:.3g}")  # rounded first: 0.9996e-3 is 1.00 mrad, not 1000 µrad
-    if rounded == 0.0 or not math.isfinite(rounded):
-        return f"{rounded:g} {unit}".rstrip()
+    if not math.isfinite(value):
+        return "—"
+    rounded = float(f"{value:.3g}") + 0.0  # rounded first: 0.9996e-3 is 1.00 mrad; -0.0 is 0
+    if rounded == 0.0:
+        return f"0 {unit}".rstrip()
     exponent = 3 * (math.floor(math.log10(abs(rounded))) // 3)
     if exponent not in _PREFIXES:
         return f"{value:.2e} {unit}".rstrip()
@@ -175,9 +177,15 @@ def with_prefix(value: float, unit: str = "") -> str:
 
 
 def format_time(seconds: float, dt: float) -> str:
-    """A time [s] on a grid of step ``dt`` [s] with the decimals the step resolves:
-    ``format_time(5.08, 0.01)`` is ``"5.08"``, ``format_time(5.0833, 0.001)`` ``"5.083"``."""
-    decimals = max(0, -math.floor(math.log10(dt) + 1e-9)) if dt > 0 else 3
+    """A time [s] on a grid of step ``dt`` [s] with the decimals the step resolves, the
+    fewest d ≤ 9 for which ``dt`` is a whole number of 10^-d s: ``format_time(5.08, 0.01)``
+    is ``"5.08"``, ``format_time(0.75, 0.25)`` ``"0.75"``; a step that is not positive and
+    finite gets three decimals."""
+    decimals = 3
+    if math.isfinite(dt) and dt > 0.0:
+        steps = [dt * 10**d for d in range(10)]
+        decimals = next((d for d, x in enumerate(steps)
+                         if round(x) >= 1 and abs(x - round(x)) < 1e-6 * x), 9)
     return f"{seconds:.{decimals}f}"
 
 

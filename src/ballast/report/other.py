@@ -88,6 +88,19 @@ def _outcome(row: dict) -> int:
     return len(OUTCOMES) - 1
 
 
+def _shown(value) -> str:
+    """A swept value as a person reads it: a number by ``:g``, anything else as it is."""
+    return f"{value:g}" if isinstance(value, int | float) else str(value)
+
+
+def _positions(values: list) -> list:
+    """A map axis's positions: the values when they are numbers, else 0, 1, ... (the same
+    list object when numbers, so a caller can tell)."""
+    if all(isinstance(v, int | float) and not isinstance(v, bool) for v in values):
+        return values
+    return list(range(len(values)))
+
+
 def _axis_title(key: str) -> str:
     from ..scenario.units import unit_of
 
@@ -158,13 +171,15 @@ def sweep_page(directory: Path) -> str:
             z[i, j] = _outcome(r)
             text[i][j] = "<br>".join(
                 [f"{OUTCOMES[int(z[i, j])][0]}"]
-                + [f"{_axis_title(f)} = {r[f]:g}" for f in fields if f is not None]
+                + [f"{_axis_title(f)} = {_shown(r[f])}" for f in fields if f is not None]
                 + [f"{label(k)}: {format_value(k, r.get(k))}" for k in shown if k in r])
-        slice_name = ", ".join(f"{_axis_title(f)} = {v:g}" for f, v in zip(rest, key, strict=True))
+        slice_name = ", ".join(f"{_axis_title(f)} = {_shown(v)}"
+                               for f, v in zip(rest, key, strict=True))
+        px, py = _positions(xs), _positions(ys)  # a field of words: its values 0, 1, ...
         fig = go.Figure(go.Heatmap(
-            x=xs, y=ys, z=z + 0.5, text=text, hoverinfo="text", zmin=0.0, zmax=float(n_out),
+            x=px, y=py, z=z + 0.5, text=text, hoverinfo="text", zmin=0.0, zmax=float(n_out),
             colorscale=colourscale, showscale=False, xgap=1, ygap=1))
-        lx, ly = _boundary(xs, ys, np.nan_to_num(z, nan=n_out - 1).astype(int))
+        lx, ly = _boundary(px, py, np.nan_to_num(z, nan=n_out - 1).astype(int))
         fig.add_trace(go.Scatter(x=lx, y=ly, mode="lines", line={"color": "black", "width": 3},
                                  name="feasible | infeasible", hoverinfo="skip"))
         present = sorted({int(v) for v in z[np.isfinite(z)]})
@@ -177,6 +192,9 @@ def sweep_page(directory: Path) -> str:
                           margin={"l": 80, "r": 20, "t": 50, "b": 60},
                           legend={"orientation": "h", "y": -0.18},
                           title=slice_name or "the envelope")
+        for axis, values, pos in (("xaxis", xs, px), ("yaxis", ys, py)):
+            if pos is not values:  # words at their positions
+                fig.update_layout({axis: {"tickvals": pos, "ticktext": [str(v) for v in values]}})
         parts.append(figure_html(fig, f"sweep-map-{n}"))
         tally = [sum(1 for r in rows if _outcome(r) == i) for i in range(n_out)]
         counts.append((slice_name or "all", len(rows), tally))
