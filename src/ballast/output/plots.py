@@ -8,6 +8,7 @@ touch the global pyplot state. Not imported by ``import ballast``.
 from __future__ import annotations
 
 import os
+import signal
 import threading
 import traceback
 from pathlib import Path
@@ -446,8 +447,11 @@ def save_figures(plan: Plan, directory: str | Path, dpi: int = 120, processes: i
             os._exit(status)
     try:
         draw(names[0::2])
-    finally:
         _, status = os.waitpid(pid, 0)
+    except BaseException:  # this half failed or was interrupted: the copy stops and is reaped
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        raise
     if status != 0:
         raise OutputError(f"{directory}: the figures {', '.join(theirs)} could not be drawn "
                           "(the traceback above)")
