@@ -16,11 +16,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from offline_browser import ARGS, CHROMIUM, offline, require_chromium
 
 ROOT = Path(__file__).resolve().parents[2]
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 PAGES = ["index.html", "guide/estop.html", "reference/scenario.html", "reference/api.html",
          "explanation/how-it-works.html", "auto_tutorials/index.html"]
 
@@ -51,10 +49,7 @@ def site(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def browser():
-    if CHROMIUM is None:
-        if os.environ.get("CI"):
-            pytest.fail("chromium is missing under CI: .ci/run installs Debian's chromium")
-        pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
+    require_chromium()
     _needs("playwright", "the 'browser-test' extra (playwright)")
     from playwright.sync_api import sync_playwright
 
@@ -70,18 +65,7 @@ def _open(browser, url: str):
     """A page at ``url`` with every non-file:// request blocked and recorded: (page,
     requests, console errors)."""
     page = browser.new_page(viewport={"width": 1280, "height": 900})
-    requests, errors = [], []
-    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-    page.on("pageerror", lambda e: errors.append(str(e)))
-
-    def route(r):
-        if r.request.url.startswith("file://"):
-            r.continue_()
-        else:
-            requests.append(r.request.url)
-            r.abort()
-
-    page.route("**/*", route)
+    requests, errors = offline(page)
     page.goto(url, wait_until="load")
     return page, requests, errors
 

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import io
 import json
-import os
-import shutil
 import subprocess
 import sys
 from contextlib import contextmanager
@@ -16,23 +14,18 @@ import pytest
 
 pytest.importorskip("plotly", reason="needs the 'report' extra")
 
+from offline_browser import ARGS, CHROMIUM, offline, require_chromium  # noqa: E402
+
 import ballast  # noqa: E402
 from ballast.model.packages import resolve_uri  # noqa: E402
 from ballast.output.io import write_plan  # noqa: E402
 from ballast.report import write_report  # noqa: E402
 
 BIN = Path(sys.executable).parent
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-        "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
 
 
 def _browser():
-    if CHROMIUM is None:
-        if os.environ.get("CI"):
-            pytest.fail("chromium is missing under CI: .ci/run installs Debian's chromium")
-        pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
+    require_chromium()
     sync_api = pytest.importorskip("playwright.sync_api", reason="needs the 'report' extra")
     return sync_api
 
@@ -44,18 +37,7 @@ def _offline_page(sync_api, path, height: int = 1000):
     with sync_api.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         page = browser.new_page(viewport={"width": 1280, "height": height})
-        errors, requests = [], []
-        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-        page.on("pageerror", lambda e: errors.append(str(e)))
-
-        def route(r):
-            if r.request.url.startswith("file://"):
-                r.continue_()
-            else:
-                requests.append(r.request.url)
-                r.abort()
-
-        page.route("**/*", route)
+        requests, errors = offline(page)
         page.goto(path.as_uri(), wait_until="load")
         try:
             yield page, requests, errors
