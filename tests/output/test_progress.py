@@ -28,3 +28,13 @@ def test_a_short_job_draws_nothing(monkeypatch):
         cb(1, 2)
         cb(2, 2)
     assert screen.getvalue() == ""
+
+
+def test_a_stage_counts_on_the_whole_job():
+    """Two equal stages of n: the second's k is the job's n + k of 2 n; an unknown total
+    stays unknown; no callback stays none."""
+    seen = []
+    bar_module.stage(lambda d, t: seen.append((d, t)), 1, 2)(3, 10)
+    bar_module.stage(lambda d, t: seen.append((d, t)), 0, 2)(3, None)
+    assert seen == [(13, 20), (3, None)]
+    assert bar_module.stage(None, 0, 2) is None

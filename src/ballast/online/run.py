@@ -24,6 +24,7 @@ import numpy as np
 from ..exceptions import NumericalError, ScenarioError
 from ..motion.announced import Announcements
 from ..motion.trajectory import read_announced
+from ..output.progress import stage
 from ..planner.core import keep_better, plan_motion, unbalanced_plan
 from ..planner.problem import Drive, Setting, Start, build_drive, build_setting
 from ..planner.result import Plan
@@ -186,14 +187,7 @@ def run_online(scenario: Scenario, *, horizon: float | None = None, rate: float 
     loop = partial(run_loop, setting, drive, announcements, horizon=h, rate=r)
     plant = None if plant_for is None else plant_for(setting, drive)
     runs = 2 if compare else 1
-    first = second = None
-    if progress is not None:
-        def first(c, cycles):
-            progress(c, runs * cycles)
-
-        def second(c, cycles):
-            progress(cycles + c, runs * cycles)
-    run = loop(controller=controller, plant=plant, progress=first)
+    run = loop(controller=controller, plant=plant, progress=stage(progress, 0, runs))
     try:
         executed = executed_plan(setting, drive, run.q)
     except NumericalError as exc:
@@ -205,7 +199,7 @@ def run_online(scenario: Scenario, *, horizon: float | None = None, rate: float 
     if compare:
         other = CONTROLLERS[1 - CONTROLLERS.index(controller)]
         others["frozen"] = unbalanced_plan(setting, drive)
-        other_run = loop(controller=other, progress=second)
+        other_run = loop(controller=other, progress=stage(progress, 1, runs))
         try:
             others[other] = executed_plan(setting, drive, other_run.q)
         except NumericalError as exc:  # its arm thrown about: the ground cannot hold it

@@ -15,10 +15,24 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 
-__all__ = ["ProgressCallback", "bar"]
+__all__ = ["ProgressCallback", "bar", "stage"]
 
 ProgressCallback = Callable[[int, "int | None"], None]
 SHOW_AFTER = 1.0  # [s] a job shorter than this shows no bar
+
+
+def stage(progress: ProgressCallback | None, index: int, stages: int
+          ) -> ProgressCallback | None:
+    """The callback of stage ``index`` of ``stages`` equal ones (two replays, two runs), on
+    the whole job's count: ``stage(p, 1, 2)(k, n)`` calls ``p(n + k, 2 n)``. None stays None."""
+    if progress is None:
+        return None
+
+    def part(done: int, total: int | None) -> None:
+        progress(done if total is None else index * total + done,
+                 None if total is None else stages * total)
+
+    return part
 
 
 class _Bar:

@@ -23,6 +23,7 @@ from ..frames import world_to_vehicle
 from ..model import RobotModel, build_model
 from ..motion.ground import frame_rotation
 from ..output.io import read_plan_directory
+from ..output.progress import stage
 from ..planner.result import Plan
 from ..scenario import Scenario
 from ..stability.build import build_regions
@@ -302,20 +303,13 @@ def verify(plan: Plan | MotionRecord | str | Path, *, push: bool | Push = False,
     frozen_pose = record.pose if record.pose_free is None else record.pose_free
     terrain = build_terrain(sc, support)
     check = build_pairs(sc, robot, sc.name)
-    first = second = None
-    if progress is not None:
-        def first(k, n):
-            progress(k, 2 * n)
-
-        def second(k, n):
-            progress(n + k, 2 * n)
     frozen = replay(robot, support, record.t, frozen_pose, frozen_q, push=the_push,
                     force=endpoint_force(sc, robot, record.t, frozen_pose, frozen_q, terrain),
-                    terrain=terrain, collision=check, progress=first)
+                    terrain=terrain, collision=check, progress=stage(progress, 0, 2))
     compensated = replay(robot, support, record.t, record.pose, record.q, push=the_push,
                          force=endpoint_force(sc, robot, record.t, record.pose, record.q,
                                               terrain), terrain=terrain, collision=check,
-                         progress=second)
+                         progress=stage(progress, 1, 2))
     return Verification(scenario_name=sc.name, t=record.t, zmp_free=record.zmp_free,
                         zmp=record.zmp, frozen=frozen, compensated=compensated,
                         regions=regions, push=the_push, support=support, task=record.task,
