@@ -196,7 +196,7 @@ def sweep_page(directory: Path) -> str:
             if pos is not values:  # words at their positions
                 fig.update_layout({axis: {"tickvals": pos, "ticktext": [str(v) for v in values]}})
         parts.append(figure_html(fig, f"sweep-map-{n}"))
-        tally = [sum(1 for r in rows if _outcome(r) == i) for i in range(n_out)]
+        tally = np.bincount(z[np.isfinite(z)].astype(int), minlength=n_out).tolist()  # per cell
         counts.append((slice_name or "all", len(rows), tally))
     used = [i for i in range(n_out) if any(t[i] for _, _, t in counts)]
     head = "".join(f"<th>{html.escape(OUTCOMES[i][0])}</th>" for i in used)
