@@ -17,8 +17,6 @@ movable joint), or an :class:`~ballast.exceptions.OutputError` (the file exists)
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -29,6 +27,7 @@ from ..exceptions import OutputError, ScenarioError
 from ..model.passive import passive_joints
 from ..model.rigid import collision_shapes, did_you_mean, require_pinocchio
 from ..model.support import ground_points, lowest_point, support_polygon
+from ..output.io import write_text_atomically
 from ..stability.regions import ConvexRegion
 from .joints import JointSplit, joint_infos, split_joints
 from .posture import initial_posture, start_posture
@@ -214,7 +213,7 @@ def init_scenario(target: str | Path, urdf: str, endpoint: str | None = None,
             text = text_at(zero, f"{zero_reason}; {posture_reason.split(';')[0]}, and the "
                                  f"posture that holds the arm is no good: {why}")
     tomllib.loads(text)  # an invariant: the text is TOML
-    _write_atomically(target, text)
+    write_text_atomically(target, text)
     return _check(InitResult(target, text, source, base_link, split, posture, support))
 
 
@@ -245,19 +244,6 @@ def _intersecting(text: str, target: Path) -> set[tuple[str, str]]:
     if checked is None:
         return set()
     return {(a, b) for a, b, why in checked.excluded if why.startswith("within the margin")}
-
-
-def _write_atomically(target: Path, text: str) -> None:
-    """Write ``text`` to ``target`` through a temporary file in its folder and a rename."""
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _check(result: InitResult) -> InitResult:

@@ -232,8 +232,10 @@ def scenario_text(name: str, urdf: str, urdf_how: str, base_link: str, base_reas
             _line(f"max_jerk = {_num(drive.max_jerk)}", "[m/s³]"), ""]
     out += ["[stability]",
             _line(f"safety_room = {_num(support.safety_room)}",
-                  f"[m] 35 % of the support's inscribed radius ({support.inradius:.3f} m)"),
-            _line(f"prohibitive_margin = {_num(support.prohibitive_margin)}", "[m] 30 % of it"),
+                  f"[m] {support.safety_room / support.inradius:.0%} of the support's inscribed "
+                  f"radius ({support.inradius:.3f} m)"),
+            _line(f"prohibitive_margin = {_num(support.prohibitive_margin)}",
+                  f"[m] {support.prohibitive_margin / support.inradius:.0%} of it"),
             _line("step = 0.002", "ΔS [m]"),
             "# friction = 0.6                  # the ground's μ: checks that the wheels do not slip",
             ""]

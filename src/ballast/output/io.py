@@ -133,3 +133,22 @@ def read_plan_directory(directory: str | Path) -> tuple[dict, dict[str, np.ndarr
     if "scenario_spec" not in summary:
         raise ScenarioError(f"{directory}/summary.json: scenario_spec is missing")
     return summary, cols
+
+
+def write_text_atomically(target: str | Path, text: str) -> None:
+    """``text`` into ``target`` through a sibling temporary file and a rename: a reader sees
+    the old file or the new one, never half of it, and a failure leaves no temporary file.
+    The file gets the mode a plain write would (0666 less the umask), not mkstemp's 0600."""
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

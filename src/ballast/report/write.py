@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 from ..exceptions import OutputError
+from ..output.io import write_text_atomically
 
 __all__ = ["write_report"]
 
@@ -42,7 +42,7 @@ def write_report(run_dir: str | Path, out: str | Path | None = None,
     elif (run_dir / "estop.json").is_file():
         links = {}
         for sub in sorted([*run_dir.glob("worst/*/summary.json"), *run_dir.glob("*/summary.json")]):
-            _write(sub.parent / "report.html", build_report(sub.parent))
+            write_text_atomically(sub.parent / "report.html", build_report(sub.parent))
             links[sub.parent.relative_to(run_dir).as_posix()] = Path(os.path.relpath(
                 sub.parent / "report.html", target.parent)).as_posix()
         page = estop_page(run_dir, links)
@@ -51,17 +51,5 @@ def write_report(run_dir: str | Path, out: str | Path | None = None,
     else:
         raise OutputError(f"{run_dir}: nothing to report (no summary.json, estop.json or "
                           "sweep.json): give a directory written by ballast plan, estop or sweep")
-    _write(target, page)
+    write_text_atomically(target, page)
     return target
-
-
-def _write(target: Path, page: str) -> None:
-    """``page`` into ``target`` through a sibling temporary file (no half-written page)."""
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".report.", suffix=".html", dir=target.parent)
-    with os.fdopen(fd, "w", encoding="utf-8") as fh:
-        fh.write(page)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would keep a page to be shared private
-    os.replace(tmp, target)
