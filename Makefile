@@ -49,14 +49,14 @@ demo: $(VENV)/.installed
 	$(BIN)/ballast report runs/lane-change-bag
 	$(BIN)/ballast sweep paper-envelope --out runs/paper-envelope
 	$(BIN)/ballast report runs/paper-envelope
-	# terrain (SPEC §18): down a ramp, up one and across it, the slope × braking envelope
+	# terrain (docs: guide/terrain): down a ramp, up one and across it, the slope × braking envelope
 	$(BIN)/ballast verify ramp-brake --out runs/ramp-brake
 	$(BIN)/ballast report runs/ramp-brake
 	$(BIN)/ballast verify tiago-ramp --out runs/tiago-ramp
 	$(BIN)/ballast report runs/tiago-ramp
 	$(BIN)/ballast sweep ramp-envelope --out runs/ramp-envelope
 	$(BIN)/ballast plan dock-plate --out runs/dock-plate --report
-	# collisions (SPEC §19): TIAGo's arm swinging into its torso, and beside a rack on its
+	# collisions (docs: guide/collisions): TIAGo's arm swinging into its torso, and beside a rack on its
 	# vehicle, unconstrained and keeping the margin (MuJoCo counts the pairs within it); a
 	# level-3 carry past a shelf
 	$(BIN)/ballast verify tiago-torso-free --out runs/tiago-torso-free
@@ -68,14 +68,14 @@ demo: $(VENV)/.installed
 	$(BIN)/python docs/collision_figure.py --runs runs
 	$(BIN)/ballast verify tray-shelf --out runs/tray-shelf
 	$(BIN)/ballast report runs/tray-shelf
-	# online (SPEC §16): the drive known a horizon ahead; the late brake with MuJoCo the plant
+	# online (docs: guide/online): the drive known a horizon ahead; the late brake with MuJoCo the plant
 	$(BIN)/ballast online paper-online --out runs/paper-online
 	$(BIN)/ballast report runs/paper-online
 	$(BIN)/ballast online late-brake --verify --out runs/late-brake
 	$(BIN)/ballast report runs/late-brake
 	$(BIN)/ballast online tiago-online --out runs/tiago-online
 	$(BIN)/ballast report runs/tiago-online
-	# ROS 2 (SPEC §17): ballast node in the loop of a simulated robot (MuJoCo), then the bag
+	# ROS 2 (docs: guide/node): ballast node in the loop of a simulated robot (MuJoCo), then the bag
 	$(BIN)/python tools/closed_loop.py late-brake --out runs/late-brake-node
 	$(BIN)/python tools/closed_loop.py late-brake --estop-at 2.0 --out runs/late-brake-node-estop
 	# the README's online table and figure: three drives, H = 0.4 to the whole drive
