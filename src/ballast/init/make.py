@@ -25,7 +25,7 @@ import numpy as np
 
 from ..exceptions import OutputError, ScenarioError
 from ..model.passive import passive_joints
-from ..model.rigid import collision_shapes, did_you_mean, require_pinocchio
+from ..model.rigid import collision_shapes, configuration, did_you_mean, require_pinocchio
 from ..model.support import ground_points, lowest_point, support_polygon
 from ..output.io import write_text_atomically
 from ..stability.regions import ConvexRegion
@@ -182,7 +182,7 @@ def init_scenario(target: str | Path, urdf: str, endpoint: str | None = None,
     passive = passive_joints(list(full.names), list(full.parents),
                              [carrier[name] for name in touching])
     data = full.createData()
-    pin.forwardKinematics(full, data, _configuration(pin, full, info, posture))
+    pin.forwardKinematics(full, data, configuration(pin, full, posture))
     split = split_joints(pin, full, data, passive, endpoint, links)
     moving = {full.getJointId(j) for j in split.ballast}
     j = full.frames[full.getFrameId(base_link, pin.FrameType.BODY)].parentJoint
@@ -215,18 +215,6 @@ def init_scenario(target: str | Path, urdf: str, endpoint: str | None = None,
     tomllib.loads(text)  # an invariant: the text is TOML
     write_text_atomically(target, text)
     return _check(InitResult(target, text, source, base_link, split, posture, support))
-
-
-def _configuration(pin, full, info, posture: dict[str, float]) -> np.ndarray:
-    """pinocchio's configuration vector of a posture (SI; a continuous joint's cos, sin)."""
-    q = pin.neutral(full)
-    for name, value in posture.items():
-        joint = full.joints[full.getJointId(name)]
-        if info[name].kind == "continuous":
-            q[joint.idx_q:joint.idx_q + 2] = (math.cos(value), math.sin(value))
-        else:
-            q[joint.idx_q] = value
-    return q
 
 
 def _intersecting(text: str, target: Path) -> set[tuple[str, str]]:

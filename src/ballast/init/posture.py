@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from ..model.rigid import configuration
 from .joints import JointInfo, JointSplit
 
 __all__ = ["CLEARANCE", "EFFORT_SHARE", "ROOM", "initial_posture", "start_posture"]
@@ -84,18 +85,8 @@ def start_posture(pin, full, split: JointSplit, payload: float | None, base_link
     joints = {n: model.joints[model.getJointId(n)] for n in posture}
     limit = np.array([info[n].effort for n in checked])
 
-    def q_of(values: dict[str, float]) -> np.ndarray:
-        q = pin.neutral(model)
-        for n, v in values.items():
-            j = joints[n]
-            if info[n].kind == "continuous":
-                q[j.idx_q:j.idx_q + 2] = (math.cos(v), math.sin(v))
-            else:
-                q[j.idx_q] = v
-        return q
-
     def shares(values: dict[str, float]) -> np.ndarray:
-        tau = pin.computeGeneralizedGravity(model, data, q_of(values))
+        tau = pin.computeGeneralizedGravity(model, data, configuration(pin, model, values))
         return np.abs(np.array([tau[joints[n].idx_v] for n in checked])) / limit
 
     zero = shares(posture) if checked else np.zeros(0)
@@ -108,7 +99,7 @@ def start_posture(pin, full, split: JointSplit, payload: float | None, base_link
 
     def low(values: dict[str, float]) -> float:
         """How far the arm's links come below :data:`CLEARANCE` over the base [m²]."""
-        pin.framesForwardKinematics(model, data, q_of(values))
+        pin.framesForwardKinematics(model, data, configuration(pin, model, values))
         ground = data.oMf[base].translation[2]
         z = np.array([data.oMf[i].translation[2] for i in carried]) - ground
         return float((np.maximum(CLEARANCE - z, 0.0) ** 2).sum())

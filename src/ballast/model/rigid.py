@@ -58,6 +58,20 @@ def _kind(joint) -> str:
     return short.removeprefix("JointModel").lower()
 
 
+def configuration(pin, model, posture: dict[str, float]) -> np.ndarray:
+    """pinocchio's configuration vector (nq,) of a posture: joint name → value, SI ([rad] or
+    [m]); a continuous joint's value as its (cos, sin); unlisted joints at pinocchio's
+    neutral."""
+    q = pin.neutral(model)
+    for name, value in posture.items():
+        joint = model.joints[model.getJointId(name)]
+        if _kind(joint) == "continuous":
+            q[joint.idx_q:joint.idx_q + 2] = (math.cos(value), math.sin(value))
+        else:
+            q[joint.idx_q] = value
+    return q
+
+
 def mesh_vertices(geo) -> np.ndarray:
     """(V, 3) vertices [m] of a coal mesh in its own frame: a BVH model's ``vertices()``, a
     convex shape's ``points()`` (a URDF's mesh may load as either)."""
@@ -174,13 +188,7 @@ def collision_shapes(urdf, posture: dict[str, float], base_link: str | None = No
     """
     pin = require_pinocchio()
     full = pin.buildModelFromUrdf(str(urdf))
-    q = pin.neutral(full)
-    for name, value in posture.items():
-        joint = full.joints[full.getJointId(name)]
-        if _kind(joint) == "continuous":
-            q[joint.idx_q:joint.idx_q + 2] = (math.cos(value), math.sin(value))
-        else:
-            q[joint.idx_q] = value
+    q = configuration(pin, full, posture)
     data = full.createData()
     pin.framesForwardKinematics(full, data, q)
     base = full.getFrameId(base_link or full.frames[1].name, pin.FrameType.BODY)
