@@ -134,10 +134,8 @@ def test_user_facing_text_names_docs_pages_not_the_teams_spec():
              for line, text in _strings(path) if re.search(r"SPEC\s*§", text)]
     found += [f"{path.relative_to(SRC)}:{i}" for path in SRC.rglob("*.toml")
               for i, text in enumerate(path.read_text().splitlines(), 1) if "SPEC" in text]
-    # what make prints as it runs the demo, and the pages a user reads
-    pages = [TESTS.parent / "Makefile", TESTS.parent / "README.md",
-             *(TESTS.parent / "docs").glob("[!_]*/*.md")]
-    found += [f"{path.name}:{i}" for path in pages if path.exists()
-              for i, text in enumerate(path.read_text().splitlines(), 1)
+    # what make prints as it runs the demo (the pages: tests/docs/test_pages.py)
+    found += [f"Makefile:{i}" for i, text in
+              enumerate((TESTS.parent / "Makefile").read_text().splitlines(), 1)
               if re.search(r"SPEC\s*§", text)]
     assert not found, found

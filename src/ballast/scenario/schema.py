@@ -161,10 +161,11 @@ class _Section(BaseModel):
 class VehicleSpec(_Section):
     """``[vehicle]``: the vehicle particle and its wheel contacts."""
 
-    mass: Positive  # [kg]
-    com: Vec3  # [m] in O'
-    support: tuple[Vec2, ...]  # [m] wheel contacts in O'
-    driven: tuple[Annotated[int, Strict()], ...] | None = None  # contacts with traction
+    mass: Positive  # [kg] the vehicle's, as one particle
+    com: Vec3  # [m] in O': the vehicle particle's position
+    support: tuple[Vec2, ...]  # [m] wheel contacts in O', the support polygon's corners
+    driven: tuple[Annotated[int, Strict()], ...] | None = None  # indices into support of the contacts
+    # that transmit traction (a differential drive's wheels, not its casters); default all
     box: tuple[Vec3, Vec3] | None = None  # [m] opposite corners in O' (the vehicle's body for collisions)
 
     @model_validator(mode="after")
@@ -187,11 +188,11 @@ class JointSpec(_Section):
     link: Vec3  # [m] this joint to the next one
     mass: Positive  # [kg]
     com: Vec3  # [m] link particle, in the link frame
-    limits: Vec2  # [deg]
-    initial: Real = 0.0  # [deg]
-    max_speed: Positive | None = None  # [deg/s]
-    max_accel: Positive | None = None  # [deg/s²]
-    max_effort: Positive | None = None  # [N m]
+    limits: Vec2  # [deg] lower, upper
+    initial: Real = 0.0  # [deg] the angle at the start (and the frozen arm's)
+    max_speed: Positive | None = None  # [deg/s] a joint_speed span above it
+    max_accel: Positive | None = None  # [deg/s²] a joint_accel span above it
+    max_effort: Positive | None = None  # [N m] a joint_effort span above it
     radius: Positive | None = None  # [m] a sphere round the link's particle, checked for collisions
 
     @model_validator(mode="after")
@@ -304,10 +305,12 @@ class TrajectoryMotion(_Section):
 class StabilitySpec(_Section):
     """``[stability]``: valid region, prohibitive boundary and the potential step."""
 
-    safety_room: Positive | None = None  # [m]
-    disturbance_accel: Positive | None = None  # [m/s²]
-    prohibitive_margin: Positive = 0.1  # [m]
-    step: Positive = 0.005  # ΔS [m]
+    safety_room: Positive | None = None  # [m] the valid region is the support polygon shrunk by it
+    disturbance_accel: Positive | None = None  # [m/s²] a tolerated push; the safety room is the
+    # quasi-static ZMP shift it causes (give this or safety_room)
+    prohibitive_margin: Positive = 0.1  # [m] the support polygon grown by it: a ZMP beyond cannot be
+    # recovered, and is reported
+    step: Positive = 0.005  # [m] ΔS, the potential field's step that moves the ZMP into the valid region
     goal: Vec2 | None = None  # [m] in O'; default: centroid of the stable region
     friction: Positive | None = None  # [1] ground friction coefficient μ
     min_wheel_load: NonNegative | None = None  # [N] every contact keeps at least this load
@@ -322,10 +325,11 @@ class StabilitySpec(_Section):
 class SolverSpec(_Section):
     """``[solver]``: sampling and the nonlinear loop."""
 
-    dt: Positive = 0.001  # [s]
+    dt: Positive = 0.001  # [s] the plan's sample time (plan.csv's rows)
     rest: NonNegative = 1.0  # [s] padded before and after the motion
     tolerance: Positive = 1e-4  # [m] on |ZMP − corrected ZMP|
-    max_iterations: Annotated[int, Strict(), Field(ge=1, le=10_000)] = 50
+    max_iterations: Annotated[int, Strict(), Field(ge=1, le=10_000)] = 50  # of the nonlinear loop;
+    # a plan that has not reached tolerance by then has a not_converged span
 
 
 
@@ -517,7 +521,8 @@ class EStopSpec(_Section):
     decel: Positive = 3.0  # [m/s²] the brake's deceleration
     jerk: Positive = 30.0  # [m/s³] how fast the brake builds up
     latency: NonNegative = 0.05  # [s] from the trigger until the arm's controller knows
-    triggers: Annotated[int, Strict(), Field(ge=1, le=100_000)] = 60  # over the moving part
+    triggers: Annotated[int, Strict(), Field(ge=1, le=100_000)] = 60  # trigger times, spread over
+    # the drive's moving part
 
 
 class OnlineSpec(_Section):
