@@ -358,12 +358,8 @@ def cli_reference(command=None) -> str:
 
 
 def _link_docs(text: str) -> str:
-    text = _DOCS_HINT.sub(lambda m: f"docs: {{doc}}`/{m.group(1)}`", text)
-    return _SPEC.sub(lambda m: spec_to_myst(m), text)
-
-
-def spec_to_myst(m: re.Match) -> str:
-    return ", ".join(f"{{doc}}`{SPEC_PAGES[n]}`" for n in m.groups() if n and n in SPEC_PAGES)
+    """A help text's "docs: PAGE" as a link (help texts name no SPEC §N: tests/test_layout.py)."""
+    return _DOCS_HINT.sub(lambda m: f"docs: {{doc}}`/{m.group(1)}`", text)
 
 
 def _param_table(cmd, ctx) -> list[str]:
