@@ -62,6 +62,15 @@ def test_com_outside_the_support_at_rest_is_rejected(paper_toml):
         scenario_from_dict(data)
 
 
+def test_a_misspelt_required_key_is_named_as_unknown_with_the_key_it_misses(paper_toml):
+    """pydantic reports both the unknown key and the missing one; the line names the one
+    the user typed."""
+    with pytest.raises(ScenarioError) as err:
+        scenario_from_dict(_variant(paper_toml, "mass = 80.0", "mas = 80.0"), source="bad.toml")
+    assert str(err.value) == ("bad.toml: vehicle.mas: unknown key; did you mean 'mass'? "
+                              "(docs: reference/scenario lists every key)")
+
+
 def test_missing_section_is_named(paper_toml):
     data = tomllib.loads(paper_toml)
     del data["motion"]

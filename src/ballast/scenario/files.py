@@ -8,6 +8,7 @@ misspelt key is never ignored. Built-in scenarios are the TOML files in ``builti
 
 from __future__ import annotations
 
+import difflib
 import re
 import tomllib
 from importlib import resources
@@ -49,7 +50,10 @@ def _format_loc(loc: tuple[Any, ...]) -> str:
 
 def _format_error(source: str, err: ValidationError) -> str:
     errors = err.errors(include_url=False)
-    first = errors[0]
+    # an unknown key first: a misspelt required key is also reported missing, and the
+    # spelling is what the user has to fix
+    unknown = [e for e in errors if e["type"] == "extra_forbidden"]
+    first = unknown[0] if unknown else errors[0]
     loc = _format_loc(tuple(first["loc"]))
     msg = first["msg"].removeprefix("Value error, ")
     if first["type"] in {"union_tag_invalid", "union_tag_not_found"}:
@@ -59,7 +63,14 @@ def _format_error(source: str, err: ValidationError) -> str:
         got = f"{ctx['tag']!r} is not allowed" if "tag" in ctx else "required field is missing"
         msg = f"{got}; allowed: {allowed}"
     elif first["type"] == "extra_forbidden":
-        msg = "unknown key (docs: reference/scenario lists every key)"
+        parent, key = tuple(first["loc"][:-1]), str(first["loc"][-1])
+        missing = [str(e["loc"][-1]) for e in errors
+                   if e["type"] == "missing" and tuple(e["loc"][:-1]) == parent]
+        close = difflib.get_close_matches(key, missing, n=1)
+        errors = [e for e in errors if not (close and e["type"] == "missing"  # explained
+                                            and tuple(e["loc"]) == (*parent, close[0]))]
+        msg = (f"unknown key; did you mean '{close[0]}'? " if close else "unknown key ") \
+            + "(docs: reference/scenario lists every key)"
     elif first["type"] == "missing":
         msg = "required field is missing"
     elif "input" in first and first["type"] not in {"value_error", "assertion_error"}:
