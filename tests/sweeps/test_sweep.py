@@ -175,6 +175,8 @@ def test_a_changed_sweep_into_the_same_folder_needs_force(tmp_path):
     ('"payload.mass" = { start = 0.0, stop = 1.0, num = 300 }\n'
      '"motion.max_decel" = { start = 1.0, stop = 2.0, num = 300 }\n'
      '"motion.max_speed" = { start = 1.0, stop = 2.0, num = 300 }', "--force"),
+    # a scheduler that cannot be reached is the file's error, before anything is written
+    ('"payload.mass" = [1.0]\n[run]\nscheduler = "nonsense://127.0.0.1:1"', "bad.toml: run.scheduler"),
 ])
 def test_bad_sweep_files_exit_2_and_write_nothing(tmp_path, capsys, vary, words):
     _scenario(tmp_path)

@@ -137,7 +137,12 @@ def _client(spec: SweepSpec, scheduler: str | None, workers: int | None):
     distributed, _ = require_dask()
     address = scheduler or spec.scheduler
     if address and address != "local":
-        return distributed.Client(address, timeout="20s"), None
+        try:
+            return distributed.Client(address, timeout="20s"), None
+        except (OSError, ValueError) as exc:  # refused, timed out, or not an address
+            where = "--scheduler" if scheduler else f"{spec.source}: run.scheduler"
+            raise ScenarioError(f"{where}: cannot reach the Dask scheduler {address} "
+                                f"({' '.join(str(exc).split())})") from None
     cluster = distributed.LocalCluster(n_workers=workers or spec.workers, threads_per_worker=1,
                                        processes=True, host="127.0.0.1", dashboard_address=None)
     return distributed.Client(cluster), cluster
@@ -179,30 +184,34 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, client=None, scheduler: str |
         raise OutputError(f"--out {out}: is a file; give a directory path")
     record = out / "sweep.json"
     fingerprint = spec.fingerprint()
+    replace = False
     if record.is_file():
         old = json.loads(record.read_text()).get("fingerprint")
         if old != fingerprint:
             if not force:
                 raise OutputError(f"--out {out}: holds the results of a different sweep; "
                                   "give another --out, or --force to replace them")
+            replace = True
+    existing = None if replace else read_results(out)
+    done = set() if existing is None else set(existing["key"])
+    todo = [c for c in spec.combinations() if combination_key(c) not in done]
+    own_client = client is None
+    cluster = None
+    started = time.perf_counter()
+    if todo and own_client:  # before anything is written: a scheduler that cannot be reached
+        client, cluster = _client(spec, scheduler, workers)
+    bar = None
+    try:
+        if replace:
             import shutil
 
             shutil.rmtree(out / RESULTS, ignore_errors=True)
-    out.mkdir(parents=True, exist_ok=True)
-    record.write_text(json.dumps({"fingerprint": fingerprint, "source": spec.source,
-                                  "fields": list(spec.fields),
-                                  "combinations": spec.size}, indent=2) + "\n")
-    existing = read_results(out)
-    done = set() if existing is None else set(existing["key"])
-    todo = [c for c in spec.combinations() if combination_key(c) not in done]
-    started = time.perf_counter()
-    bar = _Progress(spec.size, spec.size - len(todo), progress)
-    own_client = client is None
-    cluster = None
-    try:
+        out.mkdir(parents=True, exist_ok=True)
+        record.write_text(json.dumps({"fingerprint": fingerprint, "source": spec.source,
+                                      "fields": list(spec.fields),
+                                      "combinations": spec.size}, indent=2) + "\n")
+        bar = _Progress(spec.size, spec.size - len(todo), progress)
         if todo:
-            if own_client:
-                client, cluster = _client(spec, scheduler, workers)
             n_workers = max(1, len(client.scheduler_info()["workers"]))
             size = batch or _batch_size(spec, len(todo), n_workers)
             base = client.scatter(spec.base, broadcast=True)
@@ -218,7 +227,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, client=None, scheduler: str |
                 planned += len(rows)
                 bar.advance(len(rows), planned)
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
         if own_client and client is not None:
             client.close()
         if cluster is not None:
