@@ -30,6 +30,21 @@ def test_rerun_overwrites_cleanly(tmp_path):
     assert not (out / "stale.txt").exists()
 
 
+def test_a_folder_of_the_users_own_files_is_refused_before_planning_and_kept(tmp_path, capsys):
+    """An output folder is replaced whole; one that ballast did not write (no summary.json or
+    estop.json) is refused with exit 2, and what it holds stays."""
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    for command in (["plan", "paper", "--no-figures"], ["estop", "paper-estop", "--triggers", "2"]):
+        assert main([*command, "--out", str(mine)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "notes.txt" in err, err
+        assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
+        assert (mine / "notes.txt").read_text() == "keep me"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]  # no staging left either
+
+
 def test_bad_scenario_exits_2_with_one_line_and_no_output(tmp_path, capsys, paper_toml):
     bad = tmp_path / "bad.toml"
     bad.write_text(paper_toml.replace("mass = 80.0", "mass = -1.0"))

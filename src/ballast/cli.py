@@ -157,13 +157,12 @@ def _spans_table(spans: list[dict], dt: float) -> Table:
 def _plan_and_write(scenario: str, out: Path | None, figures: bool):
     """Load, plan and write a scenario; returns the plan and its directory."""
     from .levels import plan
-    from .output.io import write_plan
+    from .output.io import check_replaceable, write_plan
     from .validation import load_scenario
 
     sc = load_scenario(scenario)
     out_dir = out if out is not None else Path("runs") / sc.name
-    if out_dir.exists() and not out_dir.is_dir():
-        raise OutputError(f"--out {out_dir}: is a file; give a directory path")
+    check_replaceable(out_dir)  # before planning: a folder of the user's own files is refused
     with bar("the fastest drive: drives tried", err_console) as progress:
         result = plan(sc, progress=progress)
     write_plan(result, out_dir, figures=figures, figure_processes=FIGURE_PROCESSES)
@@ -484,13 +483,13 @@ def estop_command(
         from .estop.analysis import analyse, write_estop
         from .estop.responses import EStop
         from .levels import plan
+        from .output.io import check_replaceable
         from .validation import load_scenario
 
         sc = load_scenario(scenario)
         values = _estop_parameters(sc, decel, jerk, latency, triggers, at)
         out_dir = out if out is not None else Path("runs") / sc.name / "estop"
-        if out_dir.exists() and not out_dir.is_dir():
-            raise OutputError(f"--out {out_dir}: is a file; give a directory path")
+        check_replaceable(out_dir)
         drive = plan(sc)
         stop = EStop(values["decel"], values["jerk"], values["latency"])
         start, end = sc.solver.rest, sc.solver.rest + drive.motion_time
@@ -564,12 +563,12 @@ def online_command(
     try:
         from .online.outputs import write_online
         from .online.run import run_online
+        from .output.io import check_replaceable
         from .validation import load_scenario
 
         sc = load_scenario(scenario)
         out_dir = out if out is not None else Path("runs") / sc.name / "online"
-        if out_dir.exists() and not out_dir.is_dir():
-            raise OutputError(f"--out {out_dir}: is a file; give a directory path")
+        check_replaceable(out_dir)
         plant_for = None
         if verify:
             from .sim.closed_loop import MujocoPlant

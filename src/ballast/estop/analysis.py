@@ -278,9 +278,10 @@ def write_estop(analysis: EStopAnalysis, plan: Plan, directory, *, figures: bool
     import tempfile
     from pathlib import Path
 
-    from ..output.io import _json_ready, _replace_directory, write_plan
+    from ..output.io import _json_ready, _replace_directory, check_replaceable, write_plan
 
     directory = Path(directory)
+    check_replaceable(directory)
     directory.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", dir=directory.parent))
     try:

@@ -21,7 +21,7 @@ import numpy as np
 from ..exceptions import NumericalError, OutputError, ScenarioError
 from ..planner.result import Plan
 
-__all__ = ["read_plan_csv", "read_plan_directory", "write_plan"]
+__all__ = ["check_replaceable", "read_plan_csv", "read_plan_directory", "write_plan"]
 
 _CSV_FORMAT = "%.15g"  # enough digits that finite differences of the columns stay exact
 
@@ -53,8 +53,7 @@ def write_plan(plan: Plan, directory: str | Path, *, figures: bool = True,
         If a column holds NaN or inf (nothing is written then).
     """
     directory = Path(directory)
-    if directory.exists() and not directory.is_dir():
-        raise OutputError(f"--out {directory}: is a file; give a directory path")
+    check_replaceable(directory)
     columns = plan.columns()
     table = np.column_stack(list(columns.values()))
     if not np.all(np.isfinite(table)):
@@ -88,6 +87,33 @@ def write_plan(plan: Plan, directory: str | Path, *, figures: bool = True,
         shutil.rmtree(staging, ignore_errors=True)
         raise
     return directory
+
+
+# What a folder ballast wrote holds at its top: a plan (and what verify, the report and
+# online add beside it), or an e-stop analysis. Only such a folder is replaced whole.
+_WRITTEN_BY_BALLAST = ("summary.json", "estop.json")
+
+
+def check_replaceable(directory: str | Path) -> None:
+    """Refuse an output folder that holds what ballast did not write: a plan's folder is
+    replaced whole, and a user's own files must not go with it.
+
+    Raises
+    ------
+    OutputError
+        ``directory`` is a file, or a non-empty folder without ``summary.json`` or
+        ``estop.json`` (naming one of the files it holds).
+    """
+    directory = Path(directory)
+    if directory.exists() and not directory.is_dir():
+        raise OutputError(f"--out {directory}: is a file; give a directory path")
+    if not directory.is_dir() or any((directory / n).is_file() for n in _WRITTEN_BY_BALLAST):
+        return
+    held = sorted(p.name for p in directory.iterdir())
+    if held:
+        raise OutputError(f"--out {directory}: holds files ballast did not write ({held[0]}"
+                          f"{f' and {len(held) - 1} more' if len(held) > 1 else ''}), and "
+                          "its output replaces the folder whole; give a new or empty directory")
 
 
 def _replace_directory(staging: Path, directory: Path) -> None:

@@ -48,12 +48,22 @@ def _format_loc(loc: tuple[Any, ...]) -> str:
     return out or "(top level)"
 
 
+def _misses(error: dict, errors: list[dict]) -> str | None:
+    """The required key of the same table that an unknown key is a misspelling of, or None."""
+    if error["type"] != "extra_forbidden":
+        return None
+    parent = tuple(error["loc"][:-1])
+    missing = [str(e["loc"][-1]) for e in errors
+               if e["type"] == "missing" and tuple(e["loc"][:-1]) == parent]
+    close = difflib.get_close_matches(str(error["loc"][-1]), missing, n=1)
+    return close[0] if close else None
+
+
 def _format_error(source: str, err: ValidationError) -> str:
     errors = err.errors(include_url=False)
-    # an unknown key first: a misspelt required key is also reported missing, and the
-    # spelling is what the user has to fix
-    unknown = [e for e in errors if e["type"] == "extra_forbidden"]
-    first = unknown[0] if unknown else errors[0]
+    # a misspelt required key is reported missing and its spelling unknown: the spelling
+    # is what the user has to fix, so an unknown key close to a missing one comes first
+    first = next((e for e in errors if _misses(e, errors)), errors[0])
     loc = _format_loc(tuple(first["loc"]))
     msg = first["msg"].removeprefix("Value error, ")
     if first["type"] in {"union_tag_invalid", "union_tag_not_found"}:
@@ -63,13 +73,10 @@ def _format_error(source: str, err: ValidationError) -> str:
         got = f"{ctx['tag']!r} is not allowed" if "tag" in ctx else "required field is missing"
         msg = f"{got}; allowed: {allowed}"
     elif first["type"] == "extra_forbidden":
-        parent, key = tuple(first["loc"][:-1]), str(first["loc"][-1])
-        missing = [str(e["loc"][-1]) for e in errors
-                   if e["type"] == "missing" and tuple(e["loc"][:-1]) == parent]
-        close = difflib.get_close_matches(key, missing, n=1)
-        errors = [e for e in errors if not (close and e["type"] == "missing"  # explained
-                                            and tuple(e["loc"]) == (*parent, close[0]))]
-        msg = (f"unknown key; did you mean '{close[0]}'? " if close else "unknown key ") \
+        close = _misses(first, errors)
+        if close:  # the missing key it stands for is explained
+            errors = [e for e in errors if tuple(e["loc"]) != (*first["loc"][:-1], close)]
+        msg = (f"unknown key; did you mean '{close}'? " if close else "unknown key ") \
             + "(docs: reference/scenario lists every key)"
     elif first["type"] == "missing":
         msg = "required field is missing"
