@@ -175,6 +175,8 @@ def test_a_changed_sweep_into_the_same_folder_needs_force(tmp_path):
     ('"payload.mass" = { start = 0.0, stop = 1.0, num = 300 }\n'
      '"motion.max_decel" = { start = 1.0, stop = 2.0, num = 300 }\n'
      '"motion.max_speed" = { start = 1.0, stop = 2.0, num = 300 }', "--force"),
+    ('"arm.joints[5].initial" = [1.0]', "arm.joints has 2 entries"),
+    ('"arm.joints.initial" = [1.0]', "arm.joints[0].initial"),
     # a scheduler that cannot be reached is the file's error, before anything is written
     ('"payload.mass" = [1.0]\n[run]\nscheduler = "nonsense://127.0.0.1:1"', "bad.toml: run.scheduler"),
 ])
@@ -187,6 +189,27 @@ def test_bad_sweep_files_exit_2_and_write_nothing(tmp_path, capsys, vary, words)
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and words in err, err
     assert not out.exists()
+
+
+def test_an_entry_of_a_list_of_tables_is_varied_by_its_index(tmp_path):
+    """"arm.joints[1].initial" (the form error messages name it by) sweeps the pitch joint's
+    initial angle: each row is the plan of the scenario file written with that angle."""
+    scenario = _scenario(tmp_path)
+    path = tmp_path / "pitch.toml"
+    path.write_text('scenario = "short.toml"\n[vary]\n"arm.joints[1].initial" = [30.0, 45.0]\n'
+                    "[run]\nworkers = 1\n")
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out)]) == 0
+    rows = read_results(out).set_index("arm.joints[1].initial")
+    text = scenario.read_text()
+    assert "initial = 45.0" in text  # the pitch joint's, the only joint with that initial
+    for angle in (30.0, 45.0):
+        alone = tmp_path / f"alone{angle:g}.toml"
+        alone.write_text(text.replace("initial = 45.0", f"initial = {angle}"))
+        want = ballast.plan(ballast.load_scenario(alone))
+        assert rows.loc[angle, "min_degree_free"] == pytest.approx(want.summary()["min_degree_free"],
+                                                                   abs=1e-12)
+    assert rows.loc[30.0, "min_degree_free"] != rows.loc[45.0, "min_degree_free"]
 
 
 def test_the_builtin_sweep_is_listed_and_its_grid_is_the_papers(capsys):

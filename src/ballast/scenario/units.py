@@ -81,6 +81,7 @@ def unit_of(key: str, model: type[BaseModel] = Scenario) -> str | None:
     searched in each; the first kind that has the field gives its unit.
     """
     head, _, rest = key.partition(".")
+    head = head.split("[", 1)[0]  # an entry of a list of tables: arm.joints[1].initial
     field = model.model_fields.get(head)
     if field is None:
         return None

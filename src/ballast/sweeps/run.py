@@ -122,11 +122,12 @@ class _Progress:
         if self.bar is not None:
             self.bar.update(self.task, advance=n, rate=rate)
         elif self.enabled:
-            while self.total and 10 * self.done >= self.next_tenth * self.total:
+            reached = 10 * self.done // self.total if self.total else 0  # tenths done
+            if reached >= self.next_tenth:  # one line however many tenths a batch crossed
                 left = (self.total - self.done) / rate if rate > 0 else float("nan")
-                print(f"sweep: {self.done}/{self.total} ({10 * self.next_tenth}%), "
+                print(f"sweep: {self.done}/{self.total} ({10 * reached}%), "
                       f"{rate:.1f} plans/s, about {left:.0f} s left", flush=True)
-                self.next_tenth += 1
+                self.next_tenth = reached + 1
 
     def close(self) -> None:
         if self.bar is not None:

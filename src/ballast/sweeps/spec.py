@@ -20,6 +20,7 @@ import hashlib
 import itertools
 import json
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -104,15 +105,52 @@ def combination_key(combination: tuple) -> str:
                        else v for v in combination])
 
 
+_PART = re.compile(r"^([^.\[\]]+)((?:\[\d+\])*)$")
+
+
+def _steps(field: str) -> list[str | int]:
+    """A dotted path's keys and list indices: ``"arm.joints[1].initial"`` →
+    ``["arm", "joints", 1, "initial"]`` (the form error messages name a field by)."""
+    steps: list[str | int] = []
+    for part in field.split("."):
+        match = _PART.match(part)
+        if match is None:
+            raise ScenarioError(f"{field}: '{part}' is not a key, or a key with [index]")
+        steps.append(match.group(1))
+        steps += [int(i) for i in re.findall(r"\d+", match.group(2))]
+    return steps
+
+
+def _not_a_section(field: str, node, name: str, key: str) -> ScenarioError:
+    if isinstance(node, list):
+        return ScenarioError(f"{field}: {name} is a list of entries; name one, as "
+                             f"{name}[0].{key}")
+    return ScenarioError(f"{field}: {name} is a value, not a section of the scenario")
+
+
 def apply_combination(base: dict, fields, combination) -> dict:
     data = copy.deepcopy(base)
     for field, value in zip(fields, combination, strict=True):
-        node = data
-        *parents, key = field.split(".")
-        for part in parents:
-            node = node.setdefault(part, {})
+        node, name = data, "the scenario"
+        *parents, key = _steps(field)
+        for step, after in zip(parents, [*parents[1:], key], strict=True):
+            if isinstance(step, int):
+                if not isinstance(node, list):
+                    raise ScenarioError(f"{field}: {name} is not a list of entries")
+                if step >= len(node):
+                    raise ScenarioError(f"{field}: {name} has {len(node)} entries ([0] is the "
+                                        "first)")
+                node, name = node[step], f"{name}[{step}]"
+                continue
             if not isinstance(node, dict):
-                raise ScenarioError(f"{field}: '{part}' is not a section of the scenario")
+                raise _not_a_section(field, node, name, step)
+            node = node.setdefault(step, [] if isinstance(after, int) else {})
+            name = step if name == "the scenario" else f"{name}.{step}"
+        if isinstance(key, int):
+            raise ScenarioError(f"{field}: a whole entry cannot be varied; vary one of its keys, "
+                                f"as {field}.KEY")
+        if not isinstance(node, dict):
+            raise _not_a_section(field, node, name, key)
         node[key] = value
     if "name" in data:
         data["name"] = str(data["name"])
