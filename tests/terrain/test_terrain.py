@@ -4,6 +4,7 @@ measures the predicted ZMP on the slope, and bad terrain is refused with its key
 
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 import sys
@@ -394,3 +395,31 @@ def test_the_dock_plate_is_recomputed_and_too_fast_is_refused(tmp_path):
     assert "terrain" in run.stderr and "leaves the ground" in run.stderr
     assert len(run.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "fast").exists()
+
+
+@pytest.mark.sim
+def test_a_contact_the_plan_leaves_unloaded_on_a_slope_is_off_the_ground_in_mujoco(tmp_path):
+    """TIAGo across a 3° plane, its arm reaching out: where the compliant-plane loads put a
+    contact in tension, MuJoCo lifts a wheel within 20 ms of it; the frozen arm's contact is
+    in tension from the start, and verify writes its summary for that too (it raised on
+    the empty load comparison before, leaving temporary files)."""
+    pytest.importorskip("mujoco", reason="needs the 'sim' extra")
+    from ballast.sim.verify import verify
+
+    data = _builtin("tiago-ramp")
+    data["terrain"] = {"kind": "plane", "slope": 3.0}
+    del data["stability"]["min_wheel_load"]
+    data["robot"]["posture"].update(arm_1_joint=60.0, arm_2_joint=30.0)
+    data["motion"] = {"kind": "s-curve", "start": [0.0, 0.0], "goal": [0.5, 0.0], "max_speed": 0.3,
+                      "max_accel": 0.3, "max_jerk": 5.0}
+    data["solver"].update(dt=0.004, rest=0.3)
+    plan = ballast.plan(ballast.scenario_from_dict(data))
+    v = verify(plan)
+    for rep, predicted in ((v.frozen, v.loads_free), (v.compensated, v.loads)):
+        tension = plan.t[np.flatnonzero(predicted.min(axis=1) < 0.0)[0]]
+        assert rep.lift_off and abs(rep.lift_off_time - tension) < 0.020, (rep.lift_off_time, tension)
+    assert v.frozen.lift_off_time <= plan.t[0] + plan.dt  # off the ground from the start
+    v.write(tmp_path)
+    verified = json.loads((tmp_path / "verify.json").read_text())
+    assert verified["frozen"]["lift_off"] and "frozen" not in verified["wheel_loads"]
+    assert not [p.name for p in tmp_path.rglob(".*")]

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,7 +21,7 @@ from ..exceptions import OutputError
 from ..frames import world_to_vehicle
 from ..model import RobotModel, build_model
 from ..motion.ground import frame_rotation
-from ..output.io import read_plan_directory
+from ..output.io import read_plan_directory, write_text_atomically
 from ..output.progress import stage
 from ..planner.result import Plan
 from ..scenario import Scenario
@@ -193,6 +192,8 @@ class Verification:
             if predicted is None:
                 continue
             touching = self.t < (np.inf if rep.lift_off_time is None else rep.lift_off_time)
+            if not touching.any():  # a wheel off the ground from the start: nothing to compare
+                continue
             e = rep.wheel_load[touching] - predicted[touching]
             out[name] = {"rms": [float(v) for v in np.sqrt(np.mean(e**2, axis=0))],
                          "max": [float(v) for v in np.abs(e).max(axis=0)]}
@@ -214,22 +215,19 @@ class Verification:
         directory = Path(directory)
         if directory.exists() and not directory.is_dir():
             raise OutputError(f"--out {directory}: is a file; give a directory path")
+        text = json.dumps(self.summary(), indent=2) + "\n"  # before anything is written
         directory.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".verify.", suffix=".json", dir=directory)
-        with os.fdopen(fd, "w") as fh:
-            json.dump(self.summary(), fh, indent=2)
-            fh.write("\n")
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # not mkstemp's 0600: a result to share
-        os.replace(tmp, directory / "verify.json")
+        write_text_atomically(directory / "verify.json", text)
         if figures:
             from ..output.plots import verification
 
             (directory / "figures").mkdir(exist_ok=True)
             fig_tmp = directory / "figures" / ".verify.png.tmp.png"
-            verification(self).savefig(fig_tmp, dpi=120)
-            os.replace(fig_tmp, directory / "figures" / "verify.png")
+            try:
+                verification(self).savefig(fig_tmp, dpi=120)
+                os.replace(fig_tmp, directory / "figures" / "verify.png")
+            finally:
+                fig_tmp.unlink(missing_ok=True)
         return directory
 
 
