@@ -133,6 +133,13 @@ def _run(data: dict, tmp_path, extra_files=None):
     ({"obstacle": [{"shape": "box", "size": [0.2, 0.2, 0.2], "pose": [0.0, 0.0, 0.5, 0, 0, 0]}]},
      {}, "obstacle"),
     ({"obstacle": [{"shape": "box", "size": [0.2, 0.2]}]}, {}, "obstacle[0].size"),
+    # a pair is named by its links: an obstacle named as a link, or twice, would be lost
+    ({"obstacle": [{"name": "base_link", "shape": "sphere", "size": [0.05],
+                    "pose": [2.0, 2.0, 0.5, 0, 0, 0]}]}, {}, "obstacle[0].name"),
+    ({"obstacle": [{"name": "post", "shape": "sphere", "size": [0.05], "pose": [2.0, 2.0, 0.5, 0, 0, 0]},
+                   {"name": "post", "shape": "sphere", "size": [0.05], "pose": [3.0, 2.0, 0.5, 0, 0, 0]}]},
+     {}, "obstacle[1].name"),
+    ({"collision": {"ignore": [["arm_1_link", "arm_1_link"]]}}, {}, "collision.ignore[0]"),
 ])
 def test_bad_collision_input_is_refused_in_one_line_with_exit_2(tmp_path, change, files, says):
     data = _builtin("tiago-estop") | change
@@ -141,6 +148,49 @@ def test_bad_collision_input_is_refused_in_one_line_with_exit_2(tmp_path, change
     lines = [line for line in run.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and says in lines[0], run.stderr
     assert not (tmp_path / "out").exists()
+
+
+def _base_to_cup(data: dict) -> float:
+    """coal's distance from base_link's collision shape (pinocchio's placement at the URDF's
+    zero: the base moves with no ballast joint) to the 4 cm sphere at (-0.05, -0.2, 0.35) m
+    in base_footprint's frame [m]."""
+    import coal
+
+    path = str(resolve_uri(data["robot"]["urdf"]))
+    model = pin.buildModelFromUrdf(path)
+    geom = pin.buildGeomFromUrdf(model, path, pin.GeometryType.COLLISION,
+                                 package_dirs=[str(r) for r in package_roots()])
+    mdata, gdata, q = model.createData(), geom.createData(), pin.neutral(model)
+    pin.framesForwardKinematics(model, mdata, q)
+    pin.updateGeometryPlacements(model, mdata, geom, gdata, q)
+    cup = mdata.oMf[model.getFrameId("base_footprint")] * pin.SE3(np.eye(3), np.array([-0.05, -0.2, 0.35]))
+    return min(coal.distance(o.geometry, gdata.oMg[k], coal.Sphere(0.04), cup,
+                             coal.DistanceRequest(), coal.DistanceResult())
+               for k, o in enumerate(geom.geometryObjects)
+               if model.frames[o.parentFrame].name == "base_link")
+
+
+def test_an_obstacle_on_the_vehicle_is_not_checked_against_what_the_vehicle_carries(tmp_path):
+    """A cup fixed 10 mm above TIAGo's base, margin 20 mm: the base and the cup never move
+    apart, so the pair is rigid together, reported with its constant distance (coal on
+    pinocchio's placement, recomputed here), and never a collision span; the arm's links are
+    still checked against the cup."""
+    data = _builtin("tiago-estop")
+    data["collision"] = {"margin": 0.02}
+    data["obstacle"] = [{"name": "cup", "shape": "sphere", "size": [0.04],
+                         "pose": [-0.05, -0.2, 0.35, 0, 0, 0], "frame": "vehicle"}]
+    sc = scenario_from_dict(data)
+    check = build_setting(sc).collision
+    excluded = {frozenset((a, b)): why for a, b, why in check.excluded}
+    assert excluded[frozenset(("base_link", "cup"))].startswith(
+        f"rigid together ({_base_to_cup(data) * 1e3:.1f} mm")
+    links = check.bodies.links
+    checked = {frozenset((links[a], links[b])) for a, b in check.pairs}
+    assert frozenset(("arm_4_link", "cup")) in checked
+    assert not any("base_link" in pair and "cup" in pair for pair in checked)
+    plan = ballast.plan(sc)
+    assert not [s for s in plan.spans if s.reason == "collision"]
+    assert "cup" not in plan.summary()["collision"]["closest_pair"]
 
 
 def _urdf_joints(path) -> set[frozenset]:

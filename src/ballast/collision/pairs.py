@@ -106,6 +106,13 @@ def build_pairs(scenario, robot: RobotModel, source: str) -> CheckedPairs | None
     bodies = bodies_of(robot, obstacles)
     links = {link.name: link for link in robot.links}
     known = set(links) | set(bodies.links)
+    named: set[str] = set()
+    for k, name in enumerate(bodies.links[i] for i in np.flatnonzero(bodies.obstacle)):
+        if name in links or name in named:  # a pair is named by its links: one name, one body
+            raise ScenarioError(f"{source}: obstacle[{k}].name: '{name}' is already the name of "
+                                f"{'a link of the robot' if name in links else 'an obstacle'}; "
+                                "give each obstacle its own name")
+        named.add(name)
     skip: dict[frozenset, str] = {}
     for link in robot.links:  # adjacent: joined by a joint
         if link.parent is not None:
@@ -118,8 +125,11 @@ def build_pairs(scenario, robot: RobotModel, source: str) -> CheckedPairs | None
         for k, pair in enumerate(spec.ignore):
             for name in pair:
                 if name not in known:
-                    raise ScenarioError(f"{source}: collision.ignore.{k}: no link '{name}' in "
+                    raise ScenarioError(f"{source}: collision.ignore[{k}]: no link '{name}' in "
                                         f"the robot or the obstacles{did_you_mean(name, known)}")
+            if pair[0] == pair[1]:
+                raise ScenarioError(f"{source}: collision.ignore[{k}]: '{pair[0]}' twice; a "
+                                    "pair is two links (a link is never checked against itself)")
             skip.setdefault(frozenset(pair), "ignore")
     frame = bodies.frame
     candidates, rigid, excluded = [], [], {}
@@ -133,9 +143,9 @@ def build_pairs(scenario, robot: RobotModel, source: str) -> CheckedPairs | None
             if key in skip:
                 excluded[tuple(sorted(key))] = skip[key]
                 continue
-            if frame[a] == frame[b] and frame[a] != WORLD and not bodies.obstacle[[a, b]].any():
-                rigid.append((a, b))  # one frame carries both: their distance never changes
-                continue
+            if frame[a] == frame[b] and frame[a] != WORLD:
+                rigid.append((a, b))  # one frame carries both (a link, or an obstacle on the
+                continue              # vehicle): their distance never changes
             candidates.append((a, b))
     pairs = np.array(candidates, dtype=int).reshape(-1, 2)
     # link pairs within the margin at the posture: reported, not checked (they touch by
@@ -150,10 +160,12 @@ def build_pairs(scenario, robot: RobotModel, source: str) -> CheckedPairs | None
         for i, (a, b) in enumerate(posture):
             name = tuple(sorted((bodies.links[a], bodies.links[b])))
             value = float(d.value[0, i])
-            if value < margin:
-                touching[name] = min(value, touching.get(name, np.inf))
-            elif i >= n_moving:
+            if value < 0.0 and bodies.obstacle[[a, b]].any():  # fixed to the vehicle: always
+                _cuts(source, bodies, a, b, value)
+            if i >= n_moving:  # rigid together: never checked, whatever their distance
                 constant[name] = min(value, constant.get(name, np.inf))
+            elif value < margin:
+                touching[name] = min(value, touching.get(name, np.inf))
     for name, value in touching.items():
         excluded[name] = f"within the margin at the initial posture ({value * 1e3:.1f} mm)"
     for name, value in constant.items():
@@ -168,11 +180,15 @@ def build_pairs(scenario, robot: RobotModel, source: str) -> CheckedPairs | None
         hit = np.flatnonzero((d.value[0] < 0.0) & d.exact[0])
         if len(hit):
             a, b = pairs[vehicle_obstacle][hit[0]]
-            obstacle, part = (a, b) if bodies.obstacle[a] else (b, a)
-            raise ScenarioError(
-                f"{source}: obstacle: '{bodies.names[obstacle]}' intersects the robot's "
-                f"{bodies.links[part]} at the initial posture "
-                f"({-d.value[0, hit[0]] * 1e3:.1f} mm deep); move it")
+            _cuts(source, bodies, a, b, float(d.value[0, hit[0]]))
     return CheckedPairs(bodies=bodies, pairs=pairs, margin=margin,
                         avoid=spec is not None and spec.avoid,
                         excluded=tuple((a, b, why) for (a, b), why in sorted(excluded.items())))
+
+
+def _cuts(source: str, bodies, a: int, b: int, value: float):
+    """Raise: an obstacle fixed to the vehicle intersects a part of the robot at its posture."""
+    obstacle, part = (a, b) if bodies.obstacle[a] else (b, a)
+    raise ScenarioError(f"{source}: obstacle: '{bodies.names[obstacle]}' intersects the robot's "
+                        f"{bodies.links[part]} at the initial posture ({-value * 1e3:.1f} mm "
+                        "deep); move it")
