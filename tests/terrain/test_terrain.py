@@ -174,10 +174,14 @@ def test_the_slope_adds_to_the_brake(tmp_path):
     ({"ramps": [[0.0, 1.0, -10.0]], "blend": 1.5}, "blend"),
     ({"ramps": [[0.0, 1.0, -120.0]]}, "ramps"),
     ({"ramps": [[1.0, 0.5, -10.0]]}, "ramps"),
+    ({"ramps": [[0.0, 1.0]]}, "ramps[0][2]: required field is missing"),  # the field, not its tag
+    ({"ramps": []}, "ramps: List should have at least 1 item"),
+    ({"kind": "plane", "slope": 3.0, "ramps": [[0.0, 1.0, 5.0]]}, "ramps: unknown key"),
+    ({"kind": None}, "kind: required field is missing; allowed: heightmap, plane, ramps"),
 ])
 def test_bad_ramps_are_refused_with_their_key(tmp_path, change, key):
     data = _builtin("ramp-brake")
-    data["terrain"] = {"kind": "ramps", **change}
+    data["terrain"] = {k: v for k, v in ({"kind": "ramps"} | change).items() if v is not None}
     (tmp_path / "bad.toml").write_text(dumps(data))
     run = subprocess.run([sys.executable, "-m", "ballast", "plan", str(tmp_path / "bad.toml"),
                           "--out", str(tmp_path / "out")], capture_output=True, text=True)

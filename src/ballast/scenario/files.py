@@ -34,9 +34,9 @@ _UNION_TAGS = {("motion", k) for k in _MOTION_KINDS} | {
 
 def _format_loc(loc: tuple[Any, ...]) -> str:
     out = ""
-    for part in loc:
-        if (out, part) in _UNION_TAGS:  # a discriminated union's tag
-            continue
+    for i, part in enumerate(loc):
+        if i == 1 and (out, part) in _UNION_TAGS:  # a discriminated union's tag (a field
+            continue                               # may share its name: terrain.ramps)
         if isinstance(part, int):
             out += f"[{part}]"
         elif not out:
@@ -69,7 +69,9 @@ def _format_error(source: str, err: ValidationError) -> str:
     if first["type"] in {"union_tag_invalid", "union_tag_not_found"}:
         ctx = first.get("ctx", {})
         loc = f"{loc}.{str(ctx.get('discriminator', 'kind')).strip(chr(39))}"
-        allowed = str(ctx.get("expected_tags", ", ".join(sorted(_MOTION_KINDS)))).replace("'", "")
+        section = str(first["loc"][0]) if first["loc"] else "motion"
+        kinds = sorted(k for sec, k in _UNION_TAGS if sec == section) or sorted(_MOTION_KINDS)
+        allowed = str(ctx.get("expected_tags", ", ".join(kinds))).replace("'", "")
         got = f"{ctx['tag']!r} is not allowed" if "tag" in ctx else "required field is missing"
         msg = f"{got}; allowed: {allowed}"
     elif first["type"] == "extra_forbidden":
