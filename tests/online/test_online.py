@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import re
+import tomllib
 from dataclasses import replace
 from importlib import resources
 
@@ -316,3 +317,15 @@ def test_a_horizon_shorter_than_a_cycle_holds_the_arm_past_its_end(paper_problem
     for (_, cycle), k in zip(plant.seen[:-1], run.cycle_start[:-1], strict=True):
         assert len(cycle.q) == 3
         np.testing.assert_array_equal(plant.q[k + 2:k + 4], np.repeat(cycle.q[-1:], 2, axis=0))
+
+
+def test_the_online_arm_is_never_less_stable_than_the_frozen_one_where_its_compensation_fails():
+    """TIAGo reaching out (arm_1 60°, arm_2 30°), braking at 1 m/s², sampled at 2 ms: the
+    online compensation alone throws the arm about and tips the robot (min degree -0.07
+    before the guard); each cycle now keeps the arm going back to its posture where that
+    horizon is the more stable, and the executed motion stays above the frozen arm's."""
+    text = _short("tiago-online", **{r"^arm_1_joint = 75.0": "arm_1_joint = 60.0\narm_2_joint = 30.0",
+                                      r"^max_decel = 0.8 ": "max_decel = 1.0 ",
+                                      r"^dt = 0.005": "dt = 0.002"})
+    result = run_online(ballast.scenario_from_dict(tomllib.loads(text)), compare=False)
+    assert result.plan.degree.min() >= result.plan.degree_free.min() > 0.0

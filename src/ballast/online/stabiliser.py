@@ -318,6 +318,18 @@ class OnlineStabiliser:
                                                             start_mass[1], h)
         except NumericalError:  # not one iterate with a ZMP: the previous plan goes on
             q_loop, zmp, servo = pin(q_start), np.full((m, 2), np.nan), None
+        if self.controller == "online" and task is None:
+            # never worse than doing nothing: where the compensation's horizon is less stable
+            # than the arm going back to its posture (from the measured state, as the null
+            # space does), the arm goes back
+            back = pin(posture)
+            try:
+                zmp_back = motion_zmp(robot, robot.forward(back), motion, force)
+            except NumericalError:
+                zmp_back = None
+            if zmp_back is not None and _least(regions, zmp, judged) < _least(regions, zmp_back,
+                                                                                judged):
+                q_loop, zmp = back, zmp_back
         q, rate, accel = _hermite(t_loop[1:], q_loop[1:], rate_now, drive.t, robot.limits)
         self._warm = _Warm(t_loop, q_loop, servo, drive.t, accel)
         return Cycle(t=drive.t, q=q, rate=rate, accel=accel, zmp=zmp[1:], target=target[1:],
@@ -339,6 +351,13 @@ class OnlineStabiliser:
             return PreviewState.at_rest()
         servo = _moved_on(warm.t[1:], warm.servo, np.array([t_now]))[0]  # (2, 4)
         return PreviewState(integral=servo[:, 0], accel=servo[:, 3])
+
+
+def _least(regions, zmp: np.ndarray, judged: np.ndarray) -> float:
+    """The least stability degree of a horizon's ZMP (M, 2) on its judged samples; -inf
+    where it has none."""
+    value = float(np.min(regions.degree(zmp[judged])))
+    return value if np.isfinite(value) else -np.inf
 
 
 def _servo_after(first: np.ndarray, mass: np.ndarray, rate: np.ndarray, h: float
