@@ -121,6 +121,28 @@ def test_at_rest_on_a_slope_the_zmp_moves_downhill_by_h_tan_theta(slope, downhil
     np.testing.assert_allclose(zmp, np.broadcast_to(expected, zmp.shape), atol=1e-9)
 
 
+def test_a_slope_the_robot_cannot_stand_on_at_rest_is_refused(tmp_path):
+    """The paper's robot faces downhill on a plane: at rest its ZMP is its centre of mass's
+    foot moved downhill by h tan θ (the test above), which leaves the support's front edge
+    x' = 0.3 m at θ_c = atan((0.3 - x) / h). Half a degree below θ_c it plans; half a degree
+    above it tips as it stands, and the file is refused in one line (exit 2) with nothing
+    written, as a centre of mass outside the support is on level ground."""
+    setting = build_setting(ballast.scenario_from_dict(_plane(0.0, 0.0)))
+    robot = setting.robot
+    particles = np.asarray(robot.frozen(1).particles[0])
+    com = robot.masses @ particles / robot.total_mass  # in O', from the particles
+    critical = math.degrees(math.atan((0.3 - com[0]) / com[2]))
+    assert 15.0 < critical < 25.0
+    ballast.plan(ballast.scenario_from_dict(_plane(critical - 0.5, 0.0)))  # stands: plans
+    (tmp_path / "steep.toml").write_text(dumps(_plane(critical + 0.5, 0.0)))
+    run = subprocess.run([sys.executable, "-m", "ballast", "plan", str(tmp_path / "steep.toml"),
+                          "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    assert run.returncode == 2, run.stderr
+    lines = [line for line in run.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "terrain" in lines[0] and "support polygon" in lines[0], run.stderr
+    assert not (tmp_path / "out").exists()
+
+
 def _ramp_with_transitions() -> dict:
     data = _builtin("ramp-brake")
     data["terrain"] = {"kind": "ramps", "ramps": [[0.5, 3.0, -10.0], [3.0, 4.2, -4.0]],

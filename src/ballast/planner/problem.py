@@ -196,5 +196,12 @@ def frozen_baseline(setting: Setting, drive: Drive) -> Baseline:
     """The arm frozen at its initial posture on the drive (levels 1–2)."""
     motion = drive.motion
     frozen = setting.robot.frozen(len(motion.t))
-    return Baseline(zmp=uncorrected_zmp(setting, frozen, motion, drive.force),
-                    kinematics=frozen, motion=motion)
+    zmp = uncorrected_zmp(setting, frozen, motion, drive.force)
+    if motion.ground is not None:  # level ground is checked as the scenario loads
+        rest = zmp[:1]
+        if setting.regions.stable.signed_distance(rest)[0] < 0.0:
+            raise ScenarioError(
+                f"{setting.scenario.name}: terrain: at rest where the drive starts, the ZMP "
+                f"({rest[0, 0]:.3f}, {rest[0, 1]:.3f}) m is outside the support polygon: the "
+                "robot tips there as posed; a gentler slope, or a posture uphill")
+    return Baseline(zmp=zmp, kinematics=frozen, motion=motion)
