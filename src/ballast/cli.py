@@ -17,7 +17,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from .exceptions import BallastError, MissingExtraError, OutputError, ScenarioError
+from .exceptions import BallastError, LeavesGroundError, MissingExtraError, OutputError, ScenarioError
 from .output.labels import format_pair, format_time, format_value, label
 from .output.progress import bar
 
@@ -58,7 +58,7 @@ def _fail(exc: BaseException, debug: bool) -> None:
     if debug:
         raise exc
     code = EXIT_BAD_INPUT if isinstance(exc, ScenarioError | OutputError | MissingExtraError) \
-        else 1
+        else EXIT_INFEASIBLE if isinstance(exc, LeavesGroundError) else 1
     err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
     raise typer.Exit(code)
 
@@ -585,8 +585,10 @@ def online_command(
         _fail(exc, debug)
     summary = result.summary()
     console.print(_online_table(summary, out_dir))
-    tipped = summary["tipped"] if ver is None else ver.summary()["compensated"]["tipped"]
-    if tipped:
+    replay = None if ver is None else ver.summary()["compensated"]
+    # exit 3 when the executed ZMP leaves the support, or MuJoCo lifts a wheel or tips (the
+    # rule of ballast verify)
+    if summary["tipped"] or (replay is not None and (replay["tipped"] or replay["lift_off"])):
         raise typer.Exit(EXIT_INFEASIBLE)
 
 

@@ -26,3 +26,9 @@ class OutputError(BallastError, OSError):
 
 class NumericalError(BallastError, ArithmeticError):
     """A numerical invariant broke, e.g. a non-positive total vertical force."""
+
+
+class LeavesGroundError(NumericalError):
+    """A motion that was run (an online controller's executed motion) throws the robot off
+    the ground: it has no ZMP, so no plan can be written. An infeasible result (exit 3),
+    not a bug; the message says where and what to change."""

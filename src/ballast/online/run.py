@@ -21,7 +21,7 @@ from functools import partial
 
 import numpy as np
 
-from ..exceptions import NumericalError, ScenarioError
+from ..exceptions import LeavesGroundError, NumericalError, ScenarioError
 from ..motion.announced import Announcements
 from ..motion.trajectory import read_announced
 from ..output.progress import stage
@@ -191,7 +191,7 @@ def run_online(scenario: Scenario, *, horizon: float | None = None, rate: float 
     try:
         executed = executed_plan(setting, drive, run.q)
     except NumericalError as exc:
-        raise NumericalError(f"{scenario.name}: the {controller} controller's executed motion "
+        raise LeavesGroundError(f"{scenario.name}: the {controller} controller's executed motion "
                              f"at H = {h:g} s, {r:g} Hz has no ZMP ({exc}): its arm was thrown "
                              "about; a longer horizon keeps it balanced") from None
     others: dict = {}
