@@ -189,6 +189,25 @@ def test_the_support_is_the_geometry_on_the_ground(runs, name):
         assert nearest < 5e-4, (name, x, y)
 
 
+def test_the_suggested_driven_contacts_are_the_vertices_on_tiagos_wheels(runs):
+    """Each support vertex belongs to the collision shape nearest to it (coal on pinocchio's
+    placement); the file suggests as driven exactly the vertices on the wheels' shapes, not
+    the casters': TIAGo's 1 and 4, as the hand-written tiago-online built-in says."""
+    path = runs("tiago")[0]
+    text = path.read_text()
+    data_t = tomllib.loads(text)
+    placed = _placed_geometry(data_t, resolve_uri(data_t["robot"]["urdf"], path.parent))
+    probe = coal.Sphere(1e-4)
+    on_wheel = []
+    for i, (x, y) in enumerate(_comment_support(text)):
+        at = coal.Transform3s(np.eye(3), np.array([x, y, 0.0]))
+        name = min(placed, key=lambda p: _distance(probe, at, p[1], p[2])[0])[0]
+        if "wheel" in name and "caster" not in name:
+            on_wheel.append(i)
+    suggested = re.search(r"^# driven = (\[[0-9, ]*\])", text, re.M).group(1)
+    assert json.loads(suggested) == on_wheel == [1, 4]
+
+
 def test_paper_and_mobile_ur5_supports_are_their_wheels(runs):
     """Known from the URDFs: the paper's four sphere wheels at (±0.3, ±0.2) m; the mobile
     UR5's at its WHEELS."""

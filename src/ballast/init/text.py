@@ -209,7 +209,9 @@ def scenario_text(name: str, urdf: str, urdf_how: str, base_link: str, base_reas
         out += ["# The support polygon, from the collision geometry as `ballast plan` derives it:",
                 "# the lowest points of every shape within 2 mm of the ground at the posture,",
                 "# their convex hull [m] in O' (summary.json's support, in this order):"]
-        out += [f"#   [{x:.4f}, {y:.4f}]" for x, y in support.polygon]
+        owners = _vertex_shapes(support)
+        out += [f"#   {i}: [{x:.4f}, {y:.4f}]" + (f"  ({', '.join(owners[i])})" if owners[i] else "")
+                for i, (x, y) in enumerate(support.polygon)]
         out.append("# from the shapes:")
         for shape, points in support.sources:
             at = ", ".join(f"[{x:.4f}, {y:.4f}]" for x, y in np.unique(np.round(points, 4),
@@ -217,9 +219,15 @@ def scenario_text(name: str, urdf: str, urdf_how: str, base_link: str, base_reas
             more = f" (+{len(points) - 4})" if len(np.unique(np.round(points, 4), axis=0)) > 4 \
                 else ""
             out.append(f"#   {shape}: {at}{more}")
-        out += ["# [robot.support]", "# driven = [0, 1]                # the contacts (indices "
-                "above) that transmit traction;", "#                                 # "
-                "default all (casters roll freely: leave them out)"]
+        wheels = [i for i, names in enumerate(owners)
+                  if any("wheel" in n and "caster" not in n for n in names)]
+        guess = wheels or [0, 1]
+        out += ["# [robot.support]",
+                _line(f"# driven = {guess}", "the contacts (indices above) that transmit "
+                      "traction; default all"),
+                "#   " + (f"{guess}: the contacts of the shapes named as wheels (not casters); "
+                          "check them" if wheels else
+                          "an example: name the driven wheels' contacts (casters roll freely)")]
     out.append("")
 
     out += ["[motion]                           # a drive to start from: accelerate, cruise, brake",
@@ -250,3 +258,11 @@ def scenario_text(name: str, urdf: str, urdf_how: str, base_link: str, base_reas
             _line(f"dt = {_num(drive.dt)}", "[s]"),
             _line(f"rest = {_num(drive.rest)}", "[s] padded before and after the drive"), ""]
     return "\n".join(out)
+
+
+def _vertex_shapes(support: SupportFound) -> list[list[str]]:
+    """For each vertex of the support polygon, the collision shapes whose ground points
+    hold it (within 0.1 mm)."""
+    return [[name for name, points in support.sources
+             if len(points) and np.min(np.linalg.norm(np.asarray(points) - vertex, axis=1)) < 1e-4]
+            for vertex in support.polygon]
