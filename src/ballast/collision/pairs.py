@@ -89,9 +89,10 @@ def build_pairs(scenario, robot: RobotModel, source: str) -> CheckedPairs | None
     Raises
     ------
     ScenarioError
-        An unknown link in ``collision.ignore``, an SRDF's pair whose links the robot does
-        not have (ignored, as MoveIt does, only when both are unknown), a vehicle-fixed
-        obstacle that intersects the robot at its posture.
+        An unknown link in ``collision.ignore`` (an SRDF's pair naming a link the robot
+        does not have is skipped, as MoveIt warns and goes on: SRDFs are written for a whole
+        robot), an obstacle named as a link or another obstacle, an ignore pair of one link,
+        a vehicle-fixed obstacle that intersects the robot at its posture.
     """
     spec = scenario.collision
     obstacles = tuple(scenario.obstacle)
