@@ -45,6 +45,14 @@ def test_a_folder_of_the_users_own_files_is_refused_before_planning_and_kept(tmp
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]  # no staging left either
 
 
+def test_an_out_inside_a_file_names_the_file_before_planning(tmp_path, capsys):
+    (tmp_path / "afile").write_text("not a folder")
+    assert main(["plan", "paper", "--out", str(tmp_path / "afile" / "sub")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"{tmp_path / 'afile'} is a file" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
 def test_bad_scenario_exits_2_with_one_line_and_no_output(tmp_path, capsys, paper_toml):
     bad = tmp_path / "bad.toml"
     bad.write_text(paper_toml.replace("mass = 80.0", "mass = -1.0"))

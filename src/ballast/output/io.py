@@ -107,6 +107,11 @@ def check_replaceable(directory: str | Path) -> None:
     directory = Path(directory)
     if directory.exists() and not directory.is_dir():
         raise OutputError(f"--out {directory}: is a file; give a directory path")
+    for parent in directory.parents:  # a folder cannot be made inside a file
+        if parent.exists():
+            if not parent.is_dir():
+                raise OutputError(f"--out {directory}: {parent} is a file; give a directory path")
+            break
     if not directory.is_dir() or any((directory / n).is_file() for n in _WRITTEN_BY_BALLAST):
         return
     held = sorted(p.name for p in directory.iterdir())
