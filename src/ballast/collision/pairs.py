@@ -149,11 +149,15 @@ def build_pairs(scenario, robot: RobotModel, source: str) -> CheckedPairs | None
                 continue              # vehicle): their distance never changes
             candidates.append((a, b))
     pairs = np.array(candidates, dtype=int).reshape(-1, 2)
-    # link pairs within the margin at the posture: reported, not checked (they touch by
-    # design), as are the rigid ones (reported with their constant distance)
+    # at the posture, in one distance call: the robot's moving pairs within the margin are
+    # reported, not checked (they touch by design); the rigid ones are reported with their
+    # constant distance; an obstacle fixed to the vehicle must not cut through the robot
     robot_pair = ~bodies.obstacle[pairs].any(axis=1)
-    posture = np.concatenate([pairs[robot_pair], np.array(rigid, dtype=int).reshape(-1, 2)])
-    n_moving = int(robot_pair.sum())
+    on_vehicle = ~robot_pair & (frame[pairs] != WORLD).all(axis=1)
+    rigid = np.array(rigid, dtype=int).reshape(-1, 2)
+    posture = np.concatenate([pairs[robot_pair], pairs[on_vehicle], rigid])
+    moving = np.arange(len(posture)) < robot_pair.sum()
+    together = np.arange(len(posture)) >= len(posture) - len(rigid)
     touching: dict[tuple, float] = {}
     constant: dict[tuple, float] = {}
     if len(posture):
@@ -161,11 +165,11 @@ def build_pairs(scenario, robot: RobotModel, source: str) -> CheckedPairs | None
         for i, (a, b) in enumerate(posture):
             name = tuple(sorted((bodies.links[a], bodies.links[b])))
             value = float(d.value[0, i])
-            if value < 0.0 and bodies.obstacle[[a, b]].any():  # fixed to the vehicle: always
+            if value < 0.0 and bodies.obstacle[[a, b]].any():
                 _cuts(source, bodies, a, b, value)
-            if i >= n_moving:  # rigid together: never checked, whatever their distance
+            if together[i]:  # never checked, whatever their distance
                 constant[name] = min(value, constant.get(name, np.inf))
-            elif value < margin:
+            elif moving[i] and value < margin:
                 touching[name] = min(value, touching.get(name, np.inf))
     for name, value in touching.items():
         excluded[name] = f"within the margin at the initial posture ({value * 1e3:.1f} mm)"
@@ -175,13 +179,6 @@ def build_pairs(scenario, robot: RobotModel, source: str) -> CheckedPairs | None
     keep = np.array([tuple(sorted((bodies.links[a], bodies.links[b]))) not in touching
                      for a, b in pairs], dtype=bool)
     pairs = pairs[keep]
-    vehicle_obstacle = bodies.obstacle[pairs].any(axis=1) & (frame[pairs] != WORLD).all(axis=1)
-    if vehicle_obstacle.any():  # a rack on the vehicle must not cut through the robot
-        d = pair_distances(bodies, pairs[vehicle_obstacle], robot.frozen(1), None, 0.0)
-        hit = np.flatnonzero((d.value[0] < 0.0) & d.exact[0])
-        if len(hit):
-            a, b = pairs[vehicle_obstacle][hit[0]]
-            _cuts(source, bodies, a, b, float(d.value[0, hit[0]]))
     return CheckedPairs(bodies=bodies, pairs=pairs, margin=margin,
                         avoid=spec is not None and spec.avoid,
                         excluded=tuple((a, b, why) for (a, b), why in sorted(excluded.items())))
