@@ -191,9 +191,9 @@ def run_online(scenario: Scenario, *, horizon: float | None = None, rate: float 
     try:
         executed = executed_plan(setting, drive, run.q)
     except NumericalError as exc:
-        raise LeavesGroundError(f"{scenario.name}: the {controller} controller's executed motion "
-                             f"at H = {h:g} s, {r:g} Hz has no ZMP ({exc}): its arm was thrown "
-                             "about; a longer horizon keeps it balanced") from None
+        raise LeavesGroundError(f"{scenario.name}: the {controller} controller's executed "
+                                f"motion at H = {h:g} s, {r:g} Hz has no ZMP ({exc}): its arm "
+                                "was thrown about; a longer horizon keeps it balanced") from None
     others: dict = {}
     other_run = None
     if compare:
