@@ -57,6 +57,23 @@ def configuration(model, robot: dict, joint_values: dict[str, float]):
     return q
 
 
+def placed_collision_geometry(urdf: Path, robot: dict | None = None):
+    """pinocchio's model of a URDF (fixed root) and its collision geometry, with their data,
+    every collision object placed at ``robot``'s posture (scenario units; default: the
+    neutral configuration). Returns ``(model, data, geom, geom_data)``."""
+    from ballast.model.packages import package_roots  # where package:// meshes are found
+
+    pin = _pin()
+    model = pin.buildModelFromUrdf(str(urdf))
+    geom = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.COLLISION,
+                                 package_dirs=[str(r) for r in package_roots()])
+    data, gdata = model.createData(), geom.createData()
+    q = pin.neutral(model) if robot is None else configuration(model, robot, {})
+    pin.framesForwardKinematics(model, data, q)
+    pin.updateGeometryPlacements(model, data, geom, gdata, q)
+    return model, data, geom, gdata
+
+
 def base_offset(model, robot: dict, q):
     """The root's placement in O' (the base link's frame at the posture)."""
     pin = _pin()

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rigid_reference import placed_collision_geometry
 from toml_writer import dumps
 
 import ballast
@@ -156,13 +157,7 @@ def _base_to_cup(data: dict) -> float:
     in base_footprint's frame [m]."""
     import coal
 
-    path = str(resolve_uri(data["robot"]["urdf"]))
-    model = pin.buildModelFromUrdf(path)
-    geom = pin.buildGeomFromUrdf(model, path, pin.GeometryType.COLLISION,
-                                 package_dirs=[str(r) for r in package_roots()])
-    mdata, gdata, q = model.createData(), geom.createData(), pin.neutral(model)
-    pin.framesForwardKinematics(model, mdata, q)
-    pin.updateGeometryPlacements(model, mdata, geom, gdata, q)
+    model, mdata, geom, gdata = placed_collision_geometry(resolve_uri(data["robot"]["urdf"]))
     cup = mdata.oMf[model.getFrameId("base_footprint")] * pin.SE3(np.eye(3), np.array([-0.05, -0.2, 0.35]))
     return min(coal.distance(o.geometry, gdata.oMg[k], coal.Sphere(0.04), cup,
                              coal.DistanceRequest(), coal.DistanceResult())

@@ -8,7 +8,6 @@ from __future__ import annotations
 import contextlib
 import io
 import json
-import math
 import re
 import tomllib
 import xml.etree.ElementTree as ET
@@ -22,9 +21,11 @@ pin = pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
 coal = pytest.importorskip("coal", reason="needs the 'urdf' extra")
 jsonschema = pytest.importorskip("jsonschema")
 
+from rigid_reference import placed_collision_geometry  # noqa: E402
+
 import ballast  # noqa: E402
 from ballast.cli import main  # noqa: E402
-from ballast.model.packages import package_roots, resolve_uri  # noqa: E402
+from ballast.model.packages import resolve_uri  # noqa: E402
 from ballast.stability.regions import ConvexRegion  # noqa: E402
 
 pytestmark = pytest.mark.urdf
@@ -109,20 +110,7 @@ def _comment_support(text: str) -> np.ndarray:
 
 def _placed_geometry(data_t: dict, urdf: Path):
     """pinocchio's collision objects of the written scenario's URDF at its posture, in O'."""
-    full = pin.buildModelFromUrdf(str(urdf))
-    geom = pin.buildGeomFromUrdf(full, str(urdf), pin.GeometryType.COLLISION,
-                                 package_dirs=[str(r) for r in package_roots()])
-    q = pin.neutral(full)
-    for name, value in data_t["robot"].get("posture", {}).items():
-        joint = full.joints[full.getJointId(name)]
-        si = value if joint.shortname().startswith(("JointModelP",)) else math.radians(value)
-        if joint.nq == 2:
-            q[joint.idx_q:joint.idx_q + 2] = (math.cos(si), math.sin(si))
-        else:
-            q[joint.idx_q] = si
-    data, gdata = full.createData(), geom.createData()
-    pin.framesForwardKinematics(full, data, q)
-    pin.updateGeometryPlacements(full, data, geom, gdata, q)
+    full, data, geom, gdata = placed_collision_geometry(urdf, data_t["robot"])
     base = data.oMf[full.getFrameId(data_t["robot"]["base_link"])].inverse()
     placed = []
     for i, obj in enumerate(geom.geometryObjects):

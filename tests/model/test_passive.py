@@ -9,10 +9,12 @@ import pytest
 
 pin = pytest.importorskip("pinocchio", reason="needs the 'urdf' extra")
 
+from rigid_reference import placed_collision_geometry  # noqa: E402
+
 import ballast  # noqa: E402
 from ballast.exceptions import ScenarioError  # noqa: E402
 from ballast.model import build_model  # noqa: E402
-from ballast.model.packages import package_roots, resolve_uri  # noqa: E402
+from ballast.model.packages import resolve_uri  # noqa: E402
 from ballast.stability.limits import joint_limits  # noqa: E402
 
 pytestmark = pytest.mark.urdf
@@ -44,13 +46,7 @@ def _touching_joints() -> set[int]:
     base_footprint at the neutral posture, by coal's distance to a slab below the ground
     (not ballast's lowest-point rule)."""
     coal = pytest.importorskip("coal")
-    path = str(resolve_uri(DUAL))
-    model = pin.buildModelFromUrdf(path)
-    geom = pin.buildGeomFromUrdf(model, path, pin.GeometryType.COLLISION,
-                                 package_dirs=[str(r) for r in package_roots()])
-    data, gdata, q = model.createData(), geom.createData(), pin.neutral(model)
-    pin.framesForwardKinematics(model, data, q)
-    pin.updateGeometryPlacements(model, data, geom, gdata, q)
+    model, data, geom, gdata = placed_collision_geometry(resolve_uri(DUAL))
     base = data.oMf[model.getFrameId("base_footprint")]
     slab = coal.Box(20.0, 20.0, 1.0)  # its top face is the ground plane
     at = coal.Transform3s(base.rotation, base.act(np.array([0.0, 0.0, -0.5])))
