@@ -96,7 +96,11 @@ def test_the_equations_are_typeset_offline(site, browser):
 def test_the_search_finds_the_e_stop_pages(site, browser):
     page, requests, errors = _open(browser, (site / "search.html").as_uri() + "?q=e-stop")
     try:
-        page.wait_for_selector("#search-results li", timeout=20_000)
+        # Sphinx shows one result per 5 ms timer and then writes its summary: wait for the
+        # summary, not the first result, or the list is read half-filled.
+        page.wait_for_function(
+            "() => (document.querySelector('.search-summary')?.innerText || '')"
+            ".startsWith('Search finished')", timeout=20_000)
         results = page.locator("#search-results li").all_inner_texts()
         assert any("e-stop" in r.lower() for r in results), results
         titles = page.locator("#search-results li a").all_inner_texts()
