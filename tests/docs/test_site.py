@@ -86,8 +86,8 @@ def test_the_equations_are_typeset_offline(site, browser):
     """MathJax comes with the site: the ZMP's equations are drawn as SVG, with no web font."""
     page, requests, errors = _open(browser, (site / "explanation" / "how-it-works.html").as_uri())
     try:
-        page.wait_for_selector("mjx-container svg", timeout=20_000)
-        assert page.locator("mjx-container svg").count() >= 4
+        page.wait_for_function(
+            "() => document.querySelectorAll('mjx-container svg').length >= 4", timeout=20_000)
         assert requests == [] and errors == []
     finally:
         page.close()

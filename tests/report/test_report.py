@@ -84,7 +84,11 @@ def test_the_report_loads_offline_draws_and_animates_in_chromium(reports, name):
         assert first.std() > 10.0  # drawn, not a blank area
         rail = page.locator("#robot-view .slider-rail-rect").bounding_box()
         page.mouse.click(rail["x"] + 0.8 * rail["width"], rail["y"] + rail["height"] / 2)
-        page.wait_for_timeout(1500)
+        # the slider's label moves with the frame: wait for it (a loaded machine draws late)
+        page.wait_for_function(
+            "() => !document.querySelector('#robot-view .slider-group text.slider-label')"
+            ".textContent.includes('t = 0.00')", timeout=20_000)
+        page.wait_for_timeout(1000)
         second = _pixels(scene.screenshot())
         label = page.locator("#robot-view .slider-group text.slider-label").first.text_content()
     assert np.abs(first - second).mean() > 0.05  # the robot moved
