@@ -71,10 +71,17 @@ class Graph:
         self.estop = n.create_publisher(Bool, "/ballast/estop", 10)
         self.trajectories: list = []
         self.status: list = []
+        # the node's own clock when it said each status (header.stamp; the system clock, as
+        # time.time(), without use_sim_time): what it took the node, not the way back here
+        self.said_at: list = []
         n.create_subscription(JointTrajectory, "/arm_controller/joint_trajectory",
                               lambda m: self.trajectories.append((time.monotonic(), m)), 100)
         n.create_subscription(DiagnosticArray, "/ballast/stability",
-                              lambda m: self.status.append((time.monotonic(), m.status[0])), 100)
+                              self._said, 100)
+
+    def _said(self, m) -> None:
+        self.status.append((time.monotonic(), m.status[0]))
+        self.said_at.append(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)
 
     def spin(self, seconds: float) -> None:
         end = time.monotonic() + seconds

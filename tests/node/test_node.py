@@ -269,7 +269,7 @@ def test_each_malformed_input_holds_the_arm_says_why_and_the_node_recovers(graph
                 k += STRIDE
             graph.spin(0.05)
             before_traj, before_status = len(graph.trajectories), len(graph.status)
-            sent = time.monotonic()
+            sent = time.time()  # on the node's clock (the system's)
             publish_bad(graph, k)
             # (publishing a million poses keeps this client from its odometry for a while:
             # the node may say first that /odom went stale; it holds either way)
@@ -282,9 +282,10 @@ def test_each_malformed_input_holds_the_arm_says_why_and_the_node_recovers(graph
                          and f"{topic}: " in s.message and says in s.message)
             assert said[first][1].message.startswith("holding the arm"), said[first][1].message
             # within a cycle or two of the client's (it waits 20 ms between them), with
-            # delivery on a busy machine
+            # delivery on a busy machine: when the node said it, on its clock
             if name != "a million poses":
-                assert said[first][0] - sent <= 0.1, f"{name}: {said[first][0] - sent:.3f} s"
+                late = graph.said_at[before_status + first] - sent
+                assert 0.0 < late <= 0.1, f"{name}: said {late:.3f} s after"
             # from then on ERROR until good data returns, the arm held and nothing commanded
             # (a cycle on the inputs before may still arrive: a path is larger than an
             # odometry and can arrive after it)
@@ -316,18 +317,20 @@ def test_stale_odometry_holds_the_arm_with_an_error_within_stale_after(graph, dr
             msg, _ = _cycle(graph, drive, k, q, rate)
             q, rate = _next_state(msg)
             k += STRIDE
-        last_odom = time.monotonic()
+        last_odom, last_odom_clock = time.monotonic(), time.time()
         before_traj, before_status = len(graph.trajectories), len(graph.status)
         while time.monotonic() - last_odom < 0.5:  # the arm's state and the drive ahead go on
             graph.path.publish(drive.path(k))
             graph.joints.publish(drive.joints(k, q, rate))
             graph.spin(0.01)
             k += STRIDE
-        stale = [(t, s) for t, s in graph.status[before_status:]
+        stale = [at for at, (_, s) in zip(graph.said_at[before_status:],
+                                          graph.status[before_status:], strict=True)
                  if s.level == b"\x02" and "/odom: stale" in s.message]
         assert stale, [s.message for _, s in graph.status[before_status:]][:5]
-        # reported within stale_after (and the watchdog's period, 10 ms, and delivery)
-        assert stale[0][0] - last_odom <= stale_after + 0.05
+        # said within stale_after of the last odometry (and the watchdog's period, 10 ms, and
+        # delivery), on the node's clock
+        assert 0.0 < stale[0] - last_odom_clock <= stale_after + 0.05
         assert not any(_commands(m) for _, m in graph.trajectories[before_traj:])
         holds = [m for _, m in graph.trajectories[before_traj:] if _holds(m)]
         assert holds
