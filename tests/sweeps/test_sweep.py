@@ -62,7 +62,8 @@ def cluster():
     address = f"tcp://127.0.0.1:{port}"
     env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
     procs = [subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port",
-                               str(port), "--no-dashboard"], env=env,
+                               str(port), "--no-dashboard",
+                               "--dashboard-address", "127.0.0.1:0"], env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     for _ in range(2):
         procs.append(subprocess.Popen([str(BIN / "dask"), "worker", address, "--nthreads", "1",
@@ -220,3 +221,22 @@ def test_the_builtin_sweep_is_listed_and_its_grid_is_the_papers(capsys):
     assert spec.size == 420
     assert tomllib.loads(resources.files("ballast.sweeps").joinpath(
         "builtin", "paper-envelope.toml").read_text())["scenario"] == "paper"
+
+
+def test_a_sweep_runs_beside_another_dask_cluster_on_this_machine(tmp_path, capfd):
+    """Dask's scheduler serves HTTP (health, metrics) on 8787 unless told otherwise; a second
+    cluster on the machine (another sweep, a user's Dask) moved it with a warning and left a
+    socket open (an error at teardown here). The local cluster takes a free port of its own."""
+    taken = socket.socket()
+    try:
+        try:
+            taken.bind(("127.0.0.1", 8787))
+            taken.listen()
+        except OSError:
+            pass  # already taken by something else: the same situation
+        path = _sweep_file(tmp_path, payloads=(0.0,), decels="[1.0, 2.0]")
+        assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
+    finally:
+        taken.close()
+    assert len(read_results(tmp_path / "out")) == 2
+    assert "8787" not in capfd.readouterr().err

@@ -144,8 +144,11 @@ def _client(spec: SweepSpec, scheduler: str | None, workers: int | None):
             where = "--scheduler" if scheduler else f"{spec.source}: run.scheduler"
             raise ScenarioError(f"{where}: cannot reach the Dask scheduler {address} "
                                 f"({' '.join(str(exc).split())})") from None
+    # no dashboard, and the scheduler's HTTP server (health, metrics) on a free port of
+    # 127.0.0.1: on 8787, Dask's default, a second cluster on the machine moves it with a warning
     cluster = distributed.LocalCluster(n_workers=workers or spec.workers, threads_per_worker=1,
-                                       processes=True, host="127.0.0.1", dashboard_address=None)
+                                       processes=True, host="127.0.0.1", dashboard_address=None,
+                                       scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
     return distributed.Client(cluster), cluster
 
 
