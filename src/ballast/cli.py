@@ -666,13 +666,13 @@ def sim_robot_command(
     bag (OUT/bag) and sim_robot.json. Exit 3 when the robot tips."""
     try:
         from .node.sim_robot import print_summary, run_sim_robot
+        from .output.io import check_not_a_file
         from .validation import load_scenario
 
         args = _ros_args(ctx)
         sc = load_scenario(scenario)
         out_dir = out if out is not None else Path("runs") / sc.name / "node"
-        if out_dir.exists() and not out_dir.is_dir():
-            raise OutputError(f"--out {out_dir}: is a file; give a directory path")
+        check_not_a_file(out_dir)
         summary = run_sim_robot(sc, out_dir, estop_at=estop_at, wait=wait, ros_args=args)
     except (BallastError, OSError) as exc:
         _fail(exc, debug)

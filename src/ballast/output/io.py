@@ -21,7 +21,7 @@ import numpy as np
 from ..exceptions import NumericalError, OutputError, ScenarioError
 from ..planner.result import Plan
 
-__all__ = ["check_replaceable", "read_plan_csv", "read_plan_directory", "write_plan"]
+__all__ = ["check_not_a_file", "check_replaceable", "read_plan_csv", "read_plan_directory", "write_plan"]
 
 _CSV_FORMAT = "%.15g"  # enough digits that finite differences of the columns stay exact
 
@@ -94,6 +94,18 @@ def write_plan(plan: Plan, directory: str | Path, *, figures: bool = True,
 _WRITTEN_BY_BALLAST = ("summary.json", "estop.json")
 
 
+def check_not_a_file(directory: str | Path) -> None:
+    """Refuse an output folder's path that names a file.
+
+    Raises
+    ------
+    OutputError
+        ``directory`` is a file.
+    """
+    if Path(directory).exists() and not Path(directory).is_dir():
+        raise OutputError(f"--out {directory}: is a file; give a directory path")
+
+
 def check_replaceable(directory: str | Path) -> None:
     """Refuse an output folder that holds what ballast did not write: a plan's folder is
     replaced whole, and a user's own files must not go with it.
@@ -105,8 +117,7 @@ def check_replaceable(directory: str | Path) -> None:
         ``estop.json`` (naming one of the files it holds).
     """
     directory = Path(directory)
-    if directory.exists() and not directory.is_dir():
-        raise OutputError(f"--out {directory}: is a file; give a directory path")
+    check_not_a_file(directory)
     for parent in directory.parents:  # a folder cannot be made inside a file
         if parent.exists():
             if not parent.is_dir():

@@ -17,11 +17,10 @@ import numpy as np
 from ..collision.pairs import build_pairs
 from ..constants import G
 from ..endpoint.force import build_force
-from ..exceptions import OutputError
 from ..frames import world_to_vehicle
 from ..model import RobotModel, build_model
 from ..motion.ground import frame_rotation
-from ..output.io import read_plan_directory, write_text_atomically
+from ..output.io import check_not_a_file, read_plan_directory, write_text_atomically
 from ..output.progress import stage
 from ..planner.result import Plan
 from ..scenario import Scenario
@@ -213,8 +212,7 @@ class Verification:
     def write(self, directory: str | Path, *, figures: bool = True) -> Path:
         """Write ``verify.json`` and ``figures/verify.png`` into ``directory``."""
         directory = Path(directory)
-        if directory.exists() and not directory.is_dir():
-            raise OutputError(f"--out {directory}: is a file; give a directory path")
+        check_not_a_file(directory)
         text = json.dumps(self.summary(), indent=2) + "\n"  # before anything is written
         directory.mkdir(parents=True, exist_ok=True)
         write_text_atomically(directory / "verify.json", text)

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import MissingExtraError, OutputError, ScenarioError
+from ..output.io import check_not_a_file
 from .spec import SweepSpec, apply_combination, combination_key
 
 __all__ = ["COLUMNS", "read_results", "run_sweep"]
@@ -184,8 +185,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, client=None, scheduler: str |
     from distributed import as_completed
 
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise OutputError(f"--out {out}: is a file; give a directory path")
+    check_not_a_file(out)
     record = out / "sweep.json"
     fingerprint = spec.fingerprint()
     replace = False
